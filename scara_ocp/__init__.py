@@ -1,0 +1,20 @@
+"""scara_ocp: SCARA dynamics and optimal pick-and-place motion with CasADi.
+
+The data flow, one module per arrow::
+
+    robot file (TOML) -> description -> Robot (kinematics, dynamics as CasADi functions)
+        -> trajectory (4-5-6-7 polynomial, ...) -> forces / verification -> results
+"""
+
+from .description import Limits, RobotDescription, parse_robot, read_robot_file
+from .errors import (ProblemFileError, RobotFileError, ScaraOcpError, SolverFailed,
+                     UnreachableError)
+from .robot import BUILTIN_ROBOTS, Robot, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BUILTIN_ROBOTS", "Limits", "ProblemFileError", "Robot", "RobotDescription",
+    "RobotFileError", "ScaraOcpError", "SolverFailed", "UnreachableError", "load_robot",
+    "parse_robot", "read_robot_file",
+]
