@@ -10,6 +10,7 @@ The file format is documented in ``docs/robot-format.md``.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -142,6 +143,11 @@ def read_robot_file(path: str | Path) -> RobotDescription:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise RobotFileError(f"{path}: cannot read robot file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        line = exc.object[:exc.start].count(b"\n") + 1
+        raise RobotFileError(
+            f"{path}: expected a UTF-8 text file, got byte {exc.object[exc.start]:#04x} "
+            f"on line {line}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -179,7 +185,9 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
         raise RobotFileError(f"{source}: dh: expected a non-empty list of rows, got {rows_raw!r}")
     joints_raw = data["joints"]
     if not isinstance(joints_raw, list) or not all(isinstance(j, dict) for j in joints_raw):
-        raise RobotFileError(f"{source}: joints: expected an array of tables ([[joints]])")
+        raise RobotFileError(
+            f"{source}: joints: expected an array of tables ([[joints]]), "
+            f"got {type(joints_raw).__name__}")
     if len(joints_raw) != len(rows_raw):
         raise RobotFileError(
             f"{source}: joints: expected one [[joints]] entry per dh row ({len(rows_raw)}), "
@@ -210,6 +218,9 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
             raise RobotFileError(f"{where}.link: expected a table, got {link_raw!r}")
         _check_keys(link_raw, _LINK_KEYS, source, f"joints[{i}].link",
                     required={"mass", "com", "inertia"})
+        if not isinstance(link_raw.get("source", ""), str):
+            raise RobotFileError(
+                f"{where}.link.source: expected a string, got {link_raw['source']!r}")
         links.append(_inertial(link_raw, where + ".link", length, allow_zero_mass=False))
 
     payload_raw = data.get("payload", {"mass": 0.0, "com": [0.0, 0.0, 0.0]})
@@ -274,10 +285,11 @@ def _units(units: Any, source: str) -> tuple[float, float]:
             f'{source}: units: expected a table like {{ length = "mm", angle = "deg" }}, '
             f"got {units!r}")
     _check_keys(units, {"length", "angle"}, source, "units", required={"length", "angle"})
-    if units["length"] not in LENGTH_UNITS:
+    # A list or table here is unhashable: compare as strings so it is reported, not raised.
+    if not isinstance(units["length"], str) or units["length"] not in LENGTH_UNITS:
         raise RobotFileError(
             f'{source}: units.length: expected "m" or "mm", got {units["length"]!r}')
-    if units["angle"] not in ANGLE_UNITS:
+    if not isinstance(units["angle"], str) or units["angle"] not in ANGLE_UNITS:
         raise RobotFileError(
             f'{source}: units.angle: expected "rad" or "deg", got {units["angle"]!r}')
     return LENGTH_UNITS[units["length"]], ANGLE_UNITS[units["angle"]]
@@ -285,7 +297,7 @@ def _units(units: Any, source: str) -> tuple[float, float]:
 
 def _number(value: Any, where: str, minimum: float | None = None,
             strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not _is_number(value):
         raise RobotFileError(f"{where}: expected a number, got {value!r}")
     value = float(value)
     if not math.isfinite(value):
@@ -294,6 +306,12 @@ def _number(value: Any, where: str, minimum: float | None = None,
         relation = ">" if strict else ">="
         raise RobotFileError(f"{where}: expected a number {relation} {minimum:g}, got {value!r}")
     return value
+
+
+def _is_number(value: Any) -> bool:
+    # numbers.Real admits numpy scalars (np.int64, np.float32) from callers such as
+    # with_payload; bool is an int to Python but never a quantity here.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _vector(value: Any, size: int, where: str, scale: float = 1.0) -> np.ndarray:
@@ -336,7 +354,7 @@ def _dh_row(row: Any, where: str, length: float, angle: float) -> tuple[str, DHR
 
 
 def _pair(value: Any, where: str, scale: float, symmetric: bool) -> tuple[float, float]:
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and symmetric:
+    if _is_number(value) and symmetric:
         magnitude = _number(value, where, minimum=0.0, strict=True) * scale
         return (-magnitude, magnitude)
     if not isinstance(value, (list, tuple)) or len(value) != 2:
@@ -387,15 +405,16 @@ def _inertia(value: Any, where: str, length: float, allow_zero: bool) -> np.ndar
     if allow_zero and not matrix.any():
         return matrix
     moments = np.linalg.eigvalsh(matrix)
+    # Quote the moments in the file's own units, so they compare with what was written.
+    quoted = "[" + ", ".join(f"{m / length**2:.4g}" for m in moments) + "]"
     if moments[0] <= 0.0:
         raise RobotFileError(
-            f"{where}: expected a positive-definite tensor, got principal moments "
-            f"{np.array2string(moments, precision=4)}")
+            f"{where}: expected a positive-definite tensor, got principal moments {quoted}")
     # A physical body's principal moments obey I1 + I2 >= I3 (the triangle inequality).
     if moments[0] + moments[1] < moments[2] * (1.0 - 1e-9):
         raise RobotFileError(
-            f"{where}: principal moments {np.array2string(moments, precision=4)} break the "
-            f"triangle inequality I1 + I2 >= I3, so no physical body has them")
+            f"{where}: principal moments {quoted} break the triangle inequality "
+            f"I1 + I2 >= I3, so no physical body has them")
     return matrix
 
 

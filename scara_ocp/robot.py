@@ -175,13 +175,15 @@ class Robot:
         function = self.functions[name]
         if not batched:
             outs = function.call([ca.DM(a) for a in arrays])
-            return [_squeeze(np.array(o)) for o in outs]
+            return [_squeeze(np.array(o), function.name_out(k) in _SCALAR_OUTPUTS)
+                    for k, o in enumerate(outs)]
         count = arrays[0].shape[0]
         key = (name, count)
         if key not in self._maps:
             self._maps[key] = function.map(count)
         outs = self._maps[key].call([ca.DM(a.T) for a in arrays])
-        return [_unstack(np.array(o), count) for o in outs]
+        return [np.array(o).ravel() if function.name_out(k) in _SCALAR_OUTPUTS
+                else _unstack(np.array(o), count) for k, o in enumerate(outs)]
 
     def fk(self, q: Any) -> tuple[np.ndarray, np.ndarray]:
         """Tool pose in the world frame.
@@ -307,8 +309,11 @@ _OUTPUT_NAMES = {
 }
 
 
-def _squeeze(array: np.ndarray) -> np.ndarray | float:
-    if array.size == 1:
+_SCALAR_OUTPUTS = {"phi", "V"}
+
+
+def _squeeze(array: np.ndarray, scalar: bool) -> np.ndarray | float:
+    if scalar:
         return float(array.reshape(()))
     if array.ndim == 2 and array.shape[1] == 1:
         return array[:, 0]
@@ -321,5 +326,5 @@ def _unstack(array: np.ndarray, count: int) -> np.ndarray:
     cols = total // count
     stacked = array.reshape(rows, count, cols).transpose(1, 0, 2)
     if cols == 1:
-        return stacked[:, :, 0] if rows > 1 else stacked[:, 0, 0]
+        return stacked[:, :, 0]
     return stacked

@@ -1,0 +1,133 @@
+"""The ``scara-ocp`` command line.
+
+Each subcommand parses its arguments, calls the library and prints a short report.
+A user's mistake (bad file, unreachable target, ...) is one line on stderr and exit
+status 2; a solver failure is exit status 1. Anything else is a bug and keeps its
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import ScaraOcpError, SolverFailed
+
+
+def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:
+    parser.add_argument("--robot", default=default,
+                        help=f"built-in robot name (seed, irb910sc) or robot file (default: {default})")
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _command_forces(args: argparse.Namespace) -> int:
+    from .forces import default_move, evaluate_forces, report, write_forces
+    from .polynomials import JointPolynomial
+    from .robot import load_robot
+
+    if not args.duration > 0:
+        raise ScaraOcpError(f"--duration: expected a positive number of seconds, "
+                            f"got {args.duration}")
+    robot = load_robot(args.robot, payload_mass=args.payload)
+    move = default_move(robot, args.duration)
+    if args.pick is not None or args.place is not None:
+        start = args.pick if args.pick is not None else move.start
+        end = args.place if args.place is not None else move.end
+        for label, values in (("--pick", start), ("--place", end)):
+            if len(values) != robot.n_joints:
+                raise ScaraOcpError(f"{label}: expected {robot.n_joints} joint values "
+                                    f"({', '.join(robot.joint_names)}), got {len(values)}")
+        move = JointPolynomial(start, end, args.duration)
+    result = evaluate_forces(robot, move, rate_hz=args.rate, use_mujoco=not args.no_mujoco)
+    out = Path(args.out) if args.out else Path("results") / "forces" / robot.name
+    paths = write_forces(robot, result, out)
+    print(report(robot, result))
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def _command_equations(args: argparse.Namespace) -> int:
+    from .equations import equations
+    from .robot import load_robot
+
+    robot = load_robot(args.robot, payload_mass=args.payload)
+    print(equations(robot, latex=args.latex, threshold=args.threshold, digits=args.digits))
+    return 0
+
+
+def _command_robot(args: argparse.Namespace) -> int:
+    from .robot import load_robot
+
+    robot = load_robot(args.robot)
+    limits = robot.limits
+    print(f"{robot.name}: {robot.n_joints} joints ({''.join(robot.joint_types)}), "
+          f"payload {robot.payload.mass:g} kg, source {robot.description.source}")
+    for k, (name, kind) in enumerate(zip(robot.joint_names, robot.joint_types)):
+        unit, effort = ("m", "N") if kind == "P" else ("rad", "N·m")
+        print(f"  {name:8s} {kind}  position [{limits.position[k, 0]:.4g}, "
+              f"{limits.position[k, 1]:.4g}] {unit}  velocity {limits.velocity[k, 1]:.4g} "
+              f"{unit}/s  effort {limits.effort[k, 1]:.4g} {effort}  "
+              f"link mass {robot.description.links[k].mass:g} kg")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="scara-ocp", description="SCARA dynamics and optimal pick-and-place motion.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    forces = commands.add_parser(
+        "forces", help="efforts along a 4-5-6-7 move: Model 1, Model 2 and MuJoCo (seed Figs 3-4)")
+    _robot_argument(forces)
+    forces.add_argument("--duration", type=float, default=1.0, help="move duration, s (default 1.0)")
+    forces.add_argument("--pick", type=_floats, help="start joint values, comma-separated, SI (m, rad)")
+    forces.add_argument("--place", type=_floats, help="end joint values, comma-separated, SI (m, rad)")
+    forces.add_argument("--payload", type=float, help="payload mass, kg (default: the robot file's)")
+    forces.add_argument("--rate", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
+    forces.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo overlay")
+    forces.add_argument("--out", help="output folder (default results/forces/<robot>)")
+    forces.set_defaults(run=_command_forces)
+
+    eqs = commands.add_parser("equations", help="print the closed-form equations of motion")
+    _robot_argument(eqs)
+    eqs.add_argument("--latex", action="store_true", help="LaTeX instead of plain text")
+    eqs.add_argument("--threshold", type=float, default=1e-6,
+                     help="drop coefficients below this magnitude (seed Algorithm 1)")
+    eqs.add_argument("--digits", type=int, default=4, help="significant digits (default 4)")
+    eqs.add_argument("--payload", type=float, help="payload mass, kg (default: the robot file's)")
+    eqs.set_defaults(run=_command_equations)
+
+    robot = commands.add_parser("robot", help="check a robot file and print its joints")
+    robot.add_argument("robot", help="built-in robot name or robot file")
+    robot.set_defaults(run=_command_robot)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``scara-ocp``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except SolverFailed as exc:
+        print(f"scara-ocp: solver failed: {exc}", file=sys.stderr)
+        return 1
+    except (ScaraOcpError, ValueError) as exc:
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"scara-ocp: error: {message}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"scara-ocp: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
