@@ -8,7 +8,8 @@ and RK4 forward simulation on :func:`~scara_ocp.model_export.to_mjcf`) and Pinoc
 judge results; it only evaluates the engines.
 
 Compiled models are cached per robot description, so repeated calls cost only the
-engine's own evaluation.
+engine's own evaluation. The inverse-dynamics functions share one scratch ``MjData`` or
+Pinocchio ``Data`` per model, so they are not thread-safe.
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ def _states(robot: Any, *arrays: Any) -> list[np.ndarray]:
     for a in result:
         if a.ndim != 2 or a.shape[1] != n or a.shape != result[0].shape:
             raise ValueError(
-                f"expected q, qd, qdd of one shape, ({n},) or (N, {n}), got "
+                f"expected joint arrays of one shape, ({n},) or (N, {n}), got "
                 f"{', '.join(str(np.shape(x)) for x in arrays)}")
     return result
 

@@ -280,7 +280,7 @@ class Robot:
         return to_mjcf(self.description)
 
     def to_urdf(self) -> str:
-        """The robot as a URDF document, with the payload merged into the last link."""
+        """The robot as a URDF document; the payload is a child link on a fixed joint."""
         from .model_export import to_urdf
         return to_urdf(self.description)
 
