@@ -26,8 +26,8 @@ if TYPE_CHECKING:
 
 __all__ = ["equations", "filter_matrix", "to_sympy"]
 
-# Product-to-sum rounds needed for the robots seen so far are 2 or 3; the cap only
-# guards against an expression that never settles.
+# The built-in robots settle after at most 2 product-to-sum rounds; the cap only guards
+# against an expression that never does.
 _MAX_PRODUCT_TO_SUM_ROUNDS = 10
 
 
@@ -211,45 +211,61 @@ def _drop_small(sp, expression, threshold: float):
 
 
 def _simplify(sp, expression, threshold: float):
-    """Expand into a sum of terms, products of sines and cosines into sums of angles.
+    """Expand into a sum of terms, products of sines and cosines into sums of angles,
+    then drop the terms whose coefficient is below ``threshold``.
 
-    This normal form makes terms that cancel mathematically meet as like terms, so that
+    In this normal form, terms that cancel mathematically meet as like terms, so that
     their float residue (1e-17) is one coefficient the threshold removes; products such
-    as ``cos θ2 cos θ3 − sin θ2 sin θ3`` come out as ``cos(θ2 + θ3)``. It is far cheaper
-    than ``sympy.simplify`` and, for the trigonometric polynomials of serial robots,
-    just as short.
+    as ``cos θ2 cos θ3 − sin θ2 sin θ3`` come out as ``cos(θ2 + θ3)``. Filtering only the
+    final form judges each term by its whole coefficient, whatever shape the raw
+    expression had (``0.04 cos²θ + 0.04 sin²θ`` is a 0.04 constant, not two small
+    terms). It is far cheaper than ``sympy.simplify`` and, for the trigonometric
+    polynomials of serial robots, just as short.
     """
     from sympy.simplify.fu import TR8
 
-    current = _drop_small(sp, sp.expand(_drop_small(sp, expression, threshold)), threshold)
+    current = sp.expand(expression)
     for _ in range(_MAX_PRODUCT_TO_SUM_ROUNDS):
-        following = _drop_small(sp, sp.expand(TR8(current)), threshold)
+        following = sp.expand(TR8(current))
         if following == current:
             break
         current = following
-    return current
+    return sp.expand(_drop_small(sp, current, threshold))
 
 
 def _round(sp, expression, digits: int):
-    """The seed's vpa: every float constant to ``digits`` significant digits."""
-    floats = expression.atoms(sp.Float)
-    return expression.xreplace({value: sp.Float(value, digits) for value in floats})
+    """The seed's vpa: every float constant to ``digits`` significant digits, and every
+    term's numeric coefficient a float (a 3 kg rail reads 3.0 whether CasADi folded its
+    masses into one integral constant or not). Integers inside functions and exponents,
+    as in ``cos(2*θ2)`` or ``θ2_d**2``, stay exact."""
+    expression = expression.xreplace(
+        {value: sp.Float(value, digits) for value in expression.atoms(sp.Float)})
+    terms = []
+    for term in sp.Add.make_args(expression):
+        coefficient, rest = term.as_coeff_Mul()
+        if coefficient.is_Rational and coefficient not in (0, 1, -1):
+            coefficient = sp.Float(coefficient, digits)
+        terms.append(coefficient * rest)
+    return sp.Add(*terms)
 
 
 def filter_matrix(matrix: Any, threshold: float = 1e-6, digits: int | None = 4) -> "sympy.Matrix":
     """The seed's Algorithm 1 (``filterMatrix``), entry by entry.
 
-    Each entry is cleaned of float constants whose magnitude is below ``threshold``,
-    simplified (expanded, with products of sines and cosines turned into sums of angles,
-    and cleaned again, so that float residues of cancelling terms go too), then rounded.
+    Each entry is simplified (expanded, with products of sines and cosines turned into
+    sums of angles until none is left), cleaned of the terms whose float coefficient is
+    below ``threshold`` in magnitude (the seed's ``zeroSmallNumbers``: this is what
+    removes the 1e-17 residues of terms that cancel), then rounded (the seed's ``vpa``).
+    Unlike the seed, the filter runs after the simplification, so that it judges each
+    term by its final coefficient.
 
     Parameters
     ----------
     matrix : sympy.Matrix or sympy expression
         Expressions, e.g. from :func:`to_sympy`.
     threshold : float
-        Float constants (coefficients) with magnitude below this are set to zero; the
-        unit is that of the entry (kg, N, N·m, ...). 0 keeps everything.
+        Float constants (in practice, term coefficients) with magnitude below this are
+        set to zero; the unit is that of the entry (kg, N, N·m, ...). 0 keeps everything.
     digits : int or None
         Significant digits of the float constants in the result; None keeps full precision.
 
@@ -414,11 +430,13 @@ def equations(robot: "Robot", latex: bool = False, threshold: float = 1e-6,
     ]
     if latex:
         return _latex_document(sp, header, sections, joints)
+    first = robot.description.dh[0].symbol
+    header.append(f"rates: {first}_d = d({first})/dt, {first}_dd = d²({first})/dt²")
     return _text_document(sp, header, sections)
 
 
 def _text_document(sp, header: list[str], sections) -> str:
-    lines = [*header, "velocities and accelerations: b1_d = d(b1)/dt, b1_dd = d²(b1)/dt²", ""]
+    lines = [*header, ""]
     for title, entries in sections:
         lines.append(title + ":")
         for (name, *indices), expression in entries:
