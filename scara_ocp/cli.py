@@ -79,6 +79,26 @@ def _command_robot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_study(args: argparse.Namespace) -> int:
+    from .study import run_study
+
+    summary = run_study(args.problem, out=args.out, force=args.force)
+    out = Path(args.out) if args.out else Path("results") / summary["study"]
+    failed = []
+    for method, entry in summary["methods"].items():
+        duration = entry["duration_s"]
+        text = f"{duration:.4f} s" if duration is not None else "   –    "
+        extra = (f"  violation {entry['max_limit_violation']:.2g}  end error "
+                 f"{entry['end_error_m']:.1e} m" if "max_limit_violation" in entry else "")
+        print(f"{method:24s} {entry['status']:16s} {text}{extra}")
+        if entry["status"] != "ok":
+            failed.append(f"{method}: {entry['message']}")
+    print(f"wrote {out}/ (summary.json, summary.md, <method>.csv, figures)")
+    for line in failed:
+        print(f"scara-ocp: solver failed: {line}", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="scara-ocp", description="SCARA dynamics and optimal pick-and-place motion.")
@@ -104,6 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     eqs.add_argument("--digits", type=int, default=4, help="significant digits (default 4)")
     eqs.add_argument("--payload", type=float, help="payload mass, kg (default: the robot file's)")
     eqs.set_defaults(run=_command_equations)
+
+    study = commands.add_parser(
+        "study", help="run a study file: every method on one task, verified, to results/")
+    study.add_argument("problem", help="problem file (problems/*.toml)")
+    study.add_argument("--out", help="output folder (default results/<study name>)")
+    study.add_argument("--force", action="store_true", help="replace an existing output folder")
+    study.set_defaults(run=_command_study)
 
     robot = commands.add_parser("robot", help="check a robot file and print its joints")
     robot.add_argument("robot", help="built-in robot name or robot file")
