@@ -204,9 +204,15 @@ class Robot:
         return position, rotation
 
     def frame_poses(self, q: Any) -> np.ndarray:
-        """(n+1, 4, 4) world poses of frames ``F_1`` (base) to ``F_{n+1}`` (tool)."""
+        """(n+1, 4, 4) world poses of frames ``F_1`` (base) to ``F_{n+1}`` (tool).
+
+        A batch q of shape (N, n) gives (N, n+1, 4, 4).
+        """
         (frames,) = self._call("frame_poses", q)
-        return frames.reshape(4, self.n_joints + 1, 4).transpose(1, 0, 2)
+        count = self.n_joints + 1
+        if frames.ndim == 3:  # a batch (N, 4, 4·count)
+            return frames.reshape(-1, 4, count, 4).transpose(0, 2, 1, 3)
+        return frames.reshape(4, count, 4).transpose(1, 0, 2)
 
     def yaw(self, q: Any) -> np.ndarray | float:
         """Tool yaw φ (rad): angle of the tool x axis in the world x–y plane."""
