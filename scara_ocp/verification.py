@@ -362,8 +362,8 @@ def _acceleration_jump(trajectory: Trajectory, scale: float) -> str | None:
     if count == 0:
         return None
     return (f"the acceleration jumps at {count} knot(s), by up to {jumps.max():.3g} "
-            f"(m/s² or rad/s²): the sampled efforts cannot resolve these jumps, so the "
-            f"open-loop errors there are first order in the sample interval")
+            f"(m/s² or rad/s²): the CasADi replay resolves them at the knots; MuJoCo's "
+            f"fixed 1 ms steps do not, so its error there is first order in the step")
 
 
 def _simulations(robot: Any, trajectory: Trajectory, t: np.ndarray, q: np.ndarray,
@@ -379,11 +379,12 @@ def _simulations(robot: Any, trajectory: Trajectory, t: np.ndarray, q: np.ndarra
     if not simulate:
         notes.append("open-loop simulations skipped (simulate=False)")
         return figures
-    planned_tool = robot.fk(q)[0]
-    casadi_run = casadi_simulate(robot, t, tau, q[0], qd[0])
-    casadi_tool = robot.fk(casadi_run["q"])[0]
-    deviation = np.linalg.norm(casadi_tool - planned_tool, axis=1)
-    figures.update(end_joint_error=casadi_run["q"][-1] - q[-1],
+    grid, casadi_states = _knot_resolved_replay(robot, trajectory, t, q[0], qd[0])
+    casadi_tool = robot.fk(casadi_states)[0]
+    planned = trajectory.evaluate(grid)[0]
+    deviation = np.linalg.norm(casadi_tool - robot.fk(planned)[0], axis=1)
+    q = planned
+    figures.update(end_joint_error=casadi_states[-1] - q[-1],
                    end_error_m=float(deviation[-1]),
                    max_tool_deviation_m=float(deviation.max()))
     if not mujoco:
@@ -404,6 +405,27 @@ def _simulations(robot: Any, trajectory: Trajectory, t: np.ndarray, q: np.ndarra
                    end_difference_casadi_mujoco_m=float(
                        np.linalg.norm(mujoco_tool[-1] - casadi_tool[-1])))
     return figures
+
+
+def _knot_resolved_replay(robot: Any, trajectory: Trajectory, t: np.ndarray, q0: np.ndarray,
+                          qd0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CasADi replay on the samples plus the trajectory's knots, efforts exact at jumps.
+
+    Each interval holds the effort linear between its start's right limit and its end's
+    left limit, so effort jumps at knots (piecewise-constant accelerations) are
+    reproduced exactly and the replay error stays second order in the sample interval.
+    Returns the grid (K,) and the simulated positions (K, n).
+    """
+    knots = np.asarray(trajectory.knots, dtype=float)
+    grid = np.unique(np.concatenate([t, knots[(knots > t[0]) & (knots < t[-1])]]))
+    offset = 1e-9 * trajectory.duration   # probes the one-sided limits at a knot
+    right = robot.inverse_dynamics(*trajectory.evaluate(np.minimum(grid + offset, grid[-1])))
+    left = robot.inverse_dynamics(*trajectory.evaluate(np.maximum(grid - offset, grid[0])))
+    x0 = np.concatenate([np.asarray(q0, dtype=float), np.asarray(qd0, dtype=float)])
+    chain = _simulator(robot, "rk").chain(grid.size - 1)
+    parameters = np.vstack([np.diff(grid)[None, :], right[:-1].T, left[1:].T])
+    states = np.hstack([x0[:, None], np.array(chain(x0, parameters))])
+    return grid, states[:robot.n_joints].T.copy()
 
 
 class _OpenLoop:

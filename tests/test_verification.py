@@ -255,20 +255,17 @@ def test_rk_replay_matches_cvodes(seed):
         assert np.abs(runs[0][name] - runs[1][name]).max() <= 1e-8
 
 
-def test_acceleration_jumps_are_noted_and_cost_first_order_error(seed):
-    # The bang-bang rail's force jumps from +F to −F at T/2, which is sample 50, where
-    # the trajectory already brakes. The linear interpolant ramps from +F to −F over
-    # the interval before it, where the truth is +F: an impulse deficit F·h centred
-    # 2h/3 into the interval, so the rail ends a·h·(T/2 + h/3) = 1.258e-3 m short.
-    # That is first order in h, four orders above a smooth move's error.
-    acceleration, duration, h = 25.0, 0.1, 1e-3
+def test_acceleration_jumps_are_noted_and_resolved_by_the_replay(seed):
+    # The bang-bang rail's force jumps from +F to −F at T/2. Sampled at 1 kHz and
+    # interpolated linearly, the jump would cost an impulse deficit F·h and leave the
+    # rail a·h·(T/2 + h/3) = 1.258e-3 m short. The CasADi replay adds the knots to its
+    # grid and holds each side's one-sided effort, so with constant force on both sides
+    # RK4 is exact up to rounding (~1e-13 m).
+    acceleration, duration = 25.0, 0.1
     report = verification.verify(seed, rail_bang_bang(acceleration, duration), seed.limits,
                                  mujoco=False)
     assert any("acceleration jumps at 1 knot" in note for note in report["notes"])
-    # Constant force elsewhere: RK4 is exact up to rounding, ~1e-13 m.
-    np.testing.assert_allclose(report["end_joint_error"],
-                               [-acceleration * h * (duration / 2 + h / 3), 0.0, 0.0, 0.0],
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(report["end_joint_error"], 0.0, atol=1e-11)
 
 
 @pytest.mark.parametrize("kind", ["345", "4567"])
