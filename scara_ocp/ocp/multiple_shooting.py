@@ -7,8 +7,8 @@ Formulation (docs/ocp.md has the equations):
 * stage state ``x_k = (q_k, q̇_k, T_1, T_2, T_3[, q̈_{k-1}])``, control ``u_k = q̈_k``
   held on the interval (plus power slacks for the energy objective), so the
   integration ``q_{k+1} = q_k + h q̇_k + h²/2 u_k``, ``q̇_{k+1} = q̇_k + h u_k`` is exact;
-* efforts from our inverse dynamics at *both* ends of every interval, so the torque
-  limits hold where they bind, not only on the grid; velocity limits on the nodes
+* efforts from our inverse dynamics at both ends and the middle of every interval, so
+  the torque limits hold between the nodes too (to well under 1 %); velocity limits on the nodes
   (velocity is linear within an interval, so that is exact); position limits on the
   nodes;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
@@ -197,7 +197,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         lower[:n], upper[:n] = limits.position[:, 0], limits.position[:, 1]
         lower[n:2 * n] = limits.velocity[:, 0] / velocity_scale
         upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
-        lower[2 * n:2 * n + 3] = 1e-4 * np.array(phases) / time_scale  # h ≥ 0.1 ms
+        lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
         upper[2 * n:2 * n + 3] = 100.0 / time_scale
         if k == 0 or k == sum(phases):
             lower[n:2 * n] = upper[n:2 * n] = 0.0          # at rest at both ends
@@ -257,10 +257,12 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         # Efforts at both ends of the interval, relative to their limits.
         tau_start = inverse_dynamics(q, qd, qdd)
         tau_end = inverse_dynamics(q_next, qd_next, qdd)
-        constrain(tau_start / tau_scale, tau_lower / tau_scale, tau_upper / tau_scale,
-                  "effort", k)
-        constrain(tau_end / tau_scale, tau_lower / tau_scale, tau_upper / tau_scale,
-                  "effort", k)
+        # Also at the midpoint: the velocity-squared terms bulge between the ends.
+        tau_mid = inverse_dynamics(q + 0.5 * h * qd + 0.125 * h**2 * qdd, qd + 0.5 * h * qdd,
+                                   qdd)
+        for tau in (tau_start, tau_mid, tau_end):
+            constrain(tau / tau_scale, tau_lower / tau_scale, tau_upper / tau_scale,
+                      "effort", k)
         if jerk:
             qdd_previous = x[2 * n + 3:] * acceleration_scale
             jerk_max = limits.magnitude("jerk")
