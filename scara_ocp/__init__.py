@@ -3,18 +3,21 @@
 The data flow, one module per arrow::
 
     robot file (TOML) -> description -> Robot (kinematics, dynamics as CasADi functions)
-        -> trajectory (4-5-6-7 polynomial, ...) -> forces / verification -> results
+        -> task (PickAndPlace) -> baselines or ocp (transcription, solver) -> Trajectory
+        -> verification -> study (summary.json, CSV, figures)
 """
 
 from .description import Limits, RobotDescription, parse_robot, read_robot_file
 from .errors import (ProblemFileError, RobotFileError, ScaraOcpError, SolverFailed,
                      UnreachableError)
 from .robot import BUILTIN_ROBOTS, Robot, load_robot
+from .study import run_study
+from .task import PickAndPlace, standard_cycle
 
 __version__ = "0.1.0"
 
 __all__ = [
     "BUILTIN_ROBOTS", "Limits", "ProblemFileError", "Robot", "RobotDescription",
     "RobotFileError", "ScaraOcpError", "SolverFailed", "UnreachableError", "load_robot",
-    "parse_robot", "read_robot_file",
+    "parse_robot", "read_robot_file", "run_study", "PickAndPlace", "standard_cycle",
 ]

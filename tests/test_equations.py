@@ -202,8 +202,11 @@ def test_seed_mass_matrix_matches_the_planar_arm_closed_form(seed_robot, seed_te
 
 
 def test_seed_equations_have_no_noise(seed_text):
-    """The seed's printed τ2 has cos(2θ2) and sin(2θ2) terms: float residues of terms
-    that cancel. They must not survive the filter, nor any other tiny coefficient."""
+    """No cos(2θ2)-type terms and no tiny coefficients in our printed equations.
+
+    The seed's τ2 has cos(2θ2) and sin(2θ2) terms of order 0.1: modelling errors (see
+    docs/seed.md, E7), impossible when every revolute axis is vertical. In our model such
+    terms exist only as ~1e-18 rounding residues, which the threshold removes."""
     for name, expression in printed(seed_text).items():
         assert re.search(r"(?<![\d.])[24]\*theta", expression) is None, name
         assert re.search(r"\de-\d", expression) is None, name
