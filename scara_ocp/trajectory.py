@@ -156,4 +156,36 @@ class MethodResult:
 
     @property
     def duration(self) -> float:
+        """Cycle time, s (NaN without a trajectory)."""
         return self.trajectory.duration if self.trajectory is not None else math.nan
+
+    @property
+    def t(self) -> np.ndarray:
+        """(M,) the method's own time grid (OCP nodes, segment or spline knots), s."""
+        return self._require().knots
+
+    @property
+    def q(self) -> np.ndarray:
+        """(M, n) positions on the time grid, m or rad."""
+        return self._require().evaluate(self.t)[0]
+
+    @property
+    def qd(self) -> np.ndarray:
+        """(M, n) velocities on the time grid, m/s or rad/s."""
+        return self._require().evaluate(self.t)[1]
+
+    @property
+    def qdd(self) -> np.ndarray:
+        """(M, n) accelerations on the time grid (held values at OCP nodes), SI."""
+        return self._require().evaluate(self.t)[2]
+
+    @property
+    def tau(self) -> np.ndarray | None:
+        """(M, n) efforts on the time grid as the method computed them, N or N·m."""
+        return self._require().tau
+
+    def _require(self) -> Trajectory:
+        if self.trajectory is None:
+            raise ValueError(f"{self.method}: no trajectory (status {self.status}: "
+                             f"{self.message})")
+        return self.trajectory
