@@ -15,9 +15,11 @@ from scara_ocp.inverse_kinematics import InverseKinematics, NotPlanarScara
 from scara_ocp.robot import Robot, builtin_robot_path
 
 # FK of an IK result must reproduce the target pose. The closed form is exact up to
-# rounding (~1e-15 m); 1e-9 m / 1e-9 rad leaves room for the ill-conditioned arccos
-# where the two branches meet, and still catches any wrong sign or offset (>= 1e-4).
-POSE_TOL = 1e-9
+# rounding (~1e-15 m) away from the stretched arm. There the elbow angle is lost to
+# ~1e-8 rad and a joint at its limit may be clipped back by up to 1e-7 rad (see
+# inverse_kinematics._LIMIT_TOL), moving the tool by up to 0.65 m × 1e-7. 1e-7 m / rad
+# still catches any wrong sign or offset (>= 1e-4).
+POSE_TOL = 1e-7
 # Recovering q itself is ill-conditioned where the branches meet (error ~ 1e-16 / sin of
 # the branch angle), so q is compared only where that sine exceeds 1e-3: error <= 1e-12.
 JOINT_TOL = 1e-9
