@@ -162,3 +162,19 @@ def test_fatrop_is_selectable(seed_case):
 def test_bad_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         OcpSettings(**kwargs)
+
+
+def test_jerk_limit_bounds_acceleration_steps(seed_case):
+    # With the jerk option, the held acceleration changes by at most j_max·h between
+    # intervals (and from/to rest at both ends), and the motion takes longer.
+    robot, task, base, optimum = seed_case
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=N_TEST, jerk_limit=True))
+    assert result.ok, result.message
+    assert result.duration > optimum.duration
+    t, qdd = result.t, result.qdd[:-1]
+    h = np.diff(t)
+    steps = np.abs(np.diff(np.vstack([np.zeros(robot.n_joints), qdd, np.zeros(robot.n_joints)]),
+                           axis=0))
+    allowed = np.concatenate([h, h[-1:]])[:, None] * robot.limits.magnitude("jerk")
+    assert np.all(steps <= allowed * (1 + 1e-6) + 1e-9)

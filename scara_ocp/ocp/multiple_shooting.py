@@ -180,7 +180,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         pending.clear()
 
     def emit(expr, lower, upper, name, node):
-        expr = ca.vertcat(expr)
+        expr = ca.densify(ca.vertcat(expr))
         size = expr.shape[0]
         start = sum(e.shape[0] for e in g)
         g.append(expr)
@@ -199,10 +199,6 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
         lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
         upper[2 * n:2 * n + 3] = 100.0 / time_scale
-        if k == 0 or k == sum(phases):
-            lower[n:2 * n] = upper[n:2 * n] = 0.0          # at rest at both ends
-            if jerk:
-                lower[2 * n + 3:] = upper[2 * n + 3:] = 0.0
         w.append(x)
         lbw.extend(lower)
         ubw.extend(upper)
@@ -237,6 +233,9 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         # Node constraints: where the tool may be at node k.
         position = fk(q)[0]
         if k == 0:
+            # Rest as equality constraints, not as lbx = ubx: an interior-point method
+            # without IPOPT's fixed-variable handling (fatrop) stalls on empty boxes.
+            constrain(_rest(x, n, jerk), 0.0, 0.0, "rest at the pick", k)
             constrain(position - pick, 0.0, 0.0, "pick position", k)
             if task.pick_yaw is not None:
                 constrain(_angle_error(yaw(q), task.pick_yaw), 0.0, 0.0, "pick yaw", k)
@@ -258,8 +257,9 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         tau_start = inverse_dynamics(q, qd, qdd)
         tau_end = inverse_dynamics(q_next, qd_next, qdd)
         # Also at the midpoint: the velocity-squared terms bulge between the ends.
-        tau_mid = inverse_dynamics(q + 0.5 * h * qd + 0.125 * h**2 * qdd, qd + 0.5 * h * qdd,
-                                   qdd)
+        q_mid = q + 0.5 * h * qd + 0.125 * h**2 * qdd
+        tau_mid = inverse_dynamics(q_mid, qd + 0.5 * h * qdd, qdd)
+        constrain(q_mid, limits.position[:, 0], limits.position[:, 1], "position", k)
         for tau in (tau_start, tau_mid, tau_end):
             constrain(tau / tau_scale, tau_lower / tau_scale, tau_upper / tau_scale,
                       "effort", k)
@@ -295,6 +295,12 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         x = x_next
 
     q_final, _, durations = physical(x)
+    constrain(_rest(x, n, False), 0.0, 0.0, "rest at the place", total)
+    if jerk:
+        # After T the acceleration is 0: the last held value may jump there by j·h only.
+        h_last = durations[2] / phases[2]
+        constrain(x[2 * n + 3:] * acceleration_scale / (h_last * limits.magnitude("jerk")),
+                  -1.0, 1.0, "jerk", total)
     constrain(fk(q_final)[0] - place, 0.0, 0.0, "place position", total)
     if task.place_yaw is not None:
         constrain(_angle_error(yaw(q_final), task.place_yaw), 0.0, 0.0, "place yaw", total)
@@ -307,6 +313,11 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
               "time": np.array(time_scale), "effort": tau_scale}
     return Transcription(nlp, np.array(lbw), np.array(ubw), np.array(lbg), np.array(ubg),
                          equality, phases, n, state_size, control_size, scales, groups)
+
+
+def _rest(x, n: int, jerk: bool):
+    """Scaled velocities (and the held acceleration, with a jerk limit) of a node."""
+    return ca.vertcat(x[n:2 * n], x[2 * n + 3:]) if jerk else x[n:2 * n]
 
 
 def _angle_error(angle, target: float):

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-TRANSCRIPTIONS = ("multiple_shooting",)
+TRANSCRIPTIONS = ("multiple_shooting", "collocation")
 SOLVERS = ("ipopt", "fatrop")
 
 
@@ -86,8 +86,10 @@ class OcpSettings:
     ----------
     intervals : int
         Number of control intervals N over the whole motion (≥ 12).
-    transcription : str
-        ``"multiple_shooting"``: exact integration of piecewise-constant accelerations.
+    transcription : {"multiple_shooting", "collocation"}
+        ``"multiple_shooting"``: exact integration of piecewise-constant accelerations,
+        efforts from the inverse dynamics. ``"collocation"``: Radau collocation (degree 3)
+        of the forward dynamics with piecewise-constant efforts as the controls.
     solver : {"ipopt", "fatrop"}
     tolerance : float
         Solver convergence tolerance.

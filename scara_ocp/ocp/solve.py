@@ -18,6 +18,7 @@ from ..description import Limits
 from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import MethodResult, Trajectory
+from .collocation import build_collocation
 from .multiple_shooting import build_multiple_shooting
 from .problem import OcpSettings, TimeOptimal
 
@@ -30,7 +31,8 @@ IPOPT_STATUS = {
     "Maximum_CpuTime_Exceeded": "time_limit",
 }
 FEASIBILITY_TOLERANCE = 1e-6  # scaled constraint violation accepted as feasible
-TRANSCRIBERS = {"multiple_shooting": build_multiple_shooting}
+TRANSCRIBERS = {"multiple_shooting": build_multiple_shooting,
+                "collocation": build_collocation}
 
 
 def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
