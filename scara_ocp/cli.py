@@ -154,6 +154,11 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as exc:
         print(f"scara-ocp: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # An output folder that cannot be created or written is the user's to fix.
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"scara-ocp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

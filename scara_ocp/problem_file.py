@@ -17,6 +17,7 @@ import numpy as np
 from .description import LIMIT_KINDS, Limits
 from .errors import ProblemFileError
 from .ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
+from .robot import BUILTIN_ROBOTS
 from .task import PickAndPlace
 
 try:
@@ -30,7 +31,9 @@ _SECTIONS = {"study", "task", "limits", "methods", "solver"}
 _STUDY_KEYS = {"name", "robot", "description"}
 _TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch"}
 _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
-_FIXED_KEYS = {"duration", "weights", "resistance"}
+# Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
+_FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
+               "energy_minimal": {"duration", "resistance"}}
 _SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit"}
 
 
@@ -73,8 +76,16 @@ class Study:
         Raises
         ------
         ProblemFileError
-            If an override names an unknown joint or narrows a limit to lower >= upper.
+            If an override names an unknown joint, or per-joint weights (checked here
+            because this is where the study first meets the robot) do not have one
+            entry per joint.
         """
+        for method, values in self.weights.items():
+            if len(values) != len(joint_names):
+                key = "weights" if method == "torque_minimal" else "resistance"
+                raise ProblemFileError(
+                    f"{self.source}: methods.{method}.{key}: expected {len(joint_names)} "
+                    f"numbers (one per joint: {', '.join(joint_names)}), got {len(values)}")
         arrays = {kind: np.array(getattr(base, kind)) for kind in LIMIT_KINDS}
         for kind, joints in self.limit_overrides.items():
             for joint, (lower, upper) in joints.items():
@@ -115,13 +126,18 @@ def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = No
     study = check.table(data["study"], "study")
     check.keys(study, _STUDY_KEYS, "study", required={"name", "robot"})
     name = check.string(study["name"], "study.name")
-    if not all(c.isalnum() or c in "-_." for c in name):
+    # The name is a folder: no separators, and no ".", ".." or hidden (staging-like) names.
+    if not name[0].isalnum() or not all(c.isalnum() or c in "-_." for c in name):
         raise ProblemFileError(f"{source}: study.name: expected letters, digits, '-', '_' "
-                               f"or '.' (it names the output folder), got {name!r}")
+                               f"or '.', starting with a letter or digit (it names the "
+                               f"output folder), got {name!r}")
     robot = check.string(study["robot"], "study.robot")
-    if robot not in ("seed", "irb910sc") and base_dir is not None \
-            and not Path(robot).is_absolute():
-        robot = str(base_dir / robot)
+    if robot not in BUILTIN_ROBOTS:
+        if base_dir is not None and not Path(robot).is_absolute():
+            robot = str(base_dir / robot)
+        if not Path(robot).is_file():
+            raise ProblemFileError(f"{source}: study.robot: no such robot file {robot!r}, "
+                                   f"and not a built-in robot ({', '.join(BUILTIN_ROBOTS)})")
     description = check.string(study.get("description", ""), "study.description",
                                allow_empty=True)
 
@@ -142,20 +158,24 @@ def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = No
     durations, weights = {}, {}
     for method in FIXED_DURATION_METHODS:
         options = check.table(methods_table.get(method, {}), f"methods.{method}")
-        check.keys(options, _FIXED_KEYS, f"methods.{method}")
+        check.keys(options, _FIXED_KEYS[method], f"methods.{method}")
         duration = options.get("duration", "poly4567")
         if isinstance(duration, str):
             if duration not in ("poly4567", "toppra"):
                 raise ProblemFileError(
                     f'{source}: methods.{method}.duration: expected seconds or "poly4567" '
                     f'or "toppra", got {duration!r}')
+            if duration == "toppra" and method in run and "toppra" not in run:
+                raise ProblemFileError(
+                    f'{source}: methods.{method}.duration: "toppra" needs toppra in '
+                    f'methods.run (or give seconds)')
         else:
             duration = check.number(duration, f"methods.{method}.duration", positive=True)
         durations[method] = duration
-        for key in ("weights", "resistance"):
-            if key in options:
-                weights[method] = check.numbers(options[key], f"methods.{method}.{key}",
-                                                nonnegative=True)
+        key = "weights" if method == "torque_minimal" else "resistance"
+        if key in options:
+            weights[method] = check.numbers(options[key], f"methods.{method}.{key}",
+                                            nonnegative=True)
     settings = _settings(check, check.table(data.get("solver", {}), "solver"))
     return Study(name, robot, task, overrides, tuple(run), durations, weights, settings,
                  source, description)
@@ -265,6 +285,9 @@ def _limits(check: _Checker, table: dict) -> dict:
                 lower, upper = -magnitude, magnitude
             if lower >= upper:
                 check.fail(where, f"expected lower < upper, got [{lower:g}, {upper:g}]")
+            # Rest-to-rest motion needs zero rate and zero effort inside the limits.
+            if kind != "position" and not lower < 0.0 < upper:
+                check.fail(where, f"expected lower < 0 < upper, got [{lower:g}, {upper:g}]")
             overrides[kind][joint] = (lower, upper)
     return overrides
 
@@ -286,5 +309,9 @@ def _settings(check: _Checker, table: dict) -> OcpSettings:
     jerk = table.get("jerk_limit", False)
     if not isinstance(jerk, bool):
         check.fail("solver.jerk_limit", f"expected true or false, got {jerk!r}")
+    if jerk and transcription == "collocation":
+        # Collocation holds efforts constant per interval, so accelerations jump.
+        check.fail("solver.jerk_limit", 'expected false with transcription = "collocation" '
+                   '(use "multiple_shooting" for jerk-limited motions), got true')
     return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
                        tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk)

@@ -1,0 +1,395 @@
+"""Tests of :mod:`scara_ocp.cli`: every subcommand run as a user runs it.
+
+The bad-problem corpus in ``tests/data/bad_problems/`` holds small seed studies, each with
+exactly one defect. Each file goes through ``python -m scara_ocp.cli study FILE --out DIR``
+in a subprocess and must exit with status 2, print exactly one line on stderr that names
+the file (the robot file, for a defect inside the robot file) and the faulty field or the
+cause, print no traceback, and leave nothing behind: neither the output folder nor a
+hidden staging folder beside it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from scara_ocp import load_robot
+from scara_ocp.cli import main
+
+BAD_PROBLEMS = Path(__file__).parent / "data" / "bad_problems"
+BAD_ROBOTS = Path(__file__).parent / "data" / "bad_robots"
+PREFIX = "scara-ocp: error: "
+
+# Each bad file's expected message after "scara-ocp: error: <file>: ", as a regular
+# expression. It names the field (or the cause), what was expected and what was found.
+BAD_FILES = {
+    # reading and syntax
+    "malformed": r"malformed TOML \(.*line 11",
+    "not_utf8": r"expected a UTF-8 text file",
+    "missing_study": r"study: missing required field$",
+    "study_not_table": r"study: expected a table, got 'seed'$",
+    "unknown_section": r"output: unknown field \(expected one of limits, methods, solver, "
+                       r"study, task\)$",
+    # [study]
+    "missing_robot": r"study\.robot: missing required field$",
+    "study_name_slash": r"study\.name: expected letters, digits, .*got 'runs/seed'$",
+    "study_name_dotdot": r"study\.name: expected letters, digits, .*got '\.\.'$",
+    "study_name_empty": r"study\.name: expected a non-empty string, got ''$",
+    "robot_not_string": r"study\.robot: expected a non-empty string, got 7$",
+    "robot_no_such_file": r"study\.robot: no such robot file '.*robots/no_such_robot\.toml', "
+                          r"and not a built-in robot \(seed, irb910sc\)$",
+    "robot_unknown_name": r"study\.robot: no such robot file '.*seeed', and not a built-in",
+    "robot_bad_mass": r"joints\[1\]\.link\.mass: expected a number > 0, got -0\.8$",
+    "robot_malformed": r"malformed TOML \(.*line 17",
+    # [task]
+    "missing_place": r"task\.place: missing required field$",
+    "unknown_task_key": r"task\.lfit: unknown field \(expected one of branch, lift, "
+                        r"orientation, payload, pick, place\)$",
+    "pick_two_coordinates": r"task\.pick: expected a list of 3 numbers, got \[0\.4, -0\.15\]$",
+    "pick_nan": r"task\.pick\[1\]: expected a finite number, got nan$",
+    "lift_string": r"task\.lift: expected a number, got '0\.025'$",
+    "lift_inf": r"task\.lift: expected a finite number, got inf$",
+    "lift_negative": r"task\.lift: expected a number > 0, got -0\.025$",
+    "orientation_wrong_type": r"task\.orientation: expected \"free\", an angle \(rad\) or "
+                              r"\{ pick = \.\.\., place = \.\.\. \}, got True$",
+    "orientation_unknown_word": r"task\.orientation: expected \"free\", .*got 'fixed'$",
+    "orientation_table_missing_place": r"task\.orientation\.place: missing required field$",
+    "negative_payload": r"task\.payload: expected a number >= 0, got -0\.5$",
+    "bad_branch": r"task\.branch: expected 1 or -1, got 0$",
+    "same_pick_and_place": r"task: pick, place: expected different horizontal positions",
+    "place_below_floor": r"task: place: z = -0\.02 m is below the floor \(z = 0 m\)$",
+    # needs the robot: refused after loading it, before any solver runs
+    "pick_out_of_reach": r"task: pick at \[0\.8, -0\.15, 0\.1\] m: target is 0\.800 m from "
+                         r"the shoulder; reach is 0\.15\.\.0\.65 m",
+    "lift_beyond_stroke": r"task: above the pick \(lift\) at \[0\.4, -0\.15, 0\.3\] m: target "
+                          r"needs joint b4 = -0\.0489 m, outside its range \[0, 0\.18\] m",
+    # [limits]
+    "limits_lower_gt_upper": r"limits\.velocity\.theta2: expected lower < upper, "
+                             r"got \[2, -2\]$",
+    "limits_unknown_joint": r"limits\.velocity\.theta9: unknown joint \(the robot's joints "
+                            r"are b1, theta2, theta3, b4\)$",
+    "limits_position_scalar": r"limits\.position\.b4: expected \[lower, upper\] \(m or rad\), "
+                              r"got 0\.15$",
+    "limits_unknown_kind": r"limits\.torque: unknown field \(expected one of acceleration, "
+                           r"effort, jerk, position, velocity\)$",
+    "limits_velocity_excludes_zero": r"limits\.velocity\.theta2: expected lower < 0 < upper, "
+                                     r"got \[0\.5, 2\]$",
+    "limits_nan": r"limits\.effort\.b1: expected a finite number, got nan$",
+    # [methods]
+    "missing_run": r"methods\.run: missing required field$",
+    "run_empty": r"methods\.run: expected a non-empty list of methods \(.*\), got \[\]$",
+    "run_not_list": r"methods\.run: expected a non-empty list of methods \(.*\), "
+                    r"got 'poly4567'$",
+    "run_duplicated": r"methods\.run: a method is listed twice: \['poly4567', "
+                      r"'time_optimal', 'poly4567'\]$",
+    "unknown_method": r"methods\.run\[1\]: unknown method 'rrt_star' \(expected one of "
+                      r"poly4567, toppra, ruckig, time_optimal, torque_minimal, "
+                      r"energy_minimal\)$",
+    "duration_bad_string": r"methods\.torque_minimal\.duration: expected seconds or "
+                           r"\"poly4567\" or \"toppra\", got 'fastest'$",
+    "duration_negative": r"methods\.torque_minimal\.duration: expected a number > 0, "
+                         r"got -1\.0$",
+    "duration_toppra_not_run": r"methods\.energy_minimal\.duration: \"toppra\" needs toppra "
+                               r"in methods\.run",
+    "duration_too_short": r"methods\.torque_minimal\.duration: 0\.1 s is shorter than the "
+                          r"time-optimal 0\.\d+ s for this task$",
+    "weights_negative": r"methods\.torque_minimal\.weights\[1\]: expected a number >= 0, "
+                        r"got -1\.0$",
+    "weights_wrong_length": r"methods\.torque_minimal\.weights: expected 4 numbers \(one per "
+                            r"joint: b1, theta2, theta3, b4\), got 2$",
+    "unknown_method_option": r"methods\.torque_minimal\.time: unknown field \(expected one of "
+                             r"duration, weights\)$",
+    # [solver]
+    "zero_intervals": r"solver\.N: expected an integer >= 12, got 0$",
+    "intervals_float": r"solver\.N: expected an integer >= 12, got 20\.5$",
+    "unknown_solver": r"solver\.solver: expected one of ipopt, fatrop, got 'snopt'$",
+    "unknown_transcription": r"solver\.transcription: expected one of .*multiple_shooting.*, "
+                             r"got 'pseudospectral'$",
+    "tolerance_too_large": r"solver\.tolerance: expected a number in \(0, 1\), got 2\.0$",
+    "max_iterations_zero": r"solver\.max_iterations: expected an integer >= 1, got 0$",
+    "jerk_limit_with_collocation": r"solver\.jerk_limit: expected false with transcription = "
+                                   r"\"collocation\" .*, got true$",
+    "jerk_limit_string": r"solver\.jerk_limit: expected true or false, got 'yes'$",
+    "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, jerk_limit, "
+                          r"max_iterations, solver, tolerance, transcription\)$",
+}
+
+# Defects inside the robot file a study names: the message starts with the robot file.
+# It is resolved against the problem file's folder, exactly as written there.
+ROBOT_FILE_DEFECTS = {
+    "robot_bad_mass": BAD_PROBLEMS / "../bad_robots/negative_mass.toml",
+    "robot_malformed": BAD_PROBLEMS / "../bad_robots/malformed.toml",
+}
+
+SMALL_STUDY = """\
+[study]
+name = "small_seed_cycle"
+robot = "seed"
+
+[task]
+pick = [0.40, -0.15, 0.10]
+place = [0.40, 0.15, 0.10]
+payload = 0.5
+
+[methods]
+run = ["poly4567", "time_optimal"]
+
+[solver]
+N = 20
+"""
+RESULT_FILES = ("summary.json", "summary.md", "poly4567.csv", "time_optimal.csv",
+                "joints.png", "workspace.png", "bars.png")
+SUMMARY_METHOD_FIELDS = ("duration_s", "peak_effort_ratio", "rms_effort", "rms_effort_ratio",
+                         "energy_J", "max_limit_violation", "end_error_m",
+                         "end_error_mujoco_m", "iterations", "setup_time_s", "solve_time_s",
+                         "status", "message")
+
+
+def run_cli(*args, cwd: Path) -> subprocess.CompletedProcess:
+    """``python -m scara_ocp.cli ARGS`` in ``cwd``, headless; stdout and stderr captured."""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    return subprocess.run([sys.executable, "-m", "scara_ocp.cli", *map(str, args)],
+                          cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+
+
+def one_error_line(stderr: str) -> str:
+    """The single line on stderr, after checking that there is exactly one, no traceback."""
+    assert "Traceback" not in stderr, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("scara-ocp: "), stderr
+    return lines[0]
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {path.name: path.read_bytes() for path in sorted(folder.iterdir())}
+
+
+# --------------------------------------------------------------------------- bad problem files
+
+
+def test_bad_problem_corpus_matches_the_table():
+    stems = {path.stem for path in BAD_PROBLEMS.glob("*.toml")}
+    assert stems == set(BAD_FILES)
+    assert len(stems) >= 32
+    for stem, robot_file in ROBOT_FILE_DEFECTS.items():
+        assert robot_file.resolve().parent == BAD_ROBOTS.resolve(), stem
+        assert robot_file.is_file(), stem
+
+
+def test_every_bad_problem_file_says_what_is_wrong():
+    # Mirrors tests/data/bad_robots: each file opens with the one defect it holds.
+    for path in sorted(BAD_PROBLEMS.glob("*.toml")):
+        first = path.read_bytes().splitlines()[0].decode("ascii")
+        assert first.startswith("# Bad problem file: "), path.name
+
+
+@pytest.mark.parametrize("stem", sorted(BAD_FILES), ids=sorted(BAD_FILES))
+def test_bad_problem_file_is_refused(stem, tmp_path):
+    path = BAD_PROBLEMS / f"{stem}.toml"
+    out = tmp_path / "out"
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    line = one_error_line(run.stderr)
+    named = ROBOT_FILE_DEFECTS.get(stem, path)
+    assert re.match(re.escape(f"{PREFIX}{named}: ") + BAD_FILES[stem], line), line
+    assert run.stdout == ""
+    # Nothing written: no output folder, no staging folder beside it, no results/ in cwd.
+    assert not out.exists()
+    assert sorted(tmp_path.iterdir()) == []
+
+
+def test_missing_and_directory_problem_files(tmp_path, capsys):
+    for path, cause in ((tmp_path / "no_such_study.toml", "No such file or directory"),
+                        (tmp_path, "Is a directory")):
+        assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+        line = one_error_line(capsys.readouterr().err)
+        assert line == f"{PREFIX}{path}: cannot read problem file ({cause})"
+    assert sorted(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- a good study
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    """A small seed study (poly4567 and time_optimal, N = 20), run once: (file, results)."""
+    folder = tmp_path_factory.mktemp("small_study")
+    path = folder / "small.toml"
+    path.write_text(SMALL_STUDY, encoding="utf-8")
+    out = folder / "results"
+    run = run_cli("study", path, "--out", out, cwd=folder)
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr
+    assert f"wrote {out}/" in run.stdout
+    return path, out
+
+
+def test_study_writes_every_result_file(small_study):
+    path, out = small_study
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no staging left
+    for name in ("joints.png", "workspace.png", "bars.png"):
+        assert (out / name).read_bytes().startswith(b"\x89PNG\r\n\x1a\n"), name
+
+
+def test_study_summary(small_study):
+    path, out = small_study
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    joints = list(load_robot("seed").joint_names)
+    assert (summary["study"], summary["robot"]) == ("small_seed_cycle", "seed")
+    assert summary["joint_names"] == joints
+    assert list(summary["methods"]) == ["poly4567", "time_optimal"]
+    for method, entry in summary["methods"].items():
+        missing = [key for key in SUMMARY_METHOD_FIELDS if key not in entry]
+        assert not missing, (method, missing)
+        assert entry["status"] == "ok", (method, entry["message"])
+        assert list(entry["peak_effort_ratio"]) == joints
+        assert list(entry["rms_effort"]) == joints
+    poly, optimal = (summary["methods"][m]["duration_s"] for m in ("poly4567", "time_optimal"))
+    # The time-optimal cycle can be no slower than a feasible baseline on the same limits.
+    assert 0 < optimal <= poly
+    markdown = (out / "summary.md").read_text(encoding="utf-8")
+    assert markdown.startswith("# small_seed_cycle (seed)\n")
+    assert "| poly4567 | ok |" in markdown and "| time_optimal | ok |" in markdown
+
+
+@pytest.mark.parametrize("method", ["poly4567", "time_optimal"])
+def test_study_csv_columns_follow_the_joint_names(small_study, method):
+    path, out = small_study
+    joints = load_robot("seed").joint_names
+    lines = (out / f"{method}.csv").read_text(encoding="utf-8").splitlines()
+    expected = ["t"] + [f"{prefix}_{name}" for prefix in ("q", "qd", "qdd", "tau")
+                        for name in joints]
+    assert lines[0].split(",") == expected
+    first, last = ([float(v) for v in line.split(",")] for line in (lines[1], lines[-1]))
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert first[0] == 0.0
+    # Resampled at 1 kHz with both endpoints: the last sample is the end, to rounding.
+    assert last[0] == pytest.approx(summary["methods"][method]["duration_s"], abs=1e-9)
+    assert len(lines) - 1 >= 1000 * last[0]
+    # Rest to rest: zero joint velocities at both ends. The OCP imposes them as equality
+    # constraints met to IPOPT's tolerance (1e-8, in scaled units); 1e-6 m/s or rad/s
+    # leaves room for the scaling.
+    for row in (first, last):
+        assert row[1 + len(joints):1 + 2 * len(joints)] == pytest.approx(
+            [0.0] * len(joints), abs=1e-6)
+
+
+def test_existing_results_are_kept_without_force(small_study, tmp_path):
+    path, results = small_study
+    out = tmp_path / "results"
+    shutil.copytree(results, out)
+    before = snapshot(out)
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 2
+    line = one_error_line(run.stderr)
+    assert line == f"{PREFIX}{out}: already exists (use --force to replace it)"
+    assert snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def test_force_replaces_results_in_the_default_folder(small_study, tmp_path):
+    path, results = small_study
+    # Without --out, results go to results/<study name> in the working directory.
+    out = tmp_path / "results" / "small_seed_cycle"
+    shutil.copytree(results, out)
+    (out / "stale.txt").write_text("from an earlier run\n", encoding="utf-8")
+    run = run_cli("study", path, "--force", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert "wrote results/small_seed_cycle/" in run.stdout
+    # The folder is replaced as a whole, not merged into.
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert sorted(p.name for p in out.parent.iterdir()) == ["small_seed_cycle"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def test_solver_failure_exits_1_and_keeps_its_results(tmp_path):
+    # One IPOPT iteration cannot solve the time-optimal problem: a genuine solver failure.
+    path = tmp_path / "one_iteration.toml"
+    path.write_text(SMALL_STUDY.replace("N = 20", "N = 20\nmax_iterations = 1"),
+                    encoding="utf-8")
+    out = tmp_path / "out"
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 1, run.stderr
+    line = one_error_line(run.stderr)
+    assert line.startswith("scara-ocp: solver failed: time_optimal: ipopt stopped with "
+                           "Maximum_Iterations_Exceeded"), line
+    # A failure is a result too: the folder is complete and says what failed.
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["methods"]["poly4567"]["status"] == "ok"
+    entry = summary["methods"]["time_optimal"]
+    assert entry["status"] == "max_iterations" and entry["duration_s"] is None
+    assert (out / "poly4567.csv").is_file() and not (out / "time_optimal.csv").exists()
+
+
+def test_unwritable_output_folder_is_one_line(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder\n", encoding="utf-8")
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'),
+                    encoding="utf-8")
+    run = run_cli("study", path, "--out", blocker / "out", cwd=tmp_path)
+    assert run.returncode == 2
+    line = one_error_line(run.stderr)
+    assert line.startswith(f"{PREFIX}{blocker}: "), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file", "small.toml"]
+
+
+# --------------------------------------------------------------------------- other commands
+
+
+def test_forces_command(tmp_path):
+    out = tmp_path / "forces"
+    run = run_cli("forces", "--out", out, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr
+    assert {"forces.csv", "forces.json", "forces.png"} <= {p.name for p in out.iterdir()}
+    assert "wrote " in run.stdout
+
+
+def test_forces_rejects_a_non_positive_duration(capsys):
+    assert main(["forces", "--duration", "-1", "--no-mujoco"]) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert line == f"{PREFIX}--duration: expected a positive number of seconds, got -1.0"
+
+
+def test_robot_command(capsys):
+    assert main(["robot", "seed"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("seed: 4 joints (PRRP)")
+    assert [line.split()[0] for line in printed[1:]] == ["b1", "theta2", "theta3", "b4"]
+
+
+def test_robot_command_in_a_subprocess(tmp_path):
+    run = run_cli("robot", "irb910sc", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("irb910sc: 4 joints (RRPR)")
+    bad = BAD_ROBOTS / "nan_com.toml"
+    run = run_cli("robot", bad, cwd=tmp_path)
+    assert run.returncode == 2
+    assert one_error_line(run.stderr) == (
+        f"{PREFIX}{bad}: joints[0].link.com[1]: expected a finite number, got nan")
+
+
+@pytest.mark.parametrize("path", sorted(BAD_ROBOTS.glob("*.toml")),
+                         ids=[p.stem for p in sorted(BAD_ROBOTS.glob("*.toml"))])
+def test_robot_command_refuses_bad_robot_file(path, capsys):
+    assert main(["robot", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert one_error_line(captured.err).startswith(f"{PREFIX}{path}: ")
+    assert captured.out == ""
+
+
+def test_equations_command(tmp_path):
+    pytest.importorskip("sympy", reason="scara-ocp equations needs sympy")
+    run = run_cli("equations", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("Equations of motion of robot 'seed'")
