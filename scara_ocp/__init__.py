@@ -10,6 +10,7 @@ The data flow, one module per arrow::
 from .description import Limits, RobotDescription, parse_robot, read_robot_file
 from .errors import (ProblemFileError, RobotFileError, ScaraOcpError, SolverFailed,
                      UnreachableError)
+from .export_c import CExport, export_c
 from .robot import BUILTIN_ROBOTS, Robot, load_robot
 from .study import run_study
 from .task import PickAndPlace, standard_cycle
@@ -17,7 +18,7 @@ from .task import PickAndPlace, standard_cycle
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUILTIN_ROBOTS", "Limits", "ProblemFileError", "Robot", "RobotDescription",
-    "RobotFileError", "ScaraOcpError", "SolverFailed", "UnreachableError", "load_robot",
+    "BUILTIN_ROBOTS", "CExport", "Limits", "ProblemFileError", "Robot", "RobotDescription",
+    "RobotFileError", "ScaraOcpError", "SolverFailed", "UnreachableError", "export_c", "load_robot",
     "parse_robot", "read_robot_file", "run_study", "PickAndPlace", "standard_cycle",
 ]

@@ -63,6 +63,20 @@ def _command_equations(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_export_c(args: argparse.Namespace) -> int:
+    from .export_c import export_c
+    from .robot import load_robot
+
+    robot = load_robot(args.robot, payload_mass=args.payload)
+    out = Path(args.out) if args.out else Path("results") / "export-c" / robot.name
+    export = export_c(robot, out, prefix=args.prefix, payload_input=args.payload_input,
+                      force=args.force)
+    print(export.report())
+    print(f"wrote {out}/ ({', '.join(p.name for p in export.files)})")
+    print(f"build with: make -C {out}")
+    return 0
+
+
 def _command_robot(args: argparse.Namespace) -> int:
     from .robot import load_robot
 
@@ -131,6 +145,20 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--out", help="output folder (default results/<study name>)")
     study.add_argument("--force", action="store_true", help="replace an existing output folder")
     study.set_defaults(run=_command_study)
+
+    export = commands.add_parser(
+        "export-c", help="write the model functions as a C library (header, Makefile, example)")
+    _robot_argument(export)
+    export.add_argument("--out", help="output folder (default results/export-c/<robot>)")
+    export.add_argument("--prefix",
+                        help="prefix of every C symbol and file name (default: the robot's name)")
+    export.add_argument("--payload", type=float,
+                        help="payload mass, kg: baked in, or example.c's with --payload-input "
+                             "(default: the robot file's)")
+    export.add_argument("--payload-input", action="store_true",
+                        help="keep the payload mass as an input of the dynamics functions")
+    export.add_argument("--force", action="store_true", help="replace an existing output folder")
+    export.set_defaults(run=_command_export_c)
 
     robot = commands.add_parser("robot", help="check a robot file and print its joints")
     robot.add_argument("robot", help="built-in robot name or robot file")
