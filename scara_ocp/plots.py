@@ -49,7 +49,8 @@ def joints_figure(robot: Robot, results: dict[str, MethodResult], limits: Limits
                     "effort": "N" if kind == "P" else "N·m"}[label]
             axes[r, j].set_ylabel(f"{label} {name} [{unit}]")
             axes[2, j].set_xlabel("t [s]")
-    axes[0, 0].legend(fontsize=7)
+    if _successful(results):
+        axes[0, 0].legend(fontsize=7)
     figure.suptitle(f"{robot.name}: joints against their limits (dashed)")
     return figure
 
@@ -78,7 +79,8 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         top.text(0.02, 0.02, f"robot drawn along {show}", transform=top.transAxes, fontsize=8)
     top.set(xlabel="x [m]", ylabel="y [m]", title="top view", aspect="equal")
     side.set(xlabel="y [m]", ylabel="z [m]", title="side view")
-    top.legend(fontsize=7)
+    if successful:
+        top.legend(fontsize=7)
     return figure
 
 

@@ -313,5 +313,8 @@ def _settings(check: _Checker, table: dict) -> OcpSettings:
         # Collocation holds efforts constant per interval, so accelerations jump.
         check.fail("solver.jerk_limit", 'expected false with transcription = "collocation" '
                    '(use "multiple_shooting" for jerk-limited motions), got true')
+    if solver == "fatrop" and transcription == "multiple_shooting":
+        check.fail("solver.solver", 'fatrop needs transcription = "collocation" (it does '
+                   'not converge on the multiple-shooting NLP here), got "multiple_shooting"')
     return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
                        tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk)

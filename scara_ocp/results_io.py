@@ -19,6 +19,13 @@ import numpy as np
 from .errors import ScaraOcpError
 
 
+def _umask_mode(mode: int) -> int:
+    """``mode`` less the process umask (mkstemp/mkdtemp create 0600/0700 files)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mode & ~mask
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file and a rename."""
     path = Path(path)
@@ -27,6 +34,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
+        os.chmod(temporary, _umask_mode(0o666))
         os.replace(temporary, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -83,6 +91,7 @@ def atomic_folder(destination: str | Path, force: bool = False) -> Iterator[Path
     staging = Path(tempfile.mkdtemp(dir=destination.parent, prefix=f".{destination.name}."))
     try:
         yield staging
+        os.chmod(staging, _umask_mode(0o777))
         if destination.exists():
             old = Path(tempfile.mkdtemp(dir=destination.parent, prefix=f".{destination.name}.old."))
             os.replace(destination, old / "previous")

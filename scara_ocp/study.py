@@ -66,8 +66,7 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
     warm = _best_baseline(results)
     # The time-optimal duration is also the lower bound a fixed duration is checked against.
     if warm is not None and wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
-        results["time_optimal"] = solve_ocp(robot, task, limits, TimeOptimal(), warm,
-                                            study.settings)
+        results["time_optimal"] = _time_optimal(robot, task, limits, study, results)
     optimum = results.get("time_optimal")
     minimum = optimum.duration if optimum is not None and optimum.ok else None
     for method, objective_type in (("torque_minimal", TorqueMinimal),
@@ -90,6 +89,23 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
     order = [m for m in study.methods for m in ([m, "ruckig_torque_feasible"]
                                                 if m == "ruckig" else [m])]
     return {m: results[m] for m in order}
+
+
+def _time_optimal(robot: Robot, task, limits, study: Study,
+                  results: dict[str, MethodResult]) -> MethodResult:
+    """Solve from every usable baseline and keep the fastest: the redundant seed has
+    local optima, and which one a warm start finds differs (0.3034 s from poly4567,
+    0.3095 s from TOPP-RA on its standard cycle at N = 100)."""
+    starts = [r for r in results.values() if r.ok
+              and len(r.details.get("segment_durations_s", ())) == 3]
+    solved = [solve_ocp(robot, task, limits, TimeOptimal(), start, study.settings)
+              for start in starts]
+    best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
+    best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status)
+                                   for start, r in zip(starts, solved)}
+    best.setup_time_s = sum(r.setup_time_s for r in solved)
+    best.solve_time_s = sum(r.solve_time_s for r in solved)
+    return best
 
 
 def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:

@@ -124,13 +124,17 @@ class PickAndPlace:
         return np.array(configurations)
 
 
-def standard_cycle(robot: Robot | str, payload: float = 0.0, **changes: Any) -> PickAndPlace:
+def standard_cycle(robot: Robot | str, payload: float | None = None,
+                   **changes: Any) -> PickAndPlace:
     """The standard cycle of a built-in robot: 25 mm up, 300 mm across, 25 mm down.
 
     seed: pick (0.40, −0.15, 0.10) m, place (0.40, 0.15, 0.10) m; irb910sc: pick
-    (0.35, −0.15, 0.05) m, place (0.35, 0.15, 0.05) m. Yaw free at both ends.
+    (0.35, −0.15, 0.05) m, place (0.35, 0.15, 0.05) m. Yaw free at both ends. The
+    payload (kg) defaults to the robot's (0 when given by name).
     """
     name = robot if isinstance(robot, str) else robot.name
+    if payload is None:
+        payload = 0.0 if isinstance(robot, str) else robot.payload.mass
     if name not in STANDARD_CYCLES:
         raise ValueError(f"standard_cycle: no standard cycle for robot {name!r} "
                          f"(known: {', '.join(STANDARD_CYCLES)})")

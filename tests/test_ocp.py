@@ -143,16 +143,23 @@ def test_too_short_duration_is_a_diagnosed_failure(seed_case):
     assert "shorter than the time-optimal" in result.message
 
 
-def test_fatrop_is_selectable(seed_case):
-    # fatrop's structure detection accepts the stage-wise NLP; whether it converges is a
-    # reported status, never an exception or a silent answer.
+def test_fatrop_matches_ipopt_on_collocation(seed_case):
+    # fatrop exploits the stage-wise structure; on the same collocation NLP it must reach
+    # IPOPT's optimum (both to tolerance 1e-8, so the durations agree to ~1e-6).
+    # N = 50: at N = 20 fatrop 3.8.2 was seen to stall inside one iteration here.
     robot, task, base, _ = seed_case
-    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                       OcpSettings(intervals=20, solver="fatrop", max_iterations=50))
-    assert result.details["solver"] == "fatrop"
-    assert result.ok == (result.trajectory is not None)
-    if not result.ok:
-        assert result.message.startswith("fatrop stopped")
+    results = {solver: solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                                 OcpSettings(intervals=50, solver=solver,
+                                             transcription="collocation"))
+               for solver in ("ipopt", "fatrop")}
+    assert all(r.ok for r in results.values()), [r.message for r in results.values()]
+    assert results["fatrop"].details["solver"] == "fatrop"
+    assert results["fatrop"].duration == pytest.approx(results["ipopt"].duration, rel=1e-5)
+
+
+def test_fatrop_with_multiple_shooting_is_refused():
+    with pytest.raises(ValueError, match="fatrop is supported with transcription"):
+        OcpSettings(solver="fatrop")
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -82,7 +82,7 @@ def test_every_field_is_read():
     data["methods"] = {"run": ["poly4567", "toppra", "torque_minimal", "energy_minimal"],
                        "torque_minimal": {"duration": "toppra", "weights": [1, 2, 3, 4]},
                        "energy_minimal": {"duration": 1, "resistance": [0.5, 0, 0, 0]}}
-    data["solver"] = {"N": 12, "transcription": "multiple_shooting", "solver": "fatrop",
+    data["solver"] = {"N": 12, "transcription": "multiple_shooting", "solver": "ipopt",
                       "tolerance": 1e-6, "max_iterations": 50, "jerk_limit": True}
     study = parse_problem(data, source="all.toml")
     assert study.description == "all fields" and study.source == "all.toml"
@@ -94,13 +94,18 @@ def test_every_field_is_read():
                              "energy_minimal": [0.5, 0.0, 0.0, 0.0]}
     s = study.settings
     assert (s.intervals, s.solver, s.tolerance, s.max_iterations, s.jerk_limit) == (
-        12, "fatrop", 1e-6, 50, True)
+        12, "ipopt", 1e-6, 50, True)
 
 
 @pytest.mark.parametrize("transcription", TRANSCRIPTIONS)
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_transcription_and_solver_is_accepted(transcription, solver):
     data = changed("solver", {"transcription": transcription, "solver": solver})
+    if (solver, transcription) == ("fatrop", "multiple_shooting"):
+        # The one unsupported pair: refused with the field named.
+        with pytest.raises(ProblemFileError, match=r"solver\.solver: fatrop needs"):
+            parse_problem(data)
+        return
     settings = parse_problem(data).settings
     assert (settings.transcription, settings.solver) == (transcription, solver)
 

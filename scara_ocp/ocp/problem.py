@@ -127,6 +127,11 @@ class OcpSettings:
                 or self.max_iterations < 1:
             raise ValueError(f"max_iterations: expected a positive integer, "
                              f"got {self.max_iterations!r}")
+        if self.solver == "fatrop" and self.transcription == "multiple_shooting":
+            # Measured here: fatrop stalls for hundreds of iterations on the
+            # multiple-shooting time-optimal NLP while it converges on collocation.
+            raise ValueError('solver: fatrop is supported with transcription = '
+                             '"collocation" (it does not converge on multiple shooting here)')
         if not 0.02 <= self.rise_fraction <= 0.4:
             raise ValueError(f"rise_fraction: expected a number in [0.02, 0.4], "
                              f"got {self.rise_fraction!r}")

@@ -56,6 +56,9 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
         problem that fails.
     """
     settings = settings or OcpSettings()
+    if not math.isclose(task.payload, robot.payload.mass, abs_tol=1e-12):
+        raise ValueError(f"task.payload: {task.payload:g} kg differs from the robot's payload "
+                         f"{robot.payload.mass:g} kg (use robot.with_payload(task.payload))")
     started = time.perf_counter()
     segments = np.asarray(warm_start.details["segment_durations_s"], dtype=float)
     if segments.size != 3:
