@@ -42,6 +42,7 @@ from ..task import PickAndPlace
 from ..trajectory import Trajectory
 from .multiple_shooting import node_times
 from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
 INF = np.inf
 DEGREE = 3
@@ -75,7 +76,7 @@ def lagrange_basis(roots: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class CollocationTranscription:
+class CollocationTranscription(StageLayout):
     """An NLP ready for ``casadi.nlpsol`` plus what is needed to read its solution.
 
     The same interface as :class:`scara_ocp.ocp.multiple_shooting.Transcription`.
@@ -83,36 +84,13 @@ class CollocationTranscription:
     for j = 1..DEGREE[, power slacks (DEGREE, n) / p_scale])``.
     """
 
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    equality: list[bool]
-    phases: tuple[int, int, int]
-    n: int
-    state_size: int
-    control_size: int
-    scales: dict[str, np.ndarray]
     effort_limits: np.ndarray
     inverse_dynamics: ca.Function
     constraint_groups: list[tuple[str, int, slice]] = field(default_factory=list)
 
     @property
-    def intervals(self) -> int:
-        return sum(self.phases)
-
-    @property
     def has_power(self) -> bool:
         return self.control_size > self.n + 2 * self.n * DEGREE
-
-    def _state_slice(self, k: int) -> slice:
-        start = k * (self.state_size + self.control_size)
-        return slice(start, start + self.state_size)
-
-    def _control_slice(self, k: int) -> slice:
-        start = k * (self.state_size + self.control_size) + self.state_size
-        return slice(start, start + self.control_size)
 
     def collocation_times(self, phase_durations: np.ndarray) -> np.ndarray:
         """(N, DEGREE) times of the collocation points, s."""
@@ -273,30 +251,8 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
                           "resistance")
     regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
 
-    w, lbw, ubw, g, lbg, ubg, equality, groups = [], [], [], [], [], [], [], []
-    pending: list[tuple] = []
-    rows = 0
-
-    def emit(expr, lower, upper, name, node):
-        nonlocal rows
-        expr = ca.vertcat(expr)
-        size = expr.shape[0]
-        lower, upper = np.broadcast_to(lower, size), np.broadcast_to(upper, size)
-        g.append(expr)
-        lbg.extend(lower)
-        ubg.extend(upper)
-        equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
-        groups.append((name, node, slice(rows, rows + size)))
-        rows += size
-
-    def constrain(expr, lower, upper, name, node):
-        """Queue a stage constraint; they are emitted after the stage's gap."""
-        pending.append((expr, lower, upper, name, node))
-
-    def flush():
-        for item in pending:
-            emit(*item)
-        pending.clear()
+    parts = StagewiseNlp()
+    constrain, emit, flush = parts.constrain, parts.emit, parts.flush
 
     def joint_bounds(rest: bool):
         lower = np.concatenate([limits.position[:, 0], limits.velocity[:, 0] / velocity_scale])
@@ -306,15 +262,12 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         return lower, upper
 
     def new_state(k):
-        x = ca.SX.sym(f"x{k}", state_size)
         lower, upper = joint_bounds(rest=k in (0, total))
-        w.append(x)
-        lbw.extend([*lower, *(1e-6 * np.array(phases) / time_scale)])  # h ≥ 1 µs
-        ubw.extend([*upper, *np.full(3, 100.0 / time_scale)])
-        return x
+        return parts.variable(f"x{k}", state_size,
+                              [*lower, *(1e-6 * np.array(phases) / time_scale)],  # h ≥ 1 µs
+                              [*upper, *np.full(3, 100.0 / time_scale)])
 
     def new_control(k):
-        u = ca.SX.sym(f"u{k}", control_size)
         lower, upper = joint_bounds(rest=False)
         free = np.full(2 * n, INF)
         # A point at the interval's end equals x_{k+1}, which is bounded already: bounding
@@ -324,10 +277,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         points_upper = np.concatenate([upper if j in inside else free
                                        for j in range(1, d + 1)])
         slacks = control_size - n - 2 * n * d                  # power slacks are >= 0
-        lbw.extend([*np.full(n, -INF), *points_lower, *np.zeros(slacks)])
-        ubw.extend([*np.full(n, INF), *points_upper, *np.full(slacks, INF)])
-        w.append(u)
-        return u
+        return parts.variable(f"u{k}", control_size,
+                              [*np.full(n, -INF), *points_lower, *np.zeros(slacks)],
+                              [*np.full(n, INF), *points_upper, *np.full(slacks, INF)])
 
     pick, place = np.array(task.pick), np.array(task.place)
     clearance = task.clearance_z
@@ -413,13 +365,10 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     node_constraints(total, x[:n], x[2 * n:] * time_scale)
     if isinstance(objective, TimeOptimal):
         cost += ca.sum1(x[2 * n:] * time_scale)
-    flush()
-
-    nlp = {"x": ca.vertcat(*w), "f": cost, "g": ca.vertcat(*g)}
     scales = {"velocity": velocity_scale, "effort": tau_scale, "time": np.array(time_scale),
               "power": np.array(power_scale)}
-    return CollocationTranscription(nlp, np.array(lbw), np.array(ubw), np.array(lbg),
-                                    np.array(ubg), equality, phases, n, state_size,
-                                    control_size, scales, np.array(limits.effort),
-                                    robot.functions["inverse_dynamics"], groups)
+    return CollocationTranscription(
+        phases=phases, n=n, state_size=state_size, control_size=control_size, scales=scales,
+        effort_limits=np.array(limits.effort),
+        inverse_dynamics=robot.functions["inverse_dynamics"], **layout_fields(parts, cost))
 

@@ -30,38 +30,16 @@ from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_acceleration
 from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
 INF = np.inf
 
 
 @dataclass
-class Transcription:
+class Transcription(StageLayout):
     """An NLP ready for ``casadi.nlpsol`` plus what is needed to read its solution."""
 
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    equality: list[bool]
-    phases: tuple[int, int, int]
-    n: int
-    state_size: int
-    control_size: int
-    scales: dict[str, np.ndarray]
     constraint_groups: list[tuple[str, int, slice]] = field(default_factory=list)
-
-    @property
-    def intervals(self) -> int:
-        return sum(self.phases)
-
-    def _state_slice(self, k: int) -> slice:
-        start = k * (self.state_size + self.control_size)
-        return slice(start, start + self.state_size)
-
-    def _control_slice(self, k: int) -> slice:
-        start = k * (self.state_size + self.control_size) + self.state_size
-        return slice(start, start + self.control_size)
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
         """Physical node values from a (scaled) solution vector."""
@@ -165,33 +143,11 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                           "resistance")
     regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
 
-    w, lbw, ubw, g, lbg, ubg, equality, groups = [], [], [], [], [], [], [], []
+    parts = StagewiseNlp()
+    constrain, emit, flush = parts.constrain, parts.emit, parts.flush
     cost = 0
 
-    pending: list[tuple] = []
-
-    def constrain(expr, lower, upper, name, node):
-        """Queue a stage constraint; :func:`flush` emits them after the stage's gap."""
-        pending.append((expr, lower, upper, name, node))
-
-    def flush():
-        for item in pending:
-            emit(*item)
-        pending.clear()
-
-    def emit(expr, lower, upper, name, node):
-        expr = ca.densify(ca.vertcat(expr))
-        size = expr.shape[0]
-        start = sum(e.shape[0] for e in g)
-        g.append(expr)
-        lbg.extend(np.broadcast_to(lower, size))
-        ubg.extend(np.broadcast_to(upper, size))
-        equality.extend([bool(lo == up) for lo, up in
-                         zip(np.broadcast_to(lower, size), np.broadcast_to(upper, size))])
-        groups.append((name, node, slice(start, start + size)))
-
     def new_state(k):
-        x = ca.SX.sym(f"x{k}", state_size)
         lower = np.full(state_size, -INF)
         upper = np.full(state_size, INF)
         lower[:n], upper[:n] = limits.position[:, 0], limits.position[:, 1]
@@ -199,10 +155,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
         lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
         upper[2 * n:2 * n + 3] = 100.0 / time_scale
-        w.append(x)
-        lbw.extend(lower)
-        ubw.extend(upper)
-        return x
+        return parts.variable(f"x{k}", state_size, lower, upper)
 
     def physical(x):
         return (x[:n], x[n:2 * n] * velocity_scale, x[2 * n:2 * n + 3] * time_scale)
@@ -214,14 +167,10 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
 
     x = new_state(0)
     for k in range(total):
-        u = ca.SX.sym(f"u{k}", control_size)
         lower_u = np.full(control_size, -INF)
-        upper_u = np.full(control_size, INF)
         if energy:
             lower_u[n:] = 0.0
-        w.append(u)
-        lbw.extend(lower_u)
-        ubw.extend(upper_u)
+        u = parts.variable(f"u{k}", control_size, lower_u, INF)
 
         q, qd, durations = physical(x)
         phase = 0 if k < boundaries[0] else (1 if k < boundaries[1] else 2)
@@ -306,13 +255,11 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         constrain(_angle_error(yaw(q_final), task.place_yaw), 0.0, 0.0, "place yaw", total)
     if isinstance(objective, TimeOptimal):
         cost += ca.sum1(durations)
-    flush()
-
-    nlp = {"x": ca.vertcat(*w), "f": cost, "g": ca.vertcat(*g)}
     scales = {"velocity": velocity_scale, "acceleration": acceleration_scale,
               "time": np.array(time_scale), "effort": tau_scale}
-    return Transcription(nlp, np.array(lbw), np.array(ubw), np.array(lbg), np.array(ubg),
-                         equality, phases, n, state_size, control_size, scales, groups)
+    return Transcription(phases=phases, n=n, state_size=state_size,
+                         control_size=control_size, scales=scales,
+                         **layout_fields(parts, cost))
 
 
 def _rest(x, n: int, jerk: bool):
