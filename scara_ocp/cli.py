@@ -77,6 +77,21 @@ def _command_export_c(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_animate(args: argparse.Namespace) -> int:
+    from .animation import DEFAULT_METHODS, animate, side_by_side
+
+    if not args.fps > 0:
+        raise ScaraOcpError(f"--fps: expected a positive number of frames per second, "
+                            f"got {args.fps}")
+    if args.side_by_side:
+        methods = args.methods or DEFAULT_METHODS
+        paths = [side_by_side(args.result_dir, methods=methods, out=args.out, fps=args.fps)]
+    else:
+        paths = animate(args.result_dir, out=args.out, methods=args.methods, fps=args.fps)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
 def _command_robot(args: argparse.Namespace) -> int:
     from .robot import load_robot
 
@@ -159,6 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
                         help="keep the payload mass as an input of the dynamics functions")
     export.add_argument("--force", action="store_true", help="replace an existing output folder")
     export.set_defaults(run=_command_export_c)
+
+    animation = commands.add_parser(
+        "animate", help="GIFs of a study's results: the robot from above and the side, efforts")
+    animation.add_argument("result_dir", help="a study's results folder (results/<study name>)")
+    animation.add_argument("--methods", nargs="+",
+                           help="methods to draw (default: time_optimal and poly4567, if present)")
+    animation.add_argument("--side-by-side", action="store_true",
+                           help="all methods in one GIF, in sync (default: one GIF per method)")
+    animation.add_argument("--fps", type=float, default=30.0,
+                           help="frames per second; plays in real time (default 30)")
+    animation.add_argument("--out", help="output folder, or with --side-by-side the GIF's path "
+                                         "(default: RESULT_DIR, side_by_side.gif)")
+    animation.set_defaults(run=_command_animate)
 
     robot = commands.add_parser("robot", help="check a robot file and print its joints")
     robot.add_argument("robot", help="built-in robot name or robot file")

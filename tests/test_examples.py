@@ -9,6 +9,7 @@ are not checked here: the modules' own tests check them against independent answ
 
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -29,6 +30,7 @@ NEEDS = {"03_time_optimal_vs_baselines": ("toppra", "ruckig"),
 def _parameters():
     for script in SCRIPTS:
         missing = [m for m in NEEDS.get(script.stem, ()) if importlib.util.find_spec(m) is None]
+        missing += ["gcc"] if script.stem == "08_exported_c" and shutil.which("gcc") is None else []
         marks = [pytest.mark.skip(reason=f"needs {', '.join(missing)}")] if missing else []
         yield pytest.param(script, id=script.stem, marks=marks)
 
