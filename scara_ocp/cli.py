@@ -128,6 +128,19 @@ def _command_study(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _command_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ScaraOcpError(f"--workers: expected a positive integer, got {args.workers}")
+    result = run_sweep(args.problem, out=args.out, executor=args.executor,
+                       scheduler=args.scheduler, max_workers=args.workers)
+    print(f"{len(result.computed)} tasks computed, {len(result.reused)} reused, "
+          f"{len(result.failed)} failed")
+    print(f"wrote {result.out}/ ({', '.join(p.name for p in result.files)}, tasks/)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="scara-ocp", description="SCARA dynamics and optimal pick-and-place motion.")
@@ -187,6 +200,18 @@ def build_parser() -> argparse.ArgumentParser:
     animation.add_argument("--out", help="output folder, or with --side-by-side the GIF's path "
                                          "(default: RESULT_DIR, side_by_side.gif)")
     animation.set_defaults(run=_command_animate)
+
+    sweep = commands.add_parser(
+        "sweep", help="run a study over a grid of tasks (resumable), to a table and figures")
+    sweep.add_argument("problem", help="sweep file (problems/*sweep*.toml)")
+    sweep.add_argument("--executor", choices=("serial", "process", "dask"), default="process",
+                       help="where tasks run (default process: a local pool)")
+    sweep.add_argument("--scheduler", help="Dask scheduler address (default: a local cluster)")
+    sweep.add_argument("--workers", type=int,
+                       help="processes or local Dask workers (default: CPU count / 2)")
+    sweep.add_argument("--out", help="output folder (default results/<study name>); "
+                       "tasks already stored there are reused")
+    sweep.set_defaults(run=_command_sweep)
 
     robot = commands.add_parser("robot", help="check a robot file and print its joints")
     robot.add_argument("robot", help="built-in robot name or robot file")
