@@ -29,7 +29,8 @@ from scara_ocp.robot import builtin_robot_path
 from scara_ocp.task import PickAndPlace
 
 ROOT = Path(__file__).parents[1]
-PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
+# Sweep files (a [sweep] table on top of a study) are tested in tests/test_sweep.py.
+PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.toml") if "sweep" not in p.stem)
 PROBLEM_FORMAT = ROOT / "docs" / "problem-format.md"
 SEED_JOINTS = ("b1", "theta2", "theta3", "b4")
 
