@@ -165,14 +165,17 @@ def _diagnosis(objective, status: str, details: dict, violation: dict[str, float
         parts.append("most violated: " + ", ".join(f"{k} by {v:.2g}" for v, k in ranked))
     if details["active_limits"]:
         parts.append("at their limits: " + ", ".join(details["active_limits"]))
-    if not isinstance(objective, TimeOptimal):
-        if minimum_duration is not None and objective.duration < minimum_duration:
-            parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
-                         f"time-optimal {minimum_duration:.4g} s: use at least that")
-        else:
-            parts.append(f"try a longer duration than {objective.duration:.4g} s")
+    if not isinstance(objective, TimeOptimal) and minimum_duration is not None \
+            and objective.duration < minimum_duration:
+        parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
+                     f"time-optimal {minimum_duration:.4g} s: use at least that")
+    elif not isinstance(objective, TimeOptimal) and status == "infeasible":
+        parts.append(f"try a longer duration than {objective.duration:.4g} s")
     elif status == "max_iterations":
         parts.append("try more iterations or fewer intervals")
+    else:
+        parts.append("a numerical failure, not a proof of infeasibility: try the other "
+                     "transcription or another N")
     return "; ".join(parts)
 
 

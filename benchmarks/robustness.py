@@ -1,0 +1,126 @@
+"""Convergence of the time-optimal OCP on random reachable pick-and-place tasks.
+
+    python benchmarks/robustness.py [--tasks K]
+
+For each built-in robot, K = 50 random tasks drawn with numpy default_rng(2026): a random
+joint configuration within the position limits for the pick and another for the place,
+mapped through the forward kinematics (robot.fk). A pair is rejected (and redrawn) when
+
+- pick and place are closer than 0.1 m horizontally,
+- the lift (25 mm above the higher of the two) would take the quill beyond its stroke
+  at the pick or the place,
+- a tool point lies below the floor, or the IK waypoints fail
+  (task.waypoints(robot) raising UnreachableError).
+
+Yaw is free at both ends; payload 0.5 kg on the seed, 3 kg on the irb910sc. Each task
+is solved time-optimally with the default settings (N = 100, IPOPT, multiple shooting),
+warm-started from poly4567. Prints the convergence rate, median and worst solve time,
+and every failure with its status and message.
+
+Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+from collections import Counter
+
+import numpy as np
+
+import scara_ocp
+from scara_ocp import PickAndPlace, UnreachableError
+from scara_ocp.baselines.poly4567 import plan_poly4567
+from scara_ocp.ocp import TimeOptimal, solve_ocp
+
+PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
+SEED = 2026
+MIN_HORIZONTAL_M = 0.1
+LIFT_M = 0.025
+
+
+def _quill(robot) -> tuple[int, float]:
+    """Index of the vertical prismatic joint and dz/dq of the tool along it."""
+    q = np.mean(robot.limits.position, axis=1)
+    z0 = robot.fk(q)[0][2]
+    for j, kind in enumerate(robot.joint_types):
+        if kind != "P":
+            continue
+        dq = q.copy()
+        dq[j] += 1e-3
+        slope = (robot.fk(dq)[0][2] - z0) / 1e-3
+        if abs(slope) > 0.5:
+            return j, float(slope)
+    raise ValueError(f"{robot.name}: no vertical prismatic joint")
+
+
+def random_tasks(robot, count: int, rng: np.random.Generator):
+    """``count`` reachable tasks and the rejection counts by reason."""
+    lower, upper = robot.limits.position.T
+    quill, slope = _quill(robot)
+    tasks, rejected = [], Counter()
+    while len(tasks) < count:
+        q_pick, q_place = rng.uniform(lower, upper), rng.uniform(lower, upper)
+        pick, place = robot.fk(q_pick)[0], robot.fk(q_place)[0]
+        if np.hypot(*(pick[:2] - place[:2])) < MIN_HORIZONTAL_M:
+            rejected["closer than 0.1 m"] += 1
+            continue
+        clearance = max(pick[2], place[2]) + LIFT_M
+        stroke_ok = True
+        for q, point in ((q_pick, pick), (q_place, place)):
+            q_lift = q[quill] + (clearance - point[2]) / slope
+            stroke_ok &= bool(lower[quill] <= q_lift <= upper[quill])
+        if not stroke_ok:
+            rejected["lift leaves the quill stroke"] += 1
+            continue
+        try:
+            task = PickAndPlace(tuple(pick), tuple(place), lift=LIFT_M,
+                                payload=robot.payload.mass, name=f"random_{len(tasks)}")
+            waypoints = task.waypoints(robot)
+        except UnreachableError:
+            rejected["unreachable (IK or floor)"] += 1
+            continue
+        tasks.append((task, waypoints))
+    return tasks, rejected
+
+
+def robot_table(name: str, count: int) -> dict:
+    robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
+    rng = np.random.default_rng(SEED)
+    tasks, rejected = random_tasks(robot, count, rng)
+    times, iterations, failures = [], [], []
+    for k, (task, waypoints) in enumerate(tasks):
+        base = plan_poly4567(robot, waypoints, robot.limits)
+        if not base.ok:
+            failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
+            continue
+        result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base)
+        times.append(result.solve_time_s)
+        iterations.append(result.iterations)
+        if not result.ok:
+            failures.append((k, task, result.status, result.message))
+        print(f"  {name} task {k:2d}: {result.status:15s} iter {result.iterations:4d} "
+              f"solve {result.solve_time_s:7.3f} s  T {result.duration if result.ok else float('nan'):.4f}",
+              file=sys.stderr, flush=True)
+    converged = count - len(failures)
+    print(f"\n{name}: {count} random tasks (rng {SEED}), payload {PAYLOADS[name]} kg, "
+          f"time_optimal, N = 100, IPOPT, multiple shooting, warm start poly4567")
+    print("rejected while drawing: " + (", ".join(f"{v} {k}" for k, v in rejected.items())
+                                        or "none"))
+    print(f"{'robot':9s} {'tasks':>5s} {'converged':>9s} {'rate':>6s} {'median solve s':>14s} "
+          f"{'worst solve s':>13s} {'median iter':>11s} {'worst iter':>10s}")
+    print(f"{name:9s} {count:5d} {converged:9d} {converged / count:6.0%} "
+          f"{statistics.median(times):14.3f} {max(times):13.3f} "
+          f"{statistics.median(iterations):11.0f} {max(iterations):10d}")
+    if failures:
+        print("failures:")
+    for k, task, status, message in failures:
+        print(f"  task {k:2d} pick {np.round(task.pick, 3).tolist()} place "
+              f"{np.round(task.place, 3).tolist()}: {status}: {message}")
+    return {"converged": converged, "count": count}
+
+
+if __name__ == "__main__":
+    count = int(sys.argv[sys.argv.index("--tasks") + 1]) if "--tasks" in sys.argv else 50
+    for robot_name in PAYLOADS:
+        robot_table(robot_name, count)
