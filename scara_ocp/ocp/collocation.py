@@ -42,6 +42,7 @@ from ..task import PickAndPlace
 from ..trajectory import Trajectory
 from .multiple_shooting import node_times
 from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .path_constraints import node_constraints as task_node_constraints
 from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
 INF = np.inf
@@ -245,7 +246,6 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
 
     forward_dynamics = robot.functions["forward_dynamics"]
     fk = robot.functions["fk"]
-    yaw = robot.functions["yaw"]
     weights = diagonal(getattr(objective, "weights", None), 1.0 / tau_scale**2, "weights")
     resistance = diagonal(getattr(objective, "resistance", None), 50.0 / tau_scale**2,
                           "resistance")
@@ -286,29 +286,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     boundaries = (phases[0], phases[0] + phases[1])
 
     def node_constraints(k, q, durations):
-        """Where the tool may be at node k: the multiple-shooting semantics."""
-        position = fk(q)[0]
-        if k == 0:
-            constrain(position - pick, 0.0, 0.0, "pick position", k)
-            if task.pick_yaw is not None:
-                constrain(ca.sin(yaw(q) - task.pick_yaw), 0.0, 0.0, "pick yaw", k)
-            if not isinstance(objective, TimeOptimal):
-                target = objective.duration / time_scale
-                constrain(ca.sum1(durations) / time_scale, target, target, "duration", k)
-        elif k <= boundaries[0]:
-            constrain(position[:2] - pick[:2], 0.0, 0.0, "vertical rise", k)
-            constrain(position[2], clearance if k == boundaries[0] else pick[2], INF,
-                      "rise height", k)
-        elif k < boundaries[1]:
-            constrain(position[2], clearance, INF, "transfer clearance", k)
-        elif k < total:
-            constrain(position[:2] - place[:2], 0.0, 0.0, "vertical descent", k)
-            constrain(position[2], clearance if k == boundaries[1] else place[2], INF,
-                      "descent height", k)
-        else:
-            constrain(position - place, 0.0, 0.0, "place position", k)
-            if task.place_yaw is not None:
-                constrain(ca.sin(yaw(q) - task.place_yaw), 0.0, 0.0, "place yaw", k)
+        """Where the tool may be at node k: the same semantics as multiple shooting."""
+        task_node_constraints(constrain, robot, task, objective, phases, time_scale, k, q,
+                              durations)
 
     def interior_constraints(k, phase, q):
         """Where the tool may be strictly inside interval k (its phase's path)."""

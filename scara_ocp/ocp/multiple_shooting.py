@@ -30,6 +30,7 @@ from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_acceleration
 from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .path_constraints import node_constraints
 from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
 INF = np.inf
@@ -136,8 +137,6 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     power_scale = float(np.max(tau_scale * velocity_scale))
 
     inverse_dynamics = robot.functions["inverse_dynamics"]
-    fk = robot.functions["fk"]
-    yaw = robot.functions["yaw"]
     weights = diagonal(getattr(objective, "weights", None), 1.0 / tau_scale**2, "weights")
     resistance = diagonal(getattr(objective, "resistance", None), 50.0 / tau_scale**2,
                           "resistance")
@@ -160,8 +159,6 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     def physical(x):
         return (x[:n], x[n:2 * n] * velocity_scale, x[2 * n:2 * n + 3] * time_scale)
 
-    pick, place = np.array(task.pick), np.array(task.place)
-    clearance = task.clearance_z
     boundaries = (phases[0], phases[0] + phases[1])
     total = sum(phases)
 
@@ -180,27 +177,12 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         qd_next = qd + h * qdd
 
         # Node constraints: where the tool may be at node k.
-        position = fk(q)[0]
         if k == 0:
             # Rest as equality constraints, not as lbx = ubx: an interior-point method
             # without IPOPT's fixed-variable handling (fatrop) stalls on empty boxes.
             constrain(_rest(x, n, jerk), 0.0, 0.0, "rest at the pick", k)
-            constrain(position - pick, 0.0, 0.0, "pick position", k)
-            if task.pick_yaw is not None:
-                constrain(_angle_error(yaw(q), task.pick_yaw), 0.0, 0.0, "pick yaw", k)
-            if not isinstance(objective, TimeOptimal):
-                constrain(ca.sum1(durations) / time_scale, objective.duration / time_scale,
-                          objective.duration / time_scale, "duration", k)
-        elif k <= boundaries[0]:
-            constrain(position[:2] - pick[:2], 0.0, 0.0, "vertical rise", k)
-            constrain(position[2], clearance if k == boundaries[0] else pick[2], INF,
-                      "rise height", k)
-        elif k < boundaries[1]:
-            constrain(position[2], clearance, INF, "transfer clearance", k)
-        else:
-            constrain(position[:2] - place[:2], 0.0, 0.0, "vertical descent", k)
-            constrain(position[2], clearance if k == boundaries[1] else place[2], INF,
-                      "descent height", k)
+        node_constraints(constrain, robot, task, objective, phases, time_scale, k, q,
+                         durations)
 
         # Efforts at both ends of the interval, relative to their limits.
         tau_start = inverse_dynamics(q, qd, qdd)
@@ -250,9 +232,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         h_last = durations[2] / phases[2]
         constrain(x[2 * n + 3:] * acceleration_scale / (h_last * limits.magnitude("jerk")),
                   -1.0, 1.0, "jerk", total)
-    constrain(fk(q_final)[0] - place, 0.0, 0.0, "place position", total)
-    if task.place_yaw is not None:
-        constrain(_angle_error(yaw(q_final), task.place_yaw), 0.0, 0.0, "place yaw", total)
+    node_constraints(constrain, robot, task, objective, phases, time_scale, total, q_final,
+                     durations)
     if isinstance(objective, TimeOptimal):
         cost += ca.sum1(durations)
     scales = {"velocity": velocity_scale, "acceleration": acceleration_scale,
@@ -265,8 +246,3 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
 def _rest(x, n: int, jerk: bool):
     """Scaled velocities (and the held acceleration, with a jerk limit) of a node."""
     return ca.vertcat(x[n:2 * n], x[2 * n + 3:]) if jerk else x[n:2 * n]
-
-
-def _angle_error(angle, target: float):
-    """sin of the angle difference: zero at the target, smooth, no 2π wrap issue."""
-    return ca.sin(angle - target)
