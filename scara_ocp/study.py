@@ -96,8 +96,13 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     """Solve from every usable baseline and keep the fastest: the redundant seed has
     local optima, and which one a warm start finds differs (0.3034 s from poly4567,
     0.3095 s from TOPP-RA on its standard cycle at N = 100)."""
-    starts = [r for r in results.values() if r.ok
-              and len(r.details.get("segment_durations_s", ())) == 3]
+    starts, seen = [], set()
+    for result in results.values():
+        segments = tuple(np.round(result.details.get("segment_durations_s", ()), 9))
+        # Ruckig's torque-feasible plan is often the raw one: solve from it only once.
+        if result.ok and len(segments) == 3 and segments not in seen:
+            seen.add(segments)
+            starts.append(result)
     solved = [solve_ocp(robot, task, limits, TimeOptimal(), start, study.settings)
               for start in starts]
     best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
