@@ -34,7 +34,8 @@ _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
 # Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
 _FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
                "energy_minimal": {"duration", "resistance"}}
-_SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit"}
+_SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit",
+                "compile"}
 
 
 @dataclass(frozen=True)
@@ -316,5 +317,12 @@ def _settings(check: _Checker, table: dict) -> OcpSettings:
     if solver == "fatrop" and transcription == "multiple_shooting":
         check.fail("solver.solver", 'fatrop needs transcription = "collocation" (it does '
                    'not converge on the multiple-shooting NLP here), got "multiple_shooting"')
+    compile_ = table.get("compile", False)
+    if not isinstance(compile_, bool):
+        check.fail("solver.compile", f"expected true or false, got {compile_!r}")
+    if compile_ and transcription == "collocation":
+        check.fail("solver.compile", 'expected false with transcription = "collocation" '
+                   '(only the multiple-shooting NLP is compiled), got true')
     return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
-                       tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk)
+                       tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk,
+                       compile=compile_)

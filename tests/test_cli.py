@@ -118,6 +118,9 @@ BAD_FILES = {
     "jerk_limit_with_collocation": r"solver\.jerk_limit: expected false with transcription = "
                                    r"\"collocation\" .*, got true$",
     "jerk_limit_string": r"solver\.jerk_limit: expected true or false, got 'yes'$",
+    "compile_integer": r"solver\.compile: expected true or false, got 1$",
+    "compile_collocation": r"solver\.compile: expected false with transcription = "
+                           r"\"collocation\"",
     "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, jerk_limit, "
                           r"max_iterations, solver, tolerance, transcription\)$",
 }

@@ -16,31 +16,49 @@ Formulation (docs/ocp.md has the equations):
 
 Variables are declared stage by stage (x0, u0, x1, u1, …, xN) and every stage's
 constraints depend only on that stage, which is the structure fatrop detects.
+
+This module is the numeric side: bounds, parameter values, groups of rows for the
+diagnosis, and packing and unpacking the variables. The expressions are built from
+small mapped stage functions in :mod:`scara_ocp.ocp.shooting_stages`; the task, the
+limits and the payload enter them only as parameters.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from ..description import Limits
 from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_acceleration
-from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
-from .path_constraints import node_constraints
-from .stagewise import StageLayout, StagewiseNlp, layout_fields
+from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
+                              robot_model_text, stage_blocks, terminal_blocks)
+from .stagewise import StageLayout
 
 INF = np.inf
 
 
 @dataclass
 class Transcription(StageLayout):
-    """An NLP ready for ``casadi.nlpsol`` plus what is needed to read its solution."""
+    """The NLP's bounds and parameter values plus what is needed to read its solution.
+
+    ``nlp`` stays None until :meth:`symbolic` builds it: the expressions depend on
+    ``structure`` only, so a solver compiled for that structure serves every task.
+    """
 
     constraint_groups: list[tuple[str, int, slice]] = field(default_factory=list)
+    structure: ShootingStructure | None = None
+    parameters: np.ndarray | None = None
+    robot: Robot | None = None
+
+    def symbolic(self) -> dict:
+        """The MX problem dict ``{x, p, f, g}`` (built on first use)."""
+        if self.nlp is None:
+            self.nlp = build_nlp(self.robot, self.structure)
+        return self.nlp
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
         """Physical node values from a (scaled) solution vector."""
@@ -79,7 +97,7 @@ class Transcription(StageLayout):
     def pack(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
              phase_durations: np.ndarray) -> np.ndarray:
         """A scaled variable vector from physical node values (the inverse of unpack)."""
-        w = np.zeros(self.nlp["x"].shape[0])
+        w = np.zeros(self.lbx.size)
         n, s = self.n, self.scales
         for k in range(self.intervals + 1):
             state = np.zeros(self.state_size)
@@ -107,7 +125,7 @@ def node_times(phase_durations: np.ndarray, phases: tuple[int, int, int]) -> np.
 
 def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, objective,
                             settings: OcpSettings, time_scale: float) -> Transcription:
-    """Transcribe the pick-and-place OCP.
+    """Transcribe the pick-and-place OCP: its structure, bounds and parameter values.
 
     Parameters
     ----------
@@ -120,129 +138,139 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     settings : OcpSettings
     time_scale : float
         A typical duration of the motion, s, used to scale the phase durations.
+
+    Returns
+    -------
+    Transcription
+        Its ``nlp`` is built lazily (:attr:`Transcription.nlp`): a solver loaded from the
+        compiled cache never needs it.
     """
     n = robot.n_joints
     phases = settings.phase_intervals()
+    jerk = settings.jerk_limit
+    if jerk and not np.all(np.isfinite(limits.jerk)):
+        raise ValueError("jerk_limit: every joint needs a finite jerk limit")
+    structure = ShootingStructure(robot_model_text(robot), n, phases, objective.name, jerk,
+                                  task.pick_yaw is not None, task.place_yaw is not None)
     tau_lower, tau_upper = limits.effort[:, 0], limits.effort[:, 1]
     tau_scale = np.maximum(-tau_lower, tau_upper)
     velocity_scale = limits.magnitude("velocity")
     mass_diagonal = np.diag(robot.mass_matrix(limits.position.mean(axis=1)))
     acceleration_scale = tau_scale / mass_diagonal
-    energy = isinstance(objective, EnergyMinimal)
-    jerk = settings.jerk_limit
-    if jerk and not np.all(np.isfinite(limits.jerk)):
-        raise ValueError("jerk_limit: every joint needs a finite jerk limit")
-    state_size = 2 * n + 3 + (n if jerk else 0)
-    control_size = n + (2 * n if energy else 0)
     power_scale = float(np.max(tau_scale * velocity_scale))
-
-    inverse_dynamics = robot.functions["inverse_dynamics"]
-    weights = diagonal(getattr(objective, "weights", None), 1.0 / tau_scale**2, "weights")
-    resistance = diagonal(getattr(objective, "resistance", None), 50.0 / tau_scale**2,
-                          "resistance")
-    regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
-
-    parts = StagewiseNlp()
-    constrain, emit, flush = parts.constrain, parts.emit, parts.flush
-    cost = 0
-
-    def new_state(k):
-        lower = np.full(state_size, -INF)
-        upper = np.full(state_size, INF)
-        lower[:n], upper[:n] = limits.position[:, 0], limits.position[:, 1]
-        lower[n:2 * n] = limits.velocity[:, 0] / velocity_scale
-        upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
-        lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
-        upper[2 * n:2 * n + 3] = 100.0 / time_scale
-        return parts.variable(f"x{k}", state_size, lower, upper)
-
-    def physical(x):
-        return (x[:n], x[n:2 * n] * velocity_scale, x[2 * n:2 * n + 3] * time_scale)
-
-    boundaries = (phases[0], phases[0] + phases[1])
-    total = sum(phases)
-
-    x = new_state(0)
-    for k in range(total):
-        lower_u = np.full(control_size, -INF)
-        if energy:
-            lower_u[n:] = 0.0
-        u = parts.variable(f"u{k}", control_size, lower_u, INF)
-
-        q, qd, durations = physical(x)
-        phase = 0 if k < boundaries[0] else (1 if k < boundaries[1] else 2)
-        h = durations[phase] / phases[phase]
-        qdd = u[:n] * acceleration_scale
-        q_next = q + h * qd + 0.5 * h**2 * qdd
-        qd_next = qd + h * qdd
-
-        # Node constraints: where the tool may be at node k.
-        if k == 0:
-            # Rest as equality constraints, not as lbx = ubx: an interior-point method
-            # without IPOPT's fixed-variable handling (fatrop) stalls on empty boxes.
-            constrain(_rest(x, n, jerk), 0.0, 0.0, "rest at the pick", k)
-        node_constraints(constrain, robot, task, objective, phases, time_scale, k, q,
-                         durations)
-
-        # Efforts at both ends of the interval, relative to their limits.
-        tau_start = inverse_dynamics(q, qd, qdd)
-        tau_end = inverse_dynamics(q_next, qd_next, qdd)
-        # Also at the midpoint: the velocity-squared terms bulge between the ends.
-        q_mid = q + 0.5 * h * qd + 0.125 * h**2 * qdd
-        tau_mid = inverse_dynamics(q_mid, qd + 0.5 * h * qdd, qdd)
-        constrain(q_mid, limits.position[:, 0], limits.position[:, 1], "position", k)
-        for tau in (tau_start, tau_mid, tau_end):
-            constrain(tau / tau_scale, tau_lower / tau_scale, tau_upper / tau_scale,
-                      "effort", k)
-        if jerk:
-            qdd_previous = x[2 * n + 3:] * acceleration_scale
-            jerk_max = limits.magnitude("jerk")
-            constrain((qdd - qdd_previous) / (h * jerk_max), -1.0, 1.0, "jerk", k)
-
-        # Stage cost (trapezoidal in the two interval ends).
-        if isinstance(objective, TimeOptimal):
-            cost += regularization * h * 0.5 * (ca.sumsqr(tau_start / tau_scale)
-                                                + ca.sumsqr(tau_end / tau_scale))
-        elif isinstance(objective, TorqueMinimal):
-            cost += h * 0.5 * (ca.dot(weights, tau_start**2) + ca.dot(weights, tau_end**2))
-        else:
-            power_start = u[n:2 * n] * power_scale
-            power_end = u[2 * n:] * power_scale
-            constrain((power_start - tau_start * qd) / power_scale, 0.0, INF,
-                      "positive power", k)
-            constrain((power_end - tau_end * qd_next) / power_scale, 0.0, INF,
-                      "positive power", k)
-            cost += h * 0.5 * (ca.dot(resistance, tau_start**2)
-                               + ca.dot(resistance, tau_end**2)
-                               + ca.sum1(power_start) + ca.sum1(power_end))
-
-        x_next = new_state(k + 1)
-        predicted = ca.vertcat(q_next, qd_next / velocity_scale, x[2 * n:2 * n + 3])
-        if jerk:
-            predicted = ca.vertcat(predicted, u[:n])
-        # fatrop's structure detection wants [gap_k, path constraints of stage k, ...].
-        emit(x_next - predicted, 0.0, 0.0, "dynamics", k)
-        flush()
-        x = x_next
-
-    q_final, _, durations = physical(x)
-    constrain(_rest(x, n, False), 0.0, 0.0, "rest at the place", total)
-    if jerk:
-        # After T the acceleration is 0: the last held value may jump there by j·h only.
-        h_last = durations[2] / phases[2]
-        constrain(x[2 * n + 3:] * acceleration_scale / (h_last * limits.magnitude("jerk")),
-                  -1.0, 1.0, "jerk", total)
-    node_constraints(constrain, robot, task, objective, phases, time_scale, total, q_final,
-                     durations)
     if isinstance(objective, TimeOptimal):
-        cost += ca.sum1(durations)
+        weights = objective.regularization / tau_scale**2
+    elif isinstance(objective, TorqueMinimal):
+        weights = diagonal(objective.weights, 1.0 / tau_scale**2, "weights")
+    else:
+        weights = diagonal(objective.resistance, 50.0 / tau_scale**2, "resistance")
+    values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
+              "velocity_scale": velocity_scale, "acceleration_scale": acceleration_scale,
+              "effort_scale": tau_scale,
+              "jerk_limit": limits.magnitude("jerk") if jerk else np.ones(n),
+              "power_scale": power_scale, "effort_weights": weights,
+              "pick_yaw": task.pick_yaw or 0.0, "place_yaw": task.place_yaw or 0.0,
+              "duration": getattr(objective, "duration", 0.0)}
+    parameters = np.concatenate([np.broadcast_to(values[name], size)
+                                 for name, size in parameter_layout(n)]).astype(float)
+
+    lbx, ubx = _variable_bounds(structure, limits, velocity_scale, time_scale)
+    bounds = _ConstraintBounds()
+    pick, place = np.array(task.pick), np.array(task.place)
+    clearance = task.clearance_z
+    total = sum(phases)
+    for k in range(total):
+        for role, size in stage_blocks(structure, first=(k == 0)):
+            if role == "gap":
+                bounds.add("dynamics", k, np.zeros(size))
+            elif role in ("xy", "z"):
+                bounds.add(*_node_rows(role, k, phases, pick, place, clearance))
+            elif role == "position":
+                bounds.add("position", k, limits.position[:, 0], limits.position[:, 1])
+            elif role == "effort":
+                for _ in range(3):  # at the start, the middle and the end
+                    bounds.add("effort", k, tau_lower / tau_scale, tau_upper / tau_scale)
+            elif role == "jerk":
+                bounds.add("jerk", k, -np.ones(size), np.ones(size))
+            elif role == "positive power":
+                bounds.add("positive power", k, np.zeros(size), np.full(size, INF))
+            elif role == "rest":
+                bounds.add("rest at the pick", k, np.zeros(size))
+            else:
+                bounds.add("pick yaw", k, np.zeros(1))
+    for role, size in terminal_blocks(structure):
+        if role == "rest":
+            bounds.add("rest at the place", total, np.zeros(size))
+        elif role == "jerk":
+            bounds.add("jerk", total, -np.ones(size), np.ones(size))
+        elif role == "place position":
+            bounds.add("place position", total, place)
+        elif role == "place yaw":
+            bounds.add("place yaw", total, np.zeros(1))
+        else:
+            bounds.add("duration", total, np.array([objective.duration / time_scale]))
     scales = {"velocity": velocity_scale, "acceleration": acceleration_scale,
               "time": np.array(time_scale), "effort": tau_scale}
-    return Transcription(phases=phases, n=n, state_size=state_size,
-                         control_size=control_size, scales=scales,
-                         **layout_fields(parts, cost))
+    return Transcription(
+        nlp=None, lbx=lbx, ubx=ubx, lbg=np.concatenate(bounds.lower), ubg=np.concatenate(bounds.upper),
+        equality=bounds.equality, phases=phases, n=n, state_size=structure.state_size,
+        control_size=structure.control_size, scales=scales,
+        constraint_groups=bounds.groups, structure=structure, parameters=parameters,
+        robot=robot)
 
 
-def _rest(x, n: int, jerk: bool):
-    """Scaled velocities (and the held acceleration, with a jerk limit) of a node."""
-    return ca.vertcat(x[n:2 * n], x[2 * n + 3:]) if jerk else x[n:2 * n]
+class _ConstraintBounds:
+    """Row bounds and named groups, appended in the NLP's row order."""
+
+    def __init__(self):
+        self.lower, self.upper, self.equality, self.groups = [], [], [], []
+        self._rows = 0
+
+    def add(self, name: str, node: int, lower: np.ndarray, upper: np.ndarray | None = None):
+        lower = np.asarray(lower, dtype=float)
+        upper = lower if upper is None else np.asarray(upper, dtype=float)
+        self.lower.append(lower)
+        self.upper.append(upper)
+        self.equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
+        self.groups.append((name, node, slice(self._rows, self._rows + lower.size)))
+        self._rows += lower.size
+
+
+def _node_rows(role: str, k: int, phases, pick, place, clearance):
+    """Group name and bounds of the tool's x–y or z rows at node k (0 ≤ k < N)."""
+    rise_end, descent_start = phases[0], phases[0] + phases[1]
+    if k == 0:
+        target = pick[:2] if role == "xy" else pick[2:]
+        return "pick position", k, target
+    if k <= rise_end:
+        if role == "xy":
+            return "vertical rise", k, pick[:2]
+        return "rise height", k, [clearance if k == rise_end else pick[2]], [INF]
+    if k < descent_start:
+        if role == "xy":
+            return "transfer", k, [-INF, -INF], [INF, INF]
+        return "transfer clearance", k, [clearance], [INF]
+    if role == "xy":
+        return "vertical descent", k, place[:2]
+    return "descent height", k, [clearance if k == descent_start else place[2]], [INF]
+
+
+def _variable_bounds(structure: ShootingStructure, limits: Limits, velocity_scale: np.ndarray,
+                     time_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    n, phases = structure.n, structure.phases
+    state_lower = np.full(structure.state_size, -INF)
+    state_upper = np.full(structure.state_size, INF)
+    state_lower[:n], state_upper[:n] = limits.position[:, 0], limits.position[:, 1]
+    state_lower[n:2 * n] = limits.velocity[:, 0] / velocity_scale
+    state_upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
+    state_lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
+    state_upper[2 * n:2 * n + 3] = 100.0 / time_scale
+    control_lower = np.full(structure.control_size, -INF)
+    control_lower[n:] = 0.0  # power slacks (energy objective) are non-negative
+    control_upper = np.full(structure.control_size, INF)
+    total = sum(phases)
+    lower = np.concatenate([np.tile(np.concatenate([state_lower, control_lower]), total),
+                            state_lower])
+    upper = np.concatenate([np.tile(np.concatenate([state_upper, control_upper]), total),
+                            state_upper])
+    return lower, upper

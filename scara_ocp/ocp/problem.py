@@ -100,6 +100,11 @@ class OcpSettings:
         Share of the intervals given to each of the rise and the descent.
     verbose : bool
         Print the solver's iteration log.
+    compile : bool
+        Compile the NLP's functions to C and keep them in the on-disk cache
+        (:mod:`scara_ocp.ocp.compiled`; multiple shooting only). The first solve of a new
+        structure pays the compilation, about 10 s at N = 100; later solves, in any
+        process, load it in milliseconds and solve about 2.5 times faster.
     """
 
     intervals: int = 100
@@ -110,6 +115,7 @@ class OcpSettings:
     jerk_limit: bool = False
     rise_fraction: float = 0.15
     verbose: bool = False
+    compile: bool = False
 
     def __post_init__(self):
         if isinstance(self.intervals, bool) or not isinstance(self.intervals, int) \
@@ -132,6 +138,11 @@ class OcpSettings:
             # multiple-shooting time-optimal NLP while it converges on collocation.
             raise ValueError('solver: fatrop is supported with transcription = '
                              '"collocation" (it does not converge on multiple shooting here)')
+        if not isinstance(self.compile, bool):
+            raise ValueError(f"compile: expected true or false, got {self.compile!r}")
+        if self.compile and self.transcription != "multiple_shooting":
+            raise ValueError('compile: supported with transcription = "multiple_shooting" '
+                             'only (the collocation NLP embeds the task)')
         if not 0.02 <= self.rise_fraction <= 0.4:
             raise ValueError(f"rise_fraction: expected a number in [0.02, 0.4], "
                              f"got {self.rise_fraction!r}")

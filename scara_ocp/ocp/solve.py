@@ -19,6 +19,7 @@ from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import MethodResult, Trajectory
 from .collocation import build_collocation
+from .compiled import shooting_solver, solver_options
 from .multiple_shooting import build_multiple_shooting
 from .problem import OcpSettings, TimeOptimal
 
@@ -71,12 +72,15 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     stretch = target / baseline_duration
     w0 = transcription.initial_guess(_time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
-    solver = _make_solver(transcription, settings)
+    solver, solver_info = _make_solver(transcription, settings)
     setup_time = time.perf_counter() - started
 
     started = time.perf_counter()
-    solution = solver(x0=w0, lbx=transcription.lbx, ubx=transcription.ubx,
-                      lbg=transcription.lbg, ubg=transcription.ubg)
+    arguments = {"x0": w0, "lbx": transcription.lbx, "ubx": transcription.ubx,
+                 "lbg": transcription.lbg, "ubg": transcription.ubg}
+    if getattr(transcription, "parameters", None) is not None:
+        arguments["p"] = transcription.parameters
+    solution = solver(**arguments)
     solve_time = time.perf_counter() - started
     stats = solver.stats()
     w = np.array(solution["x"]).ravel()
@@ -92,8 +96,9 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
         "solver": settings.solver, "transcription": settings.transcription,
         "return_status": str(stats.get("return_status", stats.get("success"))),
         "max_constraint_violation": worst,
-        "variables": int(transcription.nlp["x"].shape[0]),
-        "constraints": int(transcription.nlp["g"].shape[0]),
+        "variables": int(transcription.lbx.size),
+        "constraints": int(transcription.lbg.size),
+        **solver_info,
         "warm_start": warm_start.method,
         "active_limits": _active_limits(robot, transcription, g),
     }
@@ -109,18 +114,17 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
                         setup_time, solve_time, details)
 
 
-def _make_solver(transcription, settings: OcpSettings) -> ca.Function:
+def _make_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
+    if settings.transcription == "multiple_shooting":
+        return shooting_solver(transcription, settings)
+    info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
     if settings.solver == "ipopt":
-        options = {"ipopt": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
-                             "print_level": 5 if settings.verbose else 0, "sb": "yes",
-                             "mu_strategy": "adaptive"},
-                   "print_time": settings.verbose}
-        return ca.nlpsol("ocp", "ipopt", transcription.nlp, options)
+        return ca.nlpsol("ocp", "ipopt", transcription.nlp, solver_options(settings)), info
     options = {"structure_detection": "auto", "equality": transcription.equality,
                "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
                           "print_level": 5 if settings.verbose else 0, "mu_init": 1e-1},
                "print_time": settings.verbose, "debug": False}
-    return ca.nlpsol("ocp", "fatrop", transcription.nlp, options)
+    return ca.nlpsol("ocp", "fatrop", transcription.nlp, options), info
 
 
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
