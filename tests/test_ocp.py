@@ -185,3 +185,23 @@ def test_jerk_limit_bounds_acceleration_steps(seed_case):
                            axis=0))
     allowed = np.concatenate([h, h[-1:]])[:, None] * robot.limits.magnitude("jerk")
     assert np.all(steps <= allowed * (1 + 1e-6) + 1e-9)
+
+
+def test_fine_grids_are_reached_by_continuation(seed_case):
+    # Straight from poly4567 the seed's N = 200 time-optimal NLP stalls for thousands of
+    # iterations (its redundant rail makes it nearly singular); from the N = 100 optimum
+    # it converges. The result reports every stage and the summed effort, and refining
+    # can only shorten the optimum by the discretisation error (N = 100: 0.3034 s,
+    # Richardson limit 0.3007 s, benchmarks/README.md).
+    robot, task, base, _ = seed_case
+    settings = OcpSettings(intervals=200)
+    fine = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    assert fine.ok, fine.message
+    stages = fine.details["continuation"]
+    assert [s["intervals"] for s in stages] == [100, 200]
+    assert all(s["status"] == "ok" for s in stages)
+    assert fine.iterations == sum(s["iterations"] for s in stages)
+    assert 0.3000 <= fine.duration <= 0.3035
+    direct = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=120, continuation=False))
+    assert "continuation" not in direct.details

@@ -100,6 +100,9 @@ class OcpSettings:
         Share of the intervals given to each of the rise and the descent.
     verbose : bool
         Print the solver's iteration log.
+    continuation : bool
+        Above 100 intervals, solve on half the grid first (recursively) and start the
+        fine problem from that solution; the result's iterations and times are the sums.
     compile : bool
         Compile the NLP's functions to C and keep them in the on-disk cache
         (:mod:`scara_ocp.ocp.compiled`; multiple shooting only). The first solve of a new
@@ -115,6 +118,7 @@ class OcpSettings:
     jerk_limit: bool = False
     rise_fraction: float = 0.15
     verbose: bool = False
+    continuation: bool = True
     compile: bool = False
 
     def __post_init__(self):
@@ -138,6 +142,9 @@ class OcpSettings:
             # multiple-shooting time-optimal NLP while it converges on collocation.
             raise ValueError('solver: fatrop is supported with transcription = '
                              '"collocation" (it does not converge on multiple shooting here)')
+        if not isinstance(self.continuation, bool):
+            raise ValueError(f"continuation: expected true or false, "
+                             f"got {self.continuation!r}")
         if not isinstance(self.compile, bool):
             raise ValueError(f"compile: expected true or false, got {self.compile!r}")
         if self.compile and self.transcription != "multiple_shooting":

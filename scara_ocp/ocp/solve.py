@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -31,6 +32,7 @@ IPOPT_STATUS = {
     "Restoration_Failed": "restoration_failed",
     "Maximum_CpuTime_Exceeded": "time_limit",
 }
+CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
 FEASIBILITY_TOLERANCE = 1e-6  # scaled constraint violation accepted as feasible
 TRANSCRIBERS = {"multiple_shooting": build_multiple_shooting,
                 "collocation": build_collocation}
@@ -60,6 +62,40 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     if not math.isclose(task.payload, robot.payload.mass, abs_tol=1e-12):
         raise ValueError(f"task.payload: {task.payload:g} kg differs from the robot's payload "
                          f"{robot.payload.mass:g} kg (use robot.with_payload(task.payload))")
+    if settings.continuation and settings.intervals > CONTINUATION_ABOVE:
+        return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
+                                      minimum_duration)
+    return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration)
+
+
+def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
+                           minimum_duration) -> MethodResult:
+    """Solve on half the grid first (recursively), then refine from that solution.
+
+    Measured on the seed's time-optimal cycle (the redundant rail makes its NLP nearly
+    singular): straight from poly4567, N = 200 stalls for thousands of iterations;
+    from the N = 100 optimum it converges in 37 (benchmarks/README.md).
+    """
+    coarse = solve_ocp(robot, task, limits, objective, warm_start,
+                       replace(settings, intervals=settings.intervals // 2),
+                       minimum_duration)
+    fine = _solve_once(robot, task, limits, objective, coarse if coarse.ok else warm_start,
+                       settings, minimum_duration)
+    stages = coarse.details.get("continuation", []) + [
+        {"intervals": settings.intervals // 2, "status": coarse.status,
+         "iterations": coarse.iterations}]
+    fine.details["continuation"] = stages + [
+        {"intervals": settings.intervals, "status": fine.status,
+         "iterations": fine.iterations}]
+    # Report the whole effort, not only the last solve.
+    fine.iterations += coarse.iterations
+    fine.setup_time_s += coarse.setup_time_s
+    fine.solve_time_s += coarse.solve_time_s
+    return fine
+
+
+def _solve_once(robot, task, limits, objective, warm_start, settings,
+                minimum_duration) -> MethodResult:
     started = time.perf_counter()
     segments = np.asarray(warm_start.details["segment_durations_s"], dtype=float)
     if segments.size != 3:
