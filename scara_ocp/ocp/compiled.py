@@ -26,6 +26,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -39,6 +40,7 @@ COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 # 2.6 s but solves in 0.38 s; -O2 takes 42 s for 0.34 s (benchmarks/README.md).
 
 _SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
+_WORKING_DIRECTORY_LOCK = threading.Lock()
 
 
 def cache_directory() -> Path:
@@ -129,14 +131,16 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
         symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
                              {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
         with tempfile.TemporaryDirectory(dir=directory) as scratch:
-            # generate_dependencies writes into the working directory.
+            # generate_dependencies writes into the working directory only (it refuses a
+            # path), and the working directory is shared by the process's threads.
             source = Path(scratch) / "nlp.c"
-            cwd = os.getcwd()
-            os.chdir(scratch)
-            try:
-                symbolic.generate_dependencies(source.name)
-            finally:
-                os.chdir(cwd)
+            with _WORKING_DIRECTORY_LOCK:
+                cwd = os.getcwd()
+                os.chdir(scratch)
+                try:
+                    symbolic.generate_dependencies(source.name)
+                finally:
+                    os.chdir(cwd)
             partial = Path(scratch) / "nlp.so"
             subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
                            check=True, capture_output=True, text=True)

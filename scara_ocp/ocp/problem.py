@@ -101,8 +101,9 @@ class OcpSettings:
     verbose : bool
         Print the solver's iteration log.
     continuation : bool
-        Above 100 intervals, solve on half the grid first (recursively) and start the
-        fine problem from that solution; the result's iterations and times are the sums.
+        Multiple shooting above 100 intervals: solve on half the grid first
+        (recursively) and start the fine problem from that solution, or from the warm
+        start again if that fails; the result's iterations and times are the sums.
     compile : bool
         Compile the NLP's functions to C and keep them in the on-disk cache
         (:mod:`scara_ocp.ocp.compiled`; multiple shooting only). The first solve of a new

@@ -62,7 +62,8 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     if not math.isclose(task.payload, robot.payload.mass, abs_tol=1e-12):
         raise ValueError(f"task.payload: {task.payload:g} kg differs from the robot's payload "
                          f"{robot.payload.mass:g} kg (use robot.with_payload(task.payload))")
-    if settings.continuation and settings.intervals > CONTINUATION_ABOVE:
+    if settings.continuation and settings.intervals > CONTINUATION_ABOVE \
+            and settings.transcription == "multiple_shooting":
         return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
                                       minimum_duration)
     return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration)
@@ -74,23 +75,36 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
 
     Measured on the seed's time-optimal cycle (the redundant rail makes its NLP nearly
     singular): straight from poly4567, N = 200 stalls for thousands of iterations;
-    from the N = 100 optimum it converges in 37 (benchmarks/README.md).
+    from the N = 100 optimum it converges in 37 (benchmarks/README.md). Multiple
+    shooting only: on collocation the direct solve was the steadier one. When the
+    refined solve fails, the fine problem is solved once more from ``warm_start``.
     """
     coarse = solve_ocp(robot, task, limits, objective, warm_start,
                        replace(settings, intervals=settings.intervals // 2),
                        minimum_duration)
-    fine = _solve_once(robot, task, limits, objective, coarse if coarse.ok else warm_start,
-                       settings, minimum_duration)
     stages = coarse.details.get("continuation", []) + [
-        {"intervals": settings.intervals // 2, "status": coarse.status,
-         "iterations": coarse.iterations}]
-    fine.details["continuation"] = stages + [
-        {"intervals": settings.intervals, "status": fine.status,
-         "iterations": fine.iterations}]
+        {"intervals": settings.intervals // 2, "start": warm_start.method,
+         "status": coarse.status, "iterations": coarse.iterations}]
+    attempts = [coarse]
+    fine = None
+    if coarse.ok:
+        fine = _solve_once(robot, task, limits, objective, coarse, settings,
+                           minimum_duration)
+        stages.append({"intervals": settings.intervals, "start": "the coarse optimum",
+                       "status": fine.status, "iterations": fine.iterations})
+    if fine is None or not fine.ok:
+        if fine is not None:
+            attempts.append(fine)
+        fine = _solve_once(robot, task, limits, objective, warm_start, settings,
+                           minimum_duration)
+        stages.append({"intervals": settings.intervals, "start": warm_start.method,
+                       "status": fine.status, "iterations": fine.iterations})
+    fine.details["continuation"] = stages
     # Report the whole effort, not only the last solve.
-    fine.iterations += coarse.iterations
-    fine.setup_time_s += coarse.setup_time_s
-    fine.solve_time_s += coarse.solve_time_s
+    for attempt in attempts:
+        fine.iterations += attempt.iterations
+        fine.setup_time_s += attempt.setup_time_s
+        fine.solve_time_s += attempt.solve_time_s
     return fine
 
 
