@@ -33,6 +33,7 @@ from ..description import Limits
 from ..robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_acceleration
+from .path_constraints import tool_rows
 from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
@@ -176,15 +177,15 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
 
     lbx, ubx = _variable_bounds(structure, limits, velocity_scale, time_scale)
     bounds = _ConstraintBounds()
-    pick, place = np.array(task.pick), np.array(task.place)
-    clearance = task.clearance_z
     total = sum(phases)
     for k in range(total):
         for role, size in stage_blocks(structure, first=(k == 0)):
             if role == "gap":
                 bounds.add("dynamics", k, np.zeros(size))
             elif role in ("xy", "z"):
-                bounds.add(*_node_rows(role, k, phases, pick, place, clearance))
+                name, _, lower, upper = next(row for row in tool_rows(task, phases, k)
+                                             if row[1] == role)
+                bounds.add(name, k, lower, upper)
             elif role == "position":
                 bounds.add("position", k, limits.position[:, 0], limits.position[:, 1])
             elif role == "effort":
@@ -204,7 +205,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         elif role == "jerk":
             bounds.add("jerk", total, -np.ones(size), np.ones(size))
         elif role == "place position":
-            bounds.add("place position", total, place)
+            bounds.add("place position", total, np.array(task.place))
         elif role == "place yaw":
             bounds.add("place yaw", total, np.zeros(1))
         else:
@@ -234,25 +235,6 @@ class _ConstraintBounds:
         self.equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
         self.groups.append((name, node, slice(self._rows, self._rows + lower.size)))
         self._rows += lower.size
-
-
-def _node_rows(role: str, k: int, phases, pick, place, clearance):
-    """Group name and bounds of the tool's x–y or z rows at node k (0 ≤ k < N)."""
-    rise_end, descent_start = phases[0], phases[0] + phases[1]
-    if k == 0:
-        target = pick[:2] if role == "xy" else pick[2:]
-        return "pick position", k, target
-    if k <= rise_end:
-        if role == "xy":
-            return "vertical rise", k, pick[:2]
-        return "rise height", k, [clearance if k == rise_end else pick[2]], [INF]
-    if k < descent_start:
-        if role == "xy":
-            return "transfer", k, [-INF, -INF], [INF, INF]
-        return "transfer clearance", k, [clearance], [INF]
-    if role == "xy":
-        return "vertical descent", k, place[:2]
-    return "descent height", k, [clearance if k == descent_start else place[2]], [INF]
 
 
 def _variable_bounds(structure: ShootingStructure, limits: Limits, velocity_scale: np.ndarray,
