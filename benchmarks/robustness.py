@@ -1,6 +1,6 @@
 """Convergence of the time-optimal OCP on random reachable pick-and-place tasks.
 
-    python benchmarks/robustness.py [--tasks K]
+    python benchmarks/robustness.py [--tasks K] [--compile]
 
 For each built-in robot, K = 50 random tasks drawn with numpy default_rng(2026): a random
 joint configuration within the position limits for the pick and another for the place,
@@ -14,8 +14,10 @@ mapped through the forward kinematics (robot.fk). A pair is rejected (and redraw
 
 Yaw is free at both ends; payload 0.5 kg on the seed, 3 kg on the irb910sc. Each task
 is solved time-optimally with the default settings (N = 100, IPOPT, multiple shooting),
-warm-started from poly4567. Prints the convergence rate, median and worst solve time,
-and every failure with its status and message.
+warm-started from poly4567; ``--compile`` uses the compiled NLP instead
+(``OcpSettings(compile=True)``, the same problem, compiled once per robot before the
+timed solves). Prints the convergence rate, median and worst solve time, and every
+failure with its status and message.
 
 Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
 """
@@ -31,7 +33,7 @@ import numpy as np
 import scara_ocp
 from scara_ocp import PickAndPlace, UnreachableError
 from scara_ocp.baselines.poly4567 import plan_poly4567
-from scara_ocp.ocp import TimeOptimal, solve_ocp
+from scara_ocp.ocp import OcpSettings, TimeOptimal, solve_ocp
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 SEED = 2026
@@ -84,7 +86,7 @@ def random_tasks(robot, count: int, rng: np.random.Generator):
     return tasks, rejected
 
 
-def robot_table(name: str, count: int) -> dict:
+def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
     robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
     rng = np.random.default_rng(SEED)
     tasks, rejected = random_tasks(robot, count, rng)
@@ -94,7 +96,7 @@ def robot_table(name: str, count: int) -> dict:
         if not base.ok:
             failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
             continue
-        result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base)
+        result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
         times.append(result.solve_time_s)
         iterations.append(result.iterations)
         if not result.ok:
@@ -104,7 +106,8 @@ def robot_table(name: str, count: int) -> dict:
               file=sys.stderr, flush=True)
     converged = count - len(failures)
     print(f"\n{name}: {count} random tasks (rng {SEED}), payload {PAYLOADS[name]} kg, "
-          f"time_optimal, N = 100, IPOPT, multiple shooting, warm start poly4567")
+          f"time_optimal, N = 100, IPOPT, multiple shooting"
+          f"{' (compiled)' if settings.compile else ''}, warm start poly4567")
     print("rejected while drawing: " + (", ".join(f"{v} {k}" for k, v in rejected.items())
                                         or "none"))
     print(f"{'robot':9s} {'tasks':>5s} {'converged':>9s} {'rate':>6s} {'median solve s':>14s} "
@@ -122,5 +125,6 @@ def robot_table(name: str, count: int) -> dict:
 
 if __name__ == "__main__":
     count = int(sys.argv[sys.argv.index("--tasks") + 1]) if "--tasks" in sys.argv else 50
+    settings = OcpSettings(compile="--compile" in sys.argv)
     for robot_name in PAYLOADS:
-        robot_table(robot_name, count)
+        robot_table(robot_name, count, settings)
