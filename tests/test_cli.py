@@ -121,8 +121,8 @@ BAD_FILES = {
     "compile_integer": r"solver\.compile: expected true or false, got 1$",
     "compile_collocation": r"solver\.compile: expected false with transcription = "
                            r"\"collocation\"",
-    "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, jerk_limit, "
-                          r"max_iterations, solver, tolerance, transcription\)$",
+    "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, compile, "
+                          r"jerk_limit, max_iterations, solver, tolerance, transcription\)$",
 }
 
 # Defects inside the robot file a study names: the message starts with the robot file.

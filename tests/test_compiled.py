@@ -72,6 +72,17 @@ def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
     assert fresh["source"] == "disk" and fresh["compiled"] is True
     assert fresh["duration"] == pytest.approx(compiled.duration, rel=1e-9)
 
+    # A damaged library (a crash mid-copy by another tool, a full disk) is rebuilt.
+    library = next(cache.glob("*.so"))
+    library.unlink()  # a new file: the loaded one stays mapped in this process
+    library.write_bytes(b"not a shared library")
+    clear_process_cache()
+    rebuilt = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                        OcpSettings(intervals=N_SMALL, compile=True))
+    assert rebuilt.details["compiled"] is True
+    assert rebuilt.details["source"] == "compiled now"
+    assert rebuilt.duration == pytest.approx(compiled.duration, rel=1e-9)
+
 
 @pytest.mark.parametrize("compile_", [False, True], ids=["symbolic", "compiled"])
 def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
@@ -81,6 +92,7 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     robot, task, base = _seed()
     settings = OcpSettings(intervals=N_SMALL, compile=compile_)
     solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    solve_ocp(robot, task, robot.limits, TorqueMinimal(base.duration), base, settings)
     heavy = robot.with_payload(2.0)
     other = PickAndPlace((0.35, -0.2, 0.12), (0.45, 0.1, 0.08), payload=2.0)
     limits = replace(heavy.limits, velocity=0.8 * heavy.limits.velocity,
@@ -93,8 +105,14 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     clear_process_cache()
     alone = solve_ocp(heavy, other, limits, TimeOptimal(), other_base,
                       OcpSettings(intervals=N_SMALL))
-    assert reused.ok and reused_twice.ok and alone.ok
+    torque_alone = solve_ocp(heavy, other, limits, TorqueMinimal(other_base.duration),
+                             other_base, OcpSettings(intervals=N_SMALL))
+    assert reused.ok and reused_twice.ok and alone.ok and torque_alone.ok
     assert reused_twice.duration == pytest.approx(alone.duration, rel=1e-7)
+    # The torque-minimal solver was built for the first task's 0.5 kg, its weights and
+    # its duration: the reused one must give the new task's optimum.
+    assert reused.details["source"] == "process"
+    assert reused.cost == pytest.approx(torque_alone.cost, rel=1e-7)
     assert reused.duration == pytest.approx(other_base.duration, rel=1e-9)
     report = verify(heavy, reused_twice.trajectory, limits, mujoco=False)
     end, _ = heavy.fk(reused_twice.trajectory.evaluate(np.array([reused_twice.duration]))[0][0])
@@ -119,3 +137,64 @@ def test_compile_is_refused_with_collocation():
         OcpSettings(compile=True, transcription="collocation")
     with pytest.raises(ValueError, match="compile: expected true or false"):
         OcpSettings(compile="yes")
+
+
+def test_the_structure_fingerprint_follows_what_the_expressions_depend_on():
+    from scara_ocp.ocp.multiple_shooting import build_multiple_shooting
+    robot, task, base = _seed()
+
+    def fingerprint(robot_, task_=task, objective=TimeOptimal(), **settings):
+        transcription = build_multiple_shooting(robot_, task_, robot_.limits, objective,
+                                                OcpSettings(**{"intervals": N_SMALL,
+                                                               **settings}),
+                                                time_scale=1.0)
+        return transcription.structure.fingerprint()
+
+    reference = fingerprint(robot)
+    # Parameters and bounds: the same compiled NLP.
+    assert fingerprint(robot.with_payload(2.0)) == reference
+    assert fingerprint(robot, PickAndPlace((0.3, -0.1, 0.1), (0.45, 0.1, 0.12))) == reference
+    assert fingerprint(robot, objective=TimeOptimal(regularization=1e-3)) == reference
+    assert fingerprint(scara_ocp.load_robot("seed", payload_mass=0.5)) == reference
+    # Expressions: a different NLP.
+    different = {
+        "payload CoM": fingerprint(robot.with_payload(0.5, com=[0.013, 0.0, 0.0])),
+        "robot": fingerprint(scara_ocp.load_robot("irb910sc", payload_mass=0.5),
+                             standard_cycle(scara_ocp.load_robot("irb910sc"), payload=0.5)),
+        "objective": fingerprint(robot, objective=TorqueMinimal(1.0)),
+        "intervals": fingerprint(robot, intervals=N_SMALL + 2),
+        "jerk": fingerprint(robot, jerk_limit=True),
+        "yaw": fingerprint(robot, PickAndPlace(task.pick, task.place, pick_yaw=0.3,
+                                               payload=0.5)),
+    }
+    assert all(value != reference for value in different.values()), \
+        [name for name, value in different.items() if value == reference]
+    assert len(set(different.values())) == len(different)
+
+
+def test_continuation_records_each_grid_once(monkeypatch):
+    # N = 400 → solved at 100, then 200, then 400; a stub stands in for IPOPT so that
+    # the bookkeeping is checked without the cost of three real solves.
+    from scara_ocp.ocp import solve as solve_module
+    from scara_ocp.trajectory import MethodResult
+    robot, task, base = _seed()
+    calls = []
+
+    def fake_solve_once(robot_, task_, limits, objective, warm_start, settings, minimum):
+        calls.append((settings.intervals, warm_start.method))
+        ok = not (settings.intervals == 400 and warm_start.method == "time_optimal")
+        return MethodResult("time_optimal", "ok" if ok else "max_iterations", "stub", None,
+                            0.3, settings.intervals, 0.01, 0.1,
+                            {"segment_durations_s": [0.05, 0.2, 0.05]})
+
+    monkeypatch.setattr(solve_module, "_solve_once", fake_solve_once)
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=400))
+    # The refined N = 400 solve "fails", so N = 400 is solved again from poly4567.
+    assert calls == [(100, "poly4567"), (200, "time_optimal"), (400, "time_optimal"),
+                     (400, "poly4567")]
+    stages = result.details["continuation"]
+    assert [(s["intervals"], s["status"]) for s in stages] == [
+        (100, "ok"), (200, "ok"), (400, "max_iterations"), (400, "ok")]
+    assert result.iterations == sum(s["iterations"] for s in stages) == 1100
+    assert result.solve_time_s == pytest.approx(0.4)

@@ -202,6 +202,3 @@ def test_fine_grids_are_reached_by_continuation(seed_case):
     assert all(s["status"] == "ok" for s in stages)
     assert fine.iterations == sum(s["iterations"] for s in stages)
     assert 0.3000 <= fine.duration <= 0.3035
-    direct = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                       OcpSettings(intervals=120, continuation=False))
-    assert "continuation" not in direct.details

@@ -412,6 +412,7 @@ DOCUMENTED_DEFAULTS = {
     "lift": "`0.025`", "orientation": '`"free"`', "payload": "`0.0`", "branch": "`1`",
     "N": "`100`", "transcription": '`"multiple_shooting"`', "solver": '`"ipopt"`',
     "tolerance": "`1e-8`", "max_iterations": "`500`", "jerk_limit": "`false`",
+    "compile": "`false`",
 }
 
 
@@ -432,5 +433,6 @@ def test_documented_defaults_match_the_code(field, default):
               "N": study.settings.intervals, "transcription": study.settings.transcription,
               "solver": study.settings.solver, "tolerance": study.settings.tolerance,
               "max_iterations": study.settings.max_iterations,
-              "jerk_limit": study.settings.jerk_limit}[field]
+              "jerk_limit": study.settings.jerk_limit,
+              "compile": study.settings.compile}[field]
     assert actual == value

@@ -13,20 +13,22 @@ library instead of compiling again.
   ``~/.cache/scara_ocp``. Deleting it is always safe.
 - The compiler is ``$CC`` or ``gcc`` with :data:`COMPILER_FLAGS`. Without one, or when
   compiling fails, the solver runs uncompiled and the result's details say why.
-- A compile holds a lock file, so parallel sweep workers compile each structure once.
+- A compile holds a lock file (POSIX ``flock``), so parallel sweep workers compile each
+  structure once. A library that does not load, or whose sizes do not match, is
+  compiled again.
 
 This module is not for the collocation transcription, whose NLP embeds the task.
 """
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import os
 import shutil
 import subprocess
+import platform
+import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -39,8 +41,10 @@ COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 # -O1: 11 s to compile the N = 100 seed NLP here and 0.33 s per solve; -O0 compiles in
 # 2.6 s but solves in 0.38 s; -O2 takes 42 s for 0.34 s (benchmarks/README.md).
 
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+COMPILE_TIMEOUT_S = 600.0
+
 _SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
-_WORKING_DIRECTORY_LOCK = threading.Lock()
 
 
 def cache_directory() -> Path:
@@ -87,10 +91,17 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
     if settings.compile:
         try:
             library, source, seconds = compiled_library(transcription)
-            solver = ca.nlpsol("ocp", "ipopt", str(library), options)
+            try:
+                solver = _load(library, transcription, options)
+            except (RuntimeError, ValueError):  # a damaged file: compile it again, once
+                library.unlink(missing_ok=True)
+                library, source, seconds = compiled_library(transcription)
+                solver = _load(library, transcription, options)
             info.update(compiled=True, source=source, compile_time_s=seconds)
-        except (OSError, RuntimeError, subprocess.CalledProcessError) as error:
-            info["compile_error"] = str(error).strip().splitlines()[-1][:200]
+        except (OSError, RuntimeError, ValueError, subprocess.SubprocessError) as error:
+            text = getattr(error, "stderr", None) or str(error)
+            info["compile_error"] = (text.strip().splitlines() or [repr(error)])[-1][:200]
+            solver = None
     if solver is None:
         solver = ca.nlpsol("ocp", "ipopt", transcription.symbolic(), options)
     _SOLVERS[key] = (solver, info)
@@ -120,32 +131,50 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
     flags_hash = hashlib.sha256(" ".join(COMPILER_FLAGS).encode()).hexdigest()[:8]
     directory = cache_directory()
     directory.mkdir(parents=True, exist_ok=True)
-    library = directory / f"ms_{transcription.structure.fingerprint()}_{flags_hash}.so"
+    library = directory / (f"ms_{transcription.structure.fingerprint()}_{flags_hash}_"
+                           f"{sys.platform}-{platform.machine()}.so")
     if library.exists():
         return library, "disk", 0.0
     with open(directory / f"{library.stem}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # another process may be compiling the same NLP
+        _lock(lock)  # another process may be compiling the same NLP
         if library.exists():
             return library, "disk", 0.0
         started = time.perf_counter()
         symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
                              {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+        # What generate_dependencies writes, but into a directory of our choosing (it
+        # writes into the working directory only).
+        generator = ca.CodeGenerator("nlp.c")
+        generator.add(symbolic.oracle())
+        for name in NLP_FUNCTIONS:
+            generator.add(symbolic.get_function(name))
         with tempfile.TemporaryDirectory(dir=directory) as scratch:
-            # generate_dependencies writes into the working directory only (it refuses a
-            # path), and the working directory is shared by the process's threads.
-            source = Path(scratch) / "nlp.c"
-            with _WORKING_DIRECTORY_LOCK:
-                cwd = os.getcwd()
-                os.chdir(scratch)
-                try:
-                    symbolic.generate_dependencies(source.name)
-                finally:
-                    os.chdir(cwd)
+            source = Path(generator.generate(scratch + os.sep))
             partial = Path(scratch) / "nlp.so"
             subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
-                           check=True, capture_output=True, text=True)
+                           check=True, capture_output=True, text=True,
+                           timeout=COMPILE_TIMEOUT_S)
             os.replace(partial, library)  # atomic: readers see all of it or nothing
         return library, "compiled now", time.perf_counter() - started
+
+
+def _lock(handle) -> None:
+    """Block until this process holds an exclusive lock on the open file (POSIX)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: no lock; concurrent workers may compile twice
+        return
+    fcntl.flock(handle, fcntl.LOCK_EX)
+
+
+def _load(library: Path, transcription, options: dict) -> ca.Function:
+    """IPOPT on a compiled library, checked against the transcription's sizes."""
+    solver = ca.nlpsol("ocp", "ipopt", str(library), options)
+    sizes = {"x0": transcription.lbx.size, "p": transcription.parameters.size,
+             "lbg": transcription.lbg.size}
+    if any(solver.size1_in(name) != size for name, size in sizes.items()):
+        raise ValueError(f"{library}: its sizes do not match the transcription")
+    return solver
 
 
 def clear_process_cache() -> None:

@@ -27,6 +27,8 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict, dataclass
+from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -34,6 +36,8 @@ import numpy as np
 from ..robot import Robot
 
 KINDS = ("time_optimal", "torque_minimal", "energy_minimal")
+# The modules whose code shapes the NLP's expressions (hashed into the cache key).
+FORMULATION_SOURCES = ("ocp/shooting_stages.py", "robot.py", "kinematics.py", "dynamics.py")
 
 
 @dataclass(frozen=True)
@@ -73,15 +77,29 @@ class ShootingStructure:
         return self.n + (2 * self.n if self.kind == "energy_minimal" else 0)
 
     def fingerprint(self) -> str:
-        """A short hash of the structure and the CasADi version (a cache key)."""
-        text = json.dumps({**asdict(self), "casadi": ca.__version__}, sort_keys=True)
+        """A short hash of the structure, the CasADi version and the source of the code
+        that builds the expressions (a cache key: a changed formulation never loads an
+        old compiled library)."""
+        text = json.dumps({**asdict(self), "casadi": ca.__version__,
+                           "code": _formulation_source_hash()}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+@lru_cache(maxsize=1)
+def _formulation_source_hash() -> str:
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for relative in FORMULATION_SOURCES:
+        digest.update((package / relative).read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def robot_model_text(robot: Robot) -> str:
     """The robot description as canonical JSON without the payload mass."""
     description = asdict(robot.description)
     description["payload"]["mass"] = None
+    for label in ("source", "notes"):  # where the file was and its comments: not the model
+        description.pop(label, None)
     return json.dumps(description, sort_keys=True, default=_jsonable)
 
 
