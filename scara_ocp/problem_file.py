@@ -293,6 +293,18 @@ def _limits(check: _Checker, table: dict) -> dict:
     return overrides
 
 
+def _multiple_shooting_flag(check: _Checker, table: dict, name: str, transcription: str,
+                            reason: str) -> bool:
+    """A boolean ``[solver]`` field that only multiple shooting may set to true."""
+    value = table.get(name, False)
+    if not isinstance(value, bool):
+        check.fail(f"solver.{name}", f"expected true or false, got {value!r}")
+    if value and transcription == "collocation":
+        check.fail(f"solver.{name}", 'expected false with transcription = "collocation" '
+                   f"({reason}), got true")
+    return value
+
+
 def _settings(check: _Checker, table: dict) -> OcpSettings:
     check.keys(table, _SOLVER_KEYS, "solver")
     intervals = check.integer(table.get("N", 100), "solver.N", minimum=12)
@@ -307,22 +319,15 @@ def _settings(check: _Checker, table: dict) -> OcpSettings:
     if tolerance >= 1:
         check.fail("solver.tolerance", f"expected a number in (0, 1), got {tolerance!r}")
     iterations = check.integer(table.get("max_iterations", 500), "solver.max_iterations", 1)
-    jerk = table.get("jerk_limit", False)
-    if not isinstance(jerk, bool):
-        check.fail("solver.jerk_limit", f"expected true or false, got {jerk!r}")
-    if jerk and transcription == "collocation":
-        # Collocation holds efforts constant per interval, so accelerations jump.
-        check.fail("solver.jerk_limit", 'expected false with transcription = "collocation" '
-                   '(use "multiple_shooting" for jerk-limited motions), got true')
+    # Collocation holds efforts constant per interval, so accelerations jump; and its
+    # NLP embeds the task, so it is not compiled.
+    jerk = _multiple_shooting_flag(check, table, "jerk_limit", transcription,
+                                   'use "multiple_shooting" for jerk-limited motions')
+    compile_ = _multiple_shooting_flag(check, table, "compile", transcription,
+                                       "only the multiple-shooting NLP is compiled")
     if solver == "fatrop" and transcription == "multiple_shooting":
         check.fail("solver.solver", 'fatrop needs transcription = "collocation" (it does '
                    'not converge on the multiple-shooting NLP here), got "multiple_shooting"')
-    compile_ = table.get("compile", False)
-    if not isinstance(compile_, bool):
-        check.fail("solver.compile", f"expected true or false, got {compile_!r}")
-    if compile_ and transcription == "collocation":
-        check.fail("solver.compile", 'expected false with transcription = "collocation" '
-                   '(only the multiple-shooting NLP is compiled), got true')
     return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
                        tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk,
                        compile=compile_)
