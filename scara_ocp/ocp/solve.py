@@ -82,10 +82,9 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
     coarse = solve_ocp(robot, task, limits, objective, warm_start,
                        replace(settings, intervals=settings.intervals // 2),
                        minimum_duration)
-    stages = coarse.details.get("continuation") or [
+    stages = list(coarse.details.get("continuation") or [
         {"intervals": settings.intervals // 2, "start": warm_start.method,
-         "status": coarse.status, "iterations": coarse.iterations}]
-    stages = list(stages)
+         "status": coarse.status, "iterations": coarse.iterations}])
     attempts = [coarse]
     fine = None
     if coarse.ok:
@@ -106,8 +105,8 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
         fine.iterations += attempt.iterations
         fine.setup_time_s += attempt.setup_time_s
         fine.solve_time_s += attempt.solve_time_s
-    fine.message += (f" ({fine.iterations} iterations in all, continuing from "
-                     f"N = {stages[0]['intervals']})")
+    grids = ", ".join(str(stage["intervals"]) for stage in stages)
+    fine.message += f" ({fine.iterations} iterations in all, over the solves at N = {grids})"
     return fine
 
 
