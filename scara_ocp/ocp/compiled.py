@@ -5,8 +5,9 @@ only (task, limits and payload are parameters), so its solver is built once per
 structure and solver options and kept for the life of the process. With
 ``OcpSettings(compile=True)`` the NLP's functions (cost, constraints, gradient, Jacobian,
 Hessian of the Lagrangian) are also written as C by CasADi, compiled with the system C
-compiler, and stored in an on-disk cache keyed by the structure's fingerprint, the CasADi
-version and the compiler flags. Another process, or a later run, loads the shared
+compiler, and stored in an on-disk cache keyed by the structure's fingerprint (which
+covers the CasADi version and the formulation's source), the compiler flags and the
+platform. Another process, or a later run, loads the shared
 library instead of compiling again.
 
 - Cache directory: ``$SCARA_OCP_CACHE``, else ``$XDG_CACHE_HOME/scara_ocp``, else
@@ -24,9 +25,9 @@ from __future__ import annotations
 
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
-import platform
 import sys
 import tempfile
 import time

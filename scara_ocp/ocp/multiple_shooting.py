@@ -37,7 +37,7 @@ from .path_constraints import tool_rows
 from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
-from .stagewise import StageLayout
+from .stagewise import RowBounds, StageLayout
 
 INF = np.inf
 
@@ -176,7 +176,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                                  for name, size in parameter_layout(n)]).astype(float)
 
     lbx, ubx = _variable_bounds(structure, limits, velocity_scale, time_scale)
-    bounds = _ConstraintBounds()
+    bounds = RowBounds()
     total = sum(phases)
     for k in range(total):
         for role, size in stage_blocks(structure, first=(k == 0)):
@@ -213,28 +213,9 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     scales = {"velocity": velocity_scale, "acceleration": acceleration_scale,
               "time": np.array(time_scale), "effort": tau_scale}
     return Transcription(
-        nlp=None, lbx=lbx, ubx=ubx, lbg=np.concatenate(bounds.lower), ubg=np.concatenate(bounds.upper),
-        equality=bounds.equality, phases=phases, n=n, state_size=structure.state_size,
-        control_size=structure.control_size, scales=scales,
-        constraint_groups=bounds.groups, structure=structure, parameters=parameters,
-        robot=robot)
-
-
-class _ConstraintBounds:
-    """Row bounds and named groups, appended in the NLP's row order."""
-
-    def __init__(self):
-        self.lower, self.upper, self.equality, self.groups = [], [], [], []
-        self._rows = 0
-
-    def add(self, name: str, node: int, lower: np.ndarray, upper: np.ndarray | None = None):
-        lower = np.asarray(lower, dtype=float)
-        upper = lower if upper is None else np.asarray(upper, dtype=float)
-        self.lower.append(lower)
-        self.upper.append(upper)
-        self.equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
-        self.groups.append((name, node, slice(self._rows, self._rows + lower.size)))
-        self._rows += lower.size
+        nlp=None, lbx=lbx, ubx=ubx, **bounds.fields(), phases=phases, n=n,
+        state_size=structure.state_size, control_size=structure.control_size,
+        scales=scales, structure=structure, parameters=parameters, robot=robot)
 
 
 def _variable_bounds(structure: ShootingStructure, limits: Limits, velocity_scale: np.ndarray,

@@ -23,7 +23,7 @@ from .problem import TimeOptimal
 INF = np.inf
 
 
-def angle_error(angle, target: float):
+def angle_error(angle, target):
     """sin of the angle difference: zero at the target, smooth, no 2π wrap issue."""
     return ca.sin(angle - target)
 

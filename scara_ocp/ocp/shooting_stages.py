@@ -34,8 +34,8 @@ import casadi as ca
 import numpy as np
 
 from ..robot import Robot
+from .path_constraints import angle_error
 
-KINDS = ("time_optimal", "torque_minimal", "energy_minimal")
 # The modules whose code shapes the NLP's expressions (hashed into the cache key).
 FORMULATION_SOURCES = ("ocp/shooting_stages.py", "robot.py", "kinematics.py", "dynamics.py")
 
@@ -242,7 +242,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     if first:
         rows.append(ca.vertcat(x[n:2 * n], x[2 * n + 3:]) if jerk else x[n:2 * n])
         if structure.pick_yaw:
-            rows.append(ca.sin(robot.parametric_functions["yaw"](q, mass) - par["pick_yaw"]))
+            rows.append(angle_error(robot.parametric_functions["yaw"](q, mass),
+                                    par["pick_yaw"]))
     name = "first_interval" if first else "interval"
     return ca.Function(name, [x, u, x_next, selector, p], [ca.vertcat(*rows), 0.5 * h * cost],
                        ["x", "u", "x_next", "selector", "p"], ["g", "cost"],
@@ -261,7 +262,8 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
         rows.append(x[2 * n + 3:] * par["acceleration_scale"] / (h_last * par["jerk_limit"]))
     rows.append(robot.parametric_functions["fk"](q, mass)[0])
     if structure.place_yaw:
-        rows.append(ca.sin(robot.parametric_functions["yaw"](q, mass) - par["place_yaw"]))
+        rows.append(angle_error(robot.parametric_functions["yaw"](q, mass),
+                                par["place_yaw"]))
     if structure.kind != "time_optimal":
         rows.append(ca.sum1(durations) / par["time_scale"])
     cost = ca.sum1(durations) if structure.kind == "time_optimal" else ca.SX(0)
@@ -269,5 +271,5 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
                        ["g", "cost"], {"cse": True, "is_diff_in": [True, False]})
 
 
-__all__ = ["KINDS", "ShootingStructure", "build_nlp", "interval_selectors",
+__all__ = ["ShootingStructure", "build_nlp", "interval_selectors",
            "parameter_layout", "robot_model_text", "stage_blocks", "terminal_blocks"]

@@ -2,7 +2,8 @@
 
 :class:`StagewiseNlp` collects variables and constraints in fatrop's order (x0, u0, x1,
 …; each stage's gap constraint before its path constraints) and names every constraint
-group for the diagnosis. :class:`StageLayout` locates a stage's state and control in the
+group for the diagnosis, in a :class:`RowBounds` (which the multiple-shooting
+transcription fills directly, its expressions being built elsewhere). :class:`StageLayout` locates a stage's state and control in the
 solution vector. Neither knows about robots or tasks.
 """
 
@@ -14,6 +15,32 @@ import casadi as ca
 import numpy as np
 
 
+class RowBounds:
+    """Constraint rows' bounds and named groups, appended in the NLP's row order."""
+
+    def __init__(self):
+        self.lbg: list[float] = []
+        self.ubg: list[float] = []
+        self.equality: list[bool] = []
+        self.groups: list[tuple[str, int, slice]] = []
+        self._rows = 0
+
+    def add(self, name: str, node: int, lower, upper=None) -> None:
+        """Append rows ``lower ≤ g ≤ upper`` (``upper`` defaults to ``lower``)."""
+        lower = np.atleast_1d(np.asarray(lower, dtype=float))
+        upper = lower if upper is None else np.broadcast_to(upper, lower.shape)
+        self.lbg.extend(lower)
+        self.ubg.extend(upper)
+        self.equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
+        self.groups.append((name, node, slice(self._rows, self._rows + lower.size)))
+        self._rows += lower.size
+
+    def fields(self) -> dict:
+        """The ``lbg``, ``ubg``, ``equality`` and ``constraint_groups`` of a layout."""
+        return {"lbg": np.array(self.lbg), "ubg": np.array(self.ubg),
+                "equality": list(self.equality), "constraint_groups": list(self.groups)}
+
+
 class StagewiseNlp:
     """Variables, bounds and named constraint groups of an NLP declared stage by stage."""
 
@@ -22,12 +49,8 @@ class StagewiseNlp:
         self.lbx: list[float] = []
         self.ubx: list[float] = []
         self.constraints: list[ca.SX] = []
-        self.lbg: list[float] = []
-        self.ubg: list[float] = []
-        self.equality: list[bool] = []
-        self.groups: list[tuple[str, int, slice]] = []
+        self.rows = RowBounds()
         self._pending: list[tuple] = []
-        self._rows = 0
 
     def variable(self, name: str, size: int, lower, upper) -> ca.SX:
         """A new (size,) SX variable with its bounds, appended in declaration order."""
@@ -41,13 +64,8 @@ class StagewiseNlp:
         """Append ``lower ≤ expr ≤ upper`` now (a gap constraint, or a queued one)."""
         expr = ca.densify(ca.vertcat(expr))
         size = expr.shape[0]
-        lower, upper = np.broadcast_to(lower, size), np.broadcast_to(upper, size)
         self.constraints.append(expr)
-        self.lbg.extend(lower)
-        self.ubg.extend(upper)
-        self.equality.extend(bool(lo == up) for lo, up in zip(lower, upper))
-        self.groups.append((name, node, slice(self._rows, self._rows + size)))
-        self._rows += size
+        self.rows.add(name, node, np.broadcast_to(lower, size), np.broadcast_to(upper, size))
 
     def constrain(self, expr, lower, upper, name: str, node: int) -> None:
         """Queue a stage's path constraint; :meth:`flush` emits it after the stage's gap."""
@@ -97,8 +115,7 @@ class StageLayout:
 def layout_fields(parts: StagewiseNlp, cost) -> dict:
     """The NLP and bound fields of a :class:`StageLayout` from collected parts."""
     return {"nlp": parts.problem(cost), "lbx": np.array(parts.lbx), "ubx": np.array(parts.ubx),
-            "lbg": np.array(parts.lbg), "ubg": np.array(parts.ubg),
-            "equality": list(parts.equality), "constraint_groups": list(parts.groups)}
+            **parts.rows.fields()}
 
 
-__all__ = ["StageLayout", "StagewiseNlp", "layout_fields"]
+__all__ = ["RowBounds", "StageLayout", "StagewiseNlp", "layout_fields"]
