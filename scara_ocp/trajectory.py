@@ -135,6 +135,11 @@ class MethodResult:
         Wall-clock set-up and solve times, s.
     details : dict
         Method-specific extras (segment durations, scaling factors, ...).
+    honours : tuple of str
+        The limit kinds (a subset of ``scara_ocp.description.LIMIT_KINDS``: position,
+        velocity, acceleration, jerk, effort) that the method is built to respect. The
+        verification measures every kind; a violation of a kind not listed here is
+        reported, not hidden, and does not count as the method's failure.
     verification : dict
         Filled by :func:`scara_ocp.verification.verify`.
     """
@@ -148,6 +153,7 @@ class MethodResult:
     setup_time_s: float = 0.0
     solve_time_s: float = 0.0
     details: dict[str, Any] = field(default_factory=dict)
+    honours: tuple[str, ...] = ()
     verification: dict[str, Any] = field(default_factory=dict)
 
     @property
