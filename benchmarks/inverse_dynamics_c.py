@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 
 import scara_ocp
-from scara_ocp import engines
-from scara_ocp.export_c import export_c
+from scara_ocp.model import engines
+from scara_ocp.export.export_c import export_c
 
 HARNESS = Path(__file__).parent / "harness"
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}

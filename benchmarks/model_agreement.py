@@ -7,7 +7,7 @@ relative error per state = max|τ_a − τ_b| / max(max|τ|, 1 N or N·m).
 """
 
 import numpy as np, scara_ocp
-from scara_ocp.engines import mujoco_inverse_dynamics, pinocchio_inverse_dynamics
+from scara_ocp.model.engines import mujoco_inverse_dynamics, pinocchio_inverse_dynamics
 RNG_SEED = 0
 rng = np.random.default_rng(RNG_SEED)
 for name in ("seed", "irb910sc"):

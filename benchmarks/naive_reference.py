@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 import scara_ocp
-from scara_ocp.ocp import OcpSettings
+from scara_ocp.planning.ocp import OcpSettings
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 GUESS_DURATIONS = (0.1, 0.5, 0.1)   # s: rise, transfer, descent
@@ -131,7 +131,7 @@ def main() -> None:
           f"{'iter':>5s} {'T_s':>8s}")
     for name in scara_ocp.BUILTIN_ROBOTS:
         robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
-        task = scara_ocp.task.standard_cycle(robot, payload=PAYLOADS[name])
+        task = scara_ocp.planning.task.standard_cycle(robot, payload=PAYLOADS[name])
         slow = False
         for intervals in sorted(args.intervals):
             if slow:

@@ -32,8 +32,8 @@ import numpy as np
 
 import scara_ocp
 from scara_ocp import PickAndPlace, UnreachableError
-from scara_ocp.baselines.poly4567 import plan_poly4567
-from scara_ocp.ocp import OcpSettings, TimeOptimal, solve_ocp
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 SEED = 2026

@@ -1,7 +1,7 @@
 """02 — The seed's Figs 3–4: F1, τ2, τ3, F4 along a 4-5-6-7 move, three models overlaid.
 
 Drives every joint of the seed robot by the seed's 4-5-6-7 polynomial, from a quarter to
-three quarters of its range in 1.0 s (``scara_ocp.forces.default_move``), and evaluates
+three quarters of its range in 1.0 s (``scara_ocp.studies.forces.default_move``), and evaluates
 the joint efforts with Model 1 (Lagrange), Model 2 (recursive Newton–Euler) and MuJoCo's
 inverse dynamics. The lower row of the figure shows how far the models disagree (round-off
 only). Prints the peak efforts, the largest disagreement and the MuJoCo open-loop replay
@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 import scara_ocp  # noqa: E402
-from scara_ocp.forces import default_move, evaluate_forces, plot_forces  # noqa: E402
+from scara_ocp.studies.forces import default_move, evaluate_forces, plot_forces  # noqa: E402
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import scara_ocp  # noqa: E402
-from scara_ocp.forces import default_move  # noqa: E402
+from scara_ocp.studies.forces import default_move  # noqa: E402
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

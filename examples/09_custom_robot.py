@@ -5,7 +5,7 @@
 error a broken copy gives, defines a pick-and-place task in world coordinates (m), plans
 it with the 4-5-6-7 polynomials and time-optimally (40 intervals), verifies both at 1 kHz
 and draws the tool paths from above and from the side with the robot along the
-time-optimal motion (``scara_ocp.plots.workspace_figure``).
+time-optimal motion (``scara_ocp.viz.plots.workspace_figure``).
 
 Run:  python examples/09_custom_robot.py    (writes results/gallery/09_custom_robot.png;
       set SCARA_OCP_GALLERY to write elsewhere). Pass another robot file as the first
@@ -22,10 +22,10 @@ import matplotlib
 matplotlib.use("Agg")
 
 import scara_ocp  # noqa: E402
-from scara_ocp.baselines.poly4567 import plan_poly4567  # noqa: E402
-from scara_ocp.ocp import OcpSettings, TimeOptimal, solve_ocp  # noqa: E402
-from scara_ocp.plots import workspace_figure  # noqa: E402
-from scara_ocp.verification import verify  # noqa: E402
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567  # noqa: E402
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp  # noqa: E402
+from scara_ocp.viz.plots import workspace_figure  # noqa: E402
+from scara_ocp.verification.verification import verify  # noqa: E402
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

@@ -7,13 +7,13 @@ The data flow, one module per arrow::
         -> verification -> study (summary.json, CSV, figures)
 """
 
-from .description import Limits, RobotDescription, parse_robot, read_robot_file
+from .model.description import Limits, RobotDescription, parse_robot, read_robot_file
 from .errors import (ProblemFileError, RobotFileError, ScaraOcpError, SolverFailed,
                      UnreachableError)
-from .export_c import CExport, export_c
-from .robot import BUILTIN_ROBOTS, Robot, load_robot
-from .study import run_study
-from .task import PickAndPlace, standard_cycle
+from .export.export_c import CExport, export_c
+from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
+from .studies.study import run_study
+from .planning.task import PickAndPlace, standard_cycle
 
 __version__ = "0.1.0"
 

@@ -29,9 +29,9 @@ def _floats(text: str) -> list[float]:
 
 
 def _command_forces(args: argparse.Namespace) -> int:
-    from .forces import default_move, evaluate_forces, report, write_forces
-    from .polynomials import JointPolynomial
-    from .robot import load_robot
+    from .studies.forces import default_move, evaluate_forces, report, write_forces
+    from .planning.polynomials import JointPolynomial
+    from .model.robot import load_robot
 
     if not args.duration > 0:
         raise ScaraOcpError(f"--duration: expected a positive number of seconds, "
@@ -55,8 +55,8 @@ def _command_forces(args: argparse.Namespace) -> int:
 
 
 def _command_equations(args: argparse.Namespace) -> int:
-    from .equations import equations
-    from .robot import load_robot
+    from .model.equations import equations
+    from .model.robot import load_robot
 
     robot = load_robot(args.robot, payload_mass=args.payload)
     print(equations(robot, latex=args.latex, threshold=args.threshold, digits=args.digits))
@@ -64,8 +64,8 @@ def _command_equations(args: argparse.Namespace) -> int:
 
 
 def _command_export_c(args: argparse.Namespace) -> int:
-    from .export_c import export_c
-    from .robot import load_robot
+    from .export.export_c import export_c
+    from .model.robot import load_robot
 
     robot = load_robot(args.robot, payload_mass=args.payload)
     out = Path(args.out) if args.out else Path("results") / "export-c" / robot.name
@@ -78,7 +78,7 @@ def _command_export_c(args: argparse.Namespace) -> int:
 
 
 def _command_animate(args: argparse.Namespace) -> int:
-    from .animation import DEFAULT_METHODS, animate, side_by_side
+    from .viz.animation import DEFAULT_METHODS, animate, side_by_side
 
     if not args.fps > 0:
         raise ScaraOcpError(f"--fps: expected a positive number of frames per second, "
@@ -93,7 +93,7 @@ def _command_animate(args: argparse.Namespace) -> int:
 
 
 def _command_robot(args: argparse.Namespace) -> int:
-    from .robot import load_robot
+    from .model.robot import load_robot
 
     robot = load_robot(args.robot)
     limits = robot.limits
@@ -109,7 +109,7 @@ def _command_robot(args: argparse.Namespace) -> int:
 
 
 def _command_study(args: argparse.Namespace) -> int:
-    from .study import run_study
+    from .studies.study import run_study
 
     summary = run_study(args.problem, out=args.out, force=args.force)
     out = Path(args.out) if args.out else Path("results") / summary["study"]
@@ -129,7 +129,7 @@ def _command_study(args: argparse.Namespace) -> int:
 
 
 def _command_sweep(args: argparse.Namespace) -> int:
-    from .sweep import run_sweep
+    from .studies.sweep import run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise ScaraOcpError(f"--workers: expected a positive integer, got {args.workers}")

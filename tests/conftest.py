@@ -31,3 +31,50 @@ def random_state(robot, rng, scale=1.0):
     qdd = scale * rng.uniform(-1, 1, robot.n_joints) * np.minimum(
         limits.magnitude("acceleration"), 50.0)
     return q, qd, qdd
+
+
+# The robots of the export and engine comparisons (tests/model, tests/export): both built-ins
+# with and without a payload, and "twisted", which uses every feature of the robot format.
+CASES = ("seed+0kg", "seed+2kg", "irb910sc+0kg", "irb910sc+3kg", "twisted")
+
+
+def _link(mass, com, inertia):
+    return {"mass": mass, "com": com, "inertia": inertia}
+
+
+def twisted_description() -> scara_ocp.RobotDescription:
+    """An R-P-R-R robot that uses every feature of the robot format (mm, deg, kg·mm²)."""
+    return scara_ocp.parse_robot({
+        "name": "twisted", "units": {"length": "mm", "angle": "deg"},
+        "gravity": [0.3, -0.5, -9.7],
+        "base": {"position": [100.0, -50.0, 300.0], "rpy": [10.0, -20.0, 35.0]},
+        "dh": [[50.0, 120.0, 30.0, "t1", "R"], [0.0, "d2", -60.0, 25.0, "P"],
+               [200.0, 40.0, 90.0, "t3", "R"], [150.0, -30.0, 15.0, "t4", "R"]],
+        "joints": [
+            {"name": "t1", "offset": 20.0, "position": [-170, 170], "velocity": 200,
+             "acceleration": 1000, "effort": 50,
+             "link": _link(2.0, [-20.0, 10.0, 30.0],
+                           [9000.0, 8000.0, 7000.0, 500.0, -300.0, 200.0])},
+            {"name": "d2", "sign": -1, "offset": 80.0, "position": [-100, 100],
+             "velocity": 500, "acceleration": 5000, "effort": 100,
+             "link": _link(1.5, [5.0, -15.0, 40.0],
+                           [4000.0, 5000.0, 3000.0, -200.0, 100.0, 150.0])},
+            {"name": "t3", "sign": -1, "offset": -35.0, "position": [-150, 150],
+             "velocity": 300, "acceleration": 2000, "effort": 30,
+             "link": _link(1.0, [-100.0, 5.0, -10.0],
+                           [1000.0, 3500.0, 3200.0, 50.0, 80.0, -60.0])},
+            {"name": "t4", "offset": 45.0, "position": [-180, 180], "velocity": 400,
+             "acceleration": 3000, "effort": 10,
+             "link": _link(0.4, [-60.0, 8.0, 12.0], [300.0, 900.0, 800.0, 20.0, -10.0, 30.0])},
+        ],
+        "payload": {"mass": 1.3, "com": [10.0, -20.0, 30.0],
+                    "inertia": [2000.0, 2500.0, 1500.0, 100.0, -50.0, 80.0]},
+    }, source="twisted")
+
+
+def make_robot(case: str) -> scara_ocp.Robot:
+    """The robot of a case id: ``"<built-in>+<mass>kg"`` or ``"twisted"``."""
+    if case == "twisted":
+        return scara_ocp.Robot(twisted_description())
+    name, mass = case.split("+")
+    return scara_ocp.load_robot(name, payload_mass=float(mass.removesuffix("kg")))

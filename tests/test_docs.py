@@ -21,10 +21,10 @@ MIN_EXAMPLES = 25
 NEEDS = ("toppra", "ruckig", "sympy")
 # Modules whose functions the doc names without a ``scara_ocp.`` prefix.
 # The package comes last: its attribute ``equations`` is the module, not the function.
-MODULES = ("scara_ocp.polynomials", "scara_ocp.baselines.poly4567",
-           "scara_ocp.baselines.toppra_path", "scara_ocp.baselines.ruckig_segments",
-           "scara_ocp.ocp", "scara_ocp.verification", "scara_ocp.forces",
-           "scara_ocp.equations", "scara_ocp.errors", "scara_ocp.trajectory", "scara_ocp")
+MODULES = ("scara_ocp.planning.polynomials", "scara_ocp.planning.baselines.poly4567",
+           "scara_ocp.planning.baselines.toppra_path", "scara_ocp.planning.baselines.ruckig_segments",
+           "scara_ocp.planning.ocp", "scara_ocp.verification.verification", "scara_ocp.studies.forces",
+           "scara_ocp.model.equations", "scara_ocp.errors", "scara_ocp.planning.trajectory", "scara_ocp")
 HEADING_NAME = re.compile(r"`([A-Za-z_][\w.]*)[`(]")
 
 

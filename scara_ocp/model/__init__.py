@@ -1,0 +1,1 @@
+"""The robot model: robot files, Robot, kinematics, dynamics, reference engines, exports."""

@@ -1,0 +1,448 @@
+"""Robot descriptions: validated, frozen data read from a robot file (TOML).
+
+This module turns a robot file into a :class:`RobotDescription` in SI units and says
+precisely what is wrong with a bad file. It builds no CasADi expressions: that is
+:mod:`scara_ocp.model.kinematics` and :mod:`scara_ocp.model.dynamics`.
+
+The file format is documented in ``docs/robot-format.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from ..errors import RobotFileError
+
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
+JOINT_TYPES = ("P", "R")
+DH_COLUMNS = ("a", "b", "alpha", "theta")
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of the DH table, in the Angeles convention, SI units.
+
+    The row maps frame ``F_i`` to ``F_{i+1}``: rotate by ``theta`` about ``Z_i``, move
+    ``b`` along ``Z_i``, move ``a`` along the new ``X_{i+1}`` and twist by ``alpha`` about it.
+    The joint variable ``q_i`` replaces ``b`` (type ``"P"``) or ``theta`` (type ``"R"``)
+    by ``sign * q_i + offset``.
+    """
+
+    a: float
+    b: float
+    alpha: float
+    theta: float
+    joint_type: str
+    symbol: str
+    sign: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass properties of a rigid body in a given frame.
+
+    Attributes
+    ----------
+    mass : float
+        kg.
+    com : (3,) tuple
+        Centre of mass in the body's frame, m.
+    inertia : (3, 3) tuple
+        Inertia tensor about the centre of mass, in the body's frame axes, kg·m².
+    """
+
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...]
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """(3, 3) inertia about the CoM, kg·m²."""
+        return np.array(self.inertia, dtype=float)
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of one joint, each as ``(lower, upper)`` in SI units.
+
+    Position in m or rad, velocity in m/s or rad/s, acceleration in m/s² or rad/s²,
+    jerk in m/s³ or rad/s³, effort in N or N·m.
+    """
+
+    position: tuple[float, float]
+    velocity: tuple[float, float]
+    acceleration: tuple[float, float]
+    jerk: tuple[float, float]
+    effort: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """Everything needed to build a robot's model, validated and in SI units."""
+
+    name: str
+    dh: tuple[DHRow, ...]
+    joint_names: tuple[str, ...]
+    links: tuple[Inertial, ...]
+    limits: tuple[JointLimits, ...]
+    payload: Inertial
+    gravity: tuple[float, float, float]
+    base_position: tuple[float, float, float]
+    base_rotation: tuple[tuple[float, float, float], ...]
+    source: str = "<dict>"
+    notes: str = ""
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.dh)
+
+    @property
+    def joint_types(self) -> tuple[str, ...]:
+        return tuple(row.joint_type for row in self.dh)
+
+    def with_payload(self, mass: float, com: Any = None) -> "RobotDescription":
+        """Return a copy carrying another payload (mass in kg, CoM in the tool frame, m)."""
+        where = f"{self.source}: payload"
+        mass = _number(mass, where + ".mass", minimum=0.0)
+        com_v = self.payload.com if com is None else _vector(com, 3, where + ".com", 1.0)
+        payload = Inertial(mass, tuple(com_v), self.payload.inertia)
+        return replace(self, payload=payload)
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def read_robot_file(path: str | Path) -> RobotDescription:
+    """Read and validate a robot file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML robot file (see ``docs/robot-format.md``).
+
+    Raises
+    ------
+    RobotFileError
+        If the file cannot be read or parsed, or any field is missing, unknown or invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise RobotFileError(f"{path}: cannot read robot file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        line = exc.object[:exc.start].count(b"\n") + 1
+        raise RobotFileError(
+            f"{path}: expected a UTF-8 text file, got byte {exc.object[exc.start]:#04x} "
+            f"on line {line}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(f"{path}: malformed TOML ({exc})") from None
+    return parse_robot(data, source=str(path))
+
+
+_TOP_KEYS = {"name", "notes", "units", "gravity", "base", "dh", "joints", "payload"}
+_JOINT_KEYS = {"name", "sign", "offset", "position", "velocity", "acceleration", "jerk",
+               "effort", "link"}
+_LINK_KEYS = {"mass", "com", "inertia", "source"}
+_PAYLOAD_KEYS = {"mass", "com", "inertia"}
+
+
+def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
+    """Validate a robot description given as a dict (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The robot file's content.
+    source : str
+        Name used in error messages, normally the file path.
+    """
+    if not isinstance(data, dict):
+        raise RobotFileError(f"{source}: expected a table of fields, got {type(data).__name__}")
+    _check_keys(data, _TOP_KEYS, source, "", required={"name", "units", "dh", "joints"})
+    name = data["name"]
+    if not isinstance(name, str) or not name:
+        raise RobotFileError(f"{source}: name: expected a non-empty string, got {name!r}")
+
+    length, angle = _units(data["units"], source)
+    rows_raw = data["dh"]
+    if not isinstance(rows_raw, list) or not rows_raw:
+        raise RobotFileError(f"{source}: dh: expected a non-empty list of rows, got {rows_raw!r}")
+    joints_raw = data["joints"]
+    if not isinstance(joints_raw, list) or not all(isinstance(j, dict) for j in joints_raw):
+        raise RobotFileError(
+            f"{source}: joints: expected an array of tables ([[joints]]), "
+            f"got {type(joints_raw).__name__}")
+    if len(joints_raw) != len(rows_raw):
+        raise RobotFileError(
+            f"{source}: joints: expected one [[joints]] entry per dh row ({len(rows_raw)}), "
+            f"got {len(joints_raw)}")
+
+    rows, names, links, limits = [], [], [], []
+    for i, (row_raw, joint_raw) in enumerate(zip(rows_raw, joints_raw)):
+        where = f"{source}: joints[{i}]"
+        _check_keys(joint_raw, _JOINT_KEYS, source, f"joints[{i}]",
+                    required={"name", "position", "velocity", "effort", "link"})
+        jtype, row = _dh_row(row_raw, f"{source}: dh[{i}]", length, angle)
+        joint_scale = length if jtype == "P" else angle
+        sign = _number(joint_raw.get("sign", 1.0), where + ".sign")
+        if sign not in (1.0, -1.0):
+            raise RobotFileError(f"{where}.sign: expected 1 or -1, got {sign!r}")
+        offset = _number(joint_raw.get("offset", 0.0), where + ".offset") * joint_scale
+        rows.append(replace(row, sign=sign, offset=offset))
+        jname = joint_raw["name"]
+        if not isinstance(jname, str) or not jname.isidentifier():
+            raise RobotFileError(
+                f"{where}.name: expected an identifier-like string, got {jname!r}")
+        if jname in names:
+            raise RobotFileError(f"{where}.name: duplicate joint name {jname!r}")
+        names.append(jname)
+        limits.append(_joint_limits(joint_raw, where, joint_scale))
+        link_raw = joint_raw["link"]
+        if not isinstance(link_raw, dict):
+            raise RobotFileError(f"{where}.link: expected a table, got {link_raw!r}")
+        _check_keys(link_raw, _LINK_KEYS, source, f"joints[{i}].link",
+                    required={"mass", "com", "inertia"})
+        if not isinstance(link_raw.get("source", ""), str):
+            raise RobotFileError(
+                f"{where}.link.source: expected a string, got {link_raw['source']!r}")
+        links.append(_inertial(link_raw, where + ".link", length, allow_zero_mass=False))
+
+    payload_raw = data.get("payload", {"mass": 0.0, "com": [0.0, 0.0, 0.0]})
+    if not isinstance(payload_raw, dict):
+        raise RobotFileError(f"{source}: payload: expected a table, got {payload_raw!r}")
+    _check_keys(payload_raw, _PAYLOAD_KEYS, source, "payload", required={"mass"})
+    payload = _inertial(
+        {"com": [0.0, 0.0, 0.0], "inertia": [[0.0] * 3] * 3, **payload_raw},
+        f"{source}: payload", length, allow_zero_mass=True)
+
+    gravity = tuple(_vector(data.get("gravity", [0.0, 0.0, -9.81]), 3, f"{source}: gravity"))
+    base = data.get("base", {})
+    if not isinstance(base, dict):
+        raise RobotFileError(f"{source}: base: expected a table, got {base!r}")
+    _check_keys(base, {"position", "rpy"}, source, "base")
+    base_position = tuple(_vector(base.get("position", [0, 0, 0]), 3,
+                                  f"{source}: base.position", length))
+    rpy = _vector(base.get("rpy", [0, 0, 0]), 3, f"{source}: base.rpy", angle)
+    notes = data.get("notes", "")
+    if not isinstance(notes, str):
+        raise RobotFileError(f"{source}: notes: expected a string, got {notes!r}")
+    return RobotDescription(
+        name=name, dh=tuple(rows), joint_names=tuple(names), links=tuple(links),
+        limits=tuple(limits), payload=payload, gravity=gravity,
+        base_position=base_position, base_rotation=_tuple2(rpy_to_matrix(rpy)),
+        source=source, notes=notes)
+
+
+def rpy_to_matrix(rpy: Any) -> np.ndarray:
+    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from (3,) roll, pitch, yaw in rad."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                              math.cos(y), math.sin(y))
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1.0]])
+    ry = np.array([[cp, 0, sp], [0, 1.0, 0], [-sp, 0, cp]])
+    rx = np.array([[1.0, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    matrix = rz @ ry @ rx
+    # Angles such as -90 deg give cos = 6e-17: snap those to exact zeros and ones.
+    matrix[np.abs(matrix) < 1e-14] = 0.0
+    matrix[np.abs(np.abs(matrix) - 1.0) < 1e-14] = np.sign(matrix[np.abs(np.abs(matrix) - 1.0) < 1e-14])
+    return matrix
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _check_keys(table: dict, allowed: set, source: str, where: str, required=frozenset()):
+    prefix = f"{where}." if where else ""
+    for key in table:
+        if key not in allowed:
+            raise RobotFileError(
+                f"{source}: {prefix}{key}: unknown field (expected one of "
+                f"{', '.join(sorted(allowed))})")
+    for key in sorted(required):
+        if key not in table:
+            raise RobotFileError(f"{source}: {prefix}{key}: missing required field")
+
+
+def _units(units: Any, source: str) -> tuple[float, float]:
+    if not isinstance(units, dict):
+        raise RobotFileError(
+            f'{source}: units: expected a table like {{ length = "mm", angle = "deg" }}, '
+            f"got {units!r}")
+    _check_keys(units, {"length", "angle"}, source, "units", required={"length", "angle"})
+    # A list or table here is unhashable: compare as strings so it is reported, not raised.
+    if not isinstance(units["length"], str) or units["length"] not in LENGTH_UNITS:
+        raise RobotFileError(
+            f'{source}: units.length: expected "m" or "mm", got {units["length"]!r}')
+    if not isinstance(units["angle"], str) or units["angle"] not in ANGLE_UNITS:
+        raise RobotFileError(
+            f'{source}: units.angle: expected "rad" or "deg", got {units["angle"]!r}')
+    return LENGTH_UNITS[units["length"]], ANGLE_UNITS[units["angle"]]
+
+
+def _number(value: Any, where: str, minimum: float | None = None,
+            strict: bool = False) -> float:
+    if not _is_number(value):
+        raise RobotFileError(f"{where}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise RobotFileError(f"{where}: expected a finite number, got {value!r}")
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        relation = ">" if strict else ">="
+        raise RobotFileError(f"{where}: expected a number {relation} {minimum:g}, got {value!r}")
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    # numbers.Real admits numpy scalars (np.int64, np.float32) from callers such as
+    # with_payload; bool is an int to Python but never a quantity here.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _vector(value: Any, size: int, where: str, scale: float = 1.0) -> np.ndarray:
+    if not isinstance(value, (list, tuple)) or len(value) != size:
+        raise RobotFileError(f"{where}: expected a list of {size} numbers, got {value!r}")
+    return np.array([_number(v, f"{where}[{k}]") for k, v in enumerate(value)]) * scale
+
+
+def _tuple2(matrix: np.ndarray) -> tuple:
+    return tuple(tuple(float(v) for v in row) for row in matrix)
+
+
+def _dh_row(row: Any, where: str, length: float, angle: float) -> tuple[str, DHRow]:
+    expected = 'a row [a, b, alpha, theta, type] with the joint variable as a string, ' \
+               'e.g. [0, "b1", 90, 0, "P"]'
+    if not isinstance(row, list) or len(row) != 5:
+        raise RobotFileError(f"{where}: expected {expected}, got {row!r}")
+    jtype = row[4]
+    if jtype not in JOINT_TYPES:
+        raise RobotFileError(f'{where}[4] (type): expected "P" or "R", got {jtype!r}')
+    moving = 1 if jtype == "P" else 3
+    values = []
+    for k, column in enumerate(DH_COLUMNS):
+        cell = row[k]
+        if k == moving:
+            if not isinstance(cell, str) or not cell:
+                raise RobotFileError(
+                    f"{where}[{k}] ({column}): a {jtype} joint moves {column}, so this cell "
+                    f"must name its variable as a string, got {cell!r}")
+            values.append(0.0)
+        else:
+            if isinstance(cell, str):
+                raise RobotFileError(
+                    f"{where}[{k}] ({column}): expected a number (a {jtype} joint moves "
+                    f"{DH_COLUMNS[moving]}), got {cell!r}")
+            scale = length if column in ("a", "b") else angle
+            values.append(_number(cell, f"{where}[{k}] ({column})") * scale)
+    a, b, alpha, theta = values
+    return jtype, DHRow(a, b, alpha, theta, jtype, row[moving])
+
+
+def _pair(value: Any, where: str, scale: float, symmetric: bool) -> tuple[float, float]:
+    if _is_number(value) and symmetric:
+        magnitude = _number(value, where, minimum=0.0, strict=True) * scale
+        return (-magnitude, magnitude)
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        shape = "a positive number or [lower, upper]" if symmetric else "[lower, upper]"
+        raise RobotFileError(f"{where}: expected {shape}, got {value!r}")
+    lower, upper = (_number(v, f"{where}[{k}]") * scale for k, v in enumerate(value))
+    if lower >= upper:
+        raise RobotFileError(f"{where}: expected lower < upper, got [{value[0]}, {value[1]}]")
+    if symmetric and not lower < 0.0 < upper:
+        raise RobotFileError(f"{where}: expected lower < 0 < upper, got [{value[0]}, {value[1]}]")
+    return (lower, upper)
+
+
+def _joint_limits(joint: dict, where: str, scale: float) -> JointLimits:
+    inf = (-math.inf, math.inf)
+    position = _pair(joint["position"], where + ".position", scale, symmetric=False)
+    velocity = _pair(joint["velocity"], where + ".velocity", scale, symmetric=True)
+    accel = (_pair(joint["acceleration"], where + ".acceleration", scale, symmetric=True)
+             if "acceleration" in joint else inf)
+    jerk = _pair(joint["jerk"], where + ".jerk", scale, symmetric=True) if "jerk" in joint else inf
+    effort = _pair(joint["effort"], where + ".effort", 1.0, symmetric=True)
+    return JointLimits(position, velocity, accel, jerk, effort)
+
+
+def _inertial(table: dict, where: str, length: float, allow_zero_mass: bool) -> Inertial:
+    mass = _number(table["mass"], where + ".mass", minimum=0.0, strict=not allow_zero_mass)
+    com = _vector(table["com"], 3, where + ".com", length)
+    inertia = _inertia(table["inertia"], where + ".inertia", length, allow_zero=allow_zero_mass)
+    return Inertial(mass, tuple(float(c) for c in com), _tuple2(inertia))
+
+
+def _inertia(value: Any, where: str, length: float, allow_zero: bool) -> np.ndarray:
+    expected = "[[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]"
+    if isinstance(value, list) and len(value) == 6 and not any(isinstance(v, list) for v in value):
+        xx, yy, zz, xy, xz, yz = (_number(v, f"{where}[{k}]") for k, v in enumerate(value))
+        matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    elif (isinstance(value, list) and len(value) == 3
+          and all(isinstance(r, list) and len(r) == 3 for r in value)):
+        matrix = np.array([[_number(v, f"{where}[{i}][{j}]") for j, v in enumerate(r)]
+                           for i, r in enumerate(value)])
+    else:
+        raise RobotFileError(f"{where}: expected {expected}, got {value!r}")
+    matrix = matrix * length**2
+    scale = max(np.abs(matrix).max(), 1e-300)
+    if not np.allclose(matrix, matrix.T, rtol=0.0, atol=1e-9 * scale):
+        raise RobotFileError(f"{where}: expected a symmetric tensor, got {value!r}")
+    matrix = 0.5 * (matrix + matrix.T)
+    if allow_zero and not matrix.any():
+        return matrix
+    moments = np.linalg.eigvalsh(matrix)
+    # Quote the moments in the file's own units, so they compare with what was written.
+    quoted = "[" + ", ".join(f"{m / length**2:.4g}" for m in moments) + "]"
+    if moments[0] <= 0.0:
+        raise RobotFileError(
+            f"{where}: expected a positive-definite tensor, got principal moments {quoted}")
+    # A physical body's principal moments obey I1 + I2 >= I3 (the triangle inequality).
+    if moments[0] + moments[1] < moments[2] * (1.0 - 1e-9):
+        raise RobotFileError(
+            f"{where}: principal moments {quoted} break the triangle inequality "
+            f"I1 + I2 >= I3, so no physical body has them")
+    return matrix
+
+
+@dataclass(frozen=True)
+class Limits:
+    """All joints' limits as arrays of shape (n, 2) holding ``[lower, upper]``, SI units.
+
+    Rows follow the joints; units as in :class:`JointLimits`.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    effort: np.ndarray
+
+    @classmethod
+    def from_joints(cls, joints: tuple[JointLimits, ...]) -> "Limits":
+        def stack(name):
+            array = np.array([getattr(j, name) for j in joints], dtype=float)
+            array.setflags(write=False)
+            return array
+        return cls(*(stack(name) for name in LIMIT_KINDS))
+
+    def magnitude(self, kind: str) -> np.ndarray:
+        """(n,) the smaller of |lower| and |upper| for a symmetric kind (velocity, ...)."""
+        array = getattr(self, kind)
+        return np.minimum(-array[:, 0], array[:, 1])
+
+
+LIMIT_KINDS = ("position", "velocity", "acceleration", "jerk", "effort")

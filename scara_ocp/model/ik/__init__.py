@@ -1,0 +1,1 @@
+"""Inverse kinematics: planar-SCARA layout detection, closed form and numerical IK."""

@@ -1,0 +1,368 @@
+"""Inverse kinematics: the joint positions that put the tool at a position (and yaw).
+
+Two solvers sit behind one call, :meth:`InverseKinematics.solve` (``robot.ik``):
+
+* a closed form for *planar SCARA* chains: revolute axes all vertical, two arm links, an
+  optional wrist roll, one vertical quill and an optional horizontal rail. The geometry
+  is read off the robot's own CasADi forward kinematics and confirmed on random
+  configurations (FK∘IK = identity) when the solver is built, so no number is hard-coded
+  (that detection is :mod:`scara_ocp.model.ik.scara_layout`);
+* damped Newton (Levenberg–Marquardt) iterations on the CasADi Jacobian for any chain.
+
+It solves one pose at a time. It does not plan paths or keep solutions continuous along
+a path (pass ``q_guess`` to the numerical method for that), and of the tool orientation
+it controls only the yaw.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ...errors import UnreachableError
+# The layout names are re-exported from here, where they used to live, so that existing
+# imports keep working.
+from .scara_layout import (
+    _GEOMETRY_TOL,
+    TWO_PI,
+    NotPlanarScara,
+    PlanarScaraLayout,
+    _wrap,
+    detect_planar_scara,
+)
+
+METHODS = ("auto", "closed_form", "numerical")
+# Joint values this far past a limit (m, rad) are clipped onto it: with the arm nearly
+# stretched the elbow angle goes as the square root of the distance to full reach, so a
+# rounding error of 1e-16 m there moves the angles by ~1e-8 rad, and a target made with
+# a joint at its limit may come back just past it (hypothesis found axis1 4e-9 rad past).
+_LIMIT_TOL = 1e-7
+_REACH_TOL = 1e-12  # m of rounding allowed past the workspace boundary
+
+
+def _equivalent_within(value: float, lower: float, upper: float, reference: float) -> float:
+    """The 2π-equivalent of an angle within [lower, upper] closest to ``reference``.
+
+    If none lies within the range, the one closest to its middle, so that the limit check
+    reports the smallest violation.
+    """
+    k_low = math.ceil((lower - _LIMIT_TOL - value) / TWO_PI)
+    k_high = math.floor((upper + _LIMIT_TOL - value) / TWO_PI)
+    if k_low > k_high:
+        return value + TWO_PI * round((0.5 * (lower + upper) - value) / TWO_PI)
+    return value + TWO_PI * min(max(round((reference - value) / TWO_PI), k_low), k_high)
+
+
+# --------------------------------------------------------------------------- closed form
+
+
+def _closed_form(layout: PlanarScaraLayout, lower, upper, position, phi, branch, rail):
+    """Joint positions (n,) for a planar SCARA, wrapped into the limits but not checked."""
+    lay, signs = layout, layout.angle_signs
+    shoulder, elbow, wrist = lay.shoulder, lay.elbow, lay.wrist
+    c1, c2, c_yaw = lay.angle_offsets
+    l1, l2 = lay.link_lengths
+    (ox, oy), (ux, uy) = lay.shoulder_origin, lay.rail_direction
+    x, y, z = (float(v) for v in position)
+    q = np.zeros(len(lay.joint_names))
+    q[lay.quill] = (z - lay.z_offset) / lay.z_sign
+    if lay.rail_fixed_by_yaw(phi is not None):
+        # The seed's Eqs. (1)-(4): φ fixes arm 2, so the elbow axis is known; the shoulder
+        # is where the rail line meets the circle of radius L1 about it.
+        a2 = c2 + (phi - c_yaw)  # A2 - c2 and φ - c_yaw are the same sum of arm angles
+        ex, ey = x - l2 * math.cos(a2) - ox, y - l2 * math.sin(a2) - oy
+        across, along = ex * uy - ey * ux, ex * ux + ey * uy
+        if abs(across) > l1 + _REACH_TOL:
+            raise UnreachableError(
+                f"with phi = {phi:.4f} rad the elbow axis would be {abs(across):.3f} m from "
+                f"the rail line; arm 1 reaches {l1:.3g} m")
+        half_chord = math.sqrt(max((l1 - abs(across)) * (l1 + abs(across)), 0.0))
+        q[lay.rail] = along - branch * half_chord
+        a1 = math.atan2(ey - uy * q[lay.rail], ex - ux * q[lay.rail])
+    else:
+        dx, dy, note = x - ox, y - oy, ""
+        if lay.rail is not None:
+            if rail is None:  # the shoulder at the reachable rail point closest to the target
+                rail = min(max(dx * ux + dy * uy, lower[lay.rail]), upper[lay.rail])
+            q[lay.rail] = rail
+            dx, dy = dx - ux * rail, dy - uy * rail
+            note = f" (shoulder at {lay.joint_names[lay.rail]} = {rail:.4g} m)"
+        distance, inner, outer = math.hypot(dx, dy), abs(l1 - l2), l1 + l2
+        if not inner - _REACH_TOL <= distance <= outer + _REACH_TOL:
+            raise UnreachableError(f"target is {distance:.3f} m from the shoulder; reach is "
+                                   f"{inner:.3g}..{outer:.3g} m{note}")
+        # The elbow angle from the stretched arm, as the half-angle form of the law of
+        # cosines: better conditioned than arccos near the stretched and folded arm.
+        gamma = signs[1][elbow] * branch * 2.0 * math.atan2(
+            math.sqrt(max((outer - distance) * (outer + distance), 0.0)),
+            math.sqrt(max((distance - inner) * (distance + inner), 0.0)))
+        a1 = math.atan2(dy, dx) - math.atan2(l2 * math.sin(gamma), l1 + l2 * math.cos(gamma))
+        a2 = a1 + gamma
+    q[shoulder] = (a1 - c1) / signs[0][shoulder]
+    q[elbow] = (a2 - c2 - signs[1][shoulder] * q[shoulder]) / signs[1][elbow]
+    arm_yaw = c_yaw + signs[2][shoulder] * q[shoulder] + signs[2][elbow] * q[elbow]
+    if wrist is not None:
+        q[wrist] = (min(max(0.0, lower[wrist]), upper[wrist]) if phi is None
+                    else (phi - arm_yaw) / signs[2][wrist])
+    elif phi is not None and abs(float(_wrap(arm_yaw - phi))) > _GEOMETRY_TOL:
+        raise UnreachableError(
+            f"this chain has no wrist roll: at this position (branch={branch:+d}) the tool "
+            f"yaw is {float(_wrap(arm_yaw)):.4f} rad, not phi = {phi:.4f} rad; pass phi=None")
+    for i in (shoulder, elbow) + ((wrist,) if wrist is not None else ()):
+        q[i] = _equivalent_within(q[i], lower[i], upper[i], 0.0)
+    return q
+
+
+def _check_limits(q, names, types, lower, upper, hint: str = "") -> np.ndarray:
+    """``q`` clipped onto its limits, or UnreachableError naming the first joint beyond."""
+    for i, value in enumerate(q):
+        if not lower[i] - _LIMIT_TOL <= value <= upper[i] + _LIMIT_TOL:
+            if types[i] == "R":
+                text = f"{value:.4g} rad ({math.degrees(value):.1f} deg)"
+                limits = f"[{lower[i]:.4g}, {upper[i]:.4g}] rad"
+            else:
+                text, limits = f"{value:.4g} m", f"[{lower[i]:.4g}, {upper[i]:.4g}] m"
+            raise UnreachableError(
+                f"target needs joint {names[i]} = {text}, outside its range {limits}{hint}")
+    return np.clip(q, lower, upper)
+
+
+# --------------------------------------------------------------------------- the solver
+
+
+class InverseKinematics:
+    """Inverse kinematics of one robot: closed form where the layout allows, else numerical.
+
+    Building it detects the layout (:func:`detect_planar_scara`); ``robot.ik`` builds one
+    per robot on first use.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    starts : int
+        Number of deterministic starting points of the numerical method (the middle of the
+        joint ranges, then seeded random points within the limits).
+
+    Attributes
+    ----------
+    layout : PlanarScaraLayout or None
+        The detected geometry; None if the chain is not a planar SCARA.
+    layout_reason : str
+        Why the chain is not a planar SCARA ("" when it is).
+    """
+
+    def __init__(self, robot, starts: int = 16):
+        self.robot = robot
+        self._lower, self._upper = (np.array(v) for v in robot.limits.position.T)
+        try:
+            self.layout, self.layout_reason = detect_planar_scara(robot), ""
+        except NotPlanarScara as exc:
+            self.layout, self.layout_reason = None, str(exc)
+        middle = 0.5 * (self._lower + self._upper)
+        others = np.random.default_rng(1).uniform(self._lower, self._upper,
+                                                  (max(starts - 1, 0), robot.n_joints))
+        self._starts = np.vstack([middle, others])
+        self._residual: ca.Function | None = None
+
+    def solve(self, position: Any, phi: float | None = None, branch: int = 1, *,
+              method: str = "auto", rail: float | None = None, q_guess: Any = None,
+              tolerance: float = 1e-12, max_iterations: int = 100) -> np.ndarray:
+        """Joint positions that put the tool point at ``position`` (with yaw ``phi``).
+
+        Parameters
+        ----------
+        position : (3,) array_like
+            Tool point in the world frame, m.
+        phi : float, optional
+            Tool yaw, rad (any 2π-equivalent). None leaves the yaw free: a wrist roll then
+            stays at 0 (or the limit nearest 0).
+        branch : {+1, -1}
+            Which of the two solutions. In general the sign of the elbow joint's angle
+            measured from the stretched arm (irb910sc: the sign of axis2). On a rail
+            without a wrist roll, with ``phi`` given (the seed), the sign of the seed's
+            arccos term: +1 gives θ2 = +arccos((x - 0.25 cos φ)/0.4) and
+            b1 = y - 0.25 sin φ - 0.4 sqrt(...), i.e. arm 1 points along the rail's
+            positive direction. The numerical method keeps to the same branch on a planar
+            SCARA and ignores it on other chains.
+        method : {"auto", "closed_form", "numerical"}
+            ``"auto"`` takes the closed form when the layout allows, else numerical.
+        rail : float, optional
+            Rail position, m, when the rail is redundant (``phi`` None or a wrist roll
+            present). By default the shoulder goes to the point of the rail closest to the
+            target, within the rail's travel.
+        q_guess : (n,) array_like, optional
+            First start of the numerical method, m or rad; its solution's revolute joints
+            are then the 2π-equivalents closest to it. Unused by the closed form.
+        tolerance : float
+            Numerical method: largest residual accepted, m (position) and rad (yaw).
+        max_iterations : int
+            Numerical method: iterations per start.
+
+        Returns
+        -------
+        (n,) ndarray
+            Joint positions within the limits, m or rad. Revolute joints take the
+            2π-equivalent within their range closest to 0 (or to ``q_guess``).
+
+        Raises
+        ------
+        UnreachableError
+            If the target is out of reach (the message gives the distance and the reach),
+            needs a joint beyond its limits (the message names the joint, its value and
+            its range) or the numerical method does not converge.
+        NotPlanarScara
+            If ``method="closed_form"`` and the chain is not a planar SCARA.
+        ValueError
+            If an argument has the wrong shape, is not finite or is not one of the choices.
+        """
+        position = _finite_vector(position, 3, "position")
+        if phi is not None:
+            phi = _finite_scalar(phi, "phi")
+        if branch not in (1, -1):
+            raise ValueError(f"branch: expected +1 or -1, got {branch!r}")
+        if method not in METHODS:
+            raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+        if q_guess is not None:
+            q_guess = _finite_vector(q_guess, self.robot.n_joints, "q_guess")
+        if not tolerance > 0.0:
+            raise ValueError(f"tolerance: expected a positive number, got {tolerance!r}")
+        if rail is not None:
+            rail = _finite_scalar(rail, "rail")
+            if self.layout is None or self.layout.rail is None:
+                raise ValueError(f"rail: {self.robot.name} has no rail joint in a planar-SCARA "
+                                 f"layout, so there is no rail position to choose")
+            if self.layout.rail_fixed_by_yaw(phi is not None):
+                raise ValueError("rail: without a wrist roll the yaw fixes the rail; pass "
+                                 "phi=None to choose the rail position")
+            q = np.where(np.arange(self.robot.n_joints) == self.layout.rail, rail, self._lower)
+            _check_limits(q, self.robot.joint_names, self.robot.joint_types,
+                          self._lower, self._upper)
+        if method == "closed_form" and self.layout is None:
+            raise NotPlanarScara(f"method='closed_form': {self.robot.name} is not a planar "
+                                 f"SCARA ({self.layout_reason})")
+        if method == "numerical" or self.layout is None:
+            return self._numerical(position, phi, branch, rail, q_guess, float(tolerance),
+                                   int(max_iterations))
+        q = _closed_form(self.layout, self._lower, self._upper, position, phi, branch, rail)
+        return _check_limits(q, self.robot.joint_names, self.robot.joint_types,
+                             self._lower, self._upper, hint=f" (branch={branch:+d})")
+
+    # ------------------------------------------------------------------ numerical
+    def _residual_function(self) -> ca.Function:
+        """CasADi (q, target, φ) -> ([position error; yaw error], its Jacobian)."""
+        if self._residual is None:
+            q = ca.SX.sym("q", self.robot.n_joints)
+            target, phi = ca.SX.sym("target", 3), ca.SX.sym("phi")
+            position, rotation = self.robot.functions["fk"](q)
+            c, s = ca.cos(phi), ca.sin(phi)
+            # yaw - φ as one atan2 of the x axis turned by -φ: smooth across ±π, unlike
+            # the difference of two atan2 values.
+            yaw_error = ca.atan2(rotation[1, 0] * c - rotation[0, 0] * s,
+                                 rotation[0, 0] * c + rotation[1, 0] * s)
+            residual = ca.vertcat(position - target, yaw_error)
+            self._residual = ca.Function("ik_residual", [q, target, phi],
+                                         [residual, ca.jacobian(residual, q)])
+        return self._residual
+
+    def _numerical(self, position, phi, branch, rail, q_guess, tolerance, max_iterations):
+        lower, upper = self._lower.copy(), self._upper.copy()
+        starts = self._starts if q_guess is None else np.vstack([q_guess, self._starts])
+        if rail is not None:  # a given rail position: pin that joint by its bounds
+            lower[self.layout.rail] = upper[self.layout.rail] = rail
+        rows = 3 if phi is None else 4
+        best, other_branch = None, 0
+        for start in starts:
+            q, residual = self._levenberg_marquardt(np.clip(start, lower, upper), position,
+                                                    phi, rows, lower, upper, tolerance,
+                                                    max_iterations)
+            if np.abs(residual).max() <= tolerance:
+                if self.layout is None or (branch * self.layout._branch_value(q, rows == 4)
+                                           >= -_GEOMETRY_TOL):
+                    reference = np.zeros_like(q) if q_guess is None else q_guess
+                    for i in np.flatnonzero(np.array(self.robot.joint_types) == "R"):
+                        q[i] = _equivalent_within(q[i], lower[i], upper[i], reference[i])
+                    return np.clip(q, lower, upper)
+                other_branch += 1
+            elif best is None or np.linalg.norm(residual) < np.linalg.norm(best):
+                best = residual
+        if best is None:
+            raise UnreachableError(f"numerical IK converged from {other_branch} of "
+                                   f"{len(starts)} starts, all on branch={-branch:+d}")
+        yaw = "" if rows == 3 else f", yaw error {abs(best[3]):.3g} rad"
+        raise UnreachableError(
+            f"numerical IK did not converge from {len(starts)} starts: at best the tool "
+            f"stays {np.linalg.norm(best[:3]):.3g} m from the target{yaw}; it is out of "
+            f"reach or needs a joint beyond its limits")
+
+    def _levenberg_marquardt(self, q, position, phi, rows, lower, upper, tolerance,
+                             max_iterations):
+        """Damped Newton steps, projected onto the limits, from one start."""
+        function = self._residual_function()
+        args = (ca.DM(position), 0.0 if phi is None else phi)
+
+        def evaluate(q):
+            residual, jacobian = function(ca.DM(q), *args)
+            return np.array(residual)[:rows, 0], np.array(jacobian)[:rows]
+
+        def damped_step(jacobian, residual, fixed):
+            jacobian = np.where(fixed, 0.0, jacobian)  # fixed joints do not move
+            if rows <= len(q):  # the dual form stays well posed for redundant chains
+                return -jacobian.T @ np.linalg.solve(
+                    jacobian @ jacobian.T + damping * np.eye(rows), residual)
+            return -np.linalg.solve(jacobian.T @ jacobian + damping * np.eye(len(q)),
+                                    jacobian.T @ residual)
+
+        residual, jacobian = evaluate(q)
+        cost, damping = residual @ residual, 1e-6
+        for _ in range(max_iterations):
+            if np.abs(residual).max() <= tolerance:
+                break
+            fixed = upper <= lower
+            step = damped_step(jacobian, residual, fixed)
+            # Joints at a limit that the step pushes outward are held there, and the step
+            # recomputed, so that clipping does not throw away most of it.
+            blocked = ((q <= lower) & (step < 0.0)) | ((q >= upper) & (step > 0.0))
+            if np.any(blocked & ~fixed):
+                step = damped_step(jacobian, residual, fixed | blocked)
+            trial = np.clip(q + step, lower, upper)
+            trial_residual, trial_jacobian = evaluate(trial)
+            trial_cost = trial_residual @ trial_residual
+            if trial_cost < cost:
+                q, residual, jacobian, cost = trial, trial_residual, trial_jacobian, trial_cost
+                damping = max(0.1 * damping, 1e-15)
+            else:
+                damping *= 10.0
+                if damping > 1e8:  # stuck in a local minimum or against a limit
+                    break
+        return q, residual
+
+
+def solve_ik(robot, position: Any, phi: float | None = None, branch: int = 1,
+             **options: Any) -> np.ndarray:
+    """(n,) joint positions (m, rad) for a tool ``position`` (3,), m, and yaw ``phi``, rad.
+
+    The same as ``robot.ik(position, phi, branch, **options)``; see
+    :meth:`InverseKinematics.solve` for the options and errors.
+    """
+    return robot.ik(position, phi=phi, branch=branch, **options)
+
+
+def _finite_vector(value: Any, size: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected {size} finite numbers, got {value!r}")
+    return array
+
+
+def _finite_scalar(value: Any, name: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number):
+        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+    return number

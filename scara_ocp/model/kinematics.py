@@ -1,0 +1,89 @@
+"""Symbolic kinematics: DH frames, tool pose and Jacobians as CasADi SX expressions.
+
+Builds expressions only; numeric wrappers live on :class:`scara_ocp.model.robot.Robot` and the
+inverse kinematics in :mod:`scara_ocp.model.ik.inverse_kinematics`.
+
+Conventions (Angeles, as in the seed): row ``i`` of the DH table maps frame ``F_i`` to
+``F_{i+1}`` by ``T_i = [[Q_i, a_i], [0, 1]]`` with
+
+    Q_i = [[cos θ, -λ sin θ,  μ sin θ],      a_i = [a cos θ, a sin θ, b],
+           [sin θ,  λ cos θ, -μ cos θ],      λ = cos α, μ = sin α.
+           [0,      μ,        λ     ]]
+
+Joint ``i`` moves along or about ``Z_i``; link ``i`` is fixed to ``F_{i+1}``; the tool frame
+is ``F_{n+1}``. Twists are ordered as in Angeles, angular part first: ``t = [ω; ṗ]``.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .description import DHRow, RobotDescription
+
+
+def dh_transform(row: DHRow, q: ca.SX) -> ca.SX:
+    """(4, 4) homogeneous transform of one DH row for joint value ``q`` (m or rad)."""
+    variable = row.sign * q + row.offset
+    theta = variable if row.joint_type == "R" else row.theta
+    b = variable if row.joint_type == "P" else row.b
+    lam, mu = np.cos(row.alpha), np.sin(row.alpha)
+    # Exact zeros keep the expressions (and the printed equations) free of 1e-17 terms.
+    lam, mu = (0.0 if abs(v) < 1e-15 else float(v) for v in (lam, mu))
+    c, s = ca.cos(theta), ca.sin(theta)
+    rotation = ca.vertcat(
+        ca.horzcat(c, -lam * s, mu * s),
+        ca.horzcat(s, lam * c, -mu * c),
+        ca.horzcat(0, mu, lam))
+    translation = ca.vertcat(row.a * c, row.a * s, b)
+    return ca.vertcat(ca.horzcat(rotation, translation), ca.DM([[0, 0, 0, 1]]))
+
+
+def base_transform(description: RobotDescription) -> ca.DM:
+    """(4, 4) pose of frame ``F_1`` in the world frame."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.array(description.base_rotation)
+    pose[:3, 3] = description.base_position
+    return ca.DM(pose)
+
+
+def frame_poses(description: RobotDescription, q: ca.SX) -> list[ca.SX]:
+    """World poses of ``F_1`` (the base) to ``F_{n+1}`` (the tool), each (4, 4)."""
+    poses = [ca.SX(base_transform(description))]
+    for i, row in enumerate(description.dh):
+        poses.append(ca.mtimes(poses[-1], dh_transform(row, q[i])))
+    return poses
+
+
+def angular_jacobian(rotation: ca.SX, q: ca.SX) -> ca.SX:
+    """(3, n) map from joint rates to the angular velocity of a frame, by AD.
+
+    Uses ``[ω]× = Ṙ Rᵀ``, so column ``j`` is ``vee((∂R/∂q_j) Rᵀ)``.
+    """
+    d_rotation = ca.jacobian(ca.vec(rotation), q)
+    columns = []
+    for j in range(q.shape[0]):
+        skew = ca.mtimes(ca.reshape(d_rotation[:, j], 3, 3), rotation.T)
+        columns.append(ca.vertcat(skew[2, 1], skew[0, 2], skew[1, 0]))
+    return ca.horzcat(*columns)
+
+
+def geometric_jacobian(pose: ca.SX, q: ca.SX, point: ca.SX | None = None) -> ca.SX:
+    """(6, n) geometric Jacobian ``[J_ω; J_v]`` of a frame (or of a point fixed to it).
+
+    Parameters
+    ----------
+    pose : (4, 4) SX
+        World pose of the frame as a function of ``q``.
+    q : (n, 1) SX
+        Joint variables.
+    point : (3, 1) SX, optional
+        World position of the point whose velocity is wanted; the frame origin by default.
+    """
+    position = pose[:3, 3] if point is None else point
+    return ca.vertcat(angular_jacobian(pose[:3, :3], q), ca.jacobian(position, q))
+
+
+def yaw_of(rotation: ca.SX) -> ca.SX:
+    """Tool yaw φ (rad): the angle of the frame's x axis in the world x–y plane."""
+    return ca.atan2(rotation[1, 0], rotation[0, 0])

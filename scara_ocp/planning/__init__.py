@@ -1,0 +1,1 @@
+"""Motion planning: tasks, trajectories, baselines and the optimal control problems."""

@@ -1,0 +1,119 @@
+"""The seed's method: a 4-5-6-7 polynomial per segment (up, across, down).
+
+Each segment stops at its via points. Its duration is the shortest that respects the
+velocity, acceleration, jerk and effort limits: the kinematic bounds are closed forms
+of the polynomial's peaks, and the effort bound uses the exact duration dependence of
+the inverse dynamics along a fixed normalised profile,
+
+    τ(σ; T) = A(σ) / T² + g(q(σ)),   A(σ) = M Δq s''(σ) + C(q, Δq s') Δq s'(σ),
+
+so every sample gives a bound on 1/T² in closed form.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...model.description import Limits
+from ..polynomials import PEAKS, JointPolynomial, profile
+from ...model.robot import Robot
+from ..trajectory import MethodResult, Trajectory, concatenate
+
+PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
+
+
+def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.ndarray,
+                      kind: str = "4567") -> tuple[float, str]:
+    """Shortest duration (s) of one rest-to-rest polynomial move, and the binding limit.
+
+    Parameters
+    ----------
+    robot : Robot
+        With its payload.
+    limits : Limits
+        Velocity, acceleration, jerk and effort limits are used.
+    start, end : (n,) array_like
+        Joint configurations, m or rad.
+
+    Returns
+    -------
+    duration : float
+        s; 0 when start equals end.
+    binding : str
+        ``"<kind> <joint>"`` of the limit that sets the duration, e.g. ``"effort theta2"``.
+
+    Raises
+    ------
+    ValueError
+        If gravity alone exceeds an effort limit somewhere on the segment.
+    """
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    delta = np.abs(end - start)
+    if not delta.any():
+        return 0.0, "none"
+    peaks = PEAKS[kind]
+    candidates = {}
+    for name, order in (("velocity", 1), ("acceleration", 2), ("jerk", 3)):
+        bound = delta * peaks[name] / limits.magnitude(name)
+        j = int(np.argmax(bound))
+        candidates[f"{name} {robot.joint_names[j]}"] = float(bound[j] ** (1.0 / order))
+
+    sigma = np.linspace(0.0, 1.0, PROFILE_SAMPLES)
+    step = end - start
+    q = start + np.outer(profile(sigma, 0, kind), step)
+    qd = np.outer(profile(sigma, 1, kind), step)
+    qdd = np.outer(profile(sigma, 2, kind), step)
+    gravity = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
+    dynamic = robot.inverse_dynamics(q, qd, qdd) - gravity   # A(σ): effort at T = 1 s
+    lower, upper = limits.effort[:, 0], limits.effort[:, 1]
+    if np.any(gravity > upper) or np.any(gravity < lower):
+        j = int(np.argmax(np.maximum(gravity - upper, lower - gravity).max(axis=0)))
+        raise ValueError(f"gravity alone exceeds the effort limit of {robot.joint_names[j]}")
+    # A/T² + g ≤ upper where A > 0, ≥ lower where A < 0: a bound on x = 1/T².
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(dynamic > 0, (upper - gravity) / dynamic,
+                        np.where(dynamic < 0, (lower - gravity) / dynamic, np.inf))
+    room = np.where(np.abs(dynamic) > 1e-12 * np.abs(dynamic).max(), room, np.inf)
+    per_joint = room.min(axis=0)
+    j = int(np.argmin(per_joint))
+    candidates[f"effort {robot.joint_names[j]}"] = float(1.0 / np.sqrt(per_joint[j]))
+    binding = max(candidates, key=candidates.get)
+    return candidates[binding], binding
+
+
+def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
+                  kind: str = "4567") -> MethodResult:
+    """Plan the seed's polynomial motion through ``waypoints`` (M, n), stopping at each.
+
+    Returns a :class:`MethodResult` whose ``details`` hold each segment's duration and
+    binding limit.
+    """
+    started = time.perf_counter()
+    waypoints = np.asarray(waypoints, dtype=float)
+    segments, durations, bindings = [], [], []
+    try:
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            duration, binding = shortest_duration(robot, limits, a, b, kind)
+            if duration == 0.0:
+                continue
+            move = JointPolynomial(a, b, duration, kind)
+            segments.append(Trajectory(duration, _evaluator(move), np.array([0.0, duration])))
+            durations.append(duration)
+            bindings.append(binding)
+    except ValueError as exc:
+        return MethodResult(f"poly{kind}", "infeasible", str(exc),
+                            solve_time_s=time.perf_counter() - started)
+    trajectory = concatenate(segments)
+    elapsed = time.perf_counter() - started
+    message = "segments " + ", ".join(f"{d:.4f} s ({b})" for d, b in zip(durations, bindings))
+    return MethodResult(f"poly{kind}", "ok", message, trajectory, cost=trajectory.duration,
+                        solve_time_s=elapsed,
+                        details={"segment_durations_s": durations, "binding_limits": bindings})
+
+
+def _evaluator(move: JointPolynomial):
+    def evaluate(t):
+        return move.evaluate(t, 0), move.evaluate(t, 1), move.evaluate(t, 2)
+    return evaluate

@@ -1,0 +1,212 @@
+"""Ruckig baseline: time-optimal jerk-limited rest-to-rest moves, segment by segment.
+
+Each segment (waypoint k to k+1) is one offline Ruckig calculation from rest to rest,
+all joints time-synchronised (Ruckig's default), under the velocity, acceleration and
+jerk limits. The joints do not follow the straight joint-space line between the
+waypoints: each runs its own jerk-limited profile, stretched to the common duration.
+
+Ruckig knows no dynamics. The raw result reports how far its efforts (our inverse
+dynamics) exceed the effort limits; the torque-feasible variant scales the acceleration
+and jerk limits of each segment by the largest common factor whose motion keeps every
+effort within its limits. This module is not a verifier: it checks only what it made.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ...model.description import Limits
+from ...errors import SolverFailed
+from ...model.robot import Robot
+from ..trajectory import MethodResult, Trajectory, concatenate
+from .toppra_path import check_limits, checked_waypoints
+
+FACTOR_TOLERANCE = 1e-3      # relative width of the bisection bracket on the factor
+MAX_HALVINGS = 10            # factor 2**-10 ≈ 1e-3: ~30x longer moves; then give up
+
+
+def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
+                torque_feasible: bool = False) -> MethodResult:
+    """Ruckig's time-optimal jerk-limited motion through ``waypoints``, stopping at each.
+
+    Parameters
+    ----------
+    robot : Robot
+        With its payload; used only to compute efforts.
+    waypoints : (M, n) array_like
+        Joint configurations, m or rad, M ≥ 2.
+    limits : Limits
+        Velocity (may be infinite), acceleration and jerk limits (finite), SI units; the
+        smaller of |lower| and |upper| is used. Effort limits (N, N·m) are checked.
+    torque_feasible : bool
+        Scale each segment's acceleration and jerk limits by a common factor in (0, 1],
+        found by bisection to :data:`FACTOR_TOLERANCE` relative, so that the resampled
+        efforts stay within the effort limits.
+
+    Returns
+    -------
+    MethodResult
+        ``method="ruckig"`` or ``"ruckig_torque_feasible"``. ``trajectory.evaluate`` is
+        Ruckig's own ``Trajectory.at_time`` (exact q, q̇, q̈); ``knots`` are the profiles'
+        phase boundaries. ``details`` hold per-segment durations, the raw motion's peak
+        |τ|/τ_max per joint (τ_max: the bound on τ's side; 1 kHz resampling plus the
+        knots) and, with ``torque_feasible``, the factor
+        of each segment. ``status`` is ``"missing_limits"`` when an acceleration or jerk
+        limit is not finite, ``"infeasible"`` when no factor fits the effort limits,
+        ``"solver_error"`` when Ruckig fails.
+
+    Raises
+    ------
+    ValueError
+        If ``waypoints`` is malformed.
+    """
+    started = time.perf_counter()
+    method = "ruckig_torque_feasible" if torque_feasible else "ruckig"
+    waypoints = checked_waypoints(waypoints, robot.n_joints)
+    missing = [f"{kind} of {robot.joint_names[j]}"
+               for kind in ("acceleration", "jerk")
+               for j in np.flatnonzero(~np.isfinite(limits.magnitude(kind)))]
+    if missing:
+        return MethodResult(method, "missing_limits",
+                            "Ruckig needs finite acceleration and jerk limits; not finite: "
+                            + ", ".join(missing))
+    bounds = {kind: limits.magnitude(kind) for kind in ("velocity", "acceleration", "jerk")}
+
+    segments, durations, raw_durations, raw_ratios, factors, calculations = \
+        [], [], [], [], [], 0
+    for index, (start, end) in enumerate(zip(waypoints[:-1], waypoints[1:])):
+        where = f"segment {index} (waypoint {index} to {index + 1})"
+        if np.array_equal(start, end):
+            durations.append(0.0)
+            raw_durations.append(0.0)
+            raw_ratios.append([0.0] * robot.n_joints)
+            factors.append(1.0)
+            continue
+        calculations += 1
+        try:
+            raw = _calculate(start, end, bounds)
+        except SolverFailed as exc:
+            return MethodResult(method, "solver_error", f"{where}: {exc}",
+                                solve_time_s=time.perf_counter() - started)
+        check = check_limits(robot, raw, limits, ("effort",))
+        raw_durations.append(raw.duration)
+        raw_ratios.append(check.peak_ratio["effort"].tolist())
+        segment, factor = raw, 1.0
+        if torque_feasible and check.peak_ratio["effort"].max() > 1.0:
+            search = _largest_feasible_factor(robot, start, end, bounds, limits)
+            calculations += search["calculations"]
+            if search["trajectory"] is None:
+                return MethodResult(method, "infeasible", f"{where}: {search['message']}",
+                                    solve_time_s=time.perf_counter() - started)
+            segment, factor = search["trajectory"], search["factor"]
+        segments.append(segment)
+        durations.append(segment.duration)
+        factors.append(factor)
+
+    trajectory = concatenate(segments)
+    final = check_limits(robot, trajectory, limits, ("velocity", "acceleration", "effort"),
+                         min_samples=2)
+    elapsed = time.perf_counter() - started
+    raw_peak = np.max(np.array(raw_ratios), axis=0)
+    message = "segments " + ", ".join(f"{d:.4f} s" for d in durations)
+    if torque_feasible:
+        message += "; factors " + ", ".join(f"{f:.4g}" for f in factors)
+    else:
+        j = int(np.argmax(raw_peak))
+        message += (f"; peak effort {raw_peak[j]:.3g} x the limit at {robot.joint_names[j]}"
+                    + (" (exceeds it)" if raw_peak[j] > 1.0 else ""))
+    details: dict[str, Any] = {
+        "segment_durations_s": durations,
+        "raw_segment_durations_s": raw_durations,
+        "raw_peak_effort_ratio": raw_peak.tolist(),
+        "raw_segment_peak_effort_ratio": raw_ratios,
+        "check_1khz": {"samples": final.samples,
+                       "peak_ratio": {k: v.tolist() for k, v in final.peak_ratio.items()}},
+        "calculations": calculations,
+    }
+    if torque_feasible:
+        details["scaling_factors"] = factors
+    return MethodResult(method, "ok", message, trajectory, cost=trajectory.duration,
+                        iterations=calculations, solve_time_s=elapsed, details=details)
+
+
+def _calculate(start: np.ndarray, end: np.ndarray,
+               bounds: dict[str, np.ndarray]) -> Trajectory:
+    """One offline Ruckig calculation, rest to rest; raises SolverFailed if it fails."""
+    import ruckig
+
+    n = start.size
+    generator = ruckig.Ruckig(n)
+    parameters = ruckig.InputParameter(n)
+    parameters.current_position = start.tolist()
+    parameters.target_position = end.tolist()
+    parameters.max_velocity = bounds["velocity"].tolist()
+    parameters.max_acceleration = bounds["acceleration"].tolist()
+    parameters.max_jerk = bounds["jerk"].tolist()
+    motion = ruckig.Trajectory(n)
+    result = generator.calculate(parameters, motion)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise SolverFailed(f"Ruckig returned {result}")
+    duration = float(motion.duration)
+
+    def evaluate(t: np.ndarray):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, duration)
+        states = np.array([motion.at_time(float(x)) for x in t])   # (K, 3, n)
+        return states[:, 0], states[:, 1], states[:, 2]
+
+    knots = [0.0, duration]
+    for profile in motion.profiles[0]:
+        knots.extend(profile.brake.duration + np.cumsum(profile.t))
+    knots = np.unique(np.clip(knots, 0.0, duration))
+    return Trajectory(duration, evaluate, knots)
+
+
+def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,
+                             bounds: dict[str, np.ndarray], limits: Limits) -> dict[str, Any]:
+    """Bisect the common acceleration-and-jerk factor on one segment (1 is infeasible)."""
+    ends = np.array([start, end])
+    gravity = robot.inverse_dynamics(ends, np.zeros_like(ends), np.zeros_like(ends))
+    lower, upper = limits.effort[:, 0], limits.effort[:, 1]
+    beyond = np.maximum(gravity - upper, lower - gravity)
+    if (beyond > 0).any():
+        k, j = np.unravel_index(np.argmax(beyond), beyond.shape)
+        return {"trajectory": None, "calculations": 0,
+                "message": f"gravity alone needs {gravity[k, j]:.4g} at "
+                           f"{robot.joint_names[j]} at rest on waypoint "
+                           f"{('start', 'end')[k]}, outside its effort limits "
+                           f"[{lower[j]:.4g}, {upper[j]:.4g}]"}
+    calculations = 0
+
+    def attempt(factor: float):
+        nonlocal calculations
+        scaled = dict(bounds, acceleration=factor * bounds["acceleration"],
+                      jerk=factor * bounds["jerk"])
+        calculations += 1
+        try:
+            motion = _calculate(start, end, scaled)
+        except SolverFailed:
+            return None
+        fits = check_limits(robot, motion, limits, ("effort",)).peak_ratio["effort"].max() <= 1.0
+        return motion if fits else None
+
+    high, low, feasible = 1.0, 1.0, None
+    for _ in range(MAX_HALVINGS):
+        high, low = low, low / 2
+        feasible = attempt(low)
+        if feasible is not None:
+            break
+    if feasible is None:
+        return {"trajectory": None, "calculations": calculations,
+                "message": f"no acceleration-and-jerk factor down to {low:.1e} keeps the "
+                           f"efforts within their limits"}
+    while high - low > FACTOR_TOLERANCE * low:
+        middle = 0.5 * (low + high)
+        motion = attempt(middle)
+        if motion is None:
+            high = middle
+        else:
+            low, feasible = middle, motion
+    return {"trajectory": feasible, "factor": low, "calculations": calculations}

@@ -1,0 +1,375 @@
+"""TOPP-RA baseline: the time-optimal timing of the poly4567 baseline's own path.
+
+The path is the straight joint-space line between consecutive waypoints, as in the
+4-5-6-7 baseline. It has corners at the via points, where no motion of finite
+acceleration can keep moving, so each segment is its own time-optimal path
+parametrisation (TOPP) problem from rest to rest. TOPP-RA (the optional ``toppra``
+package) times each line as fast as the joint velocity limits and the effort limits
+allow, the efforts coming from *our* inverse dynamics. It never changes the path, and
+it knows no jerk limit: its accelerations are bang-bang.
+
+TOPP-RA enforces its constraints only at grid points. Each segment is therefore
+resampled and re-checked, and refined until it is within :data:`VERIFY_TOLERANCE` of
+every limit it was given. :func:`check_limits` does that check for any trajectory.
+
+This module does not choose the path, and it is not a general verifier (that is the
+verification stage's job); it checks what it produced.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...model.description import Limits
+from ...model.robot import Robot
+from ..trajectory import MethodResult, Trajectory, concatenate
+
+# A straight line has no curvature for toppra.interpolator.propose_gridpoints to adapt
+# to (it would return its 100-point minimum), and the dynamics vary smoothly along it.
+# 300 equal intervals put the duration within ~3e-4 of the 1000-interval value (100
+# intervals: ~1e-3) and cost a few milliseconds per segment.
+DEFAULT_GRIDPOINTS = 301
+MAX_GRIDPOINTS = 2401            # three doublings of the default (each keeps old points)
+MAX_LIMIT_SCALINGS = 5           # after the grid, shrink the offending limit at most 5 times
+VERIFY_TOLERANCE = 0.005         # relative to the bound on the value's side
+VERIFY_RATE_HZ = 1000.0
+MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a dense check
+
+CHECKED_KINDS = ("velocity", "acceleration", "effort")
+
+
+@dataclass(frozen=True)
+class LimitCheck:
+    """A trajectory's peaks on a resampling, relative to limits.
+
+    Attributes
+    ----------
+    peak_ratio : dict of str to (n,) ndarray
+        For each checked kind, the largest v / (the bound on v's side): v/upper for
+        v ≥ 0, v/lower for v < 0, as in :func:`scara_ocp.verification.verification.limit_excess`.
+        Above 1 beyond the limit; 0 where the joint is unlimited.
+    samples : int
+        Number of resampled instants: the uniform grid and the trajectory's knots.
+    """
+
+    peak_ratio: dict[str, np.ndarray]
+    samples: int
+
+    @property
+    def worst(self) -> dict[str, Any]:
+        """The largest relative excess (ratio − 1): ``{"kind", "joint" (index), "excess"}``."""
+        kind = max(self.peak_ratio, key=lambda k: self.peak_ratio[k].max())
+        joint = int(np.argmax(self.peak_ratio[kind]))
+        return {"kind": kind, "joint": joint,
+                "excess": float(self.peak_ratio[kind][joint]) - 1.0}
+
+
+def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
+                 kinds: tuple[str, ...] = ("velocity", "effort"),
+                 rate_hz: float = VERIFY_RATE_HZ,
+                 min_samples: int = MIN_VERIFY_SAMPLES) -> LimitCheck:
+    """Resample ``trajectory`` uniformly, plus at its knots, and compare with ``limits``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives the efforts, by its inverse dynamics (RNEA).
+    trajectory : Trajectory
+        Evaluated through its own interpolation.
+    limits : Limits
+        Velocity (m/s, rad/s), acceleration (m/s², rad/s²) and effort (N, N·m) limits,
+        each with lower < 0 < upper (infinite bounds allowed).
+    kinds : tuple of str
+        Any of ``"velocity"``, ``"acceleration"``, ``"effort"``.
+    rate_hz : float
+        Resampling rate, Hz; endpoints included.
+    min_samples : int
+        At least this many uniform samples, however short the trajectory.
+
+    Raises
+    ------
+    ValueError
+        If a kind is unknown or its limits do not straddle zero.
+    """
+    unknown = set(kinds) - set(CHECKED_KINDS)
+    if unknown:
+        raise ValueError(f"kinds: expected some of {', '.join(CHECKED_KINDS)}, "
+                         f"got {sorted(unknown)}")
+    for kind in kinds:
+        bounds = getattr(limits, kind)
+        if np.any(bounds[:, 0] >= 0) or np.any(bounds[:, 1] <= 0):
+            raise ValueError(f"limits.{kind}: expected lower < 0 < upper, "
+                             f"got {bounds.tolist()}")
+    count = max(min_samples, int(math.ceil(trajectory.duration * rate_hz)) + 1)
+    # The knots join the uniform grid: peaks of piecewise profiles often sit on them.
+    t = np.union1d(np.linspace(0.0, trajectory.duration, count),
+                   np.clip(trajectory.knots, 0.0, trajectory.duration))
+    q, qd, qdd = trajectory.evaluate(t)
+    values = {"velocity": qd, "acceleration": qdd}
+    if "effort" in kinds:
+        values["effort"] = robot.inverse_dynamics(q, qd, qdd)
+    peak_ratio = {}
+    for kind in kinds:
+        bounds = getattr(limits, kind)
+        v = values[kind]
+        peak_ratio[kind] = np.where(v >= 0.0, v / bounds[:, 1], v / bounds[:, 0]).max(axis=0)
+    return LimitCheck(peak_ratio, t.size)
+
+
+def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
+                gridpoints: int | None = None,
+                include_acceleration: bool = False) -> MethodResult:
+    """Time-optimal rest-to-rest timing of the straight lines between ``waypoints``.
+
+    Each segment (waypoint k to k+1) is its own TOPP problem, starting and ending at rest,
+    because the path has corners at the via points. Constraints: joint velocities and
+    joint efforts (through ``robot.inverse_dynamics``); with ``include_acceleration``, the
+    acceleration limits too. Jerk is not limited.
+
+    Parameters
+    ----------
+    robot : Robot
+        With its payload.
+    waypoints : (M, n) array_like
+        Joint configurations, m or rad, M ≥ 2.
+    limits : Limits
+        Velocity, effort (and acceleration) limits, SI units. Infinite limits are allowed.
+    gridpoints : int, optional
+        TOPP-RA grid points per segment (uniform in the path parameter), ≥ 3; default
+        :data:`DEFAULT_GRIDPOINTS`. Refinement may double it, up to :data:`MAX_GRIDPOINTS`.
+    include_acceleration : bool
+        Also impose the acceleration limits (the seed's file values are kinematic
+        estimates; by default only velocity and effort bind, as in a classic TOPP).
+
+    Returns
+    -------
+    MethodResult
+        ``method="toppra"``. ``trajectory.evaluate`` is TOPP-RA's own constant-path-
+        acceleration interpolation (exact q, q̇, q̈); ``knots`` are the grid points' times.
+        ``details`` hold per-segment durations, grid sizes, refinement attempts, limit
+        scalings, toppra times and the final 1 kHz check. ``status`` is ``"infeasible"``
+        (with a diagnosis) when TOPP-RA finds no parametrisation, ``"not_verified"`` when
+        refinement cannot bring the resampled peaks within tolerance.
+
+    Raises
+    ------
+    ValueError
+        If ``waypoints`` or ``gridpoints`` are malformed.
+    """
+    import toppra.algorithm  # noqa: F401  (its first import, ~0.7 s, is not solve time)
+
+    started = time.perf_counter()
+    waypoints = checked_waypoints(waypoints, robot.n_joints)
+    count = DEFAULT_GRIDPOINTS if gridpoints is None else gridpoints
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 3:
+        raise ValueError(f"gridpoints: expected an integer >= 3 or None, got {gridpoints!r}")
+    kinds = ("velocity", "acceleration", "effort") if include_acceleration \
+        else ("velocity", "effort")
+
+    segments, reports = [], []
+    setup_time = 0.0
+    for index, (start, end) in enumerate(zip(waypoints[:-1], waypoints[1:])):
+        if np.array_equal(start, end):
+            reports.append({"duration_s": 0.0, "gridpoints": 0, "attempts": []})
+            continue
+        outcome = _plan_segment(robot, start, end, limits, int(count), kinds)
+        setup_time += outcome["setup_time_s"]
+        if outcome["status"] != "ok":
+            return MethodResult("toppra", outcome["status"],
+                                f"segment {index} (waypoint {index} to {index + 1}): "
+                                f"{outcome['message']}",
+                                setup_time_s=setup_time,
+                                solve_time_s=time.perf_counter() - started - setup_time,
+                                details={"segments": reports + [outcome["report"]]})
+        segments.append(outcome["trajectory"])
+        reports.append(outcome["report"])
+
+    trajectory = concatenate(segments)
+    final = check_limits(robot, trajectory, limits, kinds, min_samples=2)
+    elapsed = time.perf_counter() - started
+    durations = [r["duration_s"] for r in reports]
+    refined = [k for k, r in enumerate(reports) if len(r["attempts"]) > 1]
+    message = "segments " + ", ".join(f"{d:.4f} s" for d in durations)
+    if refined:
+        message += f"; refined segment(s) {refined} after the resampled check"
+    details = {
+        "segment_durations_s": durations,
+        "gridpoints": [r["gridpoints"] for r in reports],
+        "constraints": list(kinds),
+        "segments": reports,
+        "toppra_setup_time_s": setup_time,
+        "wall_time_s": elapsed,
+        "check_1khz": _check_summary(final, robot),
+    }
+    return MethodResult("toppra", "ok", message, trajectory, cost=trajectory.duration,
+                        iterations=sum(len(r["attempts"]) for r in reports),
+                        setup_time_s=setup_time, solve_time_s=elapsed - setup_time,
+                        details=details)
+
+
+def _plan_segment(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,
+                  count: int, kinds: tuple[str, ...]) -> dict[str, Any]:
+    """Solve one segment, refining the grid, then the limits, until it verifies."""
+    scales = {kind: np.ones(robot.n_joints) for kind in kinds}
+    attempts: list[dict[str, Any]] = []
+    setup_time = 0.0
+    scalings = 0
+    while True:
+        scaled = {kind: getattr(limits, kind) * scales[kind][:, None] for kind in kinds}
+        solved = _solve_segment(robot, start, end, scaled, count)
+        setup_time += solved["setup_time_s"]
+        attempt = {"gridpoints": count, "toppra_time_s": solved["solve_time_s"],
+                   "limit_scale": {k: s.tolist() for k, s in scales.items() if (s != 1).any()}}
+        attempts.append(attempt)
+        report = {"duration_s": math.nan, "gridpoints": count, "attempts": attempts}
+        if solved["trajectory"] is None:
+            return {"status": "infeasible", "report": report, "setup_time_s": setup_time,
+                    "message": _diagnose(robot, start, end, limits, solved["return_code"])}
+        segment = solved["trajectory"]
+        check = check_limits(robot, segment, limits, kinds)
+        worst = check.worst
+        attempt.update(duration_s=segment.duration, worst_excess=worst["excess"],
+                       worst=f"{worst['kind']} {robot.joint_names[worst['joint']]}")
+        report["duration_s"] = segment.duration
+        if worst["excess"] <= VERIFY_TOLERANCE:
+            report["peak_ratio"] = {k: v.tolist() for k, v in check.peak_ratio.items()}
+            return {"status": "ok", "trajectory": segment, "report": report,
+                    "setup_time_s": setup_time}
+        if count < MAX_GRIDPOINTS:
+            count = min(2 * count - 1, MAX_GRIDPOINTS)
+        elif scalings < MAX_LIMIT_SCALINGS:
+            # Shrink only the offending limit, aiming at half the tolerance.
+            scales[worst["kind"]][worst["joint"]] *= \
+                (1.0 + VERIFY_TOLERANCE / 2) / (1.0 + worst["excess"])
+            scalings += 1
+        else:
+            return {"status": "not_verified", "report": report, "setup_time_s": setup_time,
+                    "message": f"{attempt['worst']} still exceeds its limit by "
+                               f"{100 * worst['excess']:.2f} % after {len(attempts)} "
+                               f"TOPP-RA solves (grid and limit refinement)"}
+
+
+def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
+                   bounds: dict[str, np.ndarray], count: int) -> dict[str, Any]:
+    """One TOPP-RA solve of the line from ``start`` to ``end``, rest to rest."""
+    import toppra
+    import toppra.algorithm as algorithm
+    import toppra.constraint as constraint
+
+    began = time.perf_counter()
+    # A two-point cubic spline is the straight line, exactly (scipy's not-a-knot case).
+    path = toppra.SplineInterpolator([0.0, 1.0], np.array([start, end]))
+    interpolation = constraint.DiscretizationType.Interpolation
+    constraints = [constraint.JointVelocityConstraint(bounds["velocity"]),
+                   _batched_torque_constraint(robot, bounds["effort"], interpolation)]
+    if "acceleration" in bounds:
+        constraints.append(constraint.JointAccelerationConstraint(
+            bounds["acceleration"], discretization_scheme=interpolation))
+    instance = algorithm.TOPPRA(constraints, path, gridpoints=np.linspace(0.0, 1.0, count),
+                                solver_wrapper="seidel", parametrizer="ParametrizeConstAccel")
+    built = time.perf_counter()
+    try:
+        parametrized = instance.compute_trajectory(0.0, 0.0)
+        return_code = str(instance.problem_data.return_code)
+    except ArithmeticError as exc:
+        # The seidel LP divides by zero on an empty stage (e.g. a joint that does not
+        # move but cannot hold against gravity) instead of reporting it.
+        parametrized, return_code = None, f"{type(exc).__name__} in the stage LP ({exc})"
+    solved = time.perf_counter()
+    result = {"setup_time_s": built - began, "solve_time_s": solved - built,
+              "return_code": return_code, "trajectory": None}
+    if parametrized is None:
+        return result
+    data = instance.problem_data
+    knots = _grid_times(data.gridpoints, data.sd_vec)
+    duration = float(parametrized.duration)
+
+    def evaluate(t: np.ndarray):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, duration)
+        return parametrized(t, 0), parametrized(t, 1), parametrized(t, 2)
+
+    result["trajectory"] = Trajectory(duration, evaluate, knots)
+    return result
+
+
+def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any):
+    """toppra's JointTorqueConstraint, evaluating our inverse dynamics on whole grids.
+
+    toppra's own ``compute_constraint_params`` calls ``inv_dyn`` once per grid point and
+    per coefficient (3 N CasADi calls); this subclass makes the same three calls on the
+    (N, n) grid at once, with the same formulas (no dry friction).
+    """
+    from toppra.constraint import (DiscretizationType, JointTorqueConstraint,
+                                   canlinear_colloc_to_interpolate)
+
+    class BatchedJointTorqueConstraint(JointTorqueConstraint):
+        def compute_constraint_params(self, path, gridpoints):
+            if path.dof != self.get_dof():
+                raise ValueError(f"Wrong dimension: constraint dof ({self.get_dof()}) "
+                                 f"not equal to path dof ({path.dof})")
+            p, ps, pss = path(gridpoints, 0), path(gridpoints, 1), path(gridpoints, 2)
+            zero = np.zeros_like(p)
+            c = self.inv_dyn(p, zero, zero)
+            a = self.inv_dyn(p, zero, ps) - c
+            b = self.inv_dyn(p, ps, pss) - c
+            c = c + self.fs_coef * np.sign(ps)
+            dof = self.dof
+            F = np.vstack((np.eye(dof), -np.eye(dof)))
+            g = np.concatenate((self.tau_lim[:, 1], -self.tau_lim[:, 0]))
+            if self.discretization_type == DiscretizationType.Collocation:
+                return a, b, c, F, g, None, None
+            return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints,
+                                                   identical=True)
+
+    return BatchedJointTorqueConstraint(robot.inverse_dynamics, effort,
+                                        np.zeros(robot.n_joints), discretization)
+
+
+def _grid_times(gridpoints: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    """Times (s) of the grid points under constant path acceleration between them."""
+    steps = 2.0 * np.diff(gridpoints) / (sd[:-1] + sd[1:])
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _diagnose(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,
+              return_code: str) -> str:
+    """Why TOPP-RA found no parametrisation: gravity alone, or the solver's own code."""
+    s = np.linspace(0.0, 1.0, 201)
+    q = start + np.outer(s, end - start)
+    gravity = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
+    lower, upper = limits.effort[:, 0], limits.effort[:, 1]
+    beyond = np.maximum(gravity - upper, lower - gravity)
+    if (beyond > 0).any():
+        k, j = np.unravel_index(np.argmax(beyond), beyond.shape)
+        return (f"gravity alone needs {gravity[k, j]:.4g} at {robot.joint_names[j]} "
+                f"(path parameter s = {s[k]:.3f}), outside its effort limits "
+                f"[{lower[j]:.4g}, {upper[j]:.4g}]; toppra: {return_code}")
+    return (f"TOPP-RA found no rest-to-rest parametrisation under the velocity and effort "
+            f"limits (toppra: {return_code})")
+
+
+def _check_summary(check: LimitCheck, robot: Robot) -> dict[str, Any]:
+    worst = check.worst
+    return {"samples": check.samples,
+            "peak_ratio": {k: v.tolist() for k, v in check.peak_ratio.items()},
+            "worst": f"{worst['kind']} {robot.joint_names[worst['joint']]}",
+            "worst_excess": worst["excess"]}
+
+
+def checked_waypoints(waypoints: Any, n_joints: int) -> np.ndarray:
+    """(M, n) float array of finite waypoints with at least two different rows."""
+    array = np.asarray(waypoints, dtype=float)
+    if array.ndim != 2 or array.shape[0] < 2 or array.shape[1] != n_joints:
+        raise ValueError(f"waypoints: expected an array of shape (M >= 2, {n_joints}), "
+                         f"got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError("waypoints: expected finite joint values, got NaN or inf")
+    if np.all(array == array[0]):
+        raise ValueError("waypoints: expected at least two different configurations, "
+                         "got the same one throughout")
+    return array

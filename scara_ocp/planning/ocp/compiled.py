@@ -1,0 +1,195 @@
+"""Solvers for the multiple-shooting NLP: reused within a process, compiled once per machine.
+
+The multiple-shooting NLP depends on a :class:`~scara_ocp.planning.ocp.shooting_stages.ShootingStructure`
+only (task, limits and payload are parameters), so its solver is built once per
+structure and solver options and kept for the life of the process. With
+``OcpSettings(compile=True)`` the NLP's functions (cost, constraints, gradient, Jacobian,
+Hessian of the Lagrangian) are also written as C by CasADi, compiled with the system C
+compiler, and stored in an on-disk cache keyed by the structure's fingerprint (which
+covers the CasADi version and the formulation's source), the compiler flags and the
+platform. Another process, or a later run, loads the shared
+library instead of compiling again.
+
+- Cache directory: ``$SCARA_OCP_CACHE``, else ``$XDG_CACHE_HOME/scara_ocp``, else
+  ``~/.cache/scara_ocp``. Deleting it is always safe.
+- The compiler is ``$CC`` or ``gcc`` with :data:`COMPILER_FLAGS`. Without one, or when
+  compiling fails, the solver runs uncompiled and the result's details say why.
+- A compile holds a lock file (POSIX ``flock``), so parallel sweep workers compile each
+  structure once. A library that does not load, or whose sizes do not match, is
+  compiled again.
+
+This module is not for the collocation transcription, whose NLP embeds the task.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+
+from .problem import OcpSettings
+
+CACHE_ENV = "SCARA_OCP_CACHE"
+COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
+# -O1: 11 s to compile the N = 100 seed NLP here and 0.33 s per solve; -O0 compiles in
+# 2.6 s but solves in 0.38 s; -O2 takes 42 s for 0.34 s (benchmarks/README.md).
+
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+COMPILE_TIMEOUT_S = 600.0
+
+_SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
+
+
+def cache_directory() -> Path:
+    """Where compiled NLPs are kept (created on first use)."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "scara_ocp"
+
+
+def solver_options(settings: OcpSettings) -> dict:
+    """``casadi.nlpsol`` options for IPOPT from the settings."""
+    return {"ipopt": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
+                      "print_level": 5 if settings.verbose else 0, "sb": "yes",
+                      "mu_strategy": "adaptive"},
+            "print_time": settings.verbose}
+
+
+def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
+    """The IPOPT solver of a multiple-shooting transcription, and how it was obtained.
+
+    Parameters
+    ----------
+    transcription : scara_ocp.planning.ocp.multiple_shooting.Transcription
+    settings : OcpSettings
+
+    Returns
+    -------
+    solver : casadi.Function
+        Call it with ``x0, p, lbx, ubx, lbg, ubg``.
+    info : dict
+        ``compiled`` (bool), ``source`` ("process", "disk", "compiled now" or
+        "symbolic"), ``compile_time_s`` and, when compiling was asked for and failed,
+        ``compile_error``.
+    """
+    options = solver_options(settings)
+    key = (transcription.structure.fingerprint(), repr(sorted(_flatten(options))),
+           settings.compile)
+    if key in _SOLVERS:
+        solver, first = _SOLVERS[key]
+        return solver, {**first, "source": "process", "compile_time_s": 0.0}
+    info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
+    solver = None
+    if settings.compile:
+        try:
+            library, source, seconds = compiled_library(transcription)
+            try:
+                solver = _load(library, transcription, options)
+            except (RuntimeError, ValueError):  # a damaged file: compile it again, once
+                library.unlink(missing_ok=True)
+                library, source, seconds = compiled_library(transcription)
+                solver = _load(library, transcription, options)
+            info.update(compiled=True, source=source, compile_time_s=seconds)
+        except (OSError, RuntimeError, ValueError, subprocess.SubprocessError) as error:
+            text = getattr(error, "stderr", None) or str(error)
+            info["compile_error"] = (text.strip().splitlines() or [repr(error)])[-1][:200]
+            solver = None
+    if solver is None:
+        solver = ca.nlpsol("ocp", "ipopt", transcription.symbolic(), options)
+    _SOLVERS[key] = (solver, info)
+    return solver, dict(info)
+
+
+def compiled_library(transcription) -> tuple[Path, str, float]:
+    """The compiled NLP's shared library, compiling it if the cache lacks it.
+
+    Returns
+    -------
+    path : Path
+    source : {"disk", "compiled now"}
+    compile_time_s : float
+        s spent generating and compiling (0 when found on disk).
+
+    Raises
+    ------
+    OSError
+        No C compiler, or the cache directory is not writable.
+    subprocess.CalledProcessError
+        The compiler failed.
+    """
+    compiler = shutil.which(os.environ.get("CC", "gcc"))
+    if compiler is None:
+        raise OSError(f"no C compiler found ({os.environ.get('CC', 'gcc')}); set CC")
+    flags_hash = hashlib.sha256(" ".join(COMPILER_FLAGS).encode()).hexdigest()[:8]
+    directory = cache_directory()
+    directory.mkdir(parents=True, exist_ok=True)
+    library = directory / (f"ms_{transcription.structure.fingerprint()}_{flags_hash}_"
+                           f"{sys.platform}-{platform.machine()}.so")
+    if library.exists():
+        return library, "disk", 0.0
+    with open(directory / f"{library.stem}.lock", "w") as lock:
+        _lock(lock)  # another process may be compiling the same NLP
+        if library.exists():
+            return library, "disk", 0.0
+        started = time.perf_counter()
+        symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
+                             {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+        # What generate_dependencies writes, but into a directory of our choosing (it
+        # writes into the working directory only).
+        generator = ca.CodeGenerator("nlp.c")
+        generator.add(symbolic.oracle())
+        for name in NLP_FUNCTIONS:
+            generator.add(symbolic.get_function(name))
+        with tempfile.TemporaryDirectory(dir=directory) as scratch:
+            source = Path(generator.generate(scratch + os.sep))
+            partial = Path(scratch) / "nlp.so"
+            subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
+                           check=True, capture_output=True, text=True,
+                           timeout=COMPILE_TIMEOUT_S)
+            os.replace(partial, library)  # atomic: readers see all of it or nothing
+        return library, "compiled now", time.perf_counter() - started
+
+
+def _lock(handle) -> None:
+    """Block until this process holds an exclusive lock on the open file (POSIX)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: no lock; concurrent workers may compile twice
+        return
+    fcntl.flock(handle, fcntl.LOCK_EX)
+
+
+def _load(library: Path, transcription, options: dict) -> ca.Function:
+    """IPOPT on a compiled library, checked against the transcription's sizes."""
+    solver = ca.nlpsol("ocp", "ipopt", str(library), options)
+    sizes = {"x0": transcription.lbx.size, "p": transcription.parameters.size,
+             "lbg": transcription.lbg.size}
+    if any(solver.size1_in(name) != size for name, size in sizes.items()):
+        raise ValueError(f"{library}: its sizes do not match the transcription")
+    return solver
+
+
+def clear_process_cache() -> None:
+    """Forget the solvers built in this process (the on-disk cache stays)."""
+    _SOLVERS.clear()
+
+
+def _flatten(options: dict, prefix: str = ""):
+    for name, value in options.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, prefix + name + ".")
+        else:
+            yield prefix + name, value
+
+
+__all__ = ["CACHE_ENV", "COMPILER_FLAGS", "cache_directory", "clear_process_cache",
+           "compiled_library", "shooting_solver", "solver_options"]

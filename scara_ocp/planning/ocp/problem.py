@@ -1,0 +1,183 @@
+"""What an optimal control problem asks for: the objective and the solver settings.
+
+The objectives are plain frozen dataclasses; the transcription
+(:mod:`scara_ocp.planning.ocp.multiple_shooting`) turns them into an NLP and
+:mod:`scara_ocp.planning.ocp.solve` runs it. Nothing here touches CasADi.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+TRANSCRIPTIONS = ("multiple_shooting", "collocation")
+SOLVERS = ("ipopt", "fatrop")
+
+
+@dataclass(frozen=True)
+class TimeOptimal:
+    """Minimise the cycle time ``T`` (free final time).
+
+    Attributes
+    ----------
+    regularization : float
+        Weight of ``∫ Σ (τ_i/τ_max,i)² dt`` added to the cost (s per s). It picks one
+        optimum where the time-optimal problem has many (joints that do not bind) and
+        changes ``T`` by at most ``regularization · n · T`` relative.
+    """
+
+    regularization: float = 1e-4
+    name: str = "time_optimal"
+
+    def __post_init__(self):
+        _check_nonnegative(self.regularization, "regularization")
+
+
+@dataclass(frozen=True)
+class TorqueMinimal:
+    """Minimise ``∫ τᵀ W τ dt`` at a fixed duration.
+
+    Attributes
+    ----------
+    duration : float
+        s.
+    weights : (n,) array_like or None
+        Diagonal of W, 1/(N·m)² or 1/N²; None means ``1/τ_max²`` per joint, so each
+        joint's effort counts relative to its limit.
+    """
+
+    duration: float
+    weights: Any = None
+    name: str = "torque_minimal"
+
+    def __post_init__(self):
+        _check_duration(self.duration)
+
+
+@dataclass(frozen=True)
+class EnergyMinimal:
+    """Minimise the electrical-loss proxy ``∫ τᵀ R τ dt`` plus positive mechanical work.
+
+    Attributes
+    ----------
+    duration : float
+        s.
+    resistance : (n,) array_like or None
+        Diagonal of R, W/(N·m)² or W/N²; None means ``50 W / τ_max²`` per joint
+        (a winding loss of 50 W at the effort limit, typical of 200–400 W servos).
+    """
+
+    duration: float
+    resistance: Any = None
+    name: str = "energy_minimal"
+
+    def __post_init__(self):
+        _check_duration(self.duration)
+
+
+@dataclass(frozen=True)
+class OcpSettings:
+    """How to transcribe and solve.
+
+    Attributes
+    ----------
+    intervals : int
+        Number of control intervals N over the whole motion (≥ 12).
+    transcription : {"multiple_shooting", "collocation"}
+        ``"multiple_shooting"``: exact integration of piecewise-constant accelerations,
+        efforts from the inverse dynamics. ``"collocation"``: Radau collocation (degree 3)
+        of the forward dynamics with piecewise-constant efforts as the controls.
+    solver : {"ipopt", "fatrop"}
+    tolerance : float
+        Solver convergence tolerance.
+    max_iterations : int
+    jerk_limit : bool
+        Also bound the change of acceleration between intervals by the jerk limit.
+    rise_fraction : float
+        Share of the intervals given to each of the rise and the descent.
+    verbose : bool
+        Print the solver's iteration log.
+    continuation : bool
+        Multiple shooting above 100 intervals: solve on half the grid first
+        (recursively) and start the fine problem from that solution, or from the warm
+        start again if that fails; the result's iterations and times are the sums.
+    compile : bool
+        Compile the NLP's functions to C and keep them in the on-disk cache
+        (:mod:`scara_ocp.planning.ocp.compiled`; multiple shooting only). The first solve of a new
+        structure pays the compilation, about 10 s at N = 100; later solves, in any
+        process, load it in milliseconds and solve about 2.5 times faster.
+    """
+
+    intervals: int = 100
+    transcription: str = "multiple_shooting"
+    solver: str = "ipopt"
+    tolerance: float = 1e-8
+    max_iterations: int = 500
+    jerk_limit: bool = False
+    rise_fraction: float = 0.15
+    verbose: bool = False
+    continuation: bool = True
+    compile: bool = False
+
+    def __post_init__(self):
+        if isinstance(self.intervals, bool) or not isinstance(self.intervals, int) \
+                or self.intervals < 12:
+            raise ValueError(f"intervals: expected an integer >= 12, got {self.intervals!r}")
+        if self.transcription not in TRANSCRIPTIONS:
+            raise ValueError(f"transcription: expected one of {', '.join(TRANSCRIPTIONS)}, "
+                             f"got {self.transcription!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver: expected one of {', '.join(SOLVERS)}, "
+                             f"got {self.solver!r}")
+        if not (isinstance(self.tolerance, float) and 0 < self.tolerance < 1):
+            raise ValueError(f"tolerance: expected a number in (0, 1), got {self.tolerance!r}")
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
+                or self.max_iterations < 1:
+            raise ValueError(f"max_iterations: expected a positive integer, "
+                             f"got {self.max_iterations!r}")
+        if self.solver == "fatrop" and self.transcription == "multiple_shooting":
+            # Measured here: fatrop stalls for hundreds of iterations on the
+            # multiple-shooting time-optimal NLP while it converges on collocation.
+            raise ValueError('solver: fatrop is supported with transcription = '
+                             '"collocation" (it does not converge on multiple shooting here)')
+        if not isinstance(self.continuation, bool):
+            raise ValueError(f"continuation: expected true or false, "
+                             f"got {self.continuation!r}")
+        if not isinstance(self.compile, bool):
+            raise ValueError(f"compile: expected true or false, got {self.compile!r}")
+        if self.compile and self.transcription != "multiple_shooting":
+            raise ValueError('compile: supported with transcription = "multiple_shooting" '
+                             'only (the collocation NLP embeds the task)')
+        if not 0.02 <= self.rise_fraction <= 0.4:
+            raise ValueError(f"rise_fraction: expected a number in [0.02, 0.4], "
+                             f"got {self.rise_fraction!r}")
+
+    def phase_intervals(self) -> tuple[int, int, int]:
+        """Intervals of the rise, the transfer and the descent."""
+        rise = max(3, int(round(self.rise_fraction * self.intervals)))
+        return rise, self.intervals - 2 * rise, rise
+
+
+def _check_duration(duration: Any) -> None:
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) \
+            or not math.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
+
+
+def _check_nonnegative(value: Any, name: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value < 0:
+        raise ValueError(f"{name}: expected a number >= 0, got {value!r}")
+
+
+def diagonal(values: Any, default: np.ndarray, name: str) -> np.ndarray:
+    """Validate an optional (n,) positive diagonal, falling back to ``default``."""
+    if values is None:
+        return np.asarray(default, dtype=float)
+    array = np.asarray(values, dtype=float)
+    if array.shape != default.shape or not np.all(np.isfinite(array)) or np.any(array < 0):
+        raise ValueError(f"{name}: expected {default.size} non-negative numbers, got {values!r}")
+    return array

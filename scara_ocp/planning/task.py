@@ -1,0 +1,143 @@
+"""Pick-and-place tasks: what to do, independent of how it is planned.
+
+A :class:`PickAndPlace` says where to pick and place (world frame, m), how high to lift,
+the tool yaw at each end (or ``None`` for free) and the payload. The motion is: rise
+vertically by the lift at the pick, transfer at or above that clearance, descend
+vertically at the place, at rest at both ends. :meth:`PickAndPlace.waypoints` turns it
+into the four joint configurations every planner starts from.
+
+The **standard cycle** (25 mm up, 300 mm across, 25 mm down) sits in a documented
+region of each built-in robot's workspace, see :func:`standard_cycle`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import UnreachableError
+from ..model.robot import Robot
+
+FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
+
+# Standard cycles: 300 mm across along world y, centred in front of the arm.
+STANDARD_CYCLES = {
+    "seed": {"pick": (0.40, -0.15, 0.10), "place": (0.40, 0.15, 0.10)},
+    "irb910sc": {"pick": (0.35, -0.15, 0.05), "place": (0.35, 0.15, 0.05)},
+}
+
+
+@dataclass(frozen=True)
+class PickAndPlace:
+    """A rest-to-rest pick-and-place task.
+
+    Parameters
+    ----------
+    pick, place : (3,) array_like
+        Tool positions in the world frame, m.
+    lift : float
+        Vertical clearance above the higher of the two, m (default 0.025).
+    pick_yaw, place_yaw : float or None
+        Tool yaw at pick and place, rad; None leaves it free.
+    payload : float
+        Payload mass, kg.
+    branch : int
+        IK elbow branch (+1 or -1) used for the waypoints.
+    """
+
+    pick: tuple[float, float, float]
+    place: tuple[float, float, float]
+    lift: float = 0.025
+    pick_yaw: float | None = None
+    place_yaw: float | None = None
+    payload: float = 0.0
+    branch: int = 1
+    name: str = field(default="task", compare=False)
+
+    def __post_init__(self):
+        for label in ("pick", "place"):
+            value = np.asarray(getattr(self, label), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"{label}: expected 3 finite coordinates (m), "
+                                 f"got {getattr(self, label)!r}")
+            object.__setattr__(self, label, tuple(float(v) for v in value))
+        if not (isinstance(self.lift, (int, float)) and math.isfinite(self.lift)
+                and self.lift > 0):
+            raise ValueError(f"lift: expected a positive height (m), got {self.lift!r}")
+        for label in ("pick_yaw", "place_yaw"):
+            value = getattr(self, label)
+            if value is not None and not (isinstance(value, (int, float))
+                                          and math.isfinite(value)):
+                raise ValueError(f"{label}: expected an angle (rad) or None, got {value!r}")
+        if not (isinstance(self.payload, (int, float)) and math.isfinite(self.payload)
+                and self.payload >= 0):
+            raise ValueError(f"payload: expected a mass >= 0 kg, got {self.payload!r}")
+        if self.branch not in (1, -1):
+            raise ValueError(f"branch: expected +1 or -1, got {self.branch!r}")
+        if np.allclose(self.pick[:2], self.place[:2], atol=1e-6):
+            raise ValueError("pick, place: expected different horizontal positions, "
+                             f"got {self.pick} and {self.place}")
+        for label in ("pick", "place"):
+            if getattr(self, label)[2] < FLOOR_Z:
+                raise UnreachableError(
+                    f"{label}: z = {getattr(self, label)[2]:.4g} m is below the floor "
+                    f"(z = {FLOOR_Z:g} m)")
+
+    @property
+    def clearance_z(self) -> float:
+        """Height of the transfer, m: the lift above the higher of pick and place."""
+        return max(self.pick[2], self.place[2]) + self.lift
+
+    def via_points(self) -> np.ndarray:
+        """(4, 3) tool positions: pick, above the pick, above the place, place (m)."""
+        z = self.clearance_z
+        return np.array([self.pick, (*self.pick[:2], z), (*self.place[:2], z), self.place])
+
+    def with_(self, **changes: Any) -> "PickAndPlace":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def waypoints(self, robot: Robot) -> np.ndarray:
+        """(4, n) joint configurations at the via points, by closed-form IK.
+
+        The yaw at the lift points equals the yaw at pick and place, so the rise and the
+        descent move only the vertical joint on a SCARA.
+
+        Raises
+        ------
+        UnreachableError
+            If a via point is out of reach or needs a joint beyond its limits.
+        """
+        points = self.via_points()
+        yaws = (self.pick_yaw, self.pick_yaw, self.place_yaw, self.place_yaw)
+        labels = ("pick", "above the pick (lift)", "above the place (lift)", "place")
+        configurations = []
+        for point, yaw, label in zip(points, yaws, labels):
+            try:
+                configurations.append(robot.ik(point, phi=yaw, branch=self.branch))
+            except UnreachableError as exc:
+                raise UnreachableError(f"{label} at {np.round(point, 4).tolist()} m: {exc}") \
+                    from None
+        return np.array(configurations)
+
+
+def standard_cycle(robot: Robot | str, payload: float | None = None,
+                   **changes: Any) -> PickAndPlace:
+    """The standard cycle of a built-in robot: 25 mm up, 300 mm across, 25 mm down.
+
+    seed: pick (0.40, −0.15, 0.10) m, place (0.40, 0.15, 0.10) m; irb910sc: pick
+    (0.35, −0.15, 0.05) m, place (0.35, 0.15, 0.05) m. Yaw free at both ends. The
+    payload (kg) defaults to the robot's (0 when given by name).
+    """
+    name = robot if isinstance(robot, str) else robot.name
+    if payload is None:
+        payload = 0.0 if isinstance(robot, str) else robot.payload.mass
+    if name not in STANDARD_CYCLES:
+        raise ValueError(f"standard_cycle: no standard cycle for robot {name!r} "
+                         f"(known: {', '.join(STANDARD_CYCLES)})")
+    cycle = STANDARD_CYCLES[name]
+    return PickAndPlace(cycle["pick"], cycle["place"], payload=payload,
+                        name=f"{name}_standard_cycle", **changes)

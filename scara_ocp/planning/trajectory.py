@@ -1,0 +1,197 @@
+"""Trajectories and method results: what every planner returns.
+
+A :class:`Trajectory` can be evaluated at any time through the method's *own*
+interpolation (piecewise polynomials, splines, ...), so verification resamples exactly
+what the method produced. A :class:`MethodResult` wraps a trajectory with the solver's
+status and statistics. Nothing here plans or verifies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A joint-space trajectory on ``[0, duration]``.
+
+    Attributes
+    ----------
+    duration : float
+        s.
+    evaluate : callable
+        ``evaluate(t)`` with t (K,) in s returns ``(q, qd, qdd)``, each (K, n), SI units,
+        from the method's own interpolation.
+    knots : (M,) ndarray
+        The method's own grid (s): segment boundaries, OCP nodes or spline knots.
+    tau : (M, n) ndarray, optional
+        Efforts at the knots as the method computed them (N, N·m), if it did.
+    """
+
+    duration: float
+    evaluate: Evaluator
+    knots: np.ndarray
+    tau: np.ndarray | None = None
+
+    def sample(self, rate_hz: float = 1000.0) -> dict[str, np.ndarray]:
+        """Resample uniformly at ``rate_hz`` (endpoints included): t (K,), q, qd, qdd (K, n)."""
+        count = max(2, int(math.ceil(self.duration * rate_hz)) + 1)
+        t = np.linspace(0.0, self.duration, count)
+        q, qd, qdd = self.evaluate(t)
+        return {"t": t, "q": q, "qd": qd, "qdd": qdd}
+
+
+def piecewise_constant_acceleration(times: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                                    qdd: np.ndarray) -> Evaluator:
+    """Exact evaluator of a double integrator with piecewise-constant acceleration.
+
+    Parameters
+    ----------
+    times : (M,) ndarray
+        Node times, s, increasing.
+    q, qd : (M, n) ndarray
+        Positions and velocities at the nodes.
+    qdd : (M-1, n) ndarray
+        Acceleration held on each interval.
+    """
+    times, q, qd, qdd = (np.asarray(a, dtype=float) for a in (times, q, qd, qdd))
+
+    def evaluate(t: np.ndarray):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), times[0], times[-1])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        dt = (t - times[k])[:, None]
+        a = qdd[k]
+        return q[k] + qd[k] * dt + 0.5 * a * dt**2, qd[k] + a * dt, a.copy()
+
+    return evaluate
+
+
+def piecewise_constant_jerk(times: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                            qdd: np.ndarray, qddd: np.ndarray) -> Evaluator:
+    """Exact evaluator of a triple integrator with piecewise-constant jerk.
+
+    ``q, qd, qdd`` are (M, n) node values, ``qddd`` (M-1, n) the jerk on each interval.
+    """
+    times, q, qd, qdd, qddd = (np.asarray(a, dtype=float) for a in (times, q, qd, qdd, qddd))
+
+    def evaluate(t: np.ndarray):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), times[0], times[-1])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        dt = (t - times[k])[:, None]
+        j = qddd[k]
+        return (q[k] + qd[k] * dt + qdd[k] * dt**2 / 2 + j * dt**3 / 6,
+                qd[k] + qdd[k] * dt + j * dt**2 / 2, qdd[k] + j * dt)
+
+    return evaluate
+
+
+def concatenate(segments: list[Trajectory]) -> Trajectory:
+    """Join trajectories end to end in time (each must start where the previous ends)."""
+    starts = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
+
+    def evaluate(t: np.ndarray):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+        outputs = None
+        for index in np.unique(k):
+            mask = k == index
+            values = segments[index].evaluate(t[mask] - starts[index])
+            if outputs is None:
+                outputs = [np.empty((t.size, v.shape[1])) for v in values]
+            for out, v in zip(outputs, values):
+                out[mask] = v
+        return tuple(outputs)
+
+    knots = np.unique(np.concatenate([s.knots + s0 for s, s0 in zip(segments, starts)]))
+    return Trajectory(float(starts[-1]), evaluate, knots)
+
+
+@dataclass
+class MethodResult:
+    """What a planning method returns (baseline or OCP).
+
+    Attributes
+    ----------
+    method : str
+        ``"poly4567"``, ``"toppra"``, ``"ruckig"``, ``"time_optimal"``, ...
+    status : str
+        ``"ok"`` on success, otherwise a short failure code (``"infeasible"``,
+        ``"max_iterations"``, ``"solver_error"``, ``"torque_infeasible"``, ...).
+    message : str
+        A readable account of what happened; for failures, a diagnosis.
+    trajectory : Trajectory or None
+        None when the method produced nothing usable.
+    cost : float
+        The objective value (s for time-optimal), NaN when not applicable.
+    iterations : int
+        Solver iterations (0 for closed-form methods).
+    setup_time_s, solve_time_s : float
+        Wall-clock set-up and solve times, s.
+    details : dict
+        Method-specific extras (segment durations, scaling factors, ...).
+    honours : tuple of str
+        The limit kinds (a subset of ``scara_ocp.model.description.LIMIT_KINDS``: position,
+        velocity, acceleration, jerk, effort) that the method is built to respect. The
+        verification measures every kind; a violation of a kind not listed here is
+        reported, not hidden, and does not count as the method's failure.
+    verification : dict
+        Filled by :func:`scara_ocp.verification.verification.verify`.
+    """
+
+    method: str
+    status: str
+    message: str
+    trajectory: Trajectory | None = None
+    cost: float = math.nan
+    iterations: int = 0
+    setup_time_s: float = 0.0
+    solve_time_s: float = 0.0
+    details: dict[str, Any] = field(default_factory=dict)
+    honours: tuple[str, ...] = ()
+    verification: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def duration(self) -> float:
+        """Cycle time, s (NaN without a trajectory)."""
+        return self.trajectory.duration if self.trajectory is not None else math.nan
+
+    @property
+    def t(self) -> np.ndarray:
+        """(M,) the method's own time grid (OCP nodes, segment or spline knots), s."""
+        return self._require().knots
+
+    @property
+    def q(self) -> np.ndarray:
+        """(M, n) positions on the time grid, m or rad."""
+        return self._require().evaluate(self.t)[0]
+
+    @property
+    def qd(self) -> np.ndarray:
+        """(M, n) velocities on the time grid, m/s or rad/s."""
+        return self._require().evaluate(self.t)[1]
+
+    @property
+    def qdd(self) -> np.ndarray:
+        """(M, n) accelerations on the time grid (held values at OCP nodes), SI."""
+        return self._require().evaluate(self.t)[2]
+
+    @property
+    def tau(self) -> np.ndarray | None:
+        """(M, n) efforts on the time grid as the method computed them, N or N·m."""
+        return self._require().tau
+
+    def _require(self) -> Trajectory:
+        if self.trajectory is None:
+            raise ValueError(f"{self.method}: no trajectory (status {self.status}: "
+                             f"{self.message})")
+        return self.trajectory

@@ -1,0 +1,1 @@
+"""Studies: problem and sweep files, running the planners, writing results."""

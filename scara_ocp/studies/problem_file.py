@@ -1,0 +1,333 @@
+"""Study (problem) files: parse and validate ``problems/*.toml`` into a :class:`Study`.
+
+The schema is documented in ``docs/problem-format.md``. Every error names the file and
+the field, says what was expected and what was found, on one line. This module runs
+nothing: :mod:`scara_ocp.studies.study` does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.description import LIMIT_KINDS, Limits
+from ..errors import ProblemFileError
+from ..planning.ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
+from ..model.robot import BUILTIN_ROBOTS
+from ..planning.task import PickAndPlace
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+METHODS = ("poly4567", "toppra", "ruckig", "time_optimal", "torque_minimal", "energy_minimal")
+FIXED_DURATION_METHODS = ("torque_minimal", "energy_minimal")
+_SECTIONS = {"study", "task", "limits", "methods", "solver"}
+_STUDY_KEYS = {"name", "robot", "description"}
+_TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch"}
+_METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
+# Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
+_FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
+               "energy_minimal": {"duration", "resistance"}}
+_SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit",
+                "compile"}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study: robot, task, limit overrides, methods and solver settings.
+
+    Attributes
+    ----------
+    name : str
+        Also the default output folder, ``results/<name>``.
+    robot : str
+        A built-in robot name or a robot file path (resolved against the problem file).
+    task : PickAndPlace
+    limit_overrides : dict
+        ``{kind: {joint: (lower, upper)}}`` in SI units.
+    methods : tuple of str
+    durations : dict
+        For fixed-duration methods: a number of seconds or ``"poly4567"``/``"toppra"``.
+    weights : dict
+        Optional per-joint weights/resistances for fixed-duration methods.
+    settings : OcpSettings
+    source : str
+    """
+
+    name: str
+    robot: str
+    task: PickAndPlace
+    limit_overrides: dict
+    methods: tuple[str, ...]
+    durations: dict = field(default_factory=dict)
+    weights: dict = field(default_factory=dict)
+    settings: OcpSettings = field(default_factory=OcpSettings)
+    source: str = "<dict>"
+    description: str = ""
+
+    def limits_for(self, base: Limits, joint_names: tuple[str, ...]) -> Limits:
+        """The robot's limits with this study's overrides applied.
+
+        Raises
+        ------
+        ProblemFileError
+            If an override names an unknown joint, or per-joint weights (checked here
+            because this is where the study first meets the robot) do not have one
+            entry per joint.
+        """
+        for method, values in self.weights.items():
+            if len(values) != len(joint_names):
+                key = "weights" if method == "torque_minimal" else "resistance"
+                raise ProblemFileError(
+                    f"{self.source}: methods.{method}.{key}: expected {len(joint_names)} "
+                    f"numbers (one per joint: {', '.join(joint_names)}), got {len(values)}")
+        arrays = {kind: np.array(getattr(base, kind)) for kind in LIMIT_KINDS}
+        for kind, joints in self.limit_overrides.items():
+            for joint, (lower, upper) in joints.items():
+                if joint not in joint_names:
+                    raise ProblemFileError(
+                        f"{self.source}: limits.{kind}.{joint}: unknown joint (the robot's "
+                        f"joints are {', '.join(joint_names)})")
+                arrays[kind][joint_names.index(joint)] = (lower, upper)
+        return Limits(**arrays)
+
+
+def read_problem_file(path: str | Path) -> Study:
+    """Read and validate a study file.
+
+    Raises
+    ------
+    ProblemFileError
+        If the file cannot be read or parsed, or any field is missing, unknown or invalid.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read problem file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(f"{path}: expected a UTF-8 text file ({exc.reason})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: malformed TOML ({exc})") from None
+    return parse_problem(data, source=str(path), base_dir=path.parent)
+
+
+def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Study:
+    """Validate a study given as a dict (the parsed TOML); see :func:`read_problem_file`."""
+    check = _Checker(source)
+    check.keys(data, _SECTIONS, "", required={"study", "task", "methods"})
+    study = check.table(data["study"], "study")
+    check.keys(study, _STUDY_KEYS, "study", required={"name", "robot"})
+    name = check.string(study["name"], "study.name")
+    # The name is a folder: no separators, and no ".", ".." or hidden (staging-like) names.
+    if not name[0].isalnum() or not all(c.isalnum() or c in "-_." for c in name):
+        raise ProblemFileError(f"{source}: study.name: expected letters, digits, '-', '_' "
+                               f"or '.', starting with a letter or digit (it names the "
+                               f"output folder), got {name!r}")
+    robot = check.string(study["robot"], "study.robot")
+    if robot not in BUILTIN_ROBOTS:
+        if base_dir is not None and not Path(robot).is_absolute():
+            robot = str(base_dir / robot)
+        if not Path(robot).is_file():
+            raise ProblemFileError(f"{source}: study.robot: no such robot file {robot!r}, "
+                                   f"and not a built-in robot ({', '.join(BUILTIN_ROBOTS)})")
+    description = check.string(study.get("description", ""), "study.description",
+                               allow_empty=True)
+
+    task = _task(check, check.table(data["task"], "task"))
+    overrides = _limits(check, check.table(data.get("limits", {}), "limits"))
+    methods_table = check.table(data["methods"], "methods")
+    check.keys(methods_table, _METHOD_KEYS, "methods", required={"run"})
+    run = methods_table["run"]
+    if not isinstance(run, list) or not run:
+        raise ProblemFileError(f"{source}: methods.run: expected a non-empty list of "
+                               f"methods ({', '.join(METHODS)}), got {run!r}")
+    for k, method in enumerate(run):
+        if method not in METHODS:
+            raise ProblemFileError(f"{source}: methods.run[{k}]: unknown method {method!r} "
+                                   f"(expected one of {', '.join(METHODS)})")
+    if len(set(run)) != len(run):
+        raise ProblemFileError(f"{source}: methods.run: a method is listed twice: {run!r}")
+    durations, weights = {}, {}
+    for method in FIXED_DURATION_METHODS:
+        options = check.table(methods_table.get(method, {}), f"methods.{method}")
+        check.keys(options, _FIXED_KEYS[method], f"methods.{method}")
+        duration = options.get("duration", "poly4567")
+        if isinstance(duration, str):
+            if duration not in ("poly4567", "toppra"):
+                raise ProblemFileError(
+                    f'{source}: methods.{method}.duration: expected seconds or "poly4567" '
+                    f'or "toppra", got {duration!r}')
+            if duration == "toppra" and method in run and "toppra" not in run:
+                raise ProblemFileError(
+                    f'{source}: methods.{method}.duration: "toppra" needs toppra in '
+                    f'methods.run (or give seconds)')
+        else:
+            duration = check.number(duration, f"methods.{method}.duration", positive=True)
+        durations[method] = duration
+        key = "weights" if method == "torque_minimal" else "resistance"
+        if key in options:
+            weights[method] = check.numbers(options[key], f"methods.{method}.{key}",
+                                            nonnegative=True)
+    settings = _settings(check, check.table(data.get("solver", {}), "solver"))
+    return Study(name, robot, task, overrides, tuple(run), durations, weights, settings,
+                 source, description)
+
+
+class _Checker:
+    """Validation helpers that prefix every message with the file name."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, field_name: str, message: str):
+        raise ProblemFileError(f"{self.source}: {field_name}: {message}")
+
+    def keys(self, table: dict, allowed: set, where: str, required=frozenset()):
+        prefix = f"{where}." if where else ""
+        for key in table:
+            if key not in allowed:
+                self.fail(f"{prefix}{key}", f"unknown field (expected one of "
+                          f"{', '.join(sorted(allowed))})")
+        for key in sorted(required):
+            if key not in table:
+                self.fail(f"{prefix}{key}", "missing required field")
+
+    def table(self, value: Any, where: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(where, f"expected a table, got {value!r}")
+        return value
+
+    def string(self, value: Any, where: str, allow_empty: bool = False) -> str:
+        if not isinstance(value, str) or (not value and not allow_empty):
+            self.fail(where, f"expected a non-empty string, got {value!r}")
+        return value
+
+    def number(self, value: Any, where: str, positive: bool = False,
+               nonnegative: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(where, f"expected a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(where, f"expected a finite number, got {value!r}")
+        if positive and value <= 0:
+            self.fail(where, f"expected a number > 0, got {value!r}")
+        if nonnegative and value < 0:
+            self.fail(where, f"expected a number >= 0, got {value!r}")
+        return value
+
+    def numbers(self, value: Any, where: str, size: int | None = None,
+                nonnegative: bool = False) -> list[float]:
+        if not isinstance(value, list) or (size is not None and len(value) != size):
+            shape = f"a list of {size} numbers" if size else "a list of numbers"
+            self.fail(where, f"expected {shape}, got {value!r}")
+        return [self.number(v, f"{where}[{k}]", nonnegative=nonnegative)
+                for k, v in enumerate(value)]
+
+    def integer(self, value: Any, where: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            self.fail(where, f"expected an integer >= {minimum}, got {value!r}")
+        return value
+
+
+def _task(check: _Checker, table: dict) -> PickAndPlace:
+    check.keys(table, _TASK_KEYS, "task", required={"pick", "place"})
+    pick = check.numbers(table["pick"], "task.pick", size=3)
+    place = check.numbers(table["place"], "task.place", size=3)
+    lift = check.number(table.get("lift", 0.025), "task.lift", positive=True)
+    payload = check.number(table.get("payload", 0.0), "task.payload", nonnegative=True)
+    branch = table.get("branch", 1)
+    if branch not in (1, -1) or isinstance(branch, bool):
+        check.fail("task.branch", f"expected 1 or -1, got {branch!r}")
+    orientation = table.get("orientation", "free")
+    if orientation == "free":
+        yaws = (None, None)
+    elif isinstance(orientation, (int, float)) and not isinstance(orientation, bool):
+        yaw = check.number(orientation, "task.orientation")
+        yaws = (yaw, yaw)
+    elif isinstance(orientation, dict):
+        check.keys(orientation, {"pick", "place"}, "task.orientation",
+                   required={"pick", "place"})
+        yaws = tuple(None if orientation[k] == "free"
+                     else check.number(orientation[k], f"task.orientation.{k}")
+                     for k in ("pick", "place"))
+    else:
+        check.fail("task.orientation", f'expected "free", an angle (rad) or '
+                   f'{{ pick = ..., place = ... }}, got {orientation!r}')
+    try:
+        return PickAndPlace(tuple(pick), tuple(place), lift, yaws[0], yaws[1], payload,
+                            branch)
+    except ValueError as exc:
+        check.fail("task", str(exc))
+
+
+def _limits(check: _Checker, table: dict) -> dict:
+    overrides: dict[str, dict] = {}
+    check.keys(table, set(LIMIT_KINDS), "limits")
+    for kind, joints in table.items():
+        joints = check.table(joints, f"limits.{kind}")
+        overrides[kind] = {}
+        for joint, value in joints.items():
+            where = f"limits.{kind}.{joint}"
+            if isinstance(value, list):
+                lower, upper = check.numbers(value, where, size=2)
+            elif kind == "position":
+                check.fail(where, f"expected [lower, upper] (m or rad), got {value!r}")
+            else:
+                magnitude = check.number(value, where, positive=True)
+                lower, upper = -magnitude, magnitude
+            if lower >= upper:
+                check.fail(where, f"expected lower < upper, got [{lower:g}, {upper:g}]")
+            # Rest-to-rest motion needs zero rate and zero effort inside the limits.
+            if kind != "position" and not lower < 0.0 < upper:
+                check.fail(where, f"expected lower < 0 < upper, got [{lower:g}, {upper:g}]")
+            overrides[kind][joint] = (lower, upper)
+    return overrides
+
+
+def _multiple_shooting_flag(check: _Checker, table: dict, name: str, transcription: str,
+                            reason: str) -> bool:
+    """A boolean ``[solver]`` field that only multiple shooting may set to true."""
+    value = table.get(name, False)
+    if not isinstance(value, bool):
+        check.fail(f"solver.{name}", f"expected true or false, got {value!r}")
+    if value and transcription == "collocation":
+        check.fail(f"solver.{name}", 'expected false with transcription = "collocation" '
+                   f"({reason}), got true")
+    return value
+
+
+def _settings(check: _Checker, table: dict) -> OcpSettings:
+    check.keys(table, _SOLVER_KEYS, "solver")
+    intervals = check.integer(table.get("N", 100), "solver.N", minimum=12)
+    transcription = table.get("transcription", "multiple_shooting")
+    if transcription not in TRANSCRIPTIONS:
+        check.fail("solver.transcription", f"expected one of {', '.join(TRANSCRIPTIONS)}, "
+                   f"got {transcription!r}")
+    solver = table.get("solver", "ipopt")
+    if solver not in SOLVERS:
+        check.fail("solver.solver", f"expected one of {', '.join(SOLVERS)}, got {solver!r}")
+    tolerance = check.number(table.get("tolerance", 1e-8), "solver.tolerance", positive=True)
+    if tolerance >= 1:
+        check.fail("solver.tolerance", f"expected a number in (0, 1), got {tolerance!r}")
+    iterations = check.integer(table.get("max_iterations", 500), "solver.max_iterations", 1)
+    # Collocation holds efforts constant per interval, so accelerations jump; and its
+    # NLP embeds the task, so it is not compiled.
+    jerk = _multiple_shooting_flag(check, table, "jerk_limit", transcription,
+                                   'use "multiple_shooting" for jerk-limited motions')
+    compile_ = _multiple_shooting_flag(check, table, "compile", transcription,
+                                       "only the multiple-shooting NLP is compiled")
+    if solver == "fatrop" and transcription == "multiple_shooting":
+        check.fail("solver.solver", 'fatrop needs transcription = "collocation" (it does '
+                   'not converge on the multiple-shooting NLP here), got "multiple_shooting"')
+    return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
+                       tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk,
+                       compile=compile_)

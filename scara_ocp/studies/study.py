@@ -1,0 +1,273 @@
+"""Run a declarative study: every method on one task, verified, written to a folder.
+
+``run_study`` takes a problem file (or dict), plans with each requested method on the
+same limits, verifies every trajectory independently (:mod:`scara_ocp.verification.verification`)
+and writes ``summary.json``, ``summary.md``, one CSV per method and the figures into a
+temporary folder that is renamed into place only when everything is written.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..planning.baselines.poly4567 import plan_poly4567
+from ..errors import ProblemFileError, UnreachableError
+from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
+from .problem_file import Study, parse_problem, read_problem_file
+from ..results_io import atomic_folder, atomic_write_text, csv_text
+from ..model.robot import Robot, load_robot
+from ..planning.trajectory import MethodResult
+
+SUMMARY_FIELDS = ("status", "message", "duration_s", "peak_effort_ratio", "rms_effort",
+                  "rms_effort_ratio", "energy_J", "max_limit_violation", "end_error_m",
+                  "end_error_mujoco_m", "iterations", "setup_time_s", "solve_time_s")
+
+
+def load_study(problem: str | Path | dict) -> Study:
+    """A :class:`Study` from a problem file path or an already-parsed dict."""
+    if isinstance(problem, dict):
+        return parse_problem(problem)
+    return read_problem_file(problem)
+
+
+def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
+    """Run every requested method (and the ones they depend on) on the study's task.
+
+    Returns the results keyed by method, in the study's order; ``"ruckig"`` also adds
+    ``"ruckig_torque_feasible"``.
+
+    Raises
+    ------
+    ProblemFileError
+        If the task is unreachable or a fixed duration is shorter than the time-optimal.
+    """
+    task = study.task
+    limits = study.limits_for(robot.limits, robot.joint_names)
+    try:
+        waypoints = task.waypoints(robot)
+    except UnreachableError as exc:
+        raise ProblemFileError(f"{study.source}: task: {exc}") from None
+    results: dict[str, MethodResult] = {}
+    results["poly4567"] = plan_poly4567(robot, waypoints, limits)
+    wanted = set(study.methods)
+    if "toppra" in wanted:
+        from ..planning.baselines.toppra_path import plan_toppra
+        results["toppra"] = plan_toppra(robot, waypoints, limits)
+    if "ruckig" in wanted:
+        from ..planning.baselines.ruckig_segments import plan_ruckig
+        results["ruckig"] = plan_ruckig(robot, waypoints, limits)
+        results["ruckig_torque_feasible"] = plan_ruckig(robot, waypoints, limits,
+                                                        torque_feasible=True)
+    warm = _best_baseline(results)
+    # The time-optimal duration is also the lower bound a fixed duration is checked against.
+    if warm is not None and wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
+        results["time_optimal"] = _time_optimal(robot, task, limits, study, results)
+    optimum = results.get("time_optimal")
+    minimum = optimum.duration if optimum is not None and optimum.ok else None
+    for method, objective_type in (("torque_minimal", TorqueMinimal),
+                                   ("energy_minimal", EnergyMinimal)):
+        if method not in wanted:
+            continue
+        duration = _duration(study, method, results)
+        if minimum is not None and duration < minimum * (1 - 1e-6):
+            raise ProblemFileError(
+                f"{study.source}: methods.{method}.duration: {duration:.4g} s is shorter "
+                f"than the time-optimal {minimum:.4g} s for this task")
+        key = "weights" if method == "torque_minimal" else "resistance"
+        objective = objective_type(duration, **{key: study.weights.get(method)})
+        if warm is None:
+            results[method] = MethodResult(method, "no_warm_start",
+                                           "no baseline succeeded to start from")
+            continue
+        results[method] = solve_ocp(robot, task, limits, objective, warm, study.settings,
+                                    minimum_duration=minimum)
+    order = [m for m in study.methods for m in ([m, "ruckig_torque_feasible"]
+                                                if m == "ruckig" else [m])]
+    return {m: results[m] for m in order}
+
+
+def _time_optimal(robot: Robot, task, limits, study: Study,
+                  results: dict[str, MethodResult]) -> MethodResult:
+    """Solve from every usable baseline and keep the fastest: the redundant seed has
+    local optima, and which one a warm start finds differs (0.3034 s from poly4567,
+    0.3095 s from TOPP-RA on its standard cycle at N = 100)."""
+    starts, seen = [], set()
+    for result in results.values():
+        segments = tuple(np.round(result.details.get("segment_durations_s", ()), 9))
+        # Ruckig's torque-feasible plan is often the raw one: solve from it only once.
+        if result.ok and len(segments) == 3 and segments not in seen:
+            seen.add(segments)
+            starts.append(result)
+    solved = [solve_ocp(robot, task, limits, TimeOptimal(), start, study.settings)
+              for start in starts]
+    best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
+    best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status)
+                                   for start, r in zip(starts, solved)}
+    best.setup_time_s = sum(r.setup_time_s for r in solved)
+    best.solve_time_s = sum(r.solve_time_s for r in solved)
+    return best
+
+
+def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:
+    """The fastest successful baseline with three segments, to warm-start the OCPs."""
+    candidates = [r for r in results.values() if r.ok
+                  and len(r.details.get("segment_durations_s", ())) == 3]
+    return min(candidates, key=lambda r: r.duration) if candidates else None
+
+
+def _duration(study: Study, method: str, results: dict[str, MethodResult]) -> float:
+    duration = study.durations.get(method, "poly4567")
+    if isinstance(duration, str):
+        reference = results.get(duration)
+        if reference is None or not reference.ok:
+            raise ProblemFileError(
+                f"{study.source}: methods.{method}.duration: {duration!r} did not produce a "
+                f"duration (add it to methods.run, or give seconds)")
+        return reference.duration
+    return float(duration)
+
+
+def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[str, Any]:
+    """The per-method summary written to ``summary.json``.
+
+    ``rms_effort_ratio`` is the RMS over joints of each joint's RMS effort divided by its
+    effort limit: one dimensionless number per method.
+    """
+    effort_scale = limits.magnitude("effort")
+    summary: dict[str, Any] = {}
+    for method, result in results.items():
+        v = result.verification
+        entry = {
+            "status": result.status, "message": result.message,
+            "duration_s": result.duration if result.trajectory is not None else None,
+            "iterations": result.iterations,
+            "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
+        }
+        if v:
+            entry.update({
+                "peak_effort_ratio": dict(zip(robot.joint_names,
+                                              np.asarray(v["peak_effort_ratio"]).tolist())),
+                "rms_effort": dict(zip(robot.joint_names, np.asarray(v["rms_effort"]).tolist())),
+                "rms_effort_ratio": float(np.sqrt(np.mean(
+                    (np.asarray(v["rms_effort"]) / effort_scale) ** 2))),
+                "energy_J": v["energy_J"], "effort_squared_integral": v["effort_squared_integral"],
+                "max_limit_violation": v["max_limit_violation"],
+                "end_error_m": v["end_error_m"], "end_error_mujoco_m": v["end_error_mujoco_m"],
+                "violations": v["violations"],
+            })
+        entry["details"] = result.details
+        summary[method] = entry
+    return _jsonable(summary)
+
+
+def run_study(problem: str | Path | dict, out: str | Path | None = None,
+              force: bool = False, figures: bool = True) -> dict[str, Any]:
+    """Run a study and write its results folder.
+
+    Parameters
+    ----------
+    problem : str, Path or dict
+        A problem file (``problems/*.toml``) or its parsed content.
+    out : str or Path, optional
+        Output folder; ``results/<study name>`` by default.
+    force : bool
+        Replace an existing output folder.
+    figures : bool
+        Also draw the figures.
+
+    Returns
+    -------
+    dict
+        The summary, as written to ``summary.json``.
+    """
+    from ..verification.verification import verify_result
+
+    study = load_study(problem)
+    robot = load_robot(study.robot, payload_mass=study.task.payload)
+    limits = study.limits_for(robot.limits, robot.joint_names)
+    destination = Path(out) if out is not None else Path("results") / study.name
+    if destination.exists() and not force:
+        raise ProblemFileError(f"{destination}: already exists (use --force to replace it)")
+    results = plan_all(study, robot)
+    for result in results.values():
+        verify_result(robot, result, limits)
+    summary = {"study": study.name, "robot": robot.name, "source": study.source,
+               "task": _task_dict(study), "joint_names": list(robot.joint_names),
+               "limits": {k: np.asarray(getattr(limits, k)).tolist()
+                          for k in ("position", "velocity", "effort")},
+               "methods": summarize(robot, results, limits)}
+    with atomic_folder(destination, force=force) as folder:
+        atomic_write_text(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
+        atomic_write_text(folder / "summary.md", summary_markdown(summary))
+        for method, result in results.items():
+            if result.trajectory is not None:
+                atomic_write_text(folder / f"{method}.csv", trajectory_csv(robot, result))
+        if figures:
+            from ..viz.plots import write_figures
+            write_figures(robot, study, results, limits, folder)
+    return summary
+
+
+def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0) -> str:
+    """CSV of a trajectory resampled at ``rate_hz``: t, q_*, qd_*, qdd_*, tau_*."""
+    samples = result.trajectory.sample(rate_hz)
+    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    header = ["t"] + [f"{prefix}_{name}" for prefix in ("q", "qd", "qdd", "tau")
+                      for name in robot.joint_names]
+    columns = np.hstack([samples["t"][:, None], samples["q"], samples["qd"],
+                         samples["qdd"], tau])
+    return csv_text(header, columns)
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """The summary as a Markdown table (one row per method)."""
+    names = summary["joint_names"]
+    lines = [f"# {summary['study']} ({summary['robot']})", "",
+             "| method | status | duration [s] | peak effort / limit | RMS effort / limit "
+             "| energy [J] | max limit violation | end error [m] | iterations | solve [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for method, entry in summary["methods"].items():
+        def fmt(key, spec=".4g"):
+            value = entry.get(key)
+            return "–" if value is None or (isinstance(value, float) and math.isnan(value)) \
+                else format(value, spec)
+        peaks = entry.get("peak_effort_ratio")
+        peak_text = " / ".join(f"{peaks[n]:.2f}" for n in names) if peaks else "–"
+        lines.append(
+            f"| {method} | {entry['status']} | {fmt('duration_s')} | {peak_text} | "
+            f"{fmt('rms_effort_ratio', '.3f')} | {fmt('energy_J', '.3g')} | "
+            f"{fmt('max_limit_violation', '.2g')} | {fmt('end_error_m', '.1e')} | "
+            f"{entry['iterations']} | {fmt('solve_time_s', '.3f')} |")
+    lines += ["", f"Peak effort ratios per joint in the order {', '.join(names)}. "
+              "Every trajectory is resampled at 1 kHz from its own interpolation; efforts are "
+              "recomputed with Model 2 (RNEA); the end error is the open-loop CasADi "
+              "integration of those efforts.", ""]
+    failed = [(m, e["message"]) for m, e in summary["methods"].items() if e["status"] != "ok"]
+    lines += [f"- **{m}**: {msg}" for m, msg in failed]
+    return "\n".join(lines) + "\n"
+
+
+def _task_dict(study: Study) -> dict[str, Any]:
+    task = study.task
+    return {"pick": list(task.pick), "place": list(task.place), "lift": task.lift,
+            "pick_yaw": task.pick_yaw, "place_yaw": task.place_yaw,
+            "payload": task.payload, "branch": task.branch}
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return None if not math.isfinite(float(value)) else float(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    return value

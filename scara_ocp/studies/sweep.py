@@ -1,0 +1,449 @@
+"""Sweeps: one study run over a grid of tasks, resumable, on a serial, process or Dask executor.
+
+A sweep file is a study file (``docs/problem-format.md``) plus a ``[sweep]`` table that
+lists values of task or limit fields (``place_x``, ``payload``, ``limits.effort.theta2``,
+...) and, optionally, ``pareto_durations``: multiples of the time-optimal duration at
+which the energy-minimal problem of the file's own task is solved. Every grid point is a
+*task*; each finished task is stored as ``<out>/tasks/<task_id>.json`` the moment it
+completes, so an interrupted sweep resumes where it stopped. At the end the tasks are
+assembled into ``<out>/sweep.csv`` and the figures (:mod:`scara_ocp.viz.sweep_plots`).
+See ``docs/sweep.md``. This module plans nothing itself: :func:`scara_ocp.studies.study.plan_all`
+does.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from ..errors import ProblemFileError, ScaraOcpError, UnreachableError
+from .problem_file import Study, parse_problem, tomllib
+from ..results_io import atomic_write_text
+
+EXECUTORS = ("serial", "process", "dask")
+TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
+             "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
+             "lift": ("lift", None), "payload": ("payload", None)}
+CSV_FIELDS = ("task_id", "method", "status", "duration_s", "energy_J", "loss_J",
+              "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
+DEFAULT_RESISTANCE_W = 50.0  # W at the effort limit: EnergyMinimal's default R = 50 / τ_max²
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep file.
+
+    Attributes
+    ----------
+    study : Study
+        The base study (the file without ``[sweep]``).
+    base : dict
+        The parsed TOML of the base study, from which every task's study is rebuilt.
+    axes : dict
+        ``{name: values}`` in file order: ``place_x`` (m), ``payload`` (kg),
+        ``limits.<kind>.<joint>`` (SI, a magnitude or ``[lower, upper]``), ...
+    pareto_durations : tuple of float
+        Multiples (≥ 1) of the time-optimal duration for the energy-minimal problem.
+    source : str
+    base_dir : str or None
+        The folder a relative robot path is resolved against.
+    """
+
+    study: Study
+    base: dict
+    axes: dict
+    pareto_durations: tuple[float, ...] = ()
+    source: str = "<dict>"
+    base_dir: str | None = None
+
+    def tasks(self) -> list[dict]:
+        """Every task's swept values: the grid (cartesian product), then the Pareto tasks."""
+        names = list(self.axes)
+        grid = [dict(zip(names, values))
+                for values in itertools.product(*self.axes.values())] if names else []
+        return grid + [{"pareto_factor": f} for f in self.pareto_durations]
+
+    @property
+    def fingerprint(self) -> str:
+        """Hash of the base study: a stored task is reused only if it matches."""
+        return _hash(self.base)
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did: the rows, the output files, computed and reused tasks."""
+
+    rows: list[dict]
+    out: Path
+    computed: list[str] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+
+
+def task_id(values: dict) -> str:
+    """A stable 12-hex-digit id of a task's swept values."""
+    return _hash(values)[:12]
+
+
+def read_sweep_file(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; every error is one line naming the file and field."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read sweep file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(f"{path}: expected a UTF-8 text file ({exc.reason})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: malformed TOML ({exc})") from None
+    return parse_sweep(data, source=str(path), base_dir=path.parent)
+
+
+def parse_sweep(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Sweep:
+    """Validate a sweep given as a dict (the parsed TOML); see :func:`read_sweep_file`."""
+    if "sweep" not in data:
+        raise ProblemFileError(f"{source}: sweep: missing required section [sweep]")
+    table = data["sweep"]
+    if not isinstance(table, dict):
+        raise ProblemFileError(f"{source}: sweep: expected a table, got {table!r}")
+    base = {k: v for k, v in data.items() if k != "sweep"}
+    study = parse_problem(base, source=source, base_dir=base_dir)
+    flat = _flatten(table)
+    pareto = flat.pop("pareto_durations", None)
+    factors: tuple[float, ...] = ()
+    if pareto is not None:
+        factors = tuple(_values(source, "pareto_durations", pareto))
+        for k, value in enumerate(factors):
+            if isinstance(value, list) or value < 1.0:
+                raise ProblemFileError(
+                    f"{source}: sweep.pareto_durations[{k}]: expected a multiple >= 1 of "
+                    f"the time-optimal duration, got {value!r}")
+        if "time_optimal" not in study.methods:
+            raise ProblemFileError(f"{source}: sweep.pareto_durations: needs time_optimal "
+                                   f"in methods.run (the durations are multiples of it)")
+    axes = {}
+    joint_names = None
+    for name, values in flat.items():
+        if name not in TASK_AXES and not name.startswith("limits."):
+            raise ProblemFileError(
+                f"{source}: sweep.{name}: unknown field (expected one of "
+                f"{', '.join(TASK_AXES)}, limits.<kind>.<joint> or pareto_durations)")
+        values = _values(source, name, values)
+        if name.startswith("limits."):
+            parts = name.split(".")
+            if len(parts) != 3:
+                raise ProblemFileError(f"{source}: sweep.{name}: expected "
+                                       f"limits.<kind>.<joint>, e.g. limits.effort.theta2")
+            if joint_names is None:
+                from ..model.robot import load_robot
+                joint_names = load_robot(study.robot).joint_names
+            if parts[2] not in joint_names:
+                raise ProblemFileError(f"{source}: sweep.{name}: unknown joint {parts[2]!r} "
+                                       f"(the robot's joints are {', '.join(joint_names)})")
+        for k, value in enumerate(values):
+            try:  # the study file's own rules check every value
+                parse_problem(_variant(base, {name: value}), source=source, base_dir=base_dir)
+            except ProblemFileError as exc:
+                reason = str(exc).split(": ", 2)[-1]
+                raise ProblemFileError(f"{source}: sweep.{name}[{k}]: {value!r} is refused "
+                                       f"({reason})") from None
+        axes[name] = values
+    if not axes and not factors:
+        raise ProblemFileError(f"{source}: sweep: expected at least one swept field "
+                               f"(e.g. place_x = [...]) or pareto_durations")
+    return Sweep(study, base, axes, factors, source,
+                 None if base_dir is None else str(base_dir))
+
+
+def run_task(sweep: Sweep, values: dict) -> dict:
+    """Run one task and return its record: ``task_id``, ``values``, ``status``, ``rows``.
+
+    Never raises for a task that cannot be planned: an unreachable target gives status
+    ``"unreachable"``, a refused combination of values ``"invalid"`` and an unexpected
+    exception ``"error"``, each with its message, so that one task never stops a sweep.
+    """
+    from ..planning.ocp import EnergyMinimal, solve_ocp
+    from .study import plan_all
+    from ..verification.verification import verify_result
+
+    record = {"task_id": task_id(values), "values": values,
+              "fingerprint": sweep.fingerprint, "status": "ok", "rows": []}
+    factor = values.get("pareto_factor")
+    try:
+        try:
+            base_dir = None if sweep.base_dir is None else Path(sweep.base_dir)
+            study = parse_problem(_variant(sweep.base, values, factor is not None),
+                                  source=sweep.source, base_dir=base_dir)
+            robot = _robot(study.robot, study.task.payload)
+            limits = study.limits_for(robot.limits, robot.joint_names)
+            study.task.waypoints(robot)
+        except UnreachableError as exc:
+            return _failed(record, sweep.study.methods, "unreachable", str(exc))
+        except ValueError as exc:  # e.g. pick and place at the same horizontal position
+            return _failed(record, sweep.study.methods, "invalid", str(exc))
+        results = plan_all(study, robot)
+        if factor is not None:
+            optimum = results["time_optimal"]
+            if optimum.ok:
+                objective = EnergyMinimal(factor * optimum.duration,
+                                          resistance=study.weights.get("energy_minimal"))
+                warm = min((r for r in results.values() if r.ok), key=lambda r: r.duration)
+                results["energy_minimal"] = solve_ocp(robot, study.task, limits, objective,
+                                                      warm, study.settings,
+                                                      minimum_duration=optimum.duration)
+            results = {m: results[m] for m in ("poly4567", "time_optimal", "energy_minimal")
+                       if m in results}
+        for method, result in results.items():
+            verify_result(robot, result, limits, simulate=False, mujoco=False)
+            record["rows"].append(_row(record["task_id"], method, result, limits,
+                                       study.weights.get("energy_minimal")))
+    except (ScaraOcpError, ValueError) as exc:
+        return _failed(record, sweep.study.methods, "invalid", str(exc))
+    except Exception as exc:  # noqa: BLE001 — a bug in one task must not stop a sweep
+        return _failed(record, sweep.study.methods, "error", f"{type(exc).__name__}: {exc}")
+    if any(row["status"] != "ok" for row in record["rows"]):
+        record["status"] = "solver_failed"
+    return record
+
+
+def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None,
+              executor: str = "process", scheduler: str | None = None,
+              max_workers: int | None = None, progress: bool = True,
+              figures: bool = True) -> SweepResult:
+    """Run (or resume) a sweep and write ``sweep.csv`` and the figures.
+
+    Parameters
+    ----------
+    sweep : Sweep, str or Path
+        A sweep or a sweep file.
+    out : str or Path, optional
+        Output folder, ``results/<study name>`` by default. Tasks already stored there
+        (for the same base study) are reused, not recomputed.
+    executor : {"serial", "process", "dask"}
+    scheduler : str, optional
+        A Dask scheduler address (``tcp://host:8786``); a local cluster when omitted.
+        Only with ``executor="dask"``.
+    max_workers : int, optional
+        Process-pool size (default ``os.cpu_count()``) or local Dask workers (default 2).
+    progress : bool
+        Show a tqdm progress bar on stderr (done, failed, ETA).
+    figures : bool
+        Draw ``cycle_time_map.png`` and ``pareto.png``.
+    """
+    if not isinstance(sweep, Sweep):
+        sweep = read_sweep_file(sweep)
+    if executor not in EXECUTORS:
+        raise ScaraOcpError(f"--executor: expected one of {', '.join(EXECUTORS)}, "
+                            f"got {executor!r}")
+    if scheduler is not None and executor != "dask":
+        raise ScaraOcpError(f"--scheduler: needs --executor dask, got --executor {executor}")
+    out = Path(out) if out is not None else Path("results") / sweep.study.name
+    store = out / "tasks"
+    store.mkdir(parents=True, exist_ok=True)
+    tasks = sweep.tasks()
+    records, todo = {}, []
+    for values in tasks:
+        stored = _load(store / f"{task_id(values)}.json", sweep.fingerprint)
+        if stored is None:
+            todo.append(values)
+        else:
+            records[stored["task_id"]] = stored
+    result = SweepResult([], out, reused=list(records))
+    bar = _progress_bar(len(todo), progress)
+    try:
+        for record in _execute(sweep, todo, executor, scheduler, max_workers):
+            atomic_write_text(store / f"{record['task_id']}.json",
+                              json.dumps(record, indent=1) + "\n")
+            records[record["task_id"]] = record
+            result.computed.append(record["task_id"])
+            if record["status"] != "ok":
+                result.failed.append(record["task_id"])
+            if bar is not None:
+                bar.set_postfix(done=len(result.computed), failed=len(result.failed))
+                bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+    axes = list(sweep.axes) + (["pareto_factor"] if sweep.pareto_durations else [])
+    for values in tasks:
+        record = records[task_id(values)]
+        result.rows.extend({**{a: record["values"].get(a) for a in axes}, **row}
+                           for row in record["rows"])
+    result.files.append(atomic_write_text(out / "sweep.csv", rows_csv(result.rows, axes)))
+    if figures:
+        from ..viz.sweep_plots import write_sweep_figures
+        result.files.extend(write_sweep_figures(result.rows, sweep, out))
+    return result
+
+
+def rows_csv(rows: list[dict], axes: list[str]) -> str:
+    """The tidy table: one row per task and method, the swept values first."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=["task_id", *axes, *CSV_FIELDS[1:]],
+                            lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    return buffer.getvalue()
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _execute(sweep: Sweep, todo: list[dict], executor: str, scheduler: str | None,
+             max_workers: int | None) -> Iterator[dict]:
+    """Records in the order they finish."""
+    if not todo:
+        return
+    if executor == "serial":
+        for values in todo:
+            yield run_task(sweep, values)
+        return
+    if executor == "process":
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        pool = ProcessPoolExecutor(max_workers=max_workers or os.cpu_count())
+        try:
+            futures = [pool.submit(run_task, sweep, values) for values in todo]
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ImportError("--executor dask needs the sweep extra: pip install "
+                          "'scara_ocp[sweep]' (dask[distributed])") from None
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=max_workers or 2, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+    client = Client(scheduler if scheduler is not None else cluster)
+    try:
+        futures = [client.submit(run_task, sweep, values, pure=False) for values in todo]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+_ROBOTS: dict = {}
+
+
+def _robot(name: str, payload: float):
+    """The robot with a payload, loaded once per worker process."""
+    key = (name, payload)
+    if key not in _ROBOTS:
+        from ..model.robot import load_robot
+        _ROBOTS[key] = load_robot(name, payload_mass=payload)
+    return _ROBOTS[key]
+
+
+def _row(identifier: str, method: str, result, limits, resistance) -> dict:
+    v = result.verification or {}
+    row = {"task_id": identifier, "method": method, "status": result.status,
+           "duration_s": result.duration if result.trajectory is not None else None,
+           "energy_J": None, "loss_J": None, "rms_effort_ratio": None,
+           "max_limit_violation": None, "solve_time_s": result.solve_time_s,
+           "message": result.message}
+    if v:
+        scale = limits.magnitude("effort")
+        rms = np.asarray(v["rms_effort"])
+        weights = (np.asarray(resistance, float) if resistance is not None
+                   else DEFAULT_RESISTANCE_W / scale**2)
+        row.update(energy_J=float(v["energy_J"]),
+                   # ∫ τᵀRτ dt = T Σ R_i rms_i²: the winding loss EnergyMinimal also counts.
+                   loss_J=float(v["duration_s"] * np.sum(weights * rms**2)),
+                   rms_effort_ratio=float(np.sqrt(np.mean((rms / scale) ** 2))),
+                   max_limit_violation=float(v["max_limit_violation"]))
+    return {k: (None if isinstance(x, float) and not math.isfinite(x) else x)
+            for k, x in row.items()}
+
+
+def _failed(record: dict, methods, status: str, message: str) -> dict:
+    record["status"] = status
+    record["rows"] = [{"task_id": record["task_id"], "method": m, "status": status,
+                       "duration_s": None, "energy_J": None, "loss_J": None,
+                       "rms_effort_ratio": None, "max_limit_violation": None,
+                       "solve_time_s": None, "message": message} for m in methods]
+    return record
+
+
+def _variant(base: dict, values: dict, pareto: bool = False) -> dict:
+    """The base study dict with a task's values set (a Pareto task keeps the base task)."""
+    data = copy.deepcopy(base)
+    if pareto:
+        data["methods"]["run"] = ["poly4567", "time_optimal"]
+        return data
+    for name, value in values.items():
+        if name in TASK_AXES:
+            key, index = TASK_AXES[name]
+            if index is None:
+                data["task"][key] = value
+            else:
+                data["task"][key] = list(data["task"][key])
+                data["task"][key][index] = value
+        else:
+            _, kind, joint = name.split(".")
+            data.setdefault("limits", {}).setdefault(kind, {})[joint] = value
+    return data
+
+
+def _flatten(table: dict, prefix: str = "") -> dict:
+    flat = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def _values(source: str, name: str, values: Any) -> list:
+    if not isinstance(values, list) or not values:
+        raise ProblemFileError(f"{source}: sweep.{name}: expected a non-empty list of "
+                               f"values, got {values!r}")
+    for k, value in enumerate(values):
+        items = value if isinstance(value, list) and name.startswith("limits.") else [value]
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+               for v in items):
+            raise ProblemFileError(f"{source}: sweep.{name}[{k}]: expected a finite "
+                                   f"number, got {value!r}")
+    if len({json.dumps(v) for v in values}) != len(values):
+        raise ProblemFileError(f"{source}: sweep.{name}: a value is listed twice: {values!r}")
+    return [[float(x) for x in v] if isinstance(v, list) else float(v) for v in values]
+
+
+def _hash(value: Any) -> str:
+    return hashlib.sha1(json.dumps(value, sort_keys=True).encode()).hexdigest()
+
+
+def _load(path: Path, fingerprint: str) -> dict | None:
+    """A stored task record, or None if absent, unreadable or from another base study."""
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # absent, or cut short: recompute
+        return None
+    return record if record.get("fingerprint") == fingerprint else None
+
+
+def _progress_bar(total: int, enabled: bool):
+    if not enabled or total == 0:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc="sweep", unit="task", postfix={"done": 0, "failed": 0})

@@ -1,0 +1,1 @@
+"""Verification of planned motions: resampled limit checks, metrics, replays."""

@@ -1,0 +1,1 @@
+"""Figures and animations of results already computed (matplotlib, imported lazily)."""

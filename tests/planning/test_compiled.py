@@ -1,0 +1,200 @@
+"""Tests of scara_ocp.planning.ocp.compiled: one solver per NLP structure, compiled once per machine."""
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import scara_ocp
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
+from scara_ocp.planning.ocp.compiled import cache_directory, clear_process_cache
+from scara_ocp.planning.task import PickAndPlace, standard_cycle
+from scara_ocp.verification.verification import verify
+
+N_SMALL = 16  # intervals: the smallest grid that still has three real phases; compiles fast
+
+SOLVE_IN_A_NEW_PROCESS = """
+import json, scara_ocp
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
+from scara_ocp.planning.task import standard_cycle
+robot = scara_ocp.load_robot("seed", payload_mass=0.5)
+task = standard_cycle(robot, payload=0.5)
+base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                   OcpSettings(intervals=%d, compile=True))
+print(json.dumps({"source": result.details["source"], "duration": result.duration,
+                  "compiled": result.details["compiled"]}))
+""" % N_SMALL
+
+
+@pytest.fixture()
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("SCARA_OCP_CACHE", str(tmp_path / "cache"))
+    clear_process_cache()
+    yield tmp_path / "cache"
+    clear_process_cache()
+
+
+def _seed(payload=0.5):
+    robot = scara_ocp.load_robot("seed", payload_mass=payload)
+    task = standard_cycle(robot, payload=payload)
+    return robot, task, plan_poly4567(robot, task.waypoints(robot), robot.limits)
+
+
+def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
+    robot, task, base = _seed()
+    symbolic = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                         OcpSettings(intervals=N_SMALL))
+    compiled = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                         OcpSettings(intervals=N_SMALL, compile=True))
+    assert symbolic.ok and compiled.ok, compiled.message
+    assert symbolic.details["compiled"] is False
+    assert compiled.details["compiled"] is True
+    assert compiled.details["source"] == "compiled now"
+    assert compiled.details["compile_time_s"] > 0
+    assert cache_directory() == cache and len(list(cache.glob("*.so"))) == 1
+    # The same NLP, evaluated by generated C instead of CasADi's virtual machine: the
+    # iterates may differ by rounding only, so the optima agree to the solver tolerance.
+    assert compiled.duration == pytest.approx(symbolic.duration, rel=1e-7)
+    again = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                      OcpSettings(intervals=N_SMALL, compile=True))
+    assert again.details["source"] == "process" and again.setup_time_s < 0.5
+
+    output = subprocess.run([sys.executable, "-c", SOLVE_IN_A_NEW_PROCESS], check=True,
+                            capture_output=True, text=True, env=os.environ.copy()).stdout
+    fresh = json.loads(output.strip().splitlines()[-1])
+    assert fresh["source"] == "disk" and fresh["compiled"] is True
+    assert fresh["duration"] == pytest.approx(compiled.duration, rel=1e-9)
+
+    # A damaged library (a crash mid-copy by another tool, a full disk) is rebuilt.
+    library = next(cache.glob("*.so"))
+    library.unlink()  # a new file: the loaded one stays mapped in this process
+    library.write_bytes(b"not a shared library")
+    clear_process_cache()
+    rebuilt = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                        OcpSettings(intervals=N_SMALL, compile=True))
+    assert rebuilt.details["compiled"] is True
+    assert rebuilt.details["source"] == "compiled now"
+    assert rebuilt.duration == pytest.approx(compiled.duration, rel=1e-9)
+
+
+@pytest.mark.parametrize("compile_", [False, True], ids=["symbolic", "compiled"])
+def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
+    # The task, the payload and the limits are parameters and bounds of one NLP: a
+    # reused solver must give what a solver built for the new case alone gives, and the
+    # trajectory must end at the new place.
+    robot, task, base = _seed()
+    settings = OcpSettings(intervals=N_SMALL, compile=compile_)
+    solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    solve_ocp(robot, task, robot.limits, TorqueMinimal(base.duration), base, settings)
+    heavy = robot.with_payload(2.0)
+    other = PickAndPlace((0.35, -0.2, 0.12), (0.45, 0.1, 0.08), payload=2.0)
+    limits = replace(heavy.limits, velocity=0.8 * heavy.limits.velocity,
+                     effort=0.9 * heavy.limits.effort)
+    other_base = plan_poly4567(heavy, other.waypoints(heavy), limits)
+    reused = solve_ocp(heavy, other, limits, TorqueMinimal(other_base.duration), other_base,
+                       settings)
+    reused_twice = solve_ocp(heavy, other, limits, TimeOptimal(), other_base, settings)
+    assert reused_twice.details["source"] == "process"
+    clear_process_cache()
+    alone = solve_ocp(heavy, other, limits, TimeOptimal(), other_base,
+                      OcpSettings(intervals=N_SMALL))
+    torque_alone = solve_ocp(heavy, other, limits, TorqueMinimal(other_base.duration),
+                             other_base, OcpSettings(intervals=N_SMALL))
+    assert reused.ok and reused_twice.ok and alone.ok and torque_alone.ok
+    assert reused_twice.duration == pytest.approx(alone.duration, rel=1e-7)
+    # The torque-minimal solver was built for the first task's 0.5 kg, its weights and
+    # its duration: the reused one must give the new task's optimum.
+    assert reused.details["source"] == "process"
+    assert reused.cost == pytest.approx(torque_alone.cost, rel=1e-7)
+    assert reused.duration == pytest.approx(other_base.duration, rel=1e-9)
+    report = verify(heavy, reused_twice.trajectory, limits, mujoco=False)
+    end, _ = heavy.fk(reused_twice.trajectory.evaluate(np.array([reused_twice.duration]))[0][0])
+    assert np.linalg.norm(end - np.array(other.place)) <= 1e-6
+    # Three effort samples per interval on 16 intervals: a few per cent between samples
+    # (test_ocp checks the 1 % bound at N = 40).
+    assert report["max_limit_violation"] <= 0.05
+
+
+def test_no_compiler_falls_back_to_the_symbolic_solver_and_says_why(cache, monkeypatch):
+    monkeypatch.setenv("CC", "no-such-compiler-here")
+    robot, task, base = _seed()
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=N_SMALL, compile=True))
+    assert result.ok, result.message
+    assert result.details["compiled"] is False
+    assert "no C compiler" in result.details["compile_error"]
+
+
+def test_compile_is_refused_with_collocation():
+    with pytest.raises(ValueError, match="compile: supported with transcription"):
+        OcpSettings(compile=True, transcription="collocation")
+    with pytest.raises(ValueError, match="compile: expected true or false"):
+        OcpSettings(compile="yes")
+
+
+def test_the_structure_fingerprint_follows_what_the_expressions_depend_on():
+    from scara_ocp.planning.ocp.multiple_shooting import build_multiple_shooting
+    robot, task, base = _seed()
+
+    def fingerprint(robot_, task_=task, objective=TimeOptimal(), **settings):
+        transcription = build_multiple_shooting(robot_, task_, robot_.limits, objective,
+                                                OcpSettings(**{"intervals": N_SMALL,
+                                                               **settings}),
+                                                time_scale=1.0)
+        return transcription.structure.fingerprint()
+
+    reference = fingerprint(robot)
+    # Parameters and bounds: the same compiled NLP.
+    assert fingerprint(robot.with_payload(2.0)) == reference
+    assert fingerprint(robot, PickAndPlace((0.3, -0.1, 0.1), (0.45, 0.1, 0.12))) == reference
+    assert fingerprint(robot, objective=TimeOptimal(regularization=1e-3)) == reference
+    assert fingerprint(scara_ocp.load_robot("seed", payload_mass=0.5)) == reference
+    # Expressions: a different NLP.
+    different = {
+        "payload CoM": fingerprint(robot.with_payload(0.5, com=[0.013, 0.0, 0.0])),
+        "robot": fingerprint(scara_ocp.load_robot("irb910sc", payload_mass=0.5),
+                             standard_cycle(scara_ocp.load_robot("irb910sc"), payload=0.5)),
+        "objective": fingerprint(robot, objective=TorqueMinimal(1.0)),
+        "intervals": fingerprint(robot, intervals=N_SMALL + 2),
+        "jerk": fingerprint(robot, jerk_limit=True),
+        "yaw": fingerprint(robot, PickAndPlace(task.pick, task.place, pick_yaw=0.3,
+                                               payload=0.5)),
+    }
+    assert all(value != reference for value in different.values()), \
+        [name for name, value in different.items() if value == reference]
+    assert len(set(different.values())) == len(different)
+
+
+def test_continuation_records_each_grid_once(monkeypatch):
+    # N = 400 → solved at 100, then 200, then 400; a stub stands in for IPOPT so that
+    # the bookkeeping is checked without the cost of three real solves.
+    from scara_ocp.planning.ocp import solve as solve_module
+    from scara_ocp.planning.trajectory import MethodResult
+    robot, task, base = _seed()
+    calls = []
+
+    def fake_solve_once(robot_, task_, limits, objective, warm_start, settings, minimum):
+        calls.append((settings.intervals, warm_start.method))
+        ok = not (settings.intervals == 400 and warm_start.method == "time_optimal")
+        return MethodResult("time_optimal", "ok" if ok else "max_iterations", "stub", None,
+                            0.3, settings.intervals, 0.01, 0.1,
+                            {"segment_durations_s": [0.05, 0.2, 0.05]})
+
+    monkeypatch.setattr(solve_module, "_solve_once", fake_solve_once)
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=400))
+    # The refined N = 400 solve "fails", so N = 400 is solved again from poly4567.
+    assert calls == [(100, "poly4567"), (200, "time_optimal"), (400, "time_optimal"),
+                     (400, "poly4567")]
+    stages = result.details["continuation"]
+    assert [(s["intervals"], s["status"]) for s in stages] == [
+        (100, "ok"), (200, "ok"), (400, "max_iterations"), (400, "ok")]
+    assert result.iterations == sum(s["iterations"] for s in stages) == 1100
+    assert result.solve_time_s == pytest.approx(0.4)

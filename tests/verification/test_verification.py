@@ -1,0 +1,367 @@
+"""Tests of scara_ocp.verification.verification: limit violations, effort figures and open-loop
+replays, each against an answer computed independently of the module.
+
+Most cases use the seed robot moving its rail alone with the arm stretched along the
+rail: the rail then carries the whole moving mass, 1.2 + 0.8 + 0.7 + 0.3 = 3.0 kg with
+no payload, so its force is F = 3.0 b1'' exactly and the arm joints feel no torque, and
+torques, RMS and work have closed forms.
+"""
+
+import dataclasses
+import math
+import sys
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+
+import scara_ocp
+from scara_ocp.verification import verification
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.trajectory import MethodResult, Trajectory, piecewise_constant_acceleration
+
+NO_MUJOCO = "MuJoCo is not installed (pip install 'scara_ocp[test]')"
+
+S_4567 = Polynomial([0, 0, 0, 0, 35, -84, 70, -20])   # s(σ) of the 4-5-6-7 profile
+RAIL_MASS = 3.0                   # kg, everything the seed's rail carries
+QUILL_WEIGHT = 0.3 * 9.81         # N, the quill's weight, held by b4 at rest
+ARM_ALONG_RAIL = (math.pi / 2, 0.0)   # theta2, theta3: the arm points along world +y
+QUILL_AT_REST = 0.1               # m, b4 mid-stroke
+
+# Rest-to-rest moves (start, end) that stay inside every limit at 1 s.
+MOVES = {
+    "seed": ([-0.1, -0.5, 0.8, 0.02], [0.2, 0.9, -0.6, 0.15]),
+    "irb910sc": ([-1.0, 1.2, 0.02, -2.0], [1.0, -0.8, 0.15, 1.5]),
+}
+
+# Open-loop replays of the 1 kHz efforts, held piecewise linear (CasADi) or at each
+# 1 ms step's midpoint (MuJoCo), err by O(h²). Measured on MOVES at 1 s: CasADi tool
+# error 2.0e-7 m (seed) and 5.7e-7 m (IRB 910SC) at the end, 6.6e-7 m at worst along
+# the move; MuJoCo twice that (1.3e-6 m at worst); end joint errors up to 6.7e-6 rad.
+# The bounds leave a factor ~4, and a half-sample timing slip would cost ~1e-3.
+TOOL_BOUND = 5e-6                 # m, end and whole-run tool deviation, both engines
+JOINT_BOUND = 3e-5                # m or rad, end joint error, both engines
+# The two replays differ by their O(h²) errors: measured 2.0e-7 m (seed), 5.7e-7 m.
+AGREEMENT_BOUND = 2e-6            # m, end tool points of CasADi and MuJoCo
+# Computed from closed forms or exactly representable samples: only rounding remains.
+ROUNDING = 1e-12
+
+
+def polynomial_trajectory(start, end, duration):
+    """The 4-5-6-7 move as a Trajectory, evaluated from S_4567 (not the module under test)."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    derivatives = [S_4567.deriv(k) for k in range(3)]
+
+    def evaluate(t):
+        sigma = np.clip(np.atleast_1d(t) / duration, 0.0, 1.0)
+        return tuple((start if k == 0 else 0.0)
+                     + np.outer(derivatives[k](sigma) / duration**k, end - start)
+                     for k in range(3))
+
+    return Trajectory(duration, evaluate, np.array([0.0, duration]))
+
+
+def rail_configuration(b1):
+    return np.array([b1, *ARM_ALONG_RAIL, QUILL_AT_REST])
+
+
+def rail_bang_bang(acceleration, duration, start=0.0):
+    """The rail alone: +acceleration for half the duration, then −acceleration."""
+    half = duration / 2
+    distance = acceleration * half**2
+    times = np.array([0.0, half, duration])
+    q = np.array([rail_configuration(start + d) for d in (0.0, distance / 2, distance)])
+    qd = np.zeros((3, 4))
+    qd[1, 0] = acceleration * half
+    qdd = np.zeros((2, 4))
+    qdd[:, 0] = acceleration, -acceleration
+    return Trajectory(duration, piecewise_constant_acceleration(times, q, qd, qdd), times)
+
+
+@pytest.fixture(scope="module")
+def seed():
+    return scara_ocp.load_robot("seed")
+
+
+def inside_move(robot):
+    return polynomial_trajectory(*MOVES[robot.name], 1.0)
+
+
+# --------------------------------------------------------------------------- limits
+
+
+def test_move_inside_the_limits_has_no_violation(robot):
+    report = verification.verify(robot, inside_move(robot), robot.limits, mujoco=False)
+    assert report["max_limit_violation"] == 0.0
+    assert {kind: v["violation"] for kind, v in report["violations"].items()} == {
+        "torque": 0.0, "velocity": 0.0, "position": 0.0}
+    assert np.all(report["peak_effort_ratio"] < 1.0)
+
+
+@pytest.mark.parametrize("backward", [False, True], ids=["forward", "backward"])
+def test_velocity_violation_is_the_closed_form_peak(seed, backward):
+    # The seed move in 0.25 s: b1's peak 35/16·Δ/T = 2.625 m/s against 1.5 m/s is the
+    # worst velocity (theta2 reaches 1.69 times its limit). The peak is at T/2, which
+    # is sample 125 of 250, so the sampled peak is the closed form up to rounding.
+    start, end = MOVES["seed"]
+    if backward:
+        start, end = end, start
+    duration = 0.25
+    report = verification.verify(seed, polynomial_trajectory(start, end, duration),
+                                 seed.limits, simulate=False)
+    bound = seed.limits.velocity[0, 0 if backward else 1]
+    expected = 35 / 16 * abs(end[0] - start[0]) / duration / abs(bound) - 1
+    worst = report["violations"]["velocity"]
+    assert expected == pytest.approx(0.75, abs=ROUNDING)
+    assert worst["violation"] == pytest.approx(expected, abs=ROUNDING)
+    assert worst["joint"] == "b1"
+    assert worst["time_s"] == pytest.approx(duration / 2, abs=ROUNDING)
+    assert worst["bound"] == bound
+    assert report["max_limit_violation"] >= worst["violation"]
+
+
+@pytest.mark.parametrize("effort, expected, braking", [
+    ((-60.0, 60.0), 75 / 60 - 1, False),
+    ((-30.0, 90.0), 75 / 30 - 1, True),
+], ids=["symmetric", "asymmetric"])
+def test_torque_violation_of_the_rail(seed, effort, expected, braking):
+    # F = 3.0 kg · 25 m/s² = 75 N, pushing then braking. With the lower bound at −30 N
+    # the braking half is the worse one: 75/30 − 1, although 75 N < 90 N.
+    duration = 0.1
+    effort_limits = np.array(seed.limits.effort)
+    effort_limits[0] = effort
+    limits = dataclasses.replace(seed.limits, effort=effort_limits)
+    report = verification.verify(seed, rail_bang_bang(25.0, duration), limits,
+                                 simulate=False)
+    worst = report["violations"]["torque"]
+    assert worst["violation"] == pytest.approx(expected, abs=ROUNDING)
+    assert report["max_limit_violation"] == pytest.approx(expected, abs=ROUNDING)
+    assert worst["joint"] == "b1"
+    assert (worst["time_s"] >= duration / 2 - ROUNDING) == braking
+    assert worst["value"] == pytest.approx(-75.0 if braking else 75.0, abs=ROUNDING)
+    np.testing.assert_allclose(report["peak_effort_ratio"],
+                               [expected + 1, 0.0, 0.0, QUILL_WEIGHT / 50.0],
+                               rtol=ROUNDING, atol=ROUNDING)
+    assert report["violations"]["velocity"]["violation"] == 0.0   # peak 1.25 m/s
+
+
+@pytest.mark.parametrize("joint, target, expected", [
+    (3, 0.2, (0.2 - 0.18) / 0.18),             # b4 past the bottom of its stroke
+    (3, -0.018, (0.0 + 0.018) / 0.18),         # b4 above its zero: scaled by the range
+    (1, 2.6, (2.6 - math.radians(140)) / math.radians(280)),
+], ids=["b4-upper", "b4-lower-zero-bound", "theta2-upper"])
+def test_position_violation_is_scaled_by_the_range(seed, joint, target, expected):
+    start = rail_configuration(0.0)
+    end = start.copy()
+    end[joint] = target
+    report = verification.verify(seed, polynomial_trajectory(start, end, 0.5), seed.limits,
+                                 simulate=False)
+    worst = report["violations"]["position"]
+    assert worst["violation"] == pytest.approx(expected, abs=ROUNDING)
+    assert worst["joint"] == seed.joint_names[joint]
+    assert worst["time_s"] == pytest.approx(0.5, abs=ROUNDING)
+
+
+def test_limit_excess_is_signed_and_side_aware():
+    bounds = np.array([[-2.0, 4.0]])
+    values = np.array([[-3.0], [-1.0], [0.0], [2.0], [6.0]])
+    np.testing.assert_allclose(verification.limit_excess(values, bounds, "torque")[:, 0],
+                               [0.5, -0.5, -1.0, -0.5, 0.5])
+    np.testing.assert_allclose(verification.limit_excess(values, bounds, "position")[:, 0],
+                               [1 / 6, -1 / 6, -1 / 3, -1 / 3, 1 / 3])
+
+
+# --------------------------------------------------------------------------- effort figures
+
+
+def test_rms_effort_and_energy_of_the_rail_move(seed):
+    # The rail alone along a 4-5-6-7 move: F(t) = 3.0 Δ s''(t/T) / T², q̇ = Δ s'(t/T) / T.
+    delta, duration = 0.3, 0.5
+    start = rail_configuration(-0.1)
+    end = rail_configuration(-0.1 + delta)
+    report = verification.verify(seed, polynomial_trajectory(start, end, duration),
+                                 seed.limits, simulate=False)
+    s1, s2, s3 = (S_4567.deriv(k) for k in (1, 2, 3))
+    force_scale = RAIL_MASS * delta / duration**2
+    mean_square = force_scale**2 * (s2**2).integ()(1.0)
+    rms = [math.sqrt(mean_square), 0.0, 0.0, QUILL_WEIGHT]
+    # Power F q̇ ∝ s'' s' is positive exactly while accelerating, σ < 1/2, so the
+    # positive work is the kinetic energy at mid-move, ½ m (35/16 Δ/T)².
+    power_scale = RAIL_MASS * delta**2 / duration**3
+    work = power_scale * duration * (s2 * s1).integ()(0.5)
+    assert work == pytest.approx(0.5 * RAIL_MASS * (35 / 16 * delta / duration)**2, rel=1e-14)
+    squared = duration * (mean_square + QUILL_WEIGHT**2)
+
+    # The trapezoidal rule errs by h²/12 [f'(b) − f'(a)] + O(h⁴) (Euler–Maclaurin).
+    # For F² and τᵀτ, f' vanishes at both ends (s'' = 0 there): only O(h⁴) ≈ 1e-11
+    # relative remains. For the clipped power the integrand has a kink where the power
+    # changes sign, at T/2 (a sample), so the O(h²) term stays: h²/12 · dp/dt(T/2).
+    h = 1e-3
+    slope_at_half = power_scale / duration * s3(0.5) * s1(0.5)   # d(F q̇)/dt at T/2, W/s
+    trapezoid_bias = h**2 / 12 * slope_at_half
+    np.testing.assert_allclose(report["rms_effort"], rms, rtol=1e-9, atol=ROUNDING)
+    assert report["effort_squared_integral"] == pytest.approx(squared, rel=1e-9)
+    assert report["energy_J"] == pytest.approx(work + trapezoid_bias, rel=1e-9)
+    assert abs(trapezoid_bias) < 1e-4 * work
+
+
+# --------------------------------------------------------------------------- simulation
+
+
+def test_casadi_replay_ends_where_the_move_ends(robot):
+    report = verification.verify(robot, inside_move(robot), robot.limits, mujoco=False)
+    print(f"{robot.name} CasADi replay: end tool error {report['end_error_m']:.2e} m, "
+          f"worst {report['max_tool_deviation_m']:.2e} m, end joint error "
+          f"{np.abs(report['end_joint_error']).max():.2e}")
+    assert report["end_error_m"] <= TOOL_BOUND
+    assert report["max_tool_deviation_m"] <= TOOL_BOUND
+    assert np.abs(report["end_joint_error"]).max() <= JOINT_BOUND
+    assert math.isnan(report["end_error_mujoco_m"])
+    assert report["notes"] == ["MuJoCo simulation skipped (mujoco=False)"]
+
+
+def test_mujoco_replay_agrees_with_casadi(robot):
+    pytest.importorskip("mujoco", reason=NO_MUJOCO)
+    report = verification.verify(robot, inside_move(robot), robot.limits)
+    print(f"{robot.name} MuJoCo replay: end tool error {report['end_error_mujoco_m']:.2e} m, "
+          f"worst {report['max_tool_deviation_mujoco_m']:.2e} m; CasADi vs MuJoCo at the "
+          f"end {report['end_difference_casadi_mujoco_m']:.2e} m")
+    assert report["end_error_mujoco_m"] <= TOOL_BOUND
+    assert report["max_tool_deviation_mujoco_m"] <= TOOL_BOUND
+    assert np.abs(report["end_joint_error_mujoco"]).max() <= JOINT_BOUND
+    assert report["end_difference_casadi_mujoco_m"] <= AGREEMENT_BOUND
+    assert report["notes"] == []
+
+
+def test_replay_error_is_second_order_in_the_sample_interval(seed):
+    # If the residual is the interpolation of the efforts, and not a mismatch between
+    # inverse and forward dynamics, doubling the rate quarters it. Measured 4.00;
+    # [3.5, 4.5] allows for the O(h³) remainder.
+    trajectory = inside_move(seed)
+    errors = [verification.verify(seed, trajectory, seed.limits, rate_hz=rate,
+                                  mujoco=False)["end_error_m"] for rate in (1000.0, 2000.0)]
+    assert 3.5 <= errors[0] / errors[1] <= 4.5
+
+
+def test_rk_replay_matches_cvodes(seed):
+    # Fixed-step RK4 against CVODES at 1e-14 on the same interpolated profile: measured
+    # 1e-10 rad, set by CVODES' own global error at that tolerance.
+    samples = inside_move(seed).sample(1000.0)
+    tau = seed.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    runs = [verification.casadi_simulate(seed, samples["t"], tau, samples["q"][0],
+                                         samples["qd"][0], plugin)
+            for plugin in verification.PLUGINS]
+    for name in ("q", "qd"):
+        assert np.abs(runs[0][name] - runs[1][name]).max() <= 1e-8
+
+
+def test_acceleration_jumps_are_noted_and_resolved_by_the_replay(seed):
+    # The bang-bang rail's force jumps from +F to −F at T/2. Sampled at 1 kHz and
+    # interpolated linearly, the jump would cost an impulse deficit F·h and leave the
+    # rail a·h·(T/2 + h/3) = 1.258e-3 m short. The CasADi replay adds the knots to its
+    # grid and holds each side's one-sided effort, so with constant force on both sides
+    # RK4 is exact up to rounding (~1e-13 m).
+    acceleration, duration = 25.0, 0.1
+    report = verification.verify(seed, rail_bang_bang(acceleration, duration), seed.limits,
+                                 mujoco=False)
+    assert any("acceleration jumps at 1 knot" in note for note in report["notes"])
+    np.testing.assert_allclose(report["end_joint_error"], 0.0, atol=1e-11)
+
+
+@pytest.mark.parametrize("kind", ["345", "4567"])
+def test_smooth_segments_have_no_jump_note(seed, kind):
+    # Rest-to-rest polynomial segments meet at zero acceleration: no jump at the knots,
+    # although the 3-4-5's jerk is not zero there.
+    waypoints = [rail_configuration(-0.1), rail_configuration(0.1), rail_configuration(0.0)]
+    result = plan_poly4567(seed, np.array(waypoints), seed.limits, kind=kind)
+    assert result.ok and result.trajectory.knots.size == 3
+    verification.verify_result(seed, result, seed.limits, mujoco=False)
+    assert result.verification["notes"] == ["MuJoCo simulation skipped (mujoco=False)"]
+    assert result.verification["max_limit_violation"] <= 1e-9   # the baseline rides its limits
+
+
+# --------------------------------------------------------------------------- the report
+
+
+def test_skipped_simulations_are_nan_with_a_note(seed):
+    report = verification.verify(seed, inside_move(seed), seed.limits, simulate=False)
+    for key in ("end_error_m", "max_tool_deviation_m", "end_error_mujoco_m",
+                "end_difference_casadi_mujoco_m"):
+        assert math.isnan(report[key])
+    assert report["notes"] == ["open-loop simulations skipped (simulate=False)"]
+
+
+def test_missing_mujoco_is_skipped_with_a_note(seed, monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)    # makes `import mujoco` fail
+    report = verification.verify(seed, inside_move(seed), seed.limits)
+    assert math.isnan(report["end_error_mujoco_m"])
+    assert report["end_error_m"] <= TOOL_BOUND
+    assert len(report["notes"]) == 1
+    assert report["notes"][0].startswith("MuJoCo simulation skipped")
+    assert "pip install" in report["notes"][0]
+
+
+def test_verify_result_fills_the_result_in_place(seed):
+    trajectory = inside_move(seed)
+    result = MethodResult("poly4567", "ok", "", trajectory)
+    returned = verification.verify_result(seed, result, seed.limits, simulate=False)
+    assert returned is result.verification
+    assert result.verification["duration_s"] == 1.0
+    assert result.verification["joint_names"] == ["b1", "theta2", "theta3", "b4"]
+    failed = MethodResult("time_optimal", "infeasible", "no solution")
+    assert verification.verify_result(seed, failed, seed.limits) == {}
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _replace_row(limits, kind, row):
+    array = np.array(getattr(limits, kind))
+    array[0] = row
+    return dataclasses.replace(limits, **{kind: array})
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda l: dataclasses.replace(l, effort=np.ones((3, 2))),
+     r"limits.effort: expected shape \(4, 2\)"),
+    (lambda l: _replace_row(l, "effort", (-60.0, math.nan)), "limits.effort: expected finite"),
+    (lambda l: _replace_row(l, "position", (0.3, -0.3)),
+     "limits.position: expected lower < upper"),
+    (lambda l: _replace_row(l, "velocity", (0.0, 1.5)),
+     "limits.velocity: expected lower < 0 < upper"),
+], ids=["shape", "nan", "lower-above-upper", "zero-bound"])
+def test_verify_rejects_bad_limits(seed, change, message):
+    with pytest.raises(ValueError, match=message):
+        verification.verify(seed, inside_move(seed), change(seed.limits), simulate=False)
+
+
+def test_verify_rejects_bad_rate_and_trajectory(seed):
+    with pytest.raises(ValueError, match="rate_hz: expected a positive number"):
+        verification.verify(seed, inside_move(seed), seed.limits, rate_hz=0.0)
+    move = inside_move(seed)
+
+    def broken(t):
+        q, qd, qdd = move.evaluate(t)
+        q[t > 0.5] = np.nan
+        return q, qd, qdd
+
+    with pytest.raises(ValueError, match=r"trajectory: q is not finite at t = 0.501 s"):
+        verification.verify(seed, Trajectory(1.0, broken, move.knots), seed.limits)
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (dict(t=[0.0, 0.0]), "t: expected .* strictly increasing"),
+    (dict(tau=np.zeros((2, 3))), r"tau: expected shape \(2, 4\)"),
+    (dict(q0=np.zeros(3)), r"q0, qd0: expected two \(4,\) arrays"),
+    (dict(plugin="euler"), "plugin: expected one of rk, cvodes"),
+], ids=["times", "tau-shape", "q0-shape", "plugin"])
+def test_casadi_simulate_rejects_bad_input(seed, arguments, message):
+    call = dict(t=[0.0, 0.01], tau=np.zeros((2, 4)), q0=np.zeros(4), qd0=np.zeros(4))
+    call.update(arguments)
+    with pytest.raises(ValueError, match=message):
+        verification.casadi_simulate(seed, **call)
+
+
+def test_limit_excess_rejects_unknown_kind():
+    with pytest.raises(ValueError, match="kind: expected one of torque, velocity, position"):
+        verification.limit_excess(np.zeros((1, 1)), np.array([[-1.0, 1.0]]), "jerk")
