@@ -21,5 +21,9 @@ class UnreachableError(ScaraOcpError, ValueError):
     """A target pose lies outside the workspace or needs a joint beyond its limits."""
 
 
+class NotPlanarScara(ScaraOcpError, ValueError):
+    """The chain is not a planar SCARA, so it has no closed-form IK here."""
+
+
 class SolverFailed(ScaraOcpError, RuntimeError):
     """A numerical solver did not return a trustworthy solution."""

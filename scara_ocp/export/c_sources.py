@@ -9,15 +9,12 @@ from __future__ import annotations
 
 import textwrap
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from ..model.robot import Robot
-
-if TYPE_CHECKING:
-    from .export_c import ExportedFunction
+from .functions import ExportedFunction
 
 _SUMMARIES = {
     "fk": "tool pose in the world frame",

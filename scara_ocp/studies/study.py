@@ -209,7 +209,7 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
                 atomic_write_text(folder / f"{method}.csv", trajectory_csv(robot, result))
         if figures:
             from ..viz.plots import write_figures
-            write_figures(robot, study, results, limits, folder)
+            write_figures(robot, study, results, limits, folder, summary["methods"])
     return summary
 
 

@@ -104,11 +104,12 @@ def bars_figure(results: dict[str, MethodResult], summary: dict):
 
 
 def write_figures(robot: Robot, study, results: dict[str, MethodResult], limits: Limits,
-                  folder: Path, summary: dict | None = None) -> list[Path]:
-    """Write ``joints.png``, ``workspace.png`` and ``bars.png`` into ``folder``."""
-    from ..studies.study import summarize
+                  folder: Path, summary: dict) -> list[Path]:
+    """Write ``joints.png``, ``workspace.png`` and ``bars.png`` into ``folder``.
 
-    summary = summary if summary is not None else summarize(robot, results, limits)
+    ``summary`` is the per-method summary the study already built (``summary["methods"]``
+    of :func:`scara_ocp.studies.study.run_study`); nothing is recomputed here.
+    """
     figures = {"joints.png": joints_figure(robot, results, limits),
                "workspace.png": workspace_figure(robot, results, show="time_optimal"),
                "bars.png": bars_figure(results, summary)}

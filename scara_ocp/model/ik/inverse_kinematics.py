@@ -6,7 +6,7 @@ Two solvers sit behind one call, :meth:`InverseKinematics.solve` (``robot.ik``):
   optional wrist roll, one vertical quill and an optional horizontal rail. The geometry
   is read off the robot's own CasADi forward kinematics and confirmed on random
   configurations (FK∘IK = identity) when the solver is built, so no number is hard-coded
-  (that detection is :mod:`scara_ocp.model.ik.scara_layout`);
+  (that detection, and the closed form itself, are :mod:`scara_ocp.model.ik.scara_layout`);
 * damped Newton (Levenberg–Marquardt) iterations on the CasADi Jacobian for any chain.
 
 It solves one pose at a time. It does not plan paths or keep solutions continuous along
@@ -22,100 +22,21 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ...errors import UnreachableError
+from ...errors import NotPlanarScara, UnreachableError
 # The layout names are re-exported from here, where they used to live, so that existing
 # imports keep working.
 from .scara_layout import (
     _GEOMETRY_TOL,
+    _LIMIT_TOL,
     TWO_PI,
-    NotPlanarScara,
     PlanarScaraLayout,
+    _closed_form,
+    _equivalent_within,
     _wrap,
     detect_planar_scara,
 )
 
 METHODS = ("auto", "closed_form", "numerical")
-# Joint values this far past a limit (m, rad) are clipped onto it: with the arm nearly
-# stretched the elbow angle goes as the square root of the distance to full reach, so a
-# rounding error of 1e-16 m there moves the angles by ~1e-8 rad, and a target made with
-# a joint at its limit may come back just past it (hypothesis found axis1 4e-9 rad past).
-_LIMIT_TOL = 1e-7
-_REACH_TOL = 1e-12  # m of rounding allowed past the workspace boundary
-
-
-def _equivalent_within(value: float, lower: float, upper: float, reference: float) -> float:
-    """The 2π-equivalent of an angle within [lower, upper] closest to ``reference``.
-
-    If none lies within the range, the one closest to its middle, so that the limit check
-    reports the smallest violation.
-    """
-    k_low = math.ceil((lower - _LIMIT_TOL - value) / TWO_PI)
-    k_high = math.floor((upper + _LIMIT_TOL - value) / TWO_PI)
-    if k_low > k_high:
-        return value + TWO_PI * round((0.5 * (lower + upper) - value) / TWO_PI)
-    return value + TWO_PI * min(max(round((reference - value) / TWO_PI), k_low), k_high)
-
-
-# --------------------------------------------------------------------------- closed form
-
-
-def _closed_form(layout: PlanarScaraLayout, lower, upper, position, phi, branch, rail):
-    """Joint positions (n,) for a planar SCARA, wrapped into the limits but not checked."""
-    lay, signs = layout, layout.angle_signs
-    shoulder, elbow, wrist = lay.shoulder, lay.elbow, lay.wrist
-    c1, c2, c_yaw = lay.angle_offsets
-    l1, l2 = lay.link_lengths
-    (ox, oy), (ux, uy) = lay.shoulder_origin, lay.rail_direction
-    x, y, z = (float(v) for v in position)
-    q = np.zeros(len(lay.joint_names))
-    q[lay.quill] = (z - lay.z_offset) / lay.z_sign
-    if lay.rail_fixed_by_yaw(phi is not None):
-        # The seed's Eqs. (1)-(4): φ fixes arm 2, so the elbow axis is known; the shoulder
-        # is where the rail line meets the circle of radius L1 about it.
-        a2 = c2 + (phi - c_yaw)  # A2 - c2 and φ - c_yaw are the same sum of arm angles
-        ex, ey = x - l2 * math.cos(a2) - ox, y - l2 * math.sin(a2) - oy
-        across, along = ex * uy - ey * ux, ex * ux + ey * uy
-        if abs(across) > l1 + _REACH_TOL:
-            raise UnreachableError(
-                f"with phi = {phi:.4f} rad the elbow axis would be {abs(across):.3f} m from "
-                f"the rail line; arm 1 reaches {l1:.3g} m")
-        half_chord = math.sqrt(max((l1 - abs(across)) * (l1 + abs(across)), 0.0))
-        q[lay.rail] = along - branch * half_chord
-        a1 = math.atan2(ey - uy * q[lay.rail], ex - ux * q[lay.rail])
-    else:
-        dx, dy, note = x - ox, y - oy, ""
-        if lay.rail is not None:
-            if rail is None:  # the shoulder at the reachable rail point closest to the target
-                rail = min(max(dx * ux + dy * uy, lower[lay.rail]), upper[lay.rail])
-            q[lay.rail] = rail
-            dx, dy = dx - ux * rail, dy - uy * rail
-            note = f" (shoulder at {lay.joint_names[lay.rail]} = {rail:.4g} m)"
-        distance, inner, outer = math.hypot(dx, dy), abs(l1 - l2), l1 + l2
-        if not inner - _REACH_TOL <= distance <= outer + _REACH_TOL:
-            raise UnreachableError(f"target is {distance:.3f} m from the shoulder; reach is "
-                                   f"{inner:.3g}..{outer:.3g} m{note}")
-        # The elbow angle from the stretched arm, as the half-angle form of the law of
-        # cosines: better conditioned than arccos near the stretched and folded arm.
-        gamma = signs[1][elbow] * branch * 2.0 * math.atan2(
-            math.sqrt(max((outer - distance) * (outer + distance), 0.0)),
-            math.sqrt(max((distance - inner) * (distance + inner), 0.0)))
-        a1 = math.atan2(dy, dx) - math.atan2(l2 * math.sin(gamma), l1 + l2 * math.cos(gamma))
-        a2 = a1 + gamma
-    q[shoulder] = (a1 - c1) / signs[0][shoulder]
-    q[elbow] = (a2 - c2 - signs[1][shoulder] * q[shoulder]) / signs[1][elbow]
-    arm_yaw = c_yaw + signs[2][shoulder] * q[shoulder] + signs[2][elbow] * q[elbow]
-    if wrist is not None:
-        q[wrist] = (min(max(0.0, lower[wrist]), upper[wrist]) if phi is None
-                    else (phi - arm_yaw) / signs[2][wrist])
-    elif phi is not None and abs(float(_wrap(arm_yaw - phi))) > _GEOMETRY_TOL:
-        raise UnreachableError(
-            f"this chain has no wrist roll: at this position (branch={branch:+d}) the tool "
-            f"yaw is {float(_wrap(arm_yaw)):.4f} rad, not phi = {phi:.4f} rad; pass phi=None")
-    for i in (shoulder, elbow) + ((wrist,) if wrist is not None else ()):
-        q[i] = _equivalent_within(q[i], lower[i], upper[i], 0.0)
-    return q
-
-
 def _check_limits(q, names, types, lower, upper, hint: str = "") -> np.ndarray:
     """``q`` clipped onto its limits, or UnreachableError naming the first joint beyond."""
     for i, value in enumerate(q):

@@ -3,12 +3,12 @@
 :func:`detect_planar_scara` reads a :class:`PlanarScaraLayout` (which joints are the
 shoulder, elbow, wrist roll, quill and rail; the link lengths; the signs and offsets of
 the link angles) off a robot's own forward kinematics and confirms it on random
-configurations (FK∘IK = identity), so no number is hard-coded. :class:`NotPlanarScara`
+configurations (FK∘IK = identity), so no number is hard-coded. :class:`~scara_ocp.errors.NotPlanarScara`
 says why a chain does not fit.
 
-It describes the geometry only and does not solve IK: the closed form that uses the
-layout, and the numerical method for other chains, are in
-:mod:`scara_ocp.model.ik.inverse_kinematics`.
+:func:`_closed_form` is the IK on that layout (it lives here because the detection confirms
+the layout with it); the solver users call, and the numerical method for other chains,
+are :mod:`scara_ocp.model.ik.inverse_kinematics`.
 """
 
 from __future__ import annotations
@@ -19,16 +19,18 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import ScaraOcpError, UnreachableError
+from ...errors import NotPlanarScara, UnreachableError
 
 TWO_PI = 2.0 * math.pi
 # How exactly FK must fit the planar-SCARA model (m, rad): far above rounding (1e-16),
 # far below any real offset or tilt.
 _GEOMETRY_TOL = 1e-9
-
-
-class NotPlanarScara(ScaraOcpError, ValueError):
-    """The chain is not a planar SCARA, so it has no closed-form IK here."""
+# Joint values this far past a limit (m, rad) are clipped onto it: with the arm nearly
+# stretched the elbow angle goes as the square root of the distance to full reach, so a
+# rounding error of 1e-16 m there moves the angles by ~1e-8 rad, and a target made with
+# a joint at its limit may come back just past it (hypothesis found axis1 4e-9 rad past).
+_LIMIT_TOL = 1e-7
+_REACH_TOL = 1e-12  # m of rounding allowed past the workspace boundary
 
 
 def _wrap(angle: Any) -> Any:
@@ -235,10 +237,7 @@ def detect_planar_scara(robot, samples: int = 32, seed: int = 0) -> PlanarScaraL
 
 def _confirm(robot, layout, configs, tool, lower, upper) -> None:
     """Check FK(IK(FK(q))) = FK(q) on the sample configurations, with and without φ."""
-    # Imported here, not at the top, because inverse_kinematics imports this module: the
-    # layout is confirmed with the very closed form that will use it.
-    from .inverse_kinematics import _closed_form
-
+    # The layout is confirmed with the very closed form that will use it.
     for q, target in zip(configs, tool):
         phi = float(robot.yaw(q))
         for given in (phi, None):
@@ -255,3 +254,76 @@ def _confirm(robot, layout, configs, tool, lower, upper) -> None:
                 error = max(error, abs(float(_wrap(robot.yaw(solution) - phi))))
             if error > _GEOMETRY_TOL:
                 raise NotPlanarScara(f"closed form misses FK by {error:.3g} at q = {q.tolist()}")
+
+
+def _equivalent_within(value: float, lower: float, upper: float, reference: float) -> float:
+    """The 2π-equivalent of an angle within [lower, upper] closest to ``reference``.
+
+    If none lies within the range, the one closest to its middle, so that the limit check
+    reports the smallest violation.
+    """
+    k_low = math.ceil((lower - _LIMIT_TOL - value) / TWO_PI)
+    k_high = math.floor((upper + _LIMIT_TOL - value) / TWO_PI)
+    if k_low > k_high:
+        return value + TWO_PI * round((0.5 * (lower + upper) - value) / TWO_PI)
+    return value + TWO_PI * min(max(round((reference - value) / TWO_PI), k_low), k_high)
+
+
+# --------------------------------------------------------------------------- closed form
+
+
+def _closed_form(layout: PlanarScaraLayout, lower, upper, position, phi, branch, rail):
+    """Joint positions (n,) for a planar SCARA, wrapped into the limits but not checked."""
+    lay, signs = layout, layout.angle_signs
+    shoulder, elbow, wrist = lay.shoulder, lay.elbow, lay.wrist
+    c1, c2, c_yaw = lay.angle_offsets
+    l1, l2 = lay.link_lengths
+    (ox, oy), (ux, uy) = lay.shoulder_origin, lay.rail_direction
+    x, y, z = (float(v) for v in position)
+    q = np.zeros(len(lay.joint_names))
+    q[lay.quill] = (z - lay.z_offset) / lay.z_sign
+    if lay.rail_fixed_by_yaw(phi is not None):
+        # The seed's Eqs. (1)-(4): φ fixes arm 2, so the elbow axis is known; the shoulder
+        # is where the rail line meets the circle of radius L1 about it.
+        a2 = c2 + (phi - c_yaw)  # A2 - c2 and φ - c_yaw are the same sum of arm angles
+        ex, ey = x - l2 * math.cos(a2) - ox, y - l2 * math.sin(a2) - oy
+        across, along = ex * uy - ey * ux, ex * ux + ey * uy
+        if abs(across) > l1 + _REACH_TOL:
+            raise UnreachableError(
+                f"with phi = {phi:.4f} rad the elbow axis would be {abs(across):.3f} m from "
+                f"the rail line; arm 1 reaches {l1:.3g} m")
+        half_chord = math.sqrt(max((l1 - abs(across)) * (l1 + abs(across)), 0.0))
+        q[lay.rail] = along - branch * half_chord
+        a1 = math.atan2(ey - uy * q[lay.rail], ex - ux * q[lay.rail])
+    else:
+        dx, dy, note = x - ox, y - oy, ""
+        if lay.rail is not None:
+            if rail is None:  # the shoulder at the reachable rail point closest to the target
+                rail = min(max(dx * ux + dy * uy, lower[lay.rail]), upper[lay.rail])
+            q[lay.rail] = rail
+            dx, dy = dx - ux * rail, dy - uy * rail
+            note = f" (shoulder at {lay.joint_names[lay.rail]} = {rail:.4g} m)"
+        distance, inner, outer = math.hypot(dx, dy), abs(l1 - l2), l1 + l2
+        if not inner - _REACH_TOL <= distance <= outer + _REACH_TOL:
+            raise UnreachableError(f"target is {distance:.3f} m from the shoulder; reach is "
+                                   f"{inner:.3g}..{outer:.3g} m{note}")
+        # The elbow angle from the stretched arm, as the half-angle form of the law of
+        # cosines: better conditioned than arccos near the stretched and folded arm.
+        gamma = signs[1][elbow] * branch * 2.0 * math.atan2(
+            math.sqrt(max((outer - distance) * (outer + distance), 0.0)),
+            math.sqrt(max((distance - inner) * (distance + inner), 0.0)))
+        a1 = math.atan2(dy, dx) - math.atan2(l2 * math.sin(gamma), l1 + l2 * math.cos(gamma))
+        a2 = a1 + gamma
+    q[shoulder] = (a1 - c1) / signs[0][shoulder]
+    q[elbow] = (a2 - c2 - signs[1][shoulder] * q[shoulder]) / signs[1][elbow]
+    arm_yaw = c_yaw + signs[2][shoulder] * q[shoulder] + signs[2][elbow] * q[elbow]
+    if wrist is not None:
+        q[wrist] = (min(max(0.0, lower[wrist]), upper[wrist]) if phi is None
+                    else (phi - arm_yaw) / signs[2][wrist])
+    elif phi is not None and abs(float(_wrap(arm_yaw - phi))) > _GEOMETRY_TOL:
+        raise UnreachableError(
+            f"this chain has no wrist roll: at this position (branch={branch:+d}) the tool "
+            f"yaw is {float(_wrap(arm_yaw)):.4f} rad, not phi = {phi:.4f} rad; pass phi=None")
+    for i in (shoulder, elbow) + ((wrist,) if wrist is not None else ()):
+        q[i] = _equivalent_within(q[i], lower[i], upper[i], 0.0)
+    return q
