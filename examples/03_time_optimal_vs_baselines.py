@@ -20,11 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import scara_ocp  # noqa: E402
-from scara_ocp.planning.baselines.poly4567 import plan_poly4567  # noqa: E402
-from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig  # noqa: E402
-from scara_ocp.planning.baselines.toppra_path import plan_toppra  # noqa: E402
-from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp  # noqa: E402
-from scara_ocp.verification.verification import verify  # noqa: E402
+from scara_ocp import (OcpSettings, TimeOptimal, plan_poly4567, plan_ruckig,  # noqa: E402
+                       plan_toppra, solve_ocp, verify)
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

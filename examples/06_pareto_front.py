@@ -21,9 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import scara_ocp  # noqa: E402
-from scara_ocp.planning.baselines.poly4567 import plan_poly4567  # noqa: E402
-from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, solve_ocp  # noqa: E402
-from scara_ocp.verification.verification import verify  # noqa: E402
+from scara_ocp import (EnergyMinimal, OcpSettings, TimeOptimal, plan_poly4567,  # noqa: E402
+                       solve_ocp, verify)
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

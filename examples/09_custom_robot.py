@@ -22,10 +22,8 @@ import matplotlib
 matplotlib.use("Agg")
 
 import scara_ocp  # noqa: E402
-from scara_ocp.planning.baselines.poly4567 import plan_poly4567  # noqa: E402
-from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp  # noqa: E402
+from scara_ocp import OcpSettings, TimeOptimal, plan_poly4567, solve_ocp, verify  # noqa: E402
 from scara_ocp.viz.plots import workspace_figure  # noqa: E402
-from scara_ocp.verification.verification import verify  # noqa: E402
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))

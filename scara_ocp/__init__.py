@@ -1,24 +1,36 @@
 """scara_ocp: SCARA dynamics and optimal pick-and-place motion with CasADi.
 
-The data flow, one module per arrow::
+The data flow, one subpackage per role (docs/architecture.md)::
 
-    robot file (TOML) -> description -> Robot (kinematics, dynamics as CasADi functions)
-        -> task (PickAndPlace) -> baselines or ocp (transcription, solver) -> Trajectory
-        -> verification -> study (summary.json, CSV, figures)
+    robot file (TOML) -> model (description, Robot: kinematics, dynamics as CasADi functions)
+        -> planning (PickAndPlace task -> baselines or OCP transcription + solver -> Trajectory)
+        -> verification (limits on a fine resampling, metrics, replays)
+        -> studies (problem and sweep files; summary.json, CSV) -> viz (figures)
+    export: the model's functions as C sources.
 """
 
-from .model.description import Limits, RobotDescription, parse_robot, read_robot_file
-from .errors import (ProblemFileError, RobotFileError, ScaraOcpError, SolverFailed,
-                     UnreachableError)
+from .errors import (NotPlanarScara, ProblemFileError, RobotFileError, ScaraOcpError,
+                     SolverFailed, UnreachableError)
 from .export.export_c import CExport, export_c
+from .model.description import Limits, RobotDescription, parse_robot, read_robot_file
 from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
-from .studies.study import run_study
+from .planning.baselines.poly4567 import plan_poly4567
+from .planning.baselines.ruckig_segments import plan_ruckig
+from .planning.baselines.toppra_path import plan_toppra
+from .planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from .planning.task import PickAndPlace, standard_cycle
+from .planning.trajectory import MethodResult, Trajectory
+from .studies.study import run_study
+from .studies.sweep import run_sweep
+from .verification.verification import verify, verify_result
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUILTIN_ROBOTS", "CExport", "Limits", "ProblemFileError", "Robot", "RobotDescription",
-    "RobotFileError", "ScaraOcpError", "SolverFailed", "UnreachableError", "export_c", "load_robot",
-    "parse_robot", "read_robot_file", "run_study", "PickAndPlace", "standard_cycle",
+    "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "Limits", "MethodResult", "NotPlanarScara",
+    "OcpSettings", "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
+    "RobotFileError", "ScaraOcpError", "SolverFailed", "TimeOptimal", "TorqueMinimal",
+    "Trajectory", "UnreachableError", "export_c", "load_robot", "parse_robot", "plan_poly4567",
+    "plan_ruckig", "plan_toppra", "read_robot_file", "run_study", "run_sweep", "solve_ocp",
+    "standard_cycle", "verify", "verify_result",
 ]

@@ -6,7 +6,7 @@ errors, and the build must print none). The shared library is loaded back twice,
 ``casadi.external`` (CasADi's calling convention) and through ctypes (the plain-array API
 of the header), and both must match the Python functions on random inputs. ``example``
 must print the documented state and the inverse dynamics at it. The cases are both
-built-in robots and "twisted" (tests/test_model_export.py: tilted gravity, offsets,
+built-in robots and "twisted" (tests/model/test_model_export.py: tilted gravity, offsets,
 twists, a payload with inertia), once with the payload mass as a runtime input.
 """
 
@@ -39,7 +39,7 @@ needs_compiler = pytest.mark.skipif(
 # issue's bound; it leaves room for another libm's last-bit differences in sin and cos.
 TOLERANCE = 1e-12
 
-# case id -> (robot case of tests/test_model_export.py, prefix, payload as input)
+# case id -> (robot case of tests/model/test_model_export.py, prefix, payload as input)
 CASES = {
     "seed": ("seed+0kg", None, False),
     "irb910sc+3kg": ("irb910sc+3kg", None, False),

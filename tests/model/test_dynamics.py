@@ -1,7 +1,7 @@
 """Tests of scara_ocp.model.dynamics: Model 1 (Lagrange) against Model 2 (RNEA), closed forms
 and the physics every rigid-body model must satisfy (hypothesis property tests).
 
-The independent engines (MuJoCo, Pinocchio) are in tests/test_engines.py.
+The independent engines (MuJoCo, Pinocchio) are in tests/model/test_engines.py.
 """
 
 import casadi as ca

@@ -3,7 +3,7 @@ MuJoCo's open-loop replay of our torques.
 
 Both of our models (RNEA and Lagrange) are compared with ``mj_inverse`` and Pinocchio's
 ``rnea`` on random states and along a 4-5-6-7 move, for both built-in robots with and
-without payload and for the "twisted" robot of tests/test_model_export.py. The export
+without payload and for the "twisted" robot of tests/model/test_model_export.py. The export
 itself (frames, mass matrix) is tested there.
 """
 

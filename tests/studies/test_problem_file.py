@@ -29,7 +29,7 @@ from scara_ocp.model.robot import builtin_robot_path
 from scara_ocp.planning.task import PickAndPlace
 
 ROOT = Path(__file__).parents[2]
-# Sweep files (a [sweep] table on top of a study) are tested in tests/test_sweep.py.
+# Sweep files (a [sweep] table on top of a study) are tested in tests/studies/test_sweep.py.
 PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.toml") if "sweep" not in p.stem)
 PROBLEM_FORMAT = ROOT / "docs" / "problem-format.md"
 SEED_JOINTS = ("b1", "theta2", "theta3", "b4")
