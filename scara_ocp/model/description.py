@@ -439,6 +439,33 @@ class Limits:
             return array
         return cls(*(stack(name) for name in LIMIT_KINDS))
 
+    def relaxed(self, kinds: Any) -> "Limits":
+        """A copy with the limits of ``kinds`` removed: their arrays become (-inf, inf).
+
+        Parameters
+        ----------
+        kinds : iterable of str
+            Limit kinds to lift, each one of :data:`LIMIT_KINDS`; may be empty.
+
+        Raises
+        ------
+        ValueError
+            If a kind is not one of :data:`LIMIT_KINDS`.
+        """
+        kinds = tuple(kinds)
+        unknown = [k for k in kinds if k not in LIMIT_KINDS]
+        if unknown:
+            raise ValueError(f"kinds: expected some of {', '.join(LIMIT_KINDS)}, "
+                             f"got {unknown!r}")
+        arrays = {}
+        for name in LIMIT_KINDS:
+            array = np.array(getattr(self, name), dtype=float)
+            if name in kinds:
+                array[:, 0], array[:, 1] = -math.inf, math.inf
+            array.setflags(write=False)
+            arrays[name] = array
+        return Limits(**arrays)
+
     def magnitude(self, kind: str) -> np.ndarray:
         """(n,) the smaller of |lower| and |upper| for a symmetric kind (velocity, ...)."""
         array = getattr(self, kind)

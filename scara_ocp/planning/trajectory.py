@@ -2,8 +2,14 @@
 
 A :class:`Trajectory` can be evaluated at any time through the method's *own*
 interpolation (piecewise polynomials, splines, ...), so verification resamples exactly
-what the method produced. A :class:`MethodResult` wraps a trajectory with the solver's
-status and statistics. Nothing here plans or verifies.
+what the method produced, up to the jerk. A :class:`MethodResult` wraps a trajectory
+with the solver's status and statistics. Nothing here plans or verifies.
+
+The jerk convention: ``Trajectory.jerk(t)`` is the derivative of the acceleration where
+it exists, i.e. on each open piece between knots (at a knot, the piece to its right). An
+acceleration that *jumps* at a knot has no finite jerk there; that is not hidden in the
+jerk values but found by comparing the one-sided accelerations at the knots, as
+:mod:`scara_ocp.verification` does.
 """
 
 from __future__ import annotations
@@ -15,6 +21,21 @@ from typing import Any, Callable
 import numpy as np
 
 Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+JerkEvaluator = Callable[[np.ndarray], np.ndarray]
+
+
+class PiecewiseEvaluator:
+    """An :data:`Evaluator` that also knows its jerk: ``f(t) -> (q, qd, qdd)``, ``f.jerk(t)``.
+
+    A :class:`Trajectory` built on one picks its ``jerk`` up without being told.
+    """
+
+    def __init__(self, evaluate: Evaluator, jerk: JerkEvaluator):
+        self._evaluate = evaluate
+        self.jerk = jerk
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._evaluate(t)
 
 
 @dataclass(frozen=True)
@@ -32,12 +53,23 @@ class Trajectory:
         The method's own grid (s): segment boundaries, OCP nodes or spline knots.
     tau : (M, n) ndarray, optional
         Efforts at the knots as the method computed them (N, N·m), if it did.
+    jerk : callable, optional
+        ``jerk(t)`` with t (K,) in s returns (K, n) jerks, m/s³ or rad/s³, exactly from
+        the method's own interpolation, on the open pieces between knots (see the module
+        docstring for knots). Taken from ``evaluate.jerk`` when ``evaluate`` has one
+        (:class:`PiecewiseEvaluator`). None when the method cannot say; the verification
+        then differentiates the acceleration numerically and says so.
     """
 
     duration: float
     evaluate: Evaluator
     knots: np.ndarray
     tau: np.ndarray | None = None
+    jerk: JerkEvaluator | None = None
+
+    def __post_init__(self):
+        if self.jerk is None and callable(getattr(self.evaluate, "jerk", None)):
+            object.__setattr__(self, "jerk", self.evaluate.jerk)
 
     def sample(self, rate_hz: float = 1000.0) -> dict[str, np.ndarray]:
         """Resample uniformly at ``rate_hz`` (endpoints included): t (K,), q, qd, qdd (K, n)."""
@@ -69,7 +101,11 @@ def piecewise_constant_acceleration(times: np.ndarray, q: np.ndarray, qd: np.nda
         a = qdd[k]
         return q[k] + qd[k] * dt + 0.5 * a * dt**2, qd[k] + a * dt, a.copy()
 
-    return evaluate
+    def jerk(t: np.ndarray) -> np.ndarray:
+        # Zero on every piece; the acceleration's jumps at the nodes are not jerk values.
+        return np.zeros((np.atleast_1d(t).size, q.shape[1]))
+
+    return PiecewiseEvaluator(evaluate, jerk)
 
 
 def piecewise_constant_jerk(times: np.ndarray, q: np.ndarray, qd: np.ndarray,
@@ -88,16 +124,24 @@ def piecewise_constant_jerk(times: np.ndarray, q: np.ndarray, qd: np.ndarray,
         return (q[k] + qd[k] * dt + qdd[k] * dt**2 / 2 + j * dt**3 / 6,
                 qd[k] + qdd[k] * dt + j * dt**2 / 2, qdd[k] + j * dt)
 
-    return evaluate
+    def jerk(t: np.ndarray) -> np.ndarray:
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), times[0], times[-1])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        return qddd[k].copy()
+
+    return PiecewiseEvaluator(evaluate, jerk)
 
 
 def concatenate(segments: list[Trajectory]) -> Trajectory:
-    """Join trajectories end to end in time (each must start where the previous ends)."""
+    """Join trajectories end to end in time (each must start where the previous ends).
+
+    The result has a jerk when every segment has one; the joints are knots.
+    """
     starts = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
 
     def evaluate(t: np.ndarray):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+        k = segment_of(t)
         outputs = None
         for index in np.unique(k):
             mask = k == index
@@ -108,8 +152,25 @@ def concatenate(segments: list[Trajectory]) -> Trajectory:
                 out[mask] = v
         return tuple(outputs)
 
+    def segment_of(t: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+
+    jerk = None
+    if all(s.jerk is not None for s in segments):
+        def jerk(t: np.ndarray) -> np.ndarray:
+            t = np.atleast_1d(np.asarray(t, dtype=float))
+            k = segment_of(t)
+            out = None
+            for index in np.unique(k):
+                mask = k == index
+                values = segments[index].jerk(t[mask] - starts[index])
+                if out is None:
+                    out = np.empty((t.size, values.shape[1]))
+                out[mask] = values
+            return out
+
     knots = np.unique(np.concatenate([s.knots + s0 for s, s0 in zip(segments, starts)]))
-    return Trajectory(float(starts[-1]), evaluate, knots)
+    return Trajectory(float(starts[-1]), evaluate, knots, jerk=jerk)
 
 
 @dataclass

@@ -3,14 +3,25 @@
 Whatever a method claims about its own solution, :func:`verify` re-checks it from the
 outside:
 
-1. resample the trajectory at ``rate_hz`` (1 kHz) through its *own* interpolation;
-2. recompute the efforts with our inverse dynamics (RNEA) and measure how far torque,
-   velocity and position go beyond their limits;
+1. resample the trajectory at ``rate_hz`` (1 kHz) through its *own* interpolation,
+   the jerk included;
+2. recompute the efforts with our inverse dynamics (RNEA) and measure how far each of
+   the five limit kinds (position, velocity, acceleration, jerk, effort) goes beyond its
+   limits; ``max_limit_violation`` is the worst over the kinds the method *honours*, and
+   the others are reported beside it, never dropped;
 3. effort figures for the study summary: peak effort ratio, RMS effort, positive
-   mechanical work and the integral of τᵀτ;
+   mechanical work and the integral of τᵀτ; the tool's yaw travel and each joint's travel;
 4. replay the recomputed efforts open loop, through our forward dynamics with a CasADi
    integrator and through MuJoCo, and report how far the tool ends from where the
    trajectory says it should.
+
+The jerk where the acceleration jumps. A trajectory whose acceleration jumps at a knot
+(piecewise-constant accelerations, TOPP-RA's grid points, or a nonzero acceleration at
+the start or the end, where the robot is at rest outside [0, T]) has no finite jerk
+there. Its jerk violation is then ``inf`` (``"unbounded": true``), with the largest jump
+(``acceleration_jump``, SI) and what a controller sampling at ``rate_hz`` would see
+(``sampled_ratio``: the jump times the rate over the jerk bound). It is never reported
+as the finite jerk of the pieces in between.
 
 This module judges trajectories; it does not plan or repair them, and it does not write
 result files.
@@ -25,14 +36,28 @@ import casadi as ca
 import numpy as np
 
 from ..model import engines
-from ..model.description import Limits, RobotDescription
+from ..model.description import LIMIT_KINDS, Limits, RobotDescription
 from ..planning.trajectory import MethodResult, Trajectory
 
 RATE_HZ = 1000.0
 """Hz, the default resampling rate."""
 
-CHECKED_KINDS = ("torque", "velocity", "position")
-"""The limits that enter ``max_limit_violation``, in the order they are reported."""
+CHECKED_KINDS = LIMIT_KINDS
+"""The limit kinds measured, in the order they are reported: position, velocity,
+acceleration, jerk, effort (``"torque"`` is accepted as another name for effort)."""
+
+KIND_LETTERS = {"position": "P", "velocity": "V", "acceleration": "A", "jerk": "J",
+                "effort": "E"}
+"""One letter per kind, for compact tables (``honours`` as ``PVAJE``)."""
+
+JUMP_RELATIVE = 1e-6
+"""An acceleration change across a knot counts as a jump above this fraction of the
+largest |q̈| of the samples: a continuous acceleration changes across the ±10⁻⁹ T probe
+by 2·10⁻⁹ T·|jerk| only, about 10⁻⁸ of that scale for a rest-to-rest move."""
+
+FINITE_DIFFERENCE_STEP = 1e-7
+"""Of the duration: the forward step that differentiates q̈ when a trajectory gives no
+jerk (error ~10⁻⁷ T·|d⁴q/dt⁴|; forward, so that a knot's sample takes its right piece)."""
 
 RK_SUBSTEPS = 2
 """RK4 steps per sample interval of :func:`casadi_simulate` with ``plugin="rk"``.
@@ -54,7 +79,8 @@ _NAN = math.nan
 
 
 def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = RATE_HZ,
-           simulate: bool = True, mujoco: bool = True) -> dict[str, Any]:
+           simulate: bool = True, mujoco: bool = True,
+           honours: Any = None) -> dict[str, Any]:
     """Verify a trajectory against limits and by open-loop simulation.
 
     Parameters
@@ -64,31 +90,50 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     trajectory : Trajectory
         The method's trajectory; it is resampled through ``trajectory.evaluate``.
     limits : Limits
-        The limits to check, (n, 2) arrays ``[lower, upper]`` in SI units. Position,
-        velocity and effort are used; velocity and effort must satisfy
-        lower < 0 < upper.
+        The limits to check, (n, 2) arrays ``[lower, upper]`` in SI units, all five
+        kinds. Position, velocity and effort must be finite; acceleration and jerk may
+        be infinite (the robot file gives none: nothing to exceed, ``"limited": false``).
+        The rates and effort must satisfy lower < 0 < upper.
     rate_hz : float
         Hz, the resampling rate (endpoints included).
     simulate : bool
         Replay the recomputed efforts open loop (CasADi, and MuJoCo if ``mujoco``).
     mujoco : bool
         Also replay in MuJoCo; skipped with a note when MuJoCo is not installed.
+    honours : iterable of str, optional
+        The kinds the method is built to respect (``MethodResult.honours``); all five
+        when None. Only these enter ``max_limit_violation``.
 
     Returns
     -------
     dict
         ``max_limit_violation`` : float
-            The largest normalised excess over torque, velocity and position, 0 when all
-            hold. For torque and velocity the excess of a value v is v/upper − 1 when
-            v ≥ 0 and v/lower − 1 when v < 0 (the distance beyond the bound on v's side
-            in units of that bound). For position it is (q − upper)/(upper − lower)
-            above and (lower − q)/(upper − lower) below the range: a position bound may
-            be 0, so the range sets the scale.
+            The largest normalised excess over the honoured kinds, 0 when all hold, NaN
+            when no kind is honoured. For the rates and the effort the excess of a value
+            v is v/upper − 1 when v ≥ 0 and v/lower − 1 when v < 0 (the distance beyond
+            the bound on v's side in units of that bound). For position it is
+            (q − upper)/(upper − lower) above and (lower − q)/(upper − lower) below the
+            range: a position bound may be 0, so the range sets the scale.
+        ``honours`` : list of str
+            The honoured kinds, in :data:`CHECKED_KINDS` order.
+        ``unhonoured_violations`` : dict
+            ``{kind: violation}`` for every measured kind *not* honoured (inf when the
+            jerk is unbounded); empty when all are honoured.
         ``violations`` : dict
-            Per kind (``"torque"``, ``"velocity"``, ``"position"``): ``violation``
-            (≥ 0, as above), ``joint`` and ``time_s`` (s) where the excess is largest
-            (where the limit is closest when it holds), ``value`` there and ``bound``,
-            the bound on that side (SI units).
+            Per kind (``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``,
+            ``"effort"``): ``violation`` (≥ 0, as above), ``joint`` and ``time_s`` (s)
+            where the excess is largest (where the limit is closest when it holds),
+            ``value`` there and ``bound``, the bound on that side (SI units), and
+            ``limited`` (false when every bound of the kind is infinite). ``"jerk"``
+            adds ``unbounded``, ``acceleration_jump`` (SI, the largest jump of q̈ at a
+            knot or an end, 0 without one), ``sampled_ratio`` and ``source``
+            (``"exact"``: the method's own jerk; ``"finite differences"`` of its q̈).
+        ``yaw_travel_rad`` : float
+            rad, the total variation of the unwrapped tool yaw over the samples.
+        ``net_yaw_change_rad`` : float
+            rad, the unwrapped tool yaw at the end minus at the start.
+        ``joint_travel`` : (n,) ndarray
+            m or rad, each joint's total variation over the samples.
         ``peak_effort_ratio`` : (n,) ndarray
             Per joint, the largest |τ| / (the effort bound on τ's side).
         ``rms_effort`` : (n,) ndarray
@@ -150,6 +195,7 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
         if not np.all(np.isfinite(array)):
             raise ValueError(f"trajectory: {name} is not finite at "
                              f"t = {t[~np.isfinite(array).all(axis=1)][0]:g} s")
+    honoured = _honoured(honours)
     tau = robot.inverse_dynamics(q, qd, qdd)
     names = tuple(robot.joint_names)
     report: dict[str, Any] = {
@@ -158,19 +204,28 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
         "samples": int(t.size),
         "joint_names": list(names),
     }
-
-    violations = {kind: _worst(t, values, bounds, kind, names)
-                  for kind, values, bounds in (("torque", tau, limits.effort),
-                                               ("velocity", qd, limits.velocity),
-                                               ("position", q, limits.position))}
-    report["max_limit_violation"] = max(v["violation"] for v in violations.values())
+    notes: list[str] = []
+    jerk, source = _jerk_samples(trajectory, t, n)
+    jumps = acceleration_jumps(trajectory)
+    values = {"position": q, "velocity": qd, "acceleration": qdd, "jerk": jerk,
+              "effort": tau}
+    violations = {kind: _worst(t, values[kind], getattr(limits, kind), kind, names)
+                  for kind in CHECKED_KINDS}
+    violations["jerk"].update(_jerk_jumps(jumps, limits.jerk, rate_hz, names))
+    violations["jerk"]["source"] = source
+    report.update(summarize_violations(violations, honoured))
     report["violations"] = violations
     report.update(effort_figures(t, qd, tau, limits.effort))
+    report.update(travel_figures(robot, q))
 
-    notes: list[str] = []
-    jump = _acceleration_jump(trajectory, float(np.abs(qdd).max()))
-    if jump is not None:
-        notes.append(jump)
+    if jumps["count"]:
+        notes.append(f"the acceleration jumps at {jumps['count']} knot(s) or end(s), by up "
+                     f"to {abs(jumps['jump']):.3g} (m/s² or rad/s²): its jerk is unbounded "
+                     f"there; the CasADi replay resolves the jumps at the knots, MuJoCo's "
+                     f"fixed 1 ms steps do not, so its error there is first order in the step")
+    if source != "exact":
+        notes.append("the trajectory gives no jerk: it is the forward difference of its "
+                     "own acceleration")
     report.update(_simulations(robot, trajectory, t, q, qd, tau, simulate, mujoco, notes))
     report["notes"] = notes
     return report
@@ -184,8 +239,86 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits,
     a trajectory is left as it is. Returns ``result.verification``.
     """
     if result.trajectory is not None:
-        result.verification = verify(robot, result.trajectory, limits, **options)
+        result.verification = verify(robot, result.trajectory, limits,
+                                     honours=result.honours, **options)
     return result.verification
+
+
+def summarize_violations(violations: dict[str, dict[str, Any]],
+                         honours: Any) -> dict[str, Any]:
+    """``max_limit_violation`` over the honoured kinds and the others beside it.
+
+    Parameters
+    ----------
+    violations : dict
+        Per kind, at least ``{"violation": float}`` (as in :func:`verify`).
+    honours : iterable of str
+        The honoured kinds.
+
+    Returns
+    -------
+    dict
+        ``honours`` (list, :data:`CHECKED_KINDS` order), ``max_limit_violation`` (NaN
+        when no measured kind is honoured) and ``unhonoured_violations``.
+    """
+    honoured = _honoured(honours)
+    kept = [violations[k]["violation"] for k in honoured if k in violations]
+    return {"honours": list(honoured),
+            "max_limit_violation": max(kept) if kept else _NAN,
+            "unhonoured_violations": {k: v["violation"] for k, v in violations.items()
+                                      if k not in honoured}}
+
+
+def acceleration_jumps(trajectory: Trajectory) -> dict[str, Any]:
+    """The jumps of the acceleration at a trajectory's knots and at its two ends.
+
+    The robot is taken to be at rest before t = 0 and after t = T (rest to rest), so a
+    nonzero q̈ at an end is a jump from or to 0. Interior knots are probed at ±10⁻⁹ T.
+
+    Returns
+    -------
+    dict
+        ``count`` (knots or ends with a jump above :data:`JUMP_RELATIVE` of the largest
+        |q̈|), ``jump`` (the largest, signed, SI; 0 without one), ``per_joint`` (n,) the
+        largest |jump| of each joint (0 where none) and ``per_joint_time_s`` (n,) where.
+    """
+    duration = trajectory.duration
+    knots = np.asarray(trajectory.knots, dtype=float)
+    interior = knots[(knots > 0.0) & (knots < duration)]
+    offset = 1e-9 * duration
+    ends = trajectory.evaluate(np.array([0.0, duration]))[2]
+    times = np.concatenate([[0.0], interior, [duration]])
+    jumps = [ends[0][None, :]]
+    if interior.size:
+        jumps.append(trajectory.evaluate(interior + offset)[2]
+                     - trajectory.evaluate(interior - offset)[2])
+    jumps.append(-ends[1][None, :])
+    jumps = np.vstack(jumps)
+    probes = np.concatenate([[0.0], interior - offset, interior + offset, [duration]])
+    scale = float(np.abs(trajectory.evaluate(np.linspace(0.0, duration, 201))[2]).max())
+    scale = max(scale, float(np.abs(trajectory.evaluate(probes)[2]).max()))
+    size = np.abs(jumps)
+    significant = size > JUMP_RELATIVE * scale if scale > 0 else np.zeros_like(size, bool)
+    size = np.where(significant, size, 0.0)
+    k, j = np.unravel_index(int(np.argmax(size)), size.shape)
+    return {"count": int(significant.any(axis=1).sum()), "jump": float(jumps[k, j]),
+            "per_joint": size.max(axis=0), "per_joint_time_s": times[size.argmax(axis=0)]}
+
+
+def travel_figures(robot: Any, q: Any) -> dict[str, Any]:
+    """The tool's yaw travel and each joint's travel over samples ``q`` (K, n).
+
+    Returns
+    -------
+    dict
+        ``yaw_travel_rad`` (rad, total variation of the unwrapped yaw),
+        ``net_yaw_change_rad`` (rad) and ``joint_travel`` (n,), m or rad.
+    """
+    q = np.asarray(q, dtype=float)
+    yaw = np.unwrap(np.asarray(robot.yaw(q), dtype=float).ravel())
+    return {"yaw_travel_rad": float(np.abs(np.diff(yaw)).sum()),
+            "net_yaw_change_rad": float(yaw[-1] - yaw[0]),
+            "joint_travel": np.abs(np.diff(q, axis=0)).sum(axis=0)}
 
 
 def limit_excess(values: Any, bounds: Any, kind: str) -> np.ndarray:
@@ -197,24 +330,30 @@ def limit_excess(values: Any, bounds: Any, kind: str) -> np.ndarray:
         Samples of one kind (efforts, velocities or positions), SI units.
     bounds : (n, 2) array_like
         ``[lower, upper]`` per joint, the same units.
-    kind : {"torque", "velocity", "position"}
+    kind : {"position", "velocity", "acceleration", "jerk", "effort"}
         ``"position"`` scales by the range upper − lower; the other kinds by the bound
         on the value's side (v/upper − 1 for v ≥ 0, v/lower − 1 for v < 0), which needs
-        lower < 0 < upper.
+        lower < 0 < upper. ``"torque"`` is another name for ``"effort"``.
 
     Returns
     -------
     (K, n) ndarray
-        Dimensionless; −1 at zero effort or velocity, 0 on a bound.
+        Dimensionless; −1 at zero rate or effort, 0 on a bound; −1 for a finite value
+        under an infinite bound (no limit), +inf for an infinite value beyond a finite
+        one.
     """
+    kind = "effort" if kind == "torque" else kind
     if kind not in CHECKED_KINDS:
         raise ValueError(f"kind: expected one of {', '.join(CHECKED_KINDS)}, got {kind!r}")
     values = np.asarray(values, dtype=float)
     bounds = np.asarray(bounds, dtype=float)
     lower, upper = bounds[:, 0], bounds[:, 1]
-    if kind == "position":
-        return np.maximum(values - upper, lower - values) / (upper - lower)
-    return np.where(values >= 0.0, values / upper, values / lower) - 1.0
+    with np.errstate(invalid="ignore"):
+        if kind == "position":
+            excess = np.maximum(values - upper, lower - values) / (upper - lower)
+        else:
+            excess = np.where(values >= 0.0, values / upper, values / lower) - 1.0
+    return np.nan_to_num(excess, nan=-1.0, posinf=math.inf)
 
 
 def effort_figures(t: Any, qd: Any, tau: Any, effort_limits: Any) -> dict[str, Any]:
@@ -308,13 +447,16 @@ def casadi_simulate(robot: Any, t: Any, tau: Any, q0: Any, qd0: Any,
 
 
 def _check_limits(limits: Limits, n: int) -> None:
-    for kind in ("position", "velocity", "effort"):
+    for kind in CHECKED_KINDS:
         array = np.asarray(getattr(limits, kind), dtype=float)
         if array.shape != (n, 2):
             raise ValueError(f"limits.{kind}: expected shape ({n}, 2) for the robot's "
                              f"{n} joints, got {array.shape}")
-        if not np.all(np.isfinite(array)):
+        if kind in ("position", "velocity", "effort") and not np.all(np.isfinite(array)):
             raise ValueError(f"limits.{kind}: expected finite bounds, got {array.tolist()}")
+        if np.any(np.isnan(array)):
+            raise ValueError(f"limits.{kind}: expected bounds (inf for none), got NaN in "
+                             f"{array.tolist()}")
         if np.any(array[:, 0] >= array[:, 1]):
             raise ValueError(f"limits.{kind}: expected lower < upper, got {array.tolist()}")
         if kind != "position" and (np.any(array[:, 0] >= 0) or np.any(array[:, 1] <= 0)):
@@ -322,10 +464,29 @@ def _check_limits(limits: Limits, n: int) -> None:
                              f"can scale the excess, got {array.tolist()}")
 
 
+def _honoured(honours: Any) -> tuple[str, ...]:
+    """The honoured kinds in :data:`CHECKED_KINDS` order; all of them for None."""
+    if honours is None:
+        return CHECKED_KINDS
+    if isinstance(honours, str):
+        honours = (honours,)
+    honours = tuple(honours)
+    unknown = [k for k in honours if k not in CHECKED_KINDS]
+    if unknown:
+        raise ValueError(f"honours: expected some of {', '.join(CHECKED_KINDS)}, "
+                         f"got {unknown!r}")
+    return tuple(k for k in CHECKED_KINDS if k in honours)
+
+
 def _worst(t: np.ndarray, values: np.ndarray, bounds: np.ndarray, kind: str,
            names: tuple[str, ...]) -> dict[str, Any]:
     """Where one kind's excess is largest: violation (≥ 0), joint, time, value, bound."""
+    bounds = np.asarray(bounds, dtype=float)
+    limited = bool(np.isfinite(bounds).any())
     excess = limit_excess(values, bounds, kind)
+    if limited:
+        # Among the limited joints only: an unlimited one says nothing about closeness.
+        excess = np.where(np.isfinite(bounds).any(axis=1), excess, -math.inf)
     k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
     value = float(values[k, j])
     if kind == "position":
@@ -333,7 +494,40 @@ def _worst(t: np.ndarray, values: np.ndarray, bounds: np.ndarray, kind: str,
     else:
         side = 1 if value >= 0 else 0
     return {"violation": max(float(excess[k, j]), 0.0), "joint": names[j],
-            "time_s": float(t[k]), "value": value, "bound": float(bounds[j, side])}
+            "time_s": float(t[k]), "value": value, "bound": float(bounds[j, side]),
+            "limited": limited}
+
+
+def _jerk_samples(trajectory: Trajectory, t: np.ndarray, n: int) -> tuple[np.ndarray, str]:
+    """(K, n) jerk at ``t`` from the trajectory's own jerk, else by forward differences."""
+    if trajectory.jerk is not None:
+        jerk = np.asarray(trajectory.jerk(t), dtype=float)
+        if jerk.shape != (t.size, n) or not np.all(np.isfinite(jerk)):
+            raise ValueError(f"trajectory.jerk: expected finite samples of shape "
+                             f"({t.size}, {n}), got shape {jerk.shape}")
+        return jerk, "exact"
+    step = FINITE_DIFFERENCE_STEP * trajectory.duration
+    ahead = np.where(t + step <= trajectory.duration, t + step, t - step)
+    difference = (trajectory.evaluate(ahead)[2] - trajectory.evaluate(t)[2])
+    return difference / (ahead - t)[:, None], "finite differences"
+
+
+def _jerk_jumps(jumps: dict[str, Any], bounds: np.ndarray, rate_hz: float,
+                names: tuple[str, ...]) -> dict[str, Any]:
+    """The jerk entry's fields for acceleration jumps: unbounded where a limit exists."""
+    bounds = np.asarray(bounds, dtype=float)
+    magnitude = np.minimum(-bounds[:, 0], bounds[:, 1])
+    beyond = (jumps["per_joint"] > 0) & np.isfinite(magnitude)
+    fields: dict[str, Any] = {"unbounded": bool(beyond.any()),
+                              "acceleration_jump": jumps["jump"], "sampled_ratio": 0.0}
+    if not beyond.any():
+        return fields
+    ratio = np.where(beyond, jumps["per_joint"] * rate_hz / magnitude, 0.0)
+    j = int(np.argmax(ratio))
+    fields.update(violation=math.inf, joint=names[j], value=math.inf,
+                  bound=float(magnitude[j]), time_s=float(jumps["per_joint_time_s"][j]),
+                  sampled_ratio=float(ratio[j]))
+    return fields
 
 
 def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -341,29 +535,6 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     weights = np.diff(t)
     middle = 0.5 * (y[1:] + y[:-1])
     return np.tensordot(weights, middle, axes=(0, 0))
-
-
-def _acceleration_jump(trajectory: Trajectory, scale: float) -> str | None:
-    """A note if the acceleration jumps at interior knots, else None.
-
-    ``scale`` is the largest |q̈| of the samples (m/s² or rad/s²): jumps below a
-    millionth of it are not jumps. A continuous acceleration changes across the probe
-    by 2·10⁻⁹ T·|jerk| only, about 10⁻⁸ of that scale for a rest-to-rest move.
-    """
-    knots = np.asarray(trajectory.knots, dtype=float)
-    interior = knots[(knots > 0.0) & (knots < trajectory.duration)]
-    if interior.size == 0 or scale == 0.0:
-        return None
-    offset = 1e-9 * trajectory.duration
-    before = trajectory.evaluate(interior - offset)[2]
-    after = trajectory.evaluate(interior + offset)[2]
-    jumps = np.abs(after - before).max(axis=1)
-    count = int(np.sum(jumps > 1e-6 * scale))
-    if count == 0:
-        return None
-    return (f"the acceleration jumps at {count} knot(s), by up to {jumps.max():.3g} "
-            f"(m/s² or rad/s²): the CasADi replay resolves them at the knots; MuJoCo's "
-            f"fixed 1 ms steps do not, so its error there is first order in the step")
 
 
 def _simulations(robot: Any, trajectory: Trajectory, t: np.ndarray, q: np.ndarray,

@@ -47,18 +47,20 @@ AGREEMENT_BOUND = 2e-6            # m, end tool points of CasADi and MuJoCo
 ROUNDING = 1e-12
 
 
-def polynomial_trajectory(start, end, duration):
-    """The 4-5-6-7 move as a Trajectory, evaluated from S_4567 (not the module under test)."""
+def polynomial_trajectory(start, end, duration, jerk=True):
+    """The 4-5-6-7 move as a Trajectory, evaluated from S_4567 (not the module under test);
+    with its analytic jerk unless ``jerk`` is False."""
     start, end = np.asarray(start, float), np.asarray(end, float)
-    derivatives = [S_4567.deriv(k) for k in range(3)]
+    derivatives = [S_4567.deriv(k) for k in range(4)]
 
-    def evaluate(t):
+    def derivative(t, k):
         sigma = np.clip(np.atleast_1d(t) / duration, 0.0, 1.0)
-        return tuple((start if k == 0 else 0.0)
-                     + np.outer(derivatives[k](sigma) / duration**k, end - start)
-                     for k in range(3))
+        return (start if k == 0 else 0.0) + np.outer(derivatives[k](sigma) / duration**k,
+                                                     end - start)
 
-    return Trajectory(duration, evaluate, np.array([0.0, duration]))
+    return Trajectory(duration, lambda t: tuple(derivative(t, k) for k in range(3)),
+                      np.array([0.0, duration]),
+                      jerk=(lambda t: derivative(t, 3)) if jerk else None)
 
 
 def rail_configuration(b1):
@@ -94,7 +96,11 @@ def test_move_inside_the_limits_has_no_violation(robot):
     report = verification.verify(robot, inside_move(robot), robot.limits, mujoco=False)
     assert report["max_limit_violation"] == 0.0
     assert {kind: v["violation"] for kind, v in report["violations"].items()} == {
-        "torque": 0.0, "velocity": 0.0, "position": 0.0}
+        "position": 0.0, "velocity": 0.0, "acceleration": 0.0, "jerk": 0.0, "effort": 0.0}
+    assert report["honours"] == list(scara_ocp.description.LIMIT_KINDS)
+    assert report["unhonoured_violations"] == {}
+    assert report["violations"]["jerk"]["source"] == "exact"
+    assert not report["violations"]["jerk"]["unbounded"]
     assert np.all(report["peak_effort_ratio"] < 1.0)
 
 
@@ -133,9 +139,18 @@ def test_torque_violation_of_the_rail(seed, effort, expected, braking):
     limits = dataclasses.replace(seed.limits, effort=effort_limits)
     report = verification.verify(seed, rail_bang_bang(25.0, duration), limits,
                                  simulate=False)
-    worst = report["violations"]["torque"]
+    worst = report["violations"]["effort"]
     assert worst["violation"] == pytest.approx(expected, abs=ROUNDING)
-    assert report["max_limit_violation"] == pytest.approx(expected, abs=ROUNDING)
+    # Its acceleration jumps (at 0, T/2 and T): the jerk is unbounded, and counts unless
+    # the method does not claim to honour it.
+    assert report["max_limit_violation"] == math.inf
+    assert report["violations"]["jerk"]["unbounded"]
+    honoured = verification.summarize_violations(report["violations"],
+                                                 ("position", "velocity", "effort"))
+    assert honoured["max_limit_violation"] == pytest.approx(expected, abs=ROUNDING)
+    # 25 m/s² against b1's 15 m/s² acceleration limit.
+    assert honoured["unhonoured_violations"] == {
+        "acceleration": pytest.approx(25 / 15 - 1, abs=ROUNDING), "jerk": math.inf}
     assert worst["joint"] == "b1"
     assert (worst["time_s"] >= duration / 2 - ROUNDING) == braking
     assert worst["value"] == pytest.approx(-75.0 if braking else 75.0, abs=ROUNDING)
@@ -264,7 +279,8 @@ def test_acceleration_jumps_are_noted_and_resolved_by_the_replay(seed):
     acceleration, duration = 25.0, 0.1
     report = verification.verify(seed, rail_bang_bang(acceleration, duration), seed.limits,
                                  mujoco=False)
-    assert any("acceleration jumps at 1 knot" in note for note in report["notes"])
+    assert any("acceleration jumps at 3 knot(s) or end(s), by up to 50"
+               in note for note in report["notes"])
     np.testing.assert_allclose(report["end_joint_error"], 0.0, atol=1e-11)
 
 
@@ -363,5 +379,6 @@ def test_casadi_simulate_rejects_bad_input(seed, arguments, message):
 
 
 def test_limit_excess_rejects_unknown_kind():
-    with pytest.raises(ValueError, match="kind: expected one of torque, velocity, position"):
-        verification.limit_excess(np.zeros((1, 1)), np.array([[-1.0, 1.0]]), "jerk")
+    with pytest.raises(ValueError, match="kind: expected one of position, velocity, "
+                                         "acceleration, jerk, effort, got 'snap'"):
+        verification.limit_excess(np.zeros((1, 1)), np.array([[-1.0, 1.0]]), "snap")

@@ -8,6 +8,12 @@ the inverse dynamics along a fixed normalised profile,
     τ(σ; T) = A(σ) / T² + g(q(σ)),   A(σ) = M Δq s''(σ) + C(q, Δq s') Δq s'(σ),
 
 so every sample gives a bound on 1/T² in closed form.
+
+It honours all five limit kinds (:data:`HONOURS`): velocity, acceleration, jerk and
+effort through the duration, and position because each segment moves along the straight
+joint-space line between two waypoints that are within the ranges, with a monotone
+profile (s(σ) rises from 0 to 1), so it never leaves the box the ranges span; the
+waypoints are checked.
 """
 
 from __future__ import annotations
@@ -19,9 +25,11 @@ import numpy as np
 from ...model.description import Limits
 from ..polynomials import PEAKS, JointPolynomial, profile
 from ...model.robot import Robot
-from ..trajectory import MethodResult, Trajectory, concatenate
+from ..trajectory import MethodResult, PiecewiseEvaluator, Trajectory, concatenate
 
 PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
+HONOURS = ("position", "velocity", "acceleration", "jerk", "effort")
+"""The limit kinds a poly4567 plan is built to respect (see the module docstring)."""
 
 
 def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.ndarray,
@@ -93,6 +101,14 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
     started = time.perf_counter()
     waypoints = np.asarray(waypoints, dtype=float)
     segments, durations, bindings = [], [], []
+    lower, upper = limits.position[:, 0], limits.position[:, 1]
+    outside = np.argwhere((waypoints < lower) | (waypoints > upper))
+    if outside.size:
+        k, j = outside[0]
+        return MethodResult(f"poly{kind}", "infeasible",
+                            f"waypoint {k}: {robot.joint_names[j]} = {waypoints[k, j]:.4g} is "
+                            f"outside its range [{lower[j]:.4g}, {upper[j]:.4g}]",
+                            solve_time_s=time.perf_counter() - started, honours=HONOURS)
     try:
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             duration, binding = shortest_duration(robot, limits, a, b, kind)
@@ -104,16 +120,17 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
             bindings.append(binding)
     except ValueError as exc:
         return MethodResult(f"poly{kind}", "infeasible", str(exc),
-                            solve_time_s=time.perf_counter() - started)
+                            solve_time_s=time.perf_counter() - started, honours=HONOURS)
     trajectory = concatenate(segments)
     elapsed = time.perf_counter() - started
     message = "segments " + ", ".join(f"{d:.4f} s ({b})" for d, b in zip(durations, bindings))
     return MethodResult(f"poly{kind}", "ok", message, trajectory, cost=trajectory.duration,
-                        solve_time_s=elapsed,
+                        solve_time_s=elapsed, honours=HONOURS,
                         details={"segment_durations_s": durations, "binding_limits": bindings})
 
 
-def _evaluator(move: JointPolynomial):
+def _evaluator(move: JointPolynomial) -> PiecewiseEvaluator:
+    """The polynomial's own q, q̇, q̈ and its analytic jerk."""
     def evaluate(t):
         return move.evaluate(t, 0), move.evaluate(t, 1), move.evaluate(t, 2)
-    return evaluate
+    return PiecewiseEvaluator(evaluate, lambda t: move.evaluate(t, 3))

@@ -9,6 +9,11 @@ Ruckig knows no dynamics. The raw result reports how far its efforts (our invers
 dynamics) exceed the effort limits; the torque-feasible variant scales the acceleration
 and jerk limits of each segment by the largest common factor whose motion keeps every
 effort within its limits. This module is not a verifier: it checks only what it made.
+
+What each honours (:data:`HONOURS`): ``ruckig`` the velocity, acceleration and jerk
+limits (Ruckig's own constraints) and the position ranges (checked on the final
+resampling: each joint's rest-to-rest profile between two in-range waypoints); not the
+efforts. ``ruckig_torque_feasible`` the efforts as well.
 """
 
 from __future__ import annotations
@@ -25,6 +30,11 @@ from ..trajectory import MethodResult, Trajectory, concatenate
 from .toppra_path import check_limits, checked_waypoints
 
 FACTOR_TOLERANCE = 1e-3      # relative width of the bisection bracket on the factor
+POSITION_TOLERANCE = 1e-9    # of the range: rounding, not a motion beyond it
+HONOURS = {"ruckig": ("position", "velocity", "acceleration", "jerk"),
+           "ruckig_torque_feasible": ("position", "velocity", "acceleration", "jerk",
+                                      "effort")}
+"""The limit kinds each variant is built to respect (see the module docstring)."""
 MAX_HALVINGS = 10            # factor 2**-10 ≈ 1e-3: ~30x longer moves; then give up
 
 
@@ -39,8 +49,9 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     waypoints : (M, n) array_like
         Joint configurations, m or rad, M ≥ 2.
     limits : Limits
-        Velocity (may be infinite), acceleration and jerk limits (finite), SI units; the
-        smaller of |lower| and |upper| is used. Effort limits (N, N·m) are checked.
+        Velocity, acceleration and jerk limits, SI units, any of them infinite (no
+        bound); the smaller of |lower| and |upper| is used. Position ranges (m, rad) and
+        effort limits (N, N·m) are checked.
     torque_feasible : bool
         Scale each segment's acceleration and jerk limits by a common factor in (0, 1],
         found by bisection to :data:`FACTOR_TOLERANCE` relative, so that the resampled
@@ -50,13 +61,15 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     -------
     MethodResult
         ``method="ruckig"`` or ``"ruckig_torque_feasible"``. ``trajectory.evaluate`` is
-        Ruckig's own ``Trajectory.at_time`` (exact q, q̇, q̈); ``knots`` are the profiles'
-        phase boundaries. ``details`` hold per-segment durations, the raw motion's peak
+        Ruckig's own ``Trajectory.at_time`` (exact q, q̇, q̈), ``trajectory.jerk`` the
+        constant jerk of each profile phase (Ruckig's ``profile.j``); ``knots`` are the
+        profiles' phase boundaries. ``details`` hold per-segment durations, the raw motion's peak
         |τ|/τ_max per joint (τ_max: the bound on τ's side; 1 kHz resampling plus the
         knots) and, with ``torque_feasible``, the factor
-        of each segment. ``status`` is ``"missing_limits"`` when an acceleration or jerk
-        limit is not finite, ``"infeasible"`` when no factor fits the effort limits,
-        ``"solver_error"`` when Ruckig fails.
+        of each segment. ``status`` is ``"infeasible"`` when no factor fits the effort
+        limits,
+        ``"solver_error"`` when Ruckig fails, ``"position_limit"`` when a profile
+        leaves a joint's range.
 
     Raises
     ------
@@ -66,13 +79,10 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     started = time.perf_counter()
     method = "ruckig_torque_feasible" if torque_feasible else "ruckig"
     waypoints = checked_waypoints(waypoints, robot.n_joints)
-    missing = [f"{kind} of {robot.joint_names[j]}"
-               for kind in ("acceleration", "jerk")
-               for j in np.flatnonzero(~np.isfinite(limits.magnitude(kind)))]
-    if missing:
-        return MethodResult(method, "missing_limits",
-                            "Ruckig needs finite acceleration and jerk limits; not finite: "
-                            + ", ".join(missing))
+    honours = HONOURS[method]
+    # Ruckig takes infinite limits: an infinite jerk gives acceleration-limited profiles,
+    # an infinite acceleration velocity-limited ones (a relaxed study, or a robot file
+    # without them).
     bounds = {kind: limits.magnitude(kind) for kind in ("velocity", "acceleration", "jerk")}
 
     segments, durations, raw_durations, raw_ratios, factors, calculations = \
@@ -90,7 +100,7 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
             raw = _calculate(start, end, bounds)
         except SolverFailed as exc:
             return MethodResult(method, "solver_error", f"{where}: {exc}",
-                                solve_time_s=time.perf_counter() - started)
+                                solve_time_s=time.perf_counter() - started, honours=honours)
         check = check_limits(robot, raw, limits, ("effort",))
         raw_durations.append(raw.duration)
         raw_ratios.append(check.peak_ratio["effort"].tolist())
@@ -100,16 +110,24 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
             calculations += search["calculations"]
             if search["trajectory"] is None:
                 return MethodResult(method, "infeasible", f"{where}: {search['message']}",
-                                    solve_time_s=time.perf_counter() - started)
+                                    solve_time_s=time.perf_counter() - started,
+                                    honours=honours)
             segment, factor = search["trajectory"], search["factor"]
         segments.append(segment)
         durations.append(segment.duration)
         factors.append(factor)
 
     trajectory = concatenate(segments)
-    final = check_limits(robot, trajectory, limits, ("velocity", "acceleration", "effort"),
-                         min_samples=2)
+    final = check_limits(robot, trajectory, limits,
+                         ("position", "velocity", "acceleration", "effort"), min_samples=2)
     elapsed = time.perf_counter() - started
+    beyond = final.peak_ratio["position"] - 1.0
+    if beyond.max() > POSITION_TOLERANCE:
+        j = int(np.argmax(beyond))
+        return MethodResult(method, "position_limit",
+                            f"{robot.joint_names[j]} leaves its range by {beyond[j]:.3g} of "
+                            f"the range between waypoints", solve_time_s=elapsed,
+                            honours=honours)
     raw_peak = np.max(np.array(raw_ratios), axis=0)
     message = "segments " + ", ".join(f"{d:.4f} s" for d in durations)
     if torque_feasible:
@@ -130,7 +148,8 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     if torque_feasible:
         details["scaling_factors"] = factors
     return MethodResult(method, "ok", message, trajectory, cost=trajectory.duration,
-                        iterations=calculations, solve_time_s=elapsed, details=details)
+                        iterations=calculations, solve_time_s=elapsed, details=details,
+                        honours=honours)
 
 
 def _calculate(start: np.ndarray, end: np.ndarray,
@@ -157,11 +176,24 @@ def _calculate(start: np.ndarray, end: np.ndarray,
         states = np.array([motion.at_time(float(x)) for x in t])   # (K, 3, n)
         return states[:, 0], states[:, 1], states[:, 2]
 
-    knots = [0.0, duration]
+    # Each joint's profile: brake phases, then seven phases, each of constant jerk.
+    boundaries, jerks = [], []
     for profile in motion.profiles[0]:
-        knots.extend(profile.brake.duration + np.cumsum(profile.t))
-    knots = np.unique(np.clip(knots, 0.0, duration))
-    return Trajectory(duration, evaluate, knots)
+        brake = profile.brake
+        boundaries.append(np.concatenate([np.cumsum(brake.t),
+                                          brake.duration + np.cumsum(profile.t)]))
+        jerks.append(np.concatenate([brake.j, profile.j]))
+
+    def jerk(t: np.ndarray) -> np.ndarray:
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, duration)
+        out = np.empty((t.size, n))
+        for dof, (ends, values) in enumerate(zip(boundaries, jerks)):
+            phase = np.minimum(np.searchsorted(ends, t, side="right"), values.size - 1)
+            out[:, dof] = values[phase]
+        return out
+
+    knots = np.unique(np.clip(np.concatenate([[0.0, duration], *boundaries]), 0.0, duration))
+    return Trajectory(duration, evaluate, knots, jerk=jerk)
 
 
 def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,

@@ -4,9 +4,15 @@ The path is the straight joint-space line between consecutive waypoints, as in t
 4-5-6-7 baseline. It has corners at the via points, where no motion of finite
 acceleration can keep moving, so each segment is its own time-optimal path
 parametrisation (TOPP) problem from rest to rest. TOPP-RA (the optional ``toppra``
-package) times each line as fast as the joint velocity limits and the effort limits
-allow, the efforts coming from *our* inverse dynamics. It never changes the path, and
-it knows no jerk limit: its accelerations are bang-bang.
+package) times each line as fast as the joint velocity, acceleration and effort limits
+allow, the efforts coming from *our* inverse dynamics. It never changes the path.
+
+It **cannot bound the jerk**: its parametrisation holds the path acceleration constant
+between grid points, so the joint accelerations jump at every grid point (unbounded
+jerk there) and the jerk is zero in between on a straight line. :data:`HONOURS` leaves
+jerk out, and the verification reports the jerk it measures. Position is honoured
+because each line joins two waypoints within the ranges and the path parameter only
+advances, which the final check confirms.
 
 TOPP-RA enforces its constraints only at grid points. Each segment is therefore
 resampled and re-checked, and refined until it is within :data:`VERIFY_TOLERANCE` of
@@ -38,9 +44,12 @@ MAX_GRIDPOINTS = 2401            # three doublings of the default (each keeps ol
 MAX_LIMIT_SCALINGS = 5           # after the grid, shrink the offending limit at most 5 times
 VERIFY_TOLERANCE = 0.005         # relative to the bound on the value's side
 VERIFY_RATE_HZ = 1000.0
+UNBOUNDED = 1e9                  # stands for an infinite bound of a partly limited kind
 MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a dense check
 
-CHECKED_KINDS = ("velocity", "acceleration", "effort")
+CHECKED_KINDS = ("position", "velocity", "acceleration", "effort")
+HONOURS = ("position", "velocity", "acceleration", "effort")
+"""The limit kinds TOPP-RA is built to respect; not the jerk (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -51,8 +60,10 @@ class LimitCheck:
     ----------
     peak_ratio : dict of str to (n,) ndarray
         For each checked kind, the largest v / (the bound on v's side): v/upper for
-        v ≥ 0, v/lower for v < 0, as in :func:`scara_ocp.verification.verification.limit_excess`.
-        Above 1 beyond the limit; 0 where the joint is unlimited.
+        v ≥ 0, v/lower for v < 0, as in
+        :func:`scara_ocp.verification.verification.limit_excess`. Above 1 beyond the
+        limit; 0 where the joint is unlimited. For position, 1 plus the excess beyond the
+        range in units of the range (≤ 0 inside).
     samples : int
         Number of resampled instants: the uniform grid and the trajectory's knots.
     """
@@ -82,10 +93,11 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
     trajectory : Trajectory
         Evaluated through its own interpolation.
     limits : Limits
-        Velocity (m/s, rad/s), acceleration (m/s², rad/s²) and effort (N, N·m) limits,
-        each with lower < 0 < upper (infinite bounds allowed).
+        Position (m, rad), velocity (m/s, rad/s), acceleration (m/s², rad/s²) and
+        effort (N, N·m) limits; the rates and effort with lower < 0 < upper (infinite
+        bounds allowed).
     kinds : tuple of str
-        Any of ``"velocity"``, ``"acceleration"``, ``"effort"``.
+        Any of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"effort"``.
     rate_hz : float
         Resampling rate, Hz; endpoints included.
     min_samples : int
@@ -102,7 +114,7 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
                          f"got {sorted(unknown)}")
     for kind in kinds:
         bounds = getattr(limits, kind)
-        if np.any(bounds[:, 0] >= 0) or np.any(bounds[:, 1] <= 0):
+        if kind != "position" and (np.any(bounds[:, 0] >= 0) or np.any(bounds[:, 1] <= 0)):
             raise ValueError(f"limits.{kind}: expected lower < 0 < upper, "
                              f"got {bounds.tolist()}")
     count = max(min_samples, int(math.ceil(trajectory.duration * rate_hz)) + 1)
@@ -110,26 +122,33 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
     t = np.union1d(np.linspace(0.0, trajectory.duration, count),
                    np.clip(trajectory.knots, 0.0, trajectory.duration))
     q, qd, qdd = trajectory.evaluate(t)
-    values = {"velocity": qd, "acceleration": qdd}
+    values = {"position": q, "velocity": qd, "acceleration": qdd}
     if "effort" in kinds:
         values["effort"] = robot.inverse_dynamics(q, qd, qdd)
     peak_ratio = {}
     for kind in kinds:
         bounds = getattr(limits, kind)
         v = values[kind]
+        if kind == "position":
+            with np.errstate(invalid="ignore"):   # an unbounded range: inf - inf
+                excess = np.maximum(v - bounds[:, 1], bounds[:, 0] - v) / (bounds[:, 1]
+                                                                           - bounds[:, 0])
+            peak_ratio[kind] = 1.0 + np.nan_to_num(excess, nan=-1.0).max(axis=0)
+            continue
         peak_ratio[kind] = np.where(v >= 0.0, v / bounds[:, 1], v / bounds[:, 0]).max(axis=0)
     return LimitCheck(peak_ratio, t.size)
 
 
 def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
                 gridpoints: int | None = None,
-                include_acceleration: bool = False) -> MethodResult:
+                include_acceleration: bool = True) -> MethodResult:
     """Time-optimal rest-to-rest timing of the straight lines between ``waypoints``.
 
     Each segment (waypoint k to k+1) is its own TOPP problem, starting and ending at rest,
-    because the path has corners at the via points. Constraints: joint velocities and
-    joint efforts (through ``robot.inverse_dynamics``); with ``include_acceleration``, the
-    acceleration limits too. Jerk is not limited.
+    because the path has corners at the via points. Constraints: joint velocities, joint
+    accelerations (``toppra.constraint.JointAccelerationConstraint``) and joint efforts
+    (through ``robot.inverse_dynamics``). Jerk cannot be limited (the module docstring
+    says why); a kind whose limits are all infinite gets no constraint.
 
     Parameters
     ----------
@@ -138,19 +157,22 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
     waypoints : (M, n) array_like
         Joint configurations, m or rad, M ≥ 2.
     limits : Limits
-        Velocity, effort (and acceleration) limits, SI units. Infinite limits are allowed.
+        Position, velocity, acceleration and effort limits, SI units. Infinite limits are
+        allowed (no bound).
     gridpoints : int, optional
         TOPP-RA grid points per segment (uniform in the path parameter), ≥ 3; default
         :data:`DEFAULT_GRIDPOINTS`. Refinement may double it, up to :data:`MAX_GRIDPOINTS`.
     include_acceleration : bool
-        Also impose the acceleration limits (the seed's file values are kinematic
-        estimates; by default only velocity and effort bind, as in a classic TOPP).
+        Impose the acceleration limits (default). False gives the classic velocity-and-
+        effort TOPP, and ``honours`` then leaves acceleration out.
 
     Returns
     -------
     MethodResult
         ``method="toppra"``. ``trajectory.evaluate`` is TOPP-RA's own constant-path-
-        acceleration interpolation (exact q, q̇, q̈); ``knots`` are the grid points' times.
+        acceleration interpolation (exact q, q̇, q̈), ``trajectory.jerk`` its exact
+        derivative between grid points; ``knots`` are the grid points' times.
+        ``honours`` is :data:`HONOURS` (without acceleration if not included).
         ``details`` hold per-segment durations, grid sizes, refinement attempts, limit
         scalings, toppra times and the final 1 kHz check. ``status`` is ``"infeasible"``
         (with a diagnosis) when TOPP-RA finds no parametrisation, ``"not_verified"`` when
@@ -170,6 +192,7 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
         raise ValueError(f"gridpoints: expected an integer >= 3 or None, got {gridpoints!r}")
     kinds = ("velocity", "acceleration", "effort") if include_acceleration \
         else ("velocity", "effort")
+    honours = tuple(k for k in HONOURS if k in kinds or k == "position")
 
     segments, reports = [], []
     setup_time = 0.0
@@ -185,12 +208,13 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
                                 f"{outcome['message']}",
                                 setup_time_s=setup_time,
                                 solve_time_s=time.perf_counter() - started - setup_time,
-                                details={"segments": reports + [outcome["report"]]})
+                                details={"segments": reports + [outcome["report"]]},
+                                honours=honours)
         segments.append(outcome["trajectory"])
         reports.append(outcome["report"])
 
     trajectory = concatenate(segments)
-    final = check_limits(robot, trajectory, limits, kinds, min_samples=2)
+    final = check_limits(robot, trajectory, limits, ("position",) + kinds, min_samples=2)
     elapsed = time.perf_counter() - started
     durations = [r["duration_s"] for r in reports]
     refined = [k for k, r in enumerate(reports) if len(r["attempts"]) > 1]
@@ -209,7 +233,7 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
     return MethodResult("toppra", "ok", message, trajectory, cost=trajectory.duration,
                         iterations=sum(len(r["attempts"]) for r in reports),
                         setup_time_s=setup_time, solve_time_s=elapsed - setup_time,
-                        details=details)
+                        details=details, honours=honours)
 
 
 def _plan_segment(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,
@@ -265,11 +289,15 @@ def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
     # A two-point cubic spline is the straight line, exactly (scipy's not-a-knot case).
     path = toppra.SplineInterpolator([0.0, 1.0], np.array([start, end]))
     interpolation = constraint.DiscretizationType.Interpolation
-    constraints = [constraint.JointVelocityConstraint(bounds["velocity"]),
-                   _batched_torque_constraint(robot, bounds["effort"], interpolation)]
-    if "acceleration" in bounds:
+    finite = {kind: _finite_bounds(array) for kind, array in bounds.items()}
+    constraints = []
+    if finite["velocity"] is not None:
+        constraints.append(constraint.JointVelocityConstraint(finite["velocity"]))
+    if finite["effort"] is not None:
+        constraints.append(_batched_torque_constraint(robot, finite["effort"], interpolation))
+    if finite.get("acceleration") is not None:
         constraints.append(constraint.JointAccelerationConstraint(
-            bounds["acceleration"], discretization_scheme=interpolation))
+            finite["acceleration"], discretization_scheme=interpolation))
     instance = algorithm.TOPPRA(constraints, path, gridpoints=np.linspace(0.0, 1.0, count),
                                 solver_wrapper="seidel", parametrizer="ParametrizeConstAccel")
     built = time.perf_counter()
@@ -293,8 +321,40 @@ def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, duration)
         return parametrized(t, 0), parametrized(t, 1), parametrized(t, 2)
 
-    result["trajectory"] = Trajectory(duration, evaluate, knots)
+    result["trajectory"] = Trajectory(duration, evaluate, knots,
+                                      jerk=_jerk(path, data.gridpoints, data.sd_vec, knots))
     return result
+
+
+def _finite_bounds(bounds: np.ndarray) -> np.ndarray | None:
+    """Bounds toppra can take: None if every joint is unbounded, else inf → ±UNBOUNDED."""
+    bounds = np.asarray(bounds, dtype=float)
+    if not np.isfinite(bounds).any():
+        return None
+    return np.clip(bounds, -UNBOUNDED, UNBOUNDED)
+
+
+def _jerk(path: Any, gridpoints: np.ndarray, sd: np.ndarray, times: np.ndarray):
+    """The exact jerk of the constant-path-acceleration parametrisation, between knots.
+
+    On grid interval i the path acceleration u_i = (ṡ²_{i+1} − ṡ²_i) / (2 Δs_i) is
+    constant (toppra's ``ParametrizeConstAccel``), so the time derivative of
+    q̈ = q_ss ṡ² + q_s u is q_sss ṡ³ + 3 q_ss ṡ u: zero on a straight line. The jumps of
+    q̈ at the knots (u changes there) are not jerk values; the verification finds them.
+    """
+    gridpoints, sd = np.asarray(gridpoints, float), np.asarray(sd, float)
+    u = 0.5 * np.diff(sd**2) / np.diff(gridpoints)
+
+    def jerk(t: np.ndarray) -> np.ndarray:
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), times[0], times[-1])
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, u.size - 1)
+        dt = t - times[i]
+        s = gridpoints[i] + sd[i] * dt + 0.5 * u[i] * dt**2
+        rate = sd[i] + u[i] * dt
+        return (path(s, 3) * rate[:, None]**3
+                + 3.0 * path(s, 2) * (rate * u[i])[:, None])
+
+    return jerk
 
 
 def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any):
@@ -349,8 +409,8 @@ def _diagnose(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,
         return (f"gravity alone needs {gravity[k, j]:.4g} at {robot.joint_names[j]} "
                 f"(path parameter s = {s[k]:.3f}), outside its effort limits "
                 f"[{lower[j]:.4g}, {upper[j]:.4g}]; toppra: {return_code}")
-    return (f"TOPP-RA found no rest-to-rest parametrisation under the velocity and effort "
-            f"limits (toppra: {return_code})")
+    return (f"TOPP-RA found no rest-to-rest parametrisation under the velocity, "
+            f"acceleration and effort limits (toppra: {return_code})")
 
 
 def _check_summary(check: LimitCheck, robot: Robot) -> dict[str, Any]:
