@@ -109,7 +109,8 @@ def _command_robot(args: argparse.Namespace) -> int:
 
 
 def _command_study(args: argparse.Namespace) -> int:
-    from .studies.study import run_study
+    from .studies.study import (honours_letters, run_study, violation_text,
+                                worst_other_violation)
 
     summary = run_study(args.problem, out=args.out, force=args.force)
     out = Path(args.out) if args.out else Path("results") / summary["study"]
@@ -117,8 +118,12 @@ def _command_study(args: argparse.Namespace) -> int:
     for method, entry in summary["methods"].items():
         duration = entry["duration_s"]
         text = f"{duration:.4f} s" if duration is not None else "   –    "
-        extra = (f"  violation {entry['max_limit_violation']:.2g}  end error "
-                 f"{entry['end_error_m']:.1e} m" if "max_limit_violation" in entry else "")
+        # The violation is over the honoured kinds only; the others are shown beside it.
+        end_error = entry.get("end_error_m")
+        extra = (f"  honours {honours_letters(entry['honours'])}  violation "
+                 f"{violation_text(entry)}  other {worst_other_violation(entry)}  end error "
+                 + (f"{end_error:.1e} m" if end_error is not None else "–")
+                 if "max_limit_violation" in entry else "")
         print(f"{method:24s} {entry['status']:16s} {text}{extra}")
         if entry["status"] != "ok":
             failed.append(f"{method}: {entry['message']}")

@@ -22,6 +22,8 @@ from ..errors import UnreachableError
 from ..model.robot import Robot
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
+YAW_TOLERANCE = math.radians(20.0)
+"""rad, the default of :attr:`PickAndPlace.yaw_tolerance`."""
 
 # Standard cycles: 300 mm across along world y, centred in front of the arm.
 STANDARD_CYCLES = {
@@ -46,6 +48,9 @@ class PickAndPlace:
         Payload mass, kg.
     branch : int
         IK elbow branch (+1 or -1) used for the waypoints.
+    yaw_tolerance : float
+        rad, > 0: how far the tool yaw may leave its short-way path between the end yaws
+        (default :data:`YAW_TOLERANCE`, 20°).
     """
 
     pick: tuple[float, float, float]
@@ -55,6 +60,7 @@ class PickAndPlace:
     place_yaw: float | None = None
     payload: float = 0.0
     branch: int = 1
+    yaw_tolerance: float = YAW_TOLERANCE
     name: str = field(default="task", compare=False)
 
     def __post_init__(self):
@@ -77,6 +83,10 @@ class PickAndPlace:
             raise ValueError(f"payload: expected a mass >= 0 kg, got {self.payload!r}")
         if self.branch not in (1, -1):
             raise ValueError(f"branch: expected +1 or -1, got {self.branch!r}")
+        if not (isinstance(self.yaw_tolerance, (int, float))
+                and math.isfinite(self.yaw_tolerance) and self.yaw_tolerance > 0):
+            raise ValueError(f"yaw_tolerance: expected a positive angle (rad), "
+                             f"got {self.yaw_tolerance!r}")
         if np.allclose(self.pick[:2], self.place[:2], atol=1e-6):
             raise ValueError("pick, place: expected different horizontal positions, "
                              f"got {self.pick} and {self.place}")

@@ -18,7 +18,7 @@ from ..model.description import LIMIT_KINDS, Limits
 from ..errors import ProblemFileError
 from ..planning.ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
-from ..planning.task import PickAndPlace
+from ..planning.task import YAW_TOLERANCE, PickAndPlace
 
 try:
     import tomllib
@@ -29,7 +29,7 @@ METHODS = ("poly4567", "toppra", "ruckig", "time_optimal", "torque_minimal", "en
 FIXED_DURATION_METHODS = ("torque_minimal", "energy_minimal")
 _SECTIONS = {"study", "task", "limits", "methods", "solver"}
 _STUDY_KEYS = {"name", "robot", "description"}
-_TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch"}
+_TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch", "yaw_tolerance"}
 _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
 # Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
 _FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
@@ -51,6 +51,9 @@ class Study:
     task : PickAndPlace
     limit_overrides : dict
         ``{kind: {joint: (lower, upper)}}`` in SI units.
+    ignored_limits : tuple of str
+        Limit kinds (``[limits] ignore``) the planners are not given: see
+        :meth:`planning_limits`. The verification still measures them.
     methods : tuple of str
     durations : dict
         For fixed-duration methods: a number of seconds or ``"poly4567"``/``"toppra"``.
@@ -70,6 +73,7 @@ class Study:
     settings: OcpSettings = field(default_factory=OcpSettings)
     source: str = "<dict>"
     description: str = ""
+    ignored_limits: tuple[str, ...] = ()
 
     def limits_for(self, base: Limits, joint_names: tuple[str, ...]) -> Limits:
         """The robot's limits with this study's overrides applied.
@@ -96,6 +100,14 @@ class Study:
                         f"joints are {', '.join(joint_names)})")
                 arrays[kind][joint_names.index(joint)] = (lower, upper)
         return Limits(**arrays)
+
+    def planning_limits(self, base: Limits, joint_names: tuple[str, ...]) -> Limits:
+        """The limits the planners get: :meth:`limits_for` with the ignored kinds lifted.
+
+        An ignored kind's arrays are (-inf, inf) (:meth:`Limits.relaxed`); the
+        verification keeps measuring it against :meth:`limits_for`.
+        """
+        return self.limits_for(base, joint_names).relaxed(self.ignored_limits)
 
 
 def read_problem_file(path: str | Path) -> Study:
@@ -143,7 +155,7 @@ def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = No
                                allow_empty=True)
 
     task = _task(check, check.table(data["task"], "task"))
-    overrides = _limits(check, check.table(data.get("limits", {}), "limits"))
+    overrides, ignored = _limits(check, check.table(data.get("limits", {}), "limits"))
     methods_table = check.table(data["methods"], "methods")
     check.keys(methods_table, _METHOD_KEYS, "methods", required={"run"})
     run = methods_table["run"]
@@ -179,7 +191,7 @@ def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = No
                                             nonnegative=True)
     settings = _settings(check, check.table(data.get("solver", {}), "solver"))
     return Study(name, robot, task, overrides, tuple(run), durations, weights, settings,
-                 source, description)
+                 source, description, ignored)
 
 
 class _Checker:
@@ -262,17 +274,32 @@ def _task(check: _Checker, table: dict) -> PickAndPlace:
     else:
         check.fail("task.orientation", f'expected "free", an angle (rad) or '
                    f'{{ pick = ..., place = ... }}, got {orientation!r}')
+    yaw_tolerance = check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
+                                 "task.yaw_tolerance", positive=True)
     try:
         return PickAndPlace(tuple(pick), tuple(place), lift, yaws[0], yaws[1], payload,
-                            branch)
+                            branch, yaw_tolerance=yaw_tolerance)
     except ValueError as exc:
         check.fail("task", str(exc))
 
 
-def _limits(check: _Checker, table: dict) -> dict:
+def _limits(check: _Checker, table: dict) -> tuple[dict, tuple[str, ...]]:
+    """``[limits]``: the per-joint overrides and the ignored kinds (in LIMIT_KINDS order)."""
     overrides: dict[str, dict] = {}
-    check.keys(table, set(LIMIT_KINDS), "limits")
+    check.keys(table, set(LIMIT_KINDS) | {"ignore"}, "limits")
+    ignore = table.get("ignore", [])
+    if not isinstance(ignore, list):
+        check.fail("limits.ignore", f"expected a list of limit kinds "
+                   f"({', '.join(LIMIT_KINDS)}), got {ignore!r}")
+    for k, kind in enumerate(ignore):
+        if kind not in LIMIT_KINDS:
+            check.fail(f"limits.ignore[{k}]", f"unknown limit kind {kind!r} (expected one "
+                       f"of {', '.join(LIMIT_KINDS)})")
+    if len(set(ignore)) != len(ignore):
+        check.fail("limits.ignore", f"a kind is listed twice: {ignore!r}")
     for kind, joints in table.items():
+        if kind == "ignore":
+            continue
         joints = check.table(joints, f"limits.{kind}")
         overrides[kind] = {}
         for joint, value in joints.items():
@@ -290,7 +317,7 @@ def _limits(check: _Checker, table: dict) -> dict:
             if kind != "position" and not lower < 0.0 < upper:
                 check.fail(where, f"expected lower < 0 < upper, got [{lower:g}, {upper:g}]")
             overrides[kind][joint] = (lower, upper)
-    return overrides
+    return overrides, tuple(k for k in LIMIT_KINDS if k in ignore)
 
 
 def _multiple_shooting_flag(check: _Checker, table: dict, name: str, transcription: str,

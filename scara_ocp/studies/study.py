@@ -16,15 +16,18 @@ from typing import Any
 import numpy as np
 
 from ..planning.baselines.poly4567 import plan_poly4567
+from ..model.description import LIMIT_KINDS
 from ..errors import ProblemFileError, UnreachableError
 from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
 from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.trajectory import MethodResult
+from ..verification.verification import KIND_LETTERS
 
-SUMMARY_FIELDS = ("status", "message", "duration_s", "peak_effort_ratio", "rms_effort",
-                  "rms_effort_ratio", "energy_J", "max_limit_violation", "end_error_m",
+SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_ratio",
+                  "rms_effort", "rms_effort_ratio", "energy_J", "max_limit_violation",
+                  "unhonoured_violations", "yaw_travel_rad", "joint_travel", "end_error_m",
                   "end_error_mujoco_m", "iterations", "setup_time_s", "solve_time_s")
 
 
@@ -47,7 +50,8 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
         If the task is unreachable or a fixed duration is shorter than the time-optimal.
     """
     task = study.task
-    limits = study.limits_for(robot.limits, robot.joint_names)
+    # Every planner gets the same limits: the robot's, overridden, less the ignored kinds.
+    limits = study.planning_limits(robot.limits, robot.joint_names)
     try:
         waypoints = task.waypoints(robot)
     except UnreachableError as exc:
@@ -136,7 +140,8 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
     """The per-method summary written to ``summary.json``.
 
     ``rms_effort_ratio`` is the RMS over joints of each joint's RMS effort divided by its
-    effort limit: one dimensionless number per method.
+    effort limit: one dimensionless number per method. ``honours`` are the kinds the
+    verification counted in ``max_limit_violation`` (the method's, less any ignored).
     """
     effort_scale = limits.magnitude("effort")
     summary: dict[str, Any] = {}
@@ -145,6 +150,7 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
         entry = {
             "status": result.status, "message": result.message,
             "duration_s": result.duration if result.trajectory is not None else None,
+            "honours": list(v["honours"]) if v else list(result.honours),
             "iterations": result.iterations,
             "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
         }
@@ -157,8 +163,13 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                     (np.asarray(v["rms_effort"]) / effort_scale) ** 2))),
                 "energy_J": v["energy_J"], "effort_squared_integral": v["effort_squared_integral"],
                 "max_limit_violation": v["max_limit_violation"],
+                "unhonoured_violations": v["unhonoured_violations"],
                 "end_error_m": v["end_error_m"], "end_error_mujoco_m": v["end_error_mujoco_m"],
                 "violations": v["violations"],
+                "yaw_travel_rad": v["yaw_travel_rad"],
+                "net_yaw_change_rad": v["net_yaw_change_rad"],
+                "joint_travel": dict(zip(robot.joint_names,
+                                         np.asarray(v["joint_travel"]).tolist())),
             })
         entry["details"] = result.details
         summary[method] = entry
@@ -195,11 +206,12 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
         raise ProblemFileError(f"{destination}: already exists (use --force to replace it)")
     results = plan_all(study, robot)
     for result in results.values():
-        verify_result(robot, result, limits)
+        # Measured against the real limits, ignored kinds included.
+        verify_result(robot, result, limits, ignored=study.ignored_limits)
     summary = {"study": study.name, "robot": robot.name, "source": study.source,
                "task": _task_dict(study), "joint_names": list(robot.joint_names),
-               "limits": {k: np.asarray(getattr(limits, k)).tolist()
-                          for k in ("position", "velocity", "effort")},
+               "limits": {k: np.asarray(getattr(limits, k)).tolist() for k in LIMIT_KINDS},
+               "ignored_limits": list(study.ignored_limits),
                "methods": summarize(robot, results, limits)}
     with atomic_folder(destination, force=force) as folder:
         atomic_write_text(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -224,13 +236,59 @@ def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0) 
     return csv_text(header, columns)
 
 
+def honours_letters(kinds: Any) -> str:
+    """``"PVAJE"`` with a ``·`` for each kind not in ``kinds`` (e.g. ``"PVA·E"``)."""
+    return "".join(letter if kind in kinds else "·" for kind, letter in KIND_LETTERS.items())
+
+
+def worst_other_violation(entry: dict[str, Any]) -> str:
+    """The violations of the kinds a method does not honour, worst first: ``"J ∞, A 4.9"``.
+
+    Every kind beyond its limit is listed; when none is, the worst (e.g. ``"E 0"``,
+    measured as 0). ``"–"`` when the method honours every kind (or was not verified).
+    ``"∞"`` is an unbounded jerk (the acceleration jumps); summary.json writes it as
+    ``null`` with ``violations.jerk.unbounded`` true.
+    """
+    others = entry.get("unhonoured_violations") or {}
+    violations = entry.get("violations") or {}
+    if not others:
+        return "–"
+
+    def value(kind):
+        measured = others[kind]
+        if measured is None and violations.get(kind, {}).get("unbounded"):
+            return math.inf
+        return -1.0 if measured is None else float(measured)
+
+    ranked = sorted(others, key=value, reverse=True)
+    shown = [k for k in ranked if value(k) > 0] or ranked[:1]
+
+    def text(kind):
+        v = value(kind)
+        return "∞" if math.isinf(v) else "–" if v < 0 else "0" if v == 0 else f"{v:.2g}"
+
+    return ", ".join(f"{KIND_LETTERS[k]} {text(k)}" for k in shown)
+
+
+def violation_text(entry: dict[str, Any]) -> str:
+    """``max_limit_violation`` for a table: ``"∞"`` if an honoured kind is unbounded,
+    ``"–"`` when nothing was verified or no kind is honoured."""
+    value = entry.get("max_limit_violation")
+    if value is None:
+        violations = entry.get("violations") or {}
+        unbounded = any(violations.get(k, {}).get("unbounded") for k in entry.get("honours", ()))
+        return "∞" if unbounded else "–"
+    return "0" if value == 0 else f"{value:.2g}"
+
+
 def summary_markdown(summary: dict[str, Any]) -> str:
     """The summary as a Markdown table (one row per method)."""
     names = summary["joint_names"]
     lines = [f"# {summary['study']} ({summary['robot']})", "",
-             "| method | status | duration [s] | peak effort / limit | RMS effort / limit "
-             "| energy [J] | max limit violation | end error [m] | iterations | solve [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| method | status | duration [s] | honours | peak effort / limit "
+             "| RMS effort / limit | energy [J] | max limit violation | worst other violation "
+             "| yaw travel [rad] | end error [m] | iterations | solve [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for method, entry in summary["methods"].items():
         def fmt(key, spec=".4g"):
             value = entry.get(key)
@@ -239,14 +297,25 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         peaks = entry.get("peak_effort_ratio")
         peak_text = " / ".join(f"{peaks[n]:.2f}" for n in names) if peaks else "–"
         lines.append(
-            f"| {method} | {entry['status']} | {fmt('duration_s')} | {peak_text} | "
+            f"| {method} | {entry['status']} | {fmt('duration_s')} | "
+            f"{honours_letters(entry.get('honours', ()))} | {peak_text} | "
             f"{fmt('rms_effort_ratio', '.3f')} | {fmt('energy_J', '.3g')} | "
-            f"{fmt('max_limit_violation', '.2g')} | {fmt('end_error_m', '.1e')} | "
+            f"{violation_text(entry)} | {worst_other_violation(entry)} | "
+            f"{fmt('yaw_travel_rad', '.3f')} | {fmt('end_error_m', '.1e')} | "
             f"{entry['iterations']} | {fmt('solve_time_s', '.3f')} |")
+    ignored = summary.get("ignored_limits") or []
     lines += ["", f"Peak effort ratios per joint in the order {', '.join(names)}. "
               "Every trajectory is resampled at 1 kHz from its own interpolation; efforts are "
               "recomputed with Model 2 (RNEA); the end error is the open-loop CasADi "
-              "integration of those efforts.", ""]
+              "integration of those efforts. *honours*: the limits a method is built to "
+              "respect (P position, V velocity, A acceleration, J jerk, E effort; · not); "
+              "*max limit violation* is the worst over those, *worst other violation* the "
+              "worst over the rest, measured all the same (∞: the acceleration jumps, so the "
+              "jerk is unbounded).", ""]
+    if ignored:
+        lines += [f"Ignored limits (`[limits] ignore`): {', '.join(ignored)}. The planners "
+                  "were not given them; the verification still measures them against the "
+                  "robot's limits.", ""]
     failed = [(m, e["message"]) for m, e in summary["methods"].items() if e["status"] != "ok"]
     lines += [f"- **{m}**: {msg}" for m, msg in failed]
     return "\n".join(lines) + "\n"
@@ -256,7 +325,8 @@ def _task_dict(study: Study) -> dict[str, Any]:
     task = study.task
     return {"pick": list(task.pick), "place": list(task.place), "lift": task.lift,
             "pick_yaw": task.pick_yaw, "place_yaw": task.place_yaw,
-            "payload": task.payload, "branch": task.branch}
+            "payload": task.payload, "branch": task.branch,
+            "yaw_tolerance": task.yaw_tolerance}
 
 
 def _jsonable(value: Any) -> Any:

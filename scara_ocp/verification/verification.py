@@ -231,16 +231,21 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     return report
 
 
-def verify_result(robot: Any, result: MethodResult, limits: Limits,
+def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any = (),
                   **options: Any) -> dict[str, Any]:
     """Fill ``result.verification`` in place with :func:`verify` of its trajectory.
 
-    ``options`` are passed on (``rate_hz``, ``simulate``, ``mujoco``). A result without
-    a trajectory is left as it is. Returns ``result.verification``.
+    The honoured kinds are ``result.honours`` less ``ignored``: the kinds a study relaxed
+    for its planners (``[limits] ignore``), which no method was asked to respect, so
+    their violations are reported beside ``max_limit_violation``, not in it. ``limits``
+    are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
+    ``mujoco``). A result without a trajectory is left as it is. Returns
+    ``result.verification``.
     """
     if result.trajectory is not None:
-        result.verification = verify(robot, result.trajectory, limits,
-                                     honours=result.honours, **options)
+        honours = [k for k in result.honours if k not in tuple(ignored)]
+        result.verification = verify(robot, result.trajectory, limits, honours=honours,
+                                     **options)
     return result.verification
 
 

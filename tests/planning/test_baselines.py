@@ -201,10 +201,12 @@ def test_toppra_within_limits_at_1khz(plans):
 def test_toppra_rail_bang_bang_closed_form(payload):
     # The seed rail alone, velocity limits out of the way: F = m b1'' with m = 3.0 kg plus
     # the payload (gravity acts across the horizontal rail), so the optimum is bang-bang
-    # at F/m with T = 2 sqrt(d m / F). The arm points along the rail, so the shoulder
-    # feels no reaction torque. The switch falls on a grid point, so TOPP-RA's grid
-    # represents the bang-bang exactly and only its numerics remain (~1e-8 measured);
-    # 1e-4 leaves room for other toppra versions.
+    # at the smaller of F/m and the acceleration limit a, T = 2 sqrt(d / min(F/m, a)):
+    # without payload a = 15 m/s² binds (F/m = 16.7), with 1.5 kg the effort does
+    # (11.1 m/s²). The arm points along the rail, so the shoulder feels no reaction
+    # torque. The switch falls on a grid point, so TOPP-RA's grid represents the
+    # bang-bang exactly and only its numerics remain (~1e-8 measured); 1e-4 leaves room
+    # for other toppra versions.
     from scara_ocp.planning.baselines.toppra_path import plan_toppra
     robot, j, start, end = single_joint_case("seed-b1")
     robot = robot.with_payload(payload)
@@ -212,7 +214,8 @@ def test_toppra_rail_bang_bang_closed_form(payload):
     result = plan_toppra(robot, np.array([start, end]), limits)
     assert result.ok, result.message
     d, force, mass = abs(end[j] - start[j]), limits.magnitude("effort")[j], 3.0 + payload
-    assert result.duration == pytest.approx(2 * np.sqrt(d * mass / force), rel=1e-4)
+    acceleration = min(force / mass, limits.magnitude("acceleration")[j])
+    assert result.duration == pytest.approx(2 * np.sqrt(d / acceleration), rel=1e-4)
 
 
 @needs_toppra
@@ -367,16 +370,21 @@ def test_ruckig_factor_is_the_largest_that_fits(plans):
 
 
 @needs_ruckig
-@pytest.mark.parametrize("kind", ["acceleration", "jerk"])
-def test_ruckig_needs_finite_acceleration_and_jerk(kind):
+@pytest.mark.parametrize("key", SINGLE_JOINT, ids=list(SINGLE_JOINT))
+def test_ruckig_without_jerk_limit_is_the_acceleration_limited_closed_form(key):
+    # An infinite jerk limit (a relaxed study) gives Ruckig's acceleration-limited
+    # profile: T = d/v + v/a when d ≥ v²/a. Closed-form profiles: rounding only.
     from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
-    robot = scara_ocp.load_robot("seed")
-    unlimited = np.ones(robot.n_joints)
-    unlimited[2] = np.inf
-    limits = with_limits(robot.limits, **{kind: unlimited})
-    result = plan_ruckig(robot, pick_and_place_waypoints(robot), limits)
-    assert result.status == "missing_limits" and result.trajectory is None
-    assert f"{kind} of theta3" in result.message
+    robot, j, start, end = single_joint_case(key)
+    limits = robot.limits.relaxed(["jerk"])
+    d = abs(end[j] - start[j])
+    v, a = (limits.magnitude(kind)[j] for kind in ("velocity", "acceleration"))
+    assert d >= v * v / a
+    result = plan_ruckig(robot, np.array([start, end]), limits)
+    assert result.ok, result.message
+    assert result.duration == pytest.approx(d / v + v / a, rel=1e-9)
+    # Its acceleration jumps: the jerk on the pieces is 0, the jumps are unbounded jerk.
+    np.testing.assert_array_equal(result.trajectory.jerk(np.linspace(0, d / v, 50)), 0.0)
 
 
 @needs_ruckig

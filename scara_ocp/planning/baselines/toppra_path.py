@@ -344,6 +344,7 @@ def _jerk(path: Any, gridpoints: np.ndarray, sd: np.ndarray, times: np.ndarray):
     """
     gridpoints, sd = np.asarray(gridpoints, float), np.asarray(sd, float)
     u = 0.5 * np.diff(sd**2) / np.diff(gridpoints)
+    third = path.cspl.derivative(3)     # toppra's path evaluates up to order 2 only
 
     def jerk(t: np.ndarray) -> np.ndarray:
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), times[0], times[-1])
@@ -351,7 +352,7 @@ def _jerk(path: Any, gridpoints: np.ndarray, sd: np.ndarray, times: np.ndarray):
         dt = t - times[i]
         s = gridpoints[i] + sd[i] * dt + 0.5 * u[i] * dt**2
         rate = sd[i] + u[i] * dt
-        return (path(s, 3) * rate[:, None]**3
+        return (third(s) * rate[:, None]**3
                 + 3.0 * path(s, 2) * (rate * u[i])[:, None])
 
     return jerk
