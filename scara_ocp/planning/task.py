@@ -12,6 +12,7 @@ region of each built-in robot's workspace, see :func:`standard_cycle`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -111,10 +112,19 @@ class PickAndPlace:
         return replace(self, **changes)
 
     def waypoints(self, robot: Robot) -> np.ndarray:
-        """(4, n) joint configurations at the via points, by closed-form IK.
+        """(4, n) joint configurations at the via points, by IK, for a tool that does not spin.
 
         The yaw at the lift points equals the yaw at pick and place, so the rise and the
-        descent move only the vertical joint on a SCARA.
+        descent move only the vertical joint on a SCARA. The tool turns as little as the
+        task allows:
+
+        - a free end yaw takes the other end's yaw (both free: the pick's, as the IK
+          leaves it), so the tool does not turn at all, unless that yaw is out of reach
+          there (e.g. a chain without a wrist roll), when it stays free;
+        - each revolute joint takes the 2π-equivalent within its range that makes the
+          tool yaw move the short way, wrap(φ_place − φ_pick) ∈ (−π, π], and among those
+          the one closest to the previous waypoint (axis 4 the shortest equivalent
+          angle).
 
         Raises
         ------
@@ -122,16 +132,66 @@ class PickAndPlace:
             If a via point is out of reach or needs a joint beyond its limits.
         """
         points = self.via_points()
-        yaws = (self.pick_yaw, self.pick_yaw, self.place_yaw, self.place_yaw)
         labels = ("pick", "above the pick (lift)", "above the place (lift)", "place")
-        configurations = []
-        for point, yaw, label in zip(points, yaws, labels):
+
+        def solve(k: int, yaw: float | None) -> np.ndarray:
             try:
-                configurations.append(robot.ik(point, phi=yaw, branch=self.branch))
+                return robot.ik(points[k], phi=yaw, branch=self.branch)
             except UnreachableError as exc:
-                raise UnreachableError(f"{label} at {np.round(point, 4).tolist()} m: {exc}") \
-                    from None
+                raise UnreachableError(f"{labels[k]} at {np.round(points[k], 4).tolist()} "
+                                       f"m: {exc}") from None
+
+        pick_yaw, place_yaw = self.pick_yaw, self.place_yaw
+        if pick_yaw is None:
+            pick_yaw = place_yaw if place_yaw is not None else float(robot.yaw(solve(0, None)))
+            pick_yaw = _reachable_yaw(solve, (0, 1), pick_yaw)
+        if place_yaw is None:
+            place_yaw = _reachable_yaw(solve, (3, 2), pick_yaw)
+        yaws = (pick_yaw, pick_yaw, place_yaw, place_yaw)
+        configurations = [solve(0, yaws[0])]
+        for k in range(1, 4):
+            configurations.append(_short_way(robot, configurations[-1], solve(k, yaws[k])))
         return np.array(configurations)
+
+
+def _reachable_yaw(solve: Any, indices: tuple[int, int], yaw: float) -> float | None:
+    """``yaw`` if both via points ``indices`` reach it, else None (the yaw stays free)."""
+    try:
+        for k in indices:
+            solve(k, yaw)
+    except UnreachableError:
+        return None
+    return yaw
+
+
+def _short_way(robot: Robot, previous: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``q`` with its revolute joints moved by 2π so that the tool yaw turns the short way
+    from ``previous`` and, among such choices, the joints travel least.
+
+    Candidates per revolute joint: the two 2π-equivalents within its range nearest the
+    previous value. The yaw change along the joint-space line is its rate times Δq, exact
+    on a planar SCARA, where the yaw is affine in the joints.
+    """
+    lower, upper = robot.limits.position[:, 0], robot.limits.position[:, 1]
+    revolute = [i for i, kind in enumerate(robot.joint_types) if kind == "R"]
+    options = []
+    for i in revolute:
+        turns = np.arange(-3, 4) * 2.0 * math.pi + q[i]
+        inside = turns[(turns >= lower[i] - 1e-9) & (turns <= upper[i] + 1e-9)]
+        inside = inside if inside.size else np.array([q[i]])
+        options.append(inside[np.argsort(np.abs(inside - previous[i]))[:2]])
+    rate = np.asarray(robot.reduced_jacobian(0.5 * (previous + q)))[0]
+    change = float(robot.yaw(q) - robot.yaw(previous))
+    short = change - 2.0 * math.pi * math.floor((change + math.pi) / (2.0 * math.pi))
+    best, best_score = q, None
+    for choice in itertools.product(*options):
+        candidate = q.copy()
+        candidate[revolute] = choice
+        step = candidate - previous
+        score = (abs(float(rate @ step) - short) > 1e-6, float(np.abs(step[revolute]).sum()))
+        if best_score is None or score < best_score:
+            best, best_score = candidate, score
+    return best
 
 
 def standard_cycle(robot: Robot | str, payload: float | None = None,

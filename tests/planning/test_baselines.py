@@ -83,9 +83,10 @@ def plans(robot):
     from scara_ocp.planning.baselines.toppra_path import plan_toppra
     waypoints = pick_and_place_waypoints(robot)
     limits = robot.limits
-    # Half the effort limits, so that Ruckig's raw motion exceeds them on both robots
-    # and the torque-feasible search has work to do.
-    tight = with_limits(limits, effort=0.5)
+    # 40 % of the effort limits, so that Ruckig's raw motion exceeds them on both robots
+    # (its phase-synchronised transfer peaks at 0.42 (seed) and 1.00 (IRB 910SC) of the
+    # limits) and the torque-feasible search has work to do.
+    tight = with_limits(limits, effort=0.4)
     return {
         "robot": robot, "waypoints": waypoints, "limits": limits, "tight": tight,
         "poly4567": plan_poly4567(robot, waypoints, limits),
@@ -190,7 +191,9 @@ def test_toppra_within_limits_at_1khz(plans):
     samples = result.trajectory.sample(1000.0)
     tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
     assert peak_ratio(samples["qd"], limits.velocity).max() <= 1 + VERIFY_TOLERANCE
+    assert peak_ratio(samples["qdd"], limits.acceleration).max() <= 1 + VERIFY_TOLERANCE
     assert peak_ratio(tau, limits.effort).max() <= 1 + VERIFY_TOLERANCE
+    assert result.honours == ("position", "velocity", "acceleration", "effort")
     # Time-optimal: some limit is active on every segment.
     for segment in result.details["segments"]:
         assert max(max(r) for r in segment["peak_ratio"].values()) > 0.999
@@ -347,7 +350,7 @@ def test_ruckig_torque_feasible_fits_and_is_not_faster(plans):
     raw_peaks = np.max(raw.details["raw_segment_peak_effort_ratio"], axis=1)
     assert np.all((factors > 0) & (factors <= 1))
     np.testing.assert_array_equal(factors < 1, raw_peaks > 1)
-    assert (factors < 1).any()       # half the effort limits: the search had work to do
+    assert (factors < 1).any()       # 40 % of the effort limits: the search had work to do
     for ours, theirs in zip(feasible.details["segment_durations_s"],
                             raw.details["segment_durations_s"]):
         assert ours >= theirs
@@ -397,3 +400,40 @@ def test_ruckig_torque_feasible_infeasible_when_gravity_exceeds_an_effort_limit(
     result = plan_ruckig(robot, pick_and_place_waypoints(robot), limits, torque_feasible=True)
     assert result.status == "infeasible" and result.trajectory is None
     assert "gravity alone" in result.message and "axis3" in result.message
+
+
+@needs_toppra
+def test_toppra_acceleration_limit_binds_the_quill():
+    # The seed's standard cycle: without the acceleration constraint TOPP-RA drove the
+    # quill b4 at ~7x its 10 m/s² limit (the issue's measurement); with it, b4's rise
+    # is the acceleration-limited bang-bang, T = 2 sqrt(d / a) for d = 25 mm (its
+    # effort and velocity limits are far), up to the grid's ~3e-4 (DEFAULT_GRIDPOINTS).
+    from scara_ocp.baselines.toppra_path import plan_toppra
+    robot = scara_ocp.load_robot("seed", payload_mass=0.5)
+    waypoints = scara_ocp.task.standard_cycle(robot).waypoints(robot)
+    result = plan_toppra(robot, waypoints, robot.limits)
+    assert result.ok, result.message
+    samples = result.trajectory.sample(1000.0)
+    assert peak_ratio(samples["qdd"], robot.limits.acceleration).max() <= 1 + VERIFY_TOLERANCE
+    rise = result.details["segment_durations_s"][0]
+    assert rise == pytest.approx(2 * np.sqrt(0.025 / 10.0), rel=1e-3)
+    classic = plan_toppra(robot, waypoints, robot.limits, include_acceleration=False)
+    assert "acceleration" not in classic.honours
+    assert peak_ratio(classic.trajectory.sample(1000.0)["qdd"],
+                      robot.limits.acceleration).max() > 2.0
+
+
+@pytest.mark.parametrize("method", ["poly4567", "toppra", "ruckig"])
+def test_each_baseline_gives_its_exact_jerk(plans, method):
+    # The jerk evaluator against a central difference of the method's own q̈ at points
+    # away from its knots: O(δ²) with δ = 1e-6 s, ~1e-6 relative for these profiles.
+    result = plans[method]
+    trajectory = result.trajectory
+    t = np.linspace(0.0, trajectory.duration, 997)[1:-1]
+    knots = trajectory.knots
+    t = t[np.min(np.abs(t[:, None] - knots[None, :]), axis=1) > 1e-5]
+    delta = 1e-6
+    numeric = (trajectory.evaluate(t + delta)[2] - trajectory.evaluate(t - delta)[2]) / (2 * delta)
+    exact = trajectory.jerk(t)
+    scale = np.abs(plans["limits"].jerk).max(axis=1)
+    assert np.abs(exact - numeric).max(axis=0) / scale == pytest.approx(0.0, abs=1e-5)

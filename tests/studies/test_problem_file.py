@@ -391,7 +391,8 @@ def test_documented_example_uses_every_field():
     assert set(data["study"]) == _STUDY_KEYS
     assert set(data["task"]) == _TASK_KEYS
     assert isinstance(data["task"]["orientation"], dict)
-    assert set(data["limits"]) == {"position", "velocity", "acceleration", "jerk", "effort"}
+    assert set(data["limits"]) == {"position", "velocity", "acceleration", "jerk", "effort",
+                                   "ignore"}
     for method, keys in _FIXED_KEYS.items():
         assert set(data["methods"][method]) == keys, method
     assert set(data["solver"]) == _SOLVER_KEYS
@@ -400,7 +401,7 @@ def test_documented_example_uses_every_field():
 def test_every_field_and_choice_is_documented():
     text = PROBLEM_FORMAT.read_text(encoding="utf-8")
     fields = (_STUDY_KEYS | _TASK_KEYS | _SOLVER_KEYS | {"run"} | set().union(*_FIXED_KEYS.values())
-              | {"position", "velocity", "acceleration", "jerk", "effort"})
+              | {"position", "velocity", "acceleration", "jerk", "effort", "ignore"})
     missing = sorted(f for f in fields if f"| `{f}`" not in text)
     missing += sorted(f"[{s}]" for s in _SECTIONS if f"`[{s}]`" not in text)
     missing += sorted(c for c in (*METHODS, *TRANSCRIPTIONS, *SOLVERS) if f"`{c}`" not in text

@@ -382,3 +382,132 @@ def test_limit_excess_rejects_unknown_kind():
     with pytest.raises(ValueError, match="kind: expected one of position, velocity, "
                                          "acceleration, jerk, effort, got 'snap'"):
         verification.limit_excess(np.zeros((1, 1)), np.array([[-1.0, 1.0]]), "snap")
+
+
+# --------------------------------------------------------------------------- per kind, from a study
+
+STUDY_METHODS = ["poly4567", "toppra", "ruckig", "time_optimal"]
+# Mean-value bounds: a difference quotient over one sample is the mean of the derivative
+# on it, so it cannot exceed the derivative's largest |value|; only rounding of the
+# quotient remains, ~1e-16·|q|/h ≈ 1e-13 relative at h = 1 ms, and 1e-9 covers it.
+MEAN_VALUE_SLACK = 1e-9
+# Pinocchio's RNEA and ours agree to ~1e-12 N·m on these configurations (test_engines);
+# on efforts of order 10 N·m, 1e-9 relative to the bound is far below any violation.
+EFFORT_AGREEMENT = 1e-9
+
+
+@pytest.fixture(scope="module")
+def seed_study(tmp_path_factory):
+    """The seed standard cycle with every baseline and time_optimal (N = 20), written."""
+    from scara_ocp.study import run_study
+    problem = {"study": {"name": "per_kind", "robot": "seed"},
+               "task": {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10],
+                        "payload": 0.5},
+               "methods": {"run": STUDY_METHODS}, "solver": {"N": 20}}
+    out = tmp_path_factory.mktemp("study") / "per_kind"
+    summary = run_study(problem, out=out, figures=False)
+    return summary, out
+
+
+def read_csv(path, names):
+    header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    column = {name: data[:, k] for k, name in enumerate(header)}
+    return column["t"], {prefix: np.column_stack([column[f"{prefix}_{n}"] for n in names])
+                         for prefix in ("q", "qd", "qdd", "tau")}
+
+
+def recomputed_excess(values, bounds, kind):
+    """max normalised excess, written out here rather than taken from the module."""
+    lower, upper = bounds[:, 0], bounds[:, 1]
+    if kind == "position":
+        return float((np.maximum(values - upper, lower - values) / (upper - lower)).max())
+    return float((np.where(values >= 0, values / upper, values / lower) - 1.0).max())
+
+
+@pytest.mark.parametrize("method", STUDY_METHODS + ["ruckig_torque_feasible"])
+def test_every_csv_rechecked_against_all_five_kinds(seed_study, method):
+    """The CSV, read back and checked by hand, agrees with summary.json on every kind."""
+    summary, out = seed_study
+    entry = summary["methods"][method]
+    assert entry["status"] == "ok", entry["message"]
+    robot = scara_ocp.load_robot("seed", payload_mass=0.5)
+    limits = robot.limits
+    t, c = read_csv(out / f"{method}.csv", robot.joint_names)
+    h = np.diff(t)[:, None]
+    assert np.all(h <= 1e-3 + 1e-12)
+    violations = entry["violations"]
+    assert set(violations) == {"position", "velocity", "acceleration", "jerk", "effort"}
+
+    # Position, velocity, acceleration: the CSV holds the verification's own samples.
+    for kind, values in (("position", c["q"]), ("velocity", c["qd"]),
+                         ("acceleration", c["qdd"])):
+        expected = max(recomputed_excess(values, getattr(limits, kind), kind), 0.0)
+        assert violations[kind]["violation"] == pytest.approx(expected, abs=1e-12), kind
+    # Effort: recomputed by Pinocchio's RNEA, an independent engine.
+    tau = scara_ocp.engines.pinocchio_inverse_dynamics(robot, c["q"], c["qd"], c["qdd"])
+    np.testing.assert_allclose(tau, c["tau"], atol=1e-9 * np.abs(limits.effort).max())
+    expected = max(recomputed_excess(tau, limits.effort, "effort"), 0.0)
+    assert violations["effort"]["violation"] == pytest.approx(expected, abs=EFFORT_AGREEMENT)
+    # The columns are consistent: a difference quotient over a sample is a mean rate, at
+    # most the rate's peak on the sample, which exceeds the sampled peak by at most h
+    # times the next derivative's peak.
+    mean_jerk = np.diff(c["qdd"], axis=0) / h
+    for lower, higher, next_peak in (("q", "qd", np.abs(c["qdd"]).max(axis=0)),
+                                     ("qd", "qdd", np.abs(mean_jerk).max(axis=0))):
+        quotient = np.abs(np.diff(c[lower], axis=0) / h).max(axis=0)
+        assert np.all(quotient <= np.abs(c[higher]).max(axis=0) * (1 + MEAN_VALUE_SLACK)
+                      + 1e-3 * next_peak + 1e-12), (lower, higher)
+    # Jerk: the difference quotient of q̈ over a sample is a mean jerk, so a bounded
+    # jerk within its limit by v keeps every quotient within (1 + v) of the bound.
+    jerk = violations["jerk"]
+    if jerk["unbounded"]:
+        assert jerk["violation"] is None          # inf, written as null
+        # The acceleration jumps: from rest at an end, or between two samples by more
+        # than any jerk within its limit could change it.
+        ends = np.abs(np.vstack([c["qdd"][0], c["qdd"][-1]])).max()
+        worst = recomputed_excess(mean_jerk, limits.jerk, "jerk")
+        assert ends > 0 or worst > 0
+        assert abs(jerk["acceleration_jump"]) > 0
+    else:
+        excess = recomputed_excess(mean_jerk, limits.jerk, "jerk")
+        assert excess <= jerk["violation"] + MEAN_VALUE_SLACK
+        # Rest to rest with a continuous acceleration: it starts and ends at 0.
+        np.testing.assert_allclose(c["qdd"][[0, -1]], 0.0, atol=1e-9)
+
+
+def test_summary_splits_honoured_and_other_kinds(seed_study):
+    summary, _ = seed_study
+    kinds = list(scara_ocp.description.LIMIT_KINDS)
+    expected = {"poly4567": kinds, "toppra": [k for k in kinds if k != "jerk"],
+                "ruckig": [k for k in kinds if k != "effort"],
+                "ruckig_torque_feasible": kinds}
+    for method, honours in expected.items():
+        entry = summary["methods"][method]
+        assert entry["honours"] == honours, method
+        assert set(entry["unhonoured_violations"]) == set(kinds) - set(honours), method
+        honoured = [entry["violations"][k]["violation"] for k in honours]
+        assert entry["max_limit_violation"] == max(honoured), method
+    # TOPP-RA's accelerations jump at its grid points: its jerk is shown unbounded.
+    toppra = summary["methods"]["toppra"]
+    assert toppra["violations"]["jerk"]["unbounded"]
+    assert toppra["unhonoured_violations"]["jerk"] is None
+    # Every baseline moves on straight joint-space lines: no yaw swing.
+    for method in expected:
+        entry = summary["methods"][method]
+        assert entry["yaw_travel_rad"] <= abs(entry["net_yaw_change_rad"]) + 1e-9
+
+
+def test_summary_markdown_shows_honours_and_other_violations(seed_study):
+    _, out = seed_study
+    text = (out / "summary.md").read_text(encoding="utf-8")
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")]
+            for line in text.splitlines() if line.startswith("| ") and "---" not in line}
+    header = rows.pop("method")
+    honours, other = header.index("honours"), header.index("worst other violation")
+    assert rows["poly4567"][honours] == "PVAJE" and rows["poly4567"][other] == "–"
+    assert rows["toppra"][honours] == "PVA·E" and rows["toppra"][other].startswith("J ∞")
+    assert rows["ruckig"][honours] == "PVAJ·" and rows["ruckig"][other].startswith("E ")
+    # Nothing is printed as a 0 that was not measured: the other column names its kind.
+    for row in rows.values():
+        assert row[other] == "–" or row[other][0] in "PVAJE"

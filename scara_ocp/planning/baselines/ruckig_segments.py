@@ -1,9 +1,10 @@
 """Ruckig baseline: time-optimal jerk-limited rest-to-rest moves, segment by segment.
 
 Each segment (waypoint k to k+1) is one offline Ruckig calculation from rest to rest,
-all joints time-synchronised (Ruckig's default), under the velocity, acceleration and
-jerk limits. The joints do not follow the straight joint-space line between the
-waypoints: each runs its own jerk-limited profile, stretched to the common duration.
+all joints phase-synchronised, under the velocity, acceleration and jerk limits: the
+slowest joint runs its time-optimal jerk-limited profile and the others the same
+profile scaled, so the motion follows the straight joint-space line between the
+waypoints (as poly4567 and TOPP-RA do) and the tool yaw does not swing.
 
 Ruckig knows no dynamics. The raw result reports how far its efforts (our inverse
 dynamics) exceed the effort limits; the torque-feasible variant scales the acceleration
@@ -165,6 +166,11 @@ def _calculate(start: np.ndarray, end: np.ndarray,
     parameters.max_velocity = bounds["velocity"].tolist()
     parameters.max_acceleration = bounds["acceleration"].tolist()
     parameters.max_jerk = bounds["jerk"].tolist()
+    # Phase synchronisation: every joint runs the same normalised profile, so the motion
+    # is the straight joint-space line (the tool yaw, affine in the joints on a SCARA,
+    # then turns monotonically). Ruckig falls back to time synchronisation (same
+    # duration, joints' own profile shapes) where phase synchronisation is impossible.
+    parameters.synchronization = ruckig.Synchronization.Phase
     motion = ruckig.Trajectory(n)
     result = generator.calculate(parameters, motion)
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
