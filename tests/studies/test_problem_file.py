@@ -437,3 +437,30 @@ def test_documented_defaults_match_the_code(field, default):
               "jerk_limit": study.settings.jerk_limit,
               "compile": study.settings.compile}[field]
     assert actual == value
+
+
+@pytest.mark.parametrize("ignore, message", [
+    ("jerk", r"limits.ignore: expected a list of limit kinds \(position, velocity, "
+             r"acceleration, jerk, effort\), got 'jerk'"),
+    (["jerk", "torque"], r"limits.ignore\[1\]: unknown limit kind 'torque' \(expected one "
+                         r"of position, velocity, acceleration, jerk, effort\)"),
+    (["jerk", "jerk"], r"limits.ignore: a kind is listed twice"),
+], ids=["not-a-list", "unknown-kind", "twice"])
+def test_ignore_entries_are_validated(ignore, message):
+    data = minimal()
+    data["limits"] = {"ignore": ignore}
+    with pytest.raises(ProblemFileError, match=message):
+        parse_problem(data)
+
+
+def test_ignore_and_yaw_tolerance_are_read():
+    data = minimal()
+    data["limits"] = {"ignore": ["effort", "jerk"]}
+    data["task"]["yaw_tolerance"] = 0.1
+    study = parse_problem(data)
+    assert study.ignored_limits == ("jerk", "effort")       # in LIMIT_KINDS order
+    assert study.task.yaw_tolerance == 0.1
+    assert parse_problem(minimal()).task.yaw_tolerance == pytest.approx(math.radians(20))
+    data["task"]["yaw_tolerance"] = 0.0
+    with pytest.raises(ProblemFileError, match=r"task.yaw_tolerance: expected a number > 0"):
+        parse_problem(data)

@@ -511,3 +511,36 @@ def test_summary_markdown_shows_honours_and_other_violations(seed_study):
     # Nothing is printed as a 0 that was not measured: the other column names its kind.
     for row in rows.values():
         assert row[other] == "–" or row[other][0] in "PVAJE"
+
+
+def test_ignored_limits_round_trip(tmp_path):
+    """[limits] ignore: the planners get (-inf, inf), the verification the real limit."""
+    from scara_ocp.problem_file import parse_problem
+    from scara_ocp.study import plan_all, run_study
+    problem = {"study": {"name": "what_if", "robot": "seed"},
+               "task": {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10]},
+               # b1's jerk tightened to 50 m/s³, then ignored: planned without it.
+               "limits": {"jerk": {"b1": 50.0}, "ignore": ["jerk"]},
+               "methods": {"run": ["poly4567", "ruckig"]}}
+    study = parse_problem(problem)
+    robot = scara_ocp.load_robot("seed")
+    real = study.limits_for(robot.limits, robot.joint_names)
+    planned = study.planning_limits(robot.limits, robot.joint_names)
+    assert real.jerk[0].tolist() == [-50.0, 50.0]
+    assert np.all(np.isinf(planned.jerk)) and np.all(planned.jerk[:, 0] < 0)
+    np.testing.assert_array_equal(planned.acceleration, real.acceleration)
+    # The planners were given no jerk limit: poly4567's binding limits never name it.
+    results = plan_all(study, robot)
+    assert not any(b.startswith("jerk") for b in results["poly4567"].details["binding_limits"])
+    summary = run_study(problem, out=tmp_path / "what_if", figures=False)
+    assert summary["ignored_limits"] == ["jerk"]
+    for method in ("poly4567", "ruckig", "ruckig_torque_feasible"):
+        entry = summary["methods"][method]
+        assert "jerk" not in entry["honours"], method
+        jerk = entry["violations"]["jerk"]
+        # Measured against the real 50 m/s³: b1 runs its rail far beyond it.
+        assert jerk["joint"] == "b1" and jerk["bound"] in (-50.0, 50.0), method
+        assert jerk["violation"] is None or jerk["violation"] > 1.0, method
+        assert "jerk" in entry["unhonoured_violations"], method
+    text = (tmp_path / "what_if" / "summary.md").read_text(encoding="utf-8")
+    assert "Ignored limits (`[limits] ignore`): jerk." in text
