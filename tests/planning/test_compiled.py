@@ -114,7 +114,9 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     assert reused.details["source"] == "process"
     assert reused.cost == pytest.approx(torque_alone.cost, rel=1e-7)
     assert reused.duration == pytest.approx(other_base.duration, rel=1e-9)
-    report = verify(heavy, reused_twice.trajectory, limits, mujoco=False)
+    # The kinds this transcription bounded before issue 11 (verify now checks all five).
+    report = verify(heavy, reused_twice.trajectory, limits, mujoco=False,
+                    honours=("position", "velocity", "effort"))
     end, _ = heavy.fk(reused_twice.trajectory.evaluate(np.array([reused_twice.duration]))[0][0])
     assert np.linalg.norm(end - np.array(other.place)) <= 1e-6
     # Three effort samples per interval on 16 intervals: a few per cent between samples

@@ -14,6 +14,10 @@ from scara_ocp.verification.verification import verify
 
 N_TEST = 40  # intervals: enough to resolve the structure, fast enough for CI
 
+# The kinds this transcription bounds before issue 11's OCP (verify checks all five now):
+# the acceleration and jerk are not bounded yet, so only these enter the 1 % bound.
+PRE_ISSUE_11_HONOURS = ("position", "velocity", "effort")
+
 
 def _link(mass):
     return {"mass": mass, "com": [0.0, 0.0, 0.0], "inertia": [1e-3, 1e-3, 1e-3, 0, 0, 0]}
@@ -74,7 +78,8 @@ def test_time_optimal_holds_limits_between_grid_points(seed_case):
     # Resampled at 1 kHz from its own interpolation and re-checked with our inverse
     # dynamics: the efforts at both interval ends keep any violation below 1 %.
     robot, _, _, optimum = seed_case
-    report = verify(robot, optimum.trajectory, robot.limits, mujoco=False)
+    report = verify(robot, optimum.trajectory, robot.limits, mujoco=False,
+                    honours=PRE_ISSUE_11_HONOURS)
     assert report["max_limit_violation"] <= 0.01
     assert report["end_error_m"] <= 1e-4
 
@@ -127,7 +132,8 @@ def test_energy_minimal_converges(seed_case):
     result = solve_ocp(robot, task, robot.limits, EnergyMinimal(base.duration), base,
                        OcpSettings(intervals=N_TEST))
     assert result.ok, result.message
-    report = verify(robot, result.trajectory, robot.limits, simulate=False)
+    report = verify(robot, result.trajectory, robot.limits, simulate=False,
+                    honours=PRE_ISSUE_11_HONOURS)
     base_report = verify(robot, base.trajectory, robot.limits, simulate=False)
     assert report["max_limit_violation"] <= 0.01
     assert report["energy_J"] < base_report["energy_J"]
