@@ -51,7 +51,8 @@ BAD_FILES = {
     # [task]
     "missing_place": r"task\.place: missing required field$",
     "unknown_task_key": r"task\.lfit: unknown field \(expected one of branch, lift, "
-                        r"orientation, payload, pick, place\)$",
+                        r"orientation, payload, pick, place, "
+                        r"yaw_tolerance\)$",
     "pick_two_coordinates": r"task\.pick: expected a list of 3 numbers, got \[0\.4, -0\.15\]$",
     "pick_nan": r"task\.pick\[1\]: expected a finite number, got nan$",
     "lift_string": r"task\.lift: expected a number, got '0\.025'$",
@@ -78,7 +79,7 @@ BAD_FILES = {
     "limits_position_scalar": r"limits\.position\.b4: expected \[lower, upper\] \(m or rad\), "
                               r"got 0\.15$",
     "limits_unknown_kind": r"limits\.torque: unknown field \(expected one of acceleration, "
-                           r"effort, jerk, position, velocity\)$",
+                           r"effort, ignore, jerk, position, velocity\)$",
     "limits_velocity_excludes_zero": r"limits\.velocity\.theta2: expected lower < 0 < upper, "
                                      r"got \[0\.5, 2\]$",
     "limits_nan": r"limits\.effort\.b1: expected a finite number, got nan$",
