@@ -408,9 +408,9 @@ def test_toppra_acceleration_limit_binds_the_quill():
     # quill b4 at ~7x its 10 m/s² limit (the issue's measurement); with it, b4's rise
     # is the acceleration-limited bang-bang, T = 2 sqrt(d / a) for d = 25 mm (its
     # effort and velocity limits are far), up to the grid's ~3e-4 (DEFAULT_GRIDPOINTS).
-    from scara_ocp.baselines.toppra_path import plan_toppra
+    from scara_ocp.planning.baselines.toppra_path import plan_toppra
     robot = scara_ocp.load_robot("seed", payload_mass=0.5)
-    waypoints = scara_ocp.task.standard_cycle(robot).waypoints(robot)
+    waypoints = scara_ocp.planning.task.standard_cycle(robot).waypoints(robot)
     result = plan_toppra(robot, waypoints, robot.limits)
     assert result.ok, result.message
     samples = result.trajectory.sample(1000.0)
@@ -451,12 +451,12 @@ YAW_CASES = {                       # robot, orientation (None: free at both end
 
 @pytest.fixture(scope="module", params=list(YAW_CASES), ids=list(YAW_CASES))
 def yaw_case(request):
-    from scara_ocp.baselines.ruckig_segments import plan_ruckig
-    from scara_ocp.baselines.toppra_path import plan_toppra
+    from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
+    from scara_ocp.planning.baselines.toppra_path import plan_toppra
     name, yaws = YAW_CASES[request.param]
     robot = scara_ocp.load_robot(name)
     changes = {} if yaws is None else {"pick_yaw": yaws[0], "place_yaw": yaws[1]}
-    task = scara_ocp.task.standard_cycle(robot, **changes)
+    task = scara_ocp.planning.task.standard_cycle(robot, **changes)
     waypoints = task.waypoints(robot)
     plans = {"poly4567": plan_poly4567(robot, waypoints, robot.limits)}
     if importlib.util.find_spec("toppra"):
@@ -471,7 +471,7 @@ def test_every_baseline_turns_the_tool_the_short_way(yaw_case):
     # change plus the task's yaw tolerance; the net change is the short way between the
     # end yaws, wrap(φ_place − φ_pick), or 0 when the yaws are free. Straight joint-space
     # lines on a SCARA turn the yaw monotonically, so travel = |net| to rounding.
-    from scara_ocp.verification import travel_figures
+    from scara_ocp.verification.verification import travel_figures
     robot, task, yaws, plans = yaw_case
     short = 0.0 if yaws is None else (yaws[1] - yaws[0] + np.pi) % (2 * np.pi) - np.pi
     for method, result in plans.items():
@@ -488,7 +488,7 @@ def test_free_yaw_keeps_the_tool_orientation_with_a_wrist():
     # The IRB 910SC has a wrist roll: with both yaws free the place takes the pick's yaw,
     # and axis 4 counter-turns by the arm's rotation (0.81 rad on its standard cycle).
     robot = scara_ocp.load_robot("irb910sc")
-    waypoints = scara_ocp.task.standard_cycle(robot).waypoints(robot)
+    waypoints = scara_ocp.planning.task.standard_cycle(robot).waypoints(robot)
     yaws = [float(robot.yaw(q)) for q in waypoints]
     np.testing.assert_allclose(yaws, yaws[0], atol=1e-12)
     arm = waypoints[2, :2].sum() - waypoints[1, :2].sum()

@@ -97,7 +97,7 @@ def test_move_inside_the_limits_has_no_violation(robot):
     assert report["max_limit_violation"] == 0.0
     assert {kind: v["violation"] for kind, v in report["violations"].items()} == {
         "position": 0.0, "velocity": 0.0, "acceleration": 0.0, "jerk": 0.0, "effort": 0.0}
-    assert report["honours"] == list(scara_ocp.description.LIMIT_KINDS)
+    assert report["honours"] == list(scara_ocp.model.description.LIMIT_KINDS)
     assert report["unhonoured_violations"] == {}
     assert report["violations"]["jerk"]["source"] == "exact"
     assert not report["violations"]["jerk"]["unbounded"]
@@ -399,7 +399,7 @@ EFFORT_AGREEMENT = 1e-9
 @pytest.fixture(scope="module")
 def seed_study(tmp_path_factory):
     """The seed standard cycle with every baseline and time_optimal (N = 20), written."""
-    from scara_ocp.study import run_study
+    from scara_ocp.studies.study import run_study
     problem = {"study": {"name": "per_kind", "robot": "seed"},
                "task": {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10],
                         "payload": 0.5},
@@ -445,7 +445,8 @@ def test_every_csv_rechecked_against_all_five_kinds(seed_study, method):
         expected = max(recomputed_excess(values, getattr(limits, kind), kind), 0.0)
         assert violations[kind]["violation"] == pytest.approx(expected, abs=1e-12), kind
     # Effort: recomputed by Pinocchio's RNEA, an independent engine.
-    tau = scara_ocp.engines.pinocchio_inverse_dynamics(robot, c["q"], c["qd"], c["qdd"])
+    from scara_ocp.model.engines import pinocchio_inverse_dynamics
+    tau = pinocchio_inverse_dynamics(robot, c["q"], c["qd"], c["qdd"])
     np.testing.assert_allclose(tau, c["tau"], atol=1e-9 * np.abs(limits.effort).max())
     expected = max(recomputed_excess(tau, limits.effort, "effort"), 0.0)
     assert violations["effort"]["violation"] == pytest.approx(expected, abs=EFFORT_AGREEMENT)
@@ -478,7 +479,7 @@ def test_every_csv_rechecked_against_all_five_kinds(seed_study, method):
 
 def test_summary_splits_honoured_and_other_kinds(seed_study):
     summary, _ = seed_study
-    kinds = list(scara_ocp.description.LIMIT_KINDS)
+    kinds = list(scara_ocp.model.description.LIMIT_KINDS)
     expected = {"poly4567": kinds, "toppra": [k for k in kinds if k != "jerk"],
                 "ruckig": [k for k in kinds if k != "effort"],
                 "ruckig_torque_feasible": kinds}
@@ -515,8 +516,8 @@ def test_summary_markdown_shows_honours_and_other_violations(seed_study):
 
 def test_ignored_limits_round_trip(tmp_path):
     """[limits] ignore: the planners get (-inf, inf), the verification the real limit."""
-    from scara_ocp.problem_file import parse_problem
-    from scara_ocp.study import plan_all, run_study
+    from scara_ocp.studies.problem_file import parse_problem
+    from scara_ocp.studies.study import plan_all, run_study
     problem = {"study": {"name": "what_if", "robot": "seed"},
                "task": {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10]},
                # b1's jerk tightened to 50 m/s³, then ignored: planned without it.
