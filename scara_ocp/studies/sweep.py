@@ -200,13 +200,15 @@ def run_task(sweep: Sweep, values: dict) -> dict:
                 objective = EnergyMinimal(factor * optimum.duration,
                                           resistance=study.weights.get("energy_minimal"))
                 warm = min((r for r in results.values() if r.ok), key=lambda r: r.duration)
-                results["energy_minimal"] = solve_ocp(robot, study.task, limits, objective,
+                planning = study.planning_limits(robot.limits, robot.joint_names)
+                results["energy_minimal"] = solve_ocp(robot, study.task, planning, objective,
                                                       warm, study.settings,
                                                       minimum_duration=optimum.duration)
             results = {m: results[m] for m in ("poly4567", "time_optimal", "energy_minimal")
                        if m in results}
         for method, result in results.items():
-            verify_result(robot, result, limits, simulate=False, mujoco=False)
+            verify_result(robot, result, limits, ignored=study.ignored_limits,
+                          simulate=False, mujoco=False)
             record["rows"].append(_row(record["task_id"], method, result, limits,
                                        study.weights.get("energy_minimal")))
     except (ScaraOcpError, ValueError) as exc:
