@@ -5,7 +5,7 @@ runs over a coarse polar grid around the base at z = 0.05 m: radii 0.3, 0.4, 0.5
 0.6 m (the arm reaches 0.22 to 0.65 m) at angles 0°, 30°, ..., 120° from the world x axis.
 For each place the 4-5-6-7 polynomials and the time-optimal OCP (30 intervals, warm-
 started from them) plan the pick-and-place with a 25 mm lift. Left: the time-optimal
-cycle time; right: its ratio to poly4567's. Places that the IK (elbow branch +1) cannot
+cycle time; right: its ratio to poly4567's. Places that the IK (on either elbow branch) cannot
 reach within the joint limits, or where the solver fails, are left blank.
 
 Run:  python examples/07_cycle_time_map.py  (writes results/gallery/07_cycle_time_map.png;

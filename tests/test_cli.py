@@ -63,7 +63,7 @@ BAD_FILES = {
     "orientation_unknown_word": r"task\.orientation: expected \"free\", .*got 'fixed'$",
     "orientation_table_missing_place": r"task\.orientation\.place: missing required field$",
     "negative_payload": r"task\.payload: expected a number >= 0, got -0\.5$",
-    "bad_branch": r"task\.branch: expected 1 or -1, got 0$",
+    "bad_branch": r"task\.branch: expected 1, -1 or \"auto\", got 0$",
     "same_pick_and_place": r"task: pick, place: expected different horizontal positions",
     "place_below_floor": r"task: place: z = -0\.02 m is below the floor \(z = 0 m\)$",
     # needs the robot: refused after loading it, before any solver runs

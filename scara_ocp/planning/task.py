@@ -47,8 +47,9 @@ class PickAndPlace:
         Tool yaw at pick and place, rad; None leaves it free.
     payload : float
         Payload mass, kg.
-    branch : int
-        IK elbow branch (+1 or -1) used for the waypoints.
+    branch : {"auto", +1, -1}
+        IK elbow branch used for the waypoints. ``"auto"`` (the default) takes +1 if it
+        reaches all four via points within every joint range, else -1.
     yaw_tolerance : float
         rad, > 0: how far the tool yaw may leave its short-way path between the end yaws
         (default :data:`YAW_TOLERANCE`, 20°).
@@ -60,7 +61,7 @@ class PickAndPlace:
     pick_yaw: float | None = None
     place_yaw: float | None = None
     payload: float = 0.0
-    branch: int = 1
+    branch: int | str = "auto"
     yaw_tolerance: float = YAW_TOLERANCE
     name: str = field(default="task", compare=False)
 
@@ -82,8 +83,10 @@ class PickAndPlace:
         if not (isinstance(self.payload, (int, float)) and math.isfinite(self.payload)
                 and self.payload >= 0):
             raise ValueError(f"payload: expected a mass >= 0 kg, got {self.payload!r}")
-        if self.branch not in (1, -1):
-            raise ValueError(f"branch: expected +1 or -1, got {self.branch!r}")
+        if not (self.branch == "auto" or (isinstance(self.branch, int)
+                                          and not isinstance(self.branch, bool)
+                                          and self.branch in (1, -1))):
+            raise ValueError(f'branch: expected +1, -1 or "auto", got {self.branch!r}')
         if not (isinstance(self.yaw_tolerance, (int, float))
                 and math.isfinite(self.yaw_tolerance) and self.yaw_tolerance > 0):
             raise ValueError(f"yaw_tolerance: expected a positive angle (rad), "
@@ -126,17 +129,32 @@ class PickAndPlace:
           the one closest to the previous waypoint (axis 4 the shortest equivalent
           angle).
 
+        All four share one branch.
+
         Raises
         ------
         UnreachableError
-            If a via point is out of reach or needs a joint beyond its limits.
+            If a via point is out of reach or needs a joint beyond its limits (on either
+            branch, for ``branch="auto"``; the message then gives both causes).
         """
+        branches = (1, -1) if self.branch == "auto" else (self.branch,)
+        failures = []
+        for branch in branches:
+            try:
+                return self._waypoints(robot, branch)
+            except UnreachableError as exc:
+                failures.append(str(exc))
+        if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
+            raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
+        raise UnreachableError(failures[0])
+
+    def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
         points = self.via_points()
         labels = ("pick", "above the pick (lift)", "above the place (lift)", "place")
 
         def solve(k: int, yaw: float | None) -> np.ndarray:
             try:
-                return robot.ik(points[k], phi=yaw, branch=self.branch)
+                return robot.ik(points[k], phi=yaw, branch=branch)
             except UnreachableError as exc:
                 raise UnreachableError(f"{labels[k]} at {np.round(points[k], 4).tolist()} "
                                        f"m: {exc}") from None

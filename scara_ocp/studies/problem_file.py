@@ -256,9 +256,10 @@ def _task(check: _Checker, table: dict) -> PickAndPlace:
     place = check.numbers(table["place"], "task.place", size=3)
     lift = check.number(table.get("lift", 0.025), "task.lift", positive=True)
     payload = check.number(table.get("payload", 0.0), "task.payload", nonnegative=True)
-    branch = table.get("branch", 1)
-    if branch not in (1, -1) or isinstance(branch, bool):
-        check.fail("task.branch", f"expected 1 or -1, got {branch!r}")
+    branch = table.get("branch", "auto")
+    # 1.0 == 1 in Python, so the type is checked too: the branch is an integer or "auto".
+    if not (branch == "auto" or (type(branch) is int and branch in (1, -1))):
+        check.fail("task.branch", f'expected 1, -1 or "auto", got {branch!r}')
     orientation = table.get("orientation", "free")
     if orientation == "free":
         yaws = (None, None)

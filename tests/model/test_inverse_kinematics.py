@@ -315,8 +315,74 @@ def test_out_of_reach_targets_give_the_distance(name, target, phi, options, mess
     ("seed", (0.2, 0.0, 0.1), None, 1, r"joint theta3 = 2\.72 rad \(155\.9 deg\)"),
 ], ids=["irb quill", "irb shoulder", "seed quill", "seed rail", "seed elbow"])
 def test_joint_limit_violations_name_the_joint(name, target, phi, branch, message):
+    # The seed's free-yaw elbow case pins the rail: with the rail free it is reachable
+    # (test_free_yaw_searches_the_rail).
+    options = {"rail": 0.0} if (name, phi) == ("seed", None) and target[2] == 0.1 else {}
     with pytest.raises(UnreachableError, match=message):
-        builtin(name).ik(target, phi, branch=branch)
+        builtin(name).ik(target, phi, branch=branch, **options)
+
+
+def test_free_yaw_searches_the_rail():
+    # Issue 12: with the shoulder at the foot of the target (b1 = 0) the elbow would need
+    # 155.9 deg; the rail moves the shoulder away until the elbow is within its 150 deg.
+    robot = builtin("seed")
+    lower, upper = robot.limits.position.T
+    q = robot.ik((0.2, 0.0, 0.1), branch=1)
+    assert np.all((lower <= q) & (q <= upper))
+    assert_pose(robot, q, (0.2, 0.0, 0.1))
+    # The closest working rail position to the foot: the elbow sits at its limit.
+    assert q[0] != 0.0 and q[2] == pytest.approx(upper[2], abs=1e-9)
+
+
+@pytest.mark.parametrize("name, target, phi, branch, message", [
+    ("seed", (0.3, 0.6, 0.1), 0.0, -1,
+     r"joint b1 = 0\.9969 m, outside its range \[-0\.3, 0\.3\] m \(branch=-1\); "
+     r"branch=\+1 reaches it within every range$"),
+    ("irb910sc", (-0.3, -0.05, 0.1), None, 1,
+     r"joint axis1 = .* outside its range .* \(branch=\+1\); branch=-1 reaches it"),
+], ids=["seed with yaw", "irb910sc"])
+def test_a_refused_branch_names_the_branch_that_reaches(name, target, phi, branch, message):
+    robot = builtin(name)
+    with pytest.raises(UnreachableError, match=message):
+        robot.ik(target, phi, branch=branch)
+    assert_pose(robot, robot.ik(target, phi, branch=-branch), target, phi)
+    assert_pose(robot, robot.ik(target, phi, branch="auto"), target, phi)
+
+
+@pytest.mark.parametrize("target, message", [
+    ((0.6, 0.6, 0.1), r"^target is 0\.671 m from the shoulder; reach is 0\.15\.\.0\.65 m "
+                      r"\(shoulder at b1 = 0\.3 m\); no b1 position in \[-0\.3, 0\.3\] m "
+                      r"brings it within reach$"),
+    ((-0.6, 0.0, 0.1), r"^no b1 position in \[-0\.3, 0\.3\] m puts every joint within its "
+                       r"range; at best \(b1 = -0\.1969 m\) the target needs joint theta2 = "
+                       r"2\.636 rad .*\(branch=\+1\); with branch=-1: no b1 position"),
+    ((0.4, 0.0, 0.3), r"^target needs joint b4 = -0\.0489 m, outside its range \[0, 0\.18\] "
+                      r"m$"),
+], ids=["out of reach", "shoulder range", "quill stroke"])
+def test_free_yaw_fails_only_when_no_rail_position_works(target, message):
+    with pytest.raises(UnreachableError, match=message):
+        builtin("seed").ik(target, branch="auto")
+
+
+@pytest.mark.parametrize("name", ["seed", "irb910sc"])
+def test_every_configuration_within_the_ranges_gives_a_target_the_ik_accepts(name):
+    # Issue 12's property: a random configuration within the ranges gives a target (its
+    # tool point, yaw free) that the IK accepts, with the automatic branch and with the
+    # configuration's own, and maps back onto. No rail is given: the seed's is searched.
+    robot = builtin(name)
+    layout = InverseKinematics(robot).layout
+    lower, upper = robot.limits.position.T
+
+    @settings(max_examples=1000, **PROPERTY)
+    @given(configurations(robot))
+    def check(q):
+        position = robot.fk(q)[0]
+        for branch in ("auto", layout.branch_of(q, phi_given=False)):
+            solution = robot.ik(position, branch=branch)
+            assert np.all((lower <= solution) & (solution <= upper))
+            assert_pose(robot, solution, position)
+
+    check()
 
 
 def test_a_chain_without_wrist_roll_rejects_a_yaw_it_cannot_take():
@@ -329,7 +395,8 @@ def test_a_chain_without_wrist_roll_rejects_a_yaw_it_cannot_take():
 
 
 @pytest.mark.parametrize("arguments, options, message", [
-    (((0.5, 0.0, 0.1),), {"branch": 0}, r"branch: expected \+1 or -1, got 0"),
+    (((0.5, 0.0, 0.1),), {"branch": 0}, r"branch: expected \+1, -1 or \"auto\", got 0"),
+    (((0.5, 0.0, 0.1),), {"branch": 1.0}, r"branch: expected \+1, -1 or \"auto\", got 1\.0"),
     (((0.5, 0.0),), {}, "position: expected 3 finite numbers"),
     (((0.5, np.nan, 0.1),), {}, "position: expected 3 finite numbers"),
     (((0.5, 0.0, 0.1), math.inf), {}, "phi: expected a finite number"),
@@ -337,7 +404,7 @@ def test_a_chain_without_wrist_roll_rejects_a_yaw_it_cannot_take():
     (((0.5, 0.0, 0.1),), {"rail": 0.1}, "rail: irb910sc has no rail joint"),
     (((0.5, 0.0, 0.1),), {"method": "numerical", "q_guess": [0.0]},
      "q_guess: expected 4 finite numbers"),
-], ids=["branch", "position shape", "position NaN", "phi", "method", "rail", "q_guess"])
+], ids=["branch", "branch float", "position shape", "position NaN", "phi", "method", "rail", "q_guess"])
 def test_bad_arguments_raise_value_error(arguments, options, message):
     with pytest.raises(ValueError, match=message):
         builtin("irb910sc").ik(*arguments, **options)

@@ -66,7 +66,7 @@ def test_defaults():
     task = study.task
     assert task == PickAndPlace((0.40, -0.15, 0.10), (0.40, 0.15, 0.10))
     assert (task.lift, task.pick_yaw, task.place_yaw) == (0.025, None, None)  # m, free yaw
-    assert (task.payload, task.branch) == (0.0, 1)
+    assert (task.payload, task.branch) == (0.0, "auto")
     settings = study.settings
     assert (settings.intervals, settings.transcription, settings.solver) == (
         100, "multiple_shooting", "ipopt")
@@ -261,8 +261,9 @@ BAD_VALUES = {
     "lift_nan": ("task.lift", math.nan, r"task\.lift: expected a finite number, got nan"),
     "payload_negative": ("task.payload", -1, r"task\.payload: expected a number >= 0, "
                                              r"got -1\.0"),
-    "branch_two": ("task.branch", 2, r"task\.branch: expected 1 or -1, got 2"),
-    "branch_bool": ("task.branch", True, r"task\.branch: expected 1 or -1, got True"),
+    "branch_two": ("task.branch", 2, r"task\.branch: expected 1, -1 or \"auto\", got 2"),
+    "branch_bool": ("task.branch", True, r"task\.branch: expected 1, -1 or \"auto\", got True"),
+    "branch_float": ("task.branch", 1.0, r"task\.branch: expected 1, -1 or \"auto\", got 1\.0"),
     "orientation_list": ("task.orientation", [0.0, 1.0],
                          r"task\.orientation: expected \"free\", an angle \(rad\) or "
                          r"\{ pick = \.\.\., place = \.\.\. \}, got \[0\.0, 1\.0\]"),
@@ -410,7 +411,7 @@ def test_every_field_and_choice_is_documented():
 
 
 DOCUMENTED_DEFAULTS = {
-    "lift": "`0.025`", "orientation": '`"free"`', "payload": "`0.0`", "branch": "`1`",
+    "lift": "`0.025`", "orientation": '`"free"`', "payload": "`0.0`", "branch": '`"auto"`',
     "N": "`100`", "transcription": '`"multiple_shooting"`', "solver": '`"ipopt"`',
     "tolerance": "`1e-8`", "max_iterations": "`500`", "jerk_limit": "`false`",
     "compile": "`false`",

@@ -28,6 +28,7 @@ from ...errors import NotPlanarScara, UnreachableError
 from .scara_layout import (
     _GEOMETRY_TOL,
     _LIMIT_TOL,
+    _REACH_TOL,
     TWO_PI,
     PlanarScaraLayout,
     _closed_form,
@@ -37,6 +38,20 @@ from .scara_layout import (
 )
 
 METHODS = ("auto", "closed_form", "numerical")
+# The redundant rail's search: grid points over its travel, then bisection steps wherever a
+# margin changes sign between two of them (0.6 m / 2**50 ~ 5e-16 m: to rounding).
+_RAIL_GRID = 65
+_BISECTIONS = 50
+
+
+def _joined(failures: list[UnreachableError]) -> UnreachableError:
+    """One error for both branches: one message if they differ only in the branch."""
+    first, second = (str(f) for f in failures)
+    if second.replace("branch=-1", "branch=+1") == first:
+        return UnreachableError(first.replace(" (branch=+1)", " (either branch)"))
+    return UnreachableError(f"{first}; with branch=-1: {second}")
+
+
 def _check_limits(q, names, types, lower, upper, hint: str = "") -> np.ndarray:
     """``q`` clipped onto its limits, or UnreachableError naming the first joint beyond."""
     for i, value in enumerate(q):
@@ -101,8 +116,9 @@ class InverseKinematics:
         phi : float, optional
             Tool yaw, rad (any 2π-equivalent). None leaves the yaw free: a wrist roll then
             stays at 0 (or the limit nearest 0).
-        branch : {+1, -1}
-            Which of the two solutions. In general the sign of the elbow joint's angle
+        branch : {+1, -1, "auto"}
+            Which of the two solutions; ``"auto"`` takes +1 if it reaches the target within
+            every range, else -1. In general the sign of the elbow joint's angle
             measured from the stretched arm (irb910sc: the sign of axis2). On a rail
             without a wrist roll, with ``phi`` given (the seed), the sign of the seed's
             arccos term: +1 gives θ2 = +arccos((x - 0.25 cos φ)/0.4) and
@@ -114,7 +130,9 @@ class InverseKinematics:
         rail : float, optional
             Rail position, m, when the rail is redundant (``phi`` None or a wrist roll
             present). By default the shoulder goes to the point of the rail closest to the
-            target, within the rail's travel.
+            target, within the rail's travel, if every joint is then within its range;
+            else the travel is searched for a position where every joint is, and the one
+            closest to that point is taken.
         q_guess : (n,) array_like, optional
             First start of the numerical method, m or rad; its solution's revolute joints
             are then the 2π-equivalents closest to it. Unused by the closed form.
@@ -134,7 +152,9 @@ class InverseKinematics:
         UnreachableError
             If the target is out of reach (the message gives the distance and the reach),
             needs a joint beyond its limits (the message names the joint, its value and
-            its range) or the numerical method does not converge.
+            its range, and the other branch if that one reaches the target) or the
+            numerical method does not converge. With a redundant rail, only if no rail
+            position within its travel works.
         NotPlanarScara
             If ``method="closed_form"`` and the chain is not a planar SCARA.
         ValueError
@@ -143,8 +163,7 @@ class InverseKinematics:
         position = _finite_vector(position, 3, "position")
         if phi is not None:
             phi = _finite_scalar(phi, "phi")
-        if branch not in (1, -1):
-            raise ValueError(f"branch: expected +1 or -1, got {branch!r}")
+        branch = _branch(branch)
         if method not in METHODS:
             raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
         if q_guess is not None:
@@ -166,11 +185,124 @@ class InverseKinematics:
             raise NotPlanarScara(f"method='closed_form': {self.robot.name} is not a planar "
                                  f"SCARA ({self.layout_reason})")
         if method == "numerical" or self.layout is None:
+            if branch == "auto":
+                branch = 1
             return self._numerical(position, phi, branch, rail, q_guess, float(tolerance),
                                    int(max_iterations))
-        q = _closed_form(self.layout, self._lower, self._upper, position, phi, branch, rail)
+        branches = (1, -1) if branch == "auto" else (branch,)
+        failures = []
+        for candidate in branches:
+            try:
+                return self._closed_form_within_limits(position, phi, candidate, rail)
+            except UnreachableError as exc:
+                failures.append(exc)
+        if branch == "auto":
+            raise _joined(failures)
+        try:  # a refused target names the other branch when that one reaches it
+            self._closed_form_within_limits(position, phi, -branch, rail)
+        except UnreachableError:
+            raise failures[0] from None
+        raise UnreachableError(f"{failures[0]}; branch={-branch:+d} reaches it within "
+                               f"every range") from None
+
+    # ------------------------------------------------------------------ closed form
+    def _closed_form_within_limits(self, position, phi, branch, rail) -> np.ndarray:
+        """The closed form on one branch, within every range, or UnreachableError.
+
+        When the rail is redundant and not given, the rail's travel is searched.
+        """
+        layout, lower, upper = self.layout, self._lower, self._upper
+        redundant = (layout.rail is not None and rail is None
+                     and not layout.rail_fixed_by_yaw(phi is not None))
+        if redundant:
+            return self._search_rail(position, phi, branch)
+        q = _closed_form(layout, lower, upper, position, phi, branch, rail)
         return _check_limits(q, self.robot.joint_names, self.robot.joint_types,
-                             self._lower, self._upper, hint=f" (branch={branch:+d})")
+                             lower, upper, hint=f" (branch={branch:+d})")
+
+    def _search_rail(self, position, phi, branch) -> np.ndarray:
+        """A redundant rail's position that puts every joint within its range.
+
+        The shoulder goes to the point of the rail closest to the target when that works
+        (it does for most targets). Otherwise the travel is searched: a grid, refined by
+        bisection wherever one joint's margin to its range (or the target's margin to the
+        arm's reach) changes sign between grid points, so that a configuration with
+        several joints at their limits at once is found too. Of the rail positions that
+        work, the one closest to the preferred point is returned.
+        """
+        layout, lower, upper = self.layout, self._lower, self._upper
+        r = layout.rail
+        names, types = self.robot.joint_names, self.robot.joint_types
+        (ox, oy), (ux, uy) = layout.shoulder_origin, layout.rail_direction
+        foot = (position[0] - ox) * ux + (position[1] - oy) * uy
+        preferred = min(max(foot, lower[r]), upper[r])
+        l1, l2 = layout.link_lengths
+        inner, outer = abs(l1 - l2), l1 + l2
+
+        def margins(rail):
+            """(n + 1,) margins: each joint's to its range (NaN out of reach), reach."""
+            distance = math.hypot(position[0] - ox - ux * rail, position[1] - oy - uy * rail)
+            values = np.full(len(names) + 1, math.nan)
+            values[-1] = min(distance - inner, outer - distance) + _REACH_TOL
+            if values[-1] >= 0.0:
+                try:
+                    q = _closed_form(layout, lower, upper, position, phi, branch, rail)
+                except UnreachableError:
+                    values[-1] = min(values[-1], -_REACH_TOL)
+                else:
+                    values[:-1] = np.minimum(q - lower, upper - q) + _LIMIT_TOL
+            return values
+
+        def works(values):
+            return bool(np.all(values >= 0.0))
+
+        def solution(rail):
+            q = _closed_form(layout, lower, upper, position, phi, branch, rail)
+            return _check_limits(q, names, types, lower, upper, hint=f" (branch={branch:+d})")
+
+        first = margins(preferred)
+        if works(first):
+            return solution(preferred)
+        quill = layout.quill
+        if first[quill] < 0.0:  # the height alone is out of the stroke: no rail helps
+            q = _closed_form(layout, lower, upper, position, phi, branch, preferred)
+            _check_limits(q[[quill]], [names[quill]], [types[quill]], lower[[quill]],
+                          upper[[quill]])
+        grid = np.linspace(lower[r], upper[r], _RAIL_GRID)
+        table = np.array([margins(v) for v in grid])
+        candidates = list(zip(grid, table))
+        for column in range(table.shape[1]):
+            signs = table[:, column] >= 0.0
+            finite = np.isfinite(table[:, column])
+            for k in np.flatnonzero((signs[:-1] != signs[1:]) & finite[:-1] & finite[1:]):
+                a, b, inside_a = grid[k], grid[k + 1], bool(signs[k])
+                for _ in range(_BISECTIONS):
+                    middle = 0.5 * (a + b)
+                    value = margins(middle)[column]
+                    if not math.isfinite(value):
+                        break
+                    if (value >= 0.0) == inside_a:
+                        a = middle
+                    else:
+                        b = middle
+                candidates += [(a, margins(a)), (b, margins(b))]
+        good = [v for v, m in candidates if works(m)]
+        if good:
+            return solution(min(good, key=lambda v: (abs(v - preferred), v)))
+        travel = (f"no {names[r]} position in [{lower[r]:.4g}, {upper[r]:.4g}] m")
+        if all(m[-1] < 0.0 for _, m in candidates):
+            try:
+                _closed_form(layout, lower, upper, position, phi, branch, preferred)
+            except UnreachableError as exc:
+                raise UnreachableError(f"{exc}; {travel} brings it within reach") from None
+        # The reachable rail position whose worst joint is least beyond its range.
+        reachable = [(v, m) for v, m in candidates if m[-1] >= 0.0]
+        rail, _ = max(reachable, key=lambda item: np.nanmin(item[1][:-1]))
+        try:
+            return solution(rail)
+        except UnreachableError as exc:
+            raise UnreachableError(f"{travel} puts every joint within its range; at best "
+                                   f"({names[r]} = {rail:.4g} m) the {exc}") from None
 
     # ------------------------------------------------------------------ numerical
     def _residual_function(self) -> ca.Function:
@@ -270,6 +402,15 @@ def solve_ik(robot, position: Any, phi: float | None = None, branch: int = 1,
     :meth:`InverseKinematics.solve` for the options and errors.
     """
     return robot.ik(position, phi=phi, branch=branch, **options)
+
+
+def _branch(value: Any) -> int | str:
+    """``value`` as +1, -1 or "auto", or ValueError (1.0 and True are refused)."""
+    if isinstance(value, str) and value == "auto":
+        return value
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value in (1, -1):
+        return int(value)
+    raise ValueError(f"branch: expected +1, -1 or \"auto\", got {value!r}")
 
 
 def _finite_vector(value: Any, size: int, name: str) -> np.ndarray:
