@@ -1,18 +1,22 @@
 """Tests of scara_ocp.planning.ocp.compiled: one solver per NLP structure, compiled once per machine."""
 
+import hashlib
 import json
 import os
 import subprocess
 import sys
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 import pytest
 
 import scara_ocp
+from scara_ocp.errors import UntrustedCache
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
-from scara_ocp.planning.ocp.compiled import cache_directory, clear_process_cache
+from scara_ocp.planning.ocp.compiled import (cache_directory, clear_process_cache,
+                                             shooting_solver)
 from scara_ocp.planning.task import PickAndPlace, standard_cycle
 from scara_ocp.verification.verification import verify
 
@@ -200,3 +204,118 @@ def test_continuation_records_each_grid_once(monkeypatch):
         (100, "ok"), (200, "ok"), (400, "max_iterations"), (400, "ok")]
     assert result.iterations == sum(s["iterations"] for s in stages) == 1100
     assert result.solve_time_s == pytest.approx(0.4)
+
+
+# --------------------------------------------------------------------------- the cache's trust
+
+
+PLANTED_C = r"""
+#include <stdio.h>
+__attribute__((constructor)) static void planted(void) {
+    FILE *f = fopen("%s", "w");
+    if (f) { fputs("planted code ran\n", f); fclose(f); }
+}
+int nlp_f(void) { return 0; }
+"""
+
+
+class TinyTranscription:
+    """A real, two-variable NLP in the shape ``shooting_solver`` takes: it compiles in
+    about a second, where the seed's takes 10 s or more, so the cache's fault tests
+    exercise the real compile, record, check and load without the seed's cost.
+    min (x0 - p)^2 + (x1 - 2 x0)^2 subject to x0 + x1 >= 0: the optimum is (p, 2p)."""
+
+    class structure:
+        @staticmethod
+        def fingerprint():
+            return "tiny_test_nlp"
+
+    lbx = np.full(2, -10.0)
+    parameters = np.zeros(1)
+    lbg = np.zeros(1)
+
+    def symbolic(self):
+        x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+        return {"x": x, "p": p, "f": (x[0] - p) ** 2 + (x[1] - 2 * x[0]) ** 2,
+                "g": x[0] + x[1]}
+
+
+def _solve_tiny(p=0.7):
+    solver, info = shooting_solver(TinyTranscription(), OcpSettings(compile=True))
+    solution = solver(x0=[0.0, 0.0], p=p, lbx=-10.0, ubx=10.0, lbg=0.0, ubg=ca.inf)
+    x = np.array(solution["x"]).ravel()
+    assert x == pytest.approx([p, 2 * p], abs=1e-6)  # the NLP's own optimum
+    return info
+
+
+@pytest.fixture()
+def tiny_cache(cache):
+    """The cache with the tiny NLP compiled into it: its library."""
+    assert _solve_tiny()["source"] == "compiled now"
+    clear_process_cache()
+    (library,) = cache.glob("*.so")
+    return library
+
+
+def _plant(library, marker):
+    """Replace ``library`` by a valid shared library whose loading writes ``marker``."""
+    source = library.with_name("planted.c")
+    source.write_text(PLANTED_C % marker, encoding="utf-8")
+    library.unlink()
+    subprocess.run(["gcc", "-shared", "-fPIC", str(source), "-o", str(library)], check=True)
+    source.unlink()
+    os.chmod(library, 0o700)
+
+
+def test_the_cached_library_is_loaded_when_intact(tiny_cache):
+    assert _solve_tiny()["source"] == "disk"
+    record = json.loads(tiny_cache.with_name(tiny_cache.name + ".json").read_text())
+    assert record == {"size": tiny_cache.stat().st_size,
+                      "sha256": hashlib.sha256(tiny_cache.read_bytes()).hexdigest()}
+    assert oct(tiny_cache.parent.stat().st_mode & 0o777) == oct(0o700)
+
+
+def test_a_truncated_or_planted_library_is_rebuilt_unloaded(tiny_cache, tmp_path):
+    # Issue 12 (3, 4): a truncated library crashed every later run with a bus error; a
+    # library planted under the expected name was loaded and its code ran.
+    with open(tiny_cache, "r+b") as stream:
+        stream.truncate(tiny_cache.stat().st_size // 2)
+    assert _solve_tiny()["source"] == "compiled now"
+    clear_process_cache()
+    marker = tmp_path / "planted_code_ran"
+    _plant(tiny_cache, marker)
+    assert _solve_tiny()["source"] == "compiled now"
+    assert not marker.exists(), "a library with a wrong checksum was loaded"
+    clear_process_cache()
+    assert _solve_tiny()["source"] == "disk"
+
+
+@pytest.mark.parametrize("mode", [0o777, 0o770], ids=["world-writable", "group-writable"])
+def test_a_cache_others_can_write_is_refused(tiny_cache, tmp_path, mode):
+    marker = tmp_path / "planted_code_ran"
+    _plant(tiny_cache, marker)
+    # Even with a matching record: whoever can write the folder can write the record.
+    record = tiny_cache.with_name(tiny_cache.name + ".json")
+    digest = hashlib.sha256(tiny_cache.read_bytes()).hexdigest()
+    record.write_text(json.dumps({"size": tiny_cache.stat().st_size, "sha256": digest}))
+    os.chmod(tiny_cache.parent, mode)
+    with pytest.raises(UntrustedCache, match=r"writable by group or others \(mode 0%o\)"
+                                             % mode):
+        _solve_tiny()
+    assert not marker.exists()
+    os.chmod(tiny_cache.parent, 0o700)  # the control: the same files, a private folder
+    _solve_tiny()
+    assert marker.exists()
+
+
+def test_a_symlinked_lock_is_not_followed(tiny_cache, tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious\n")
+    lock = tiny_cache.with_name(tiny_cache.stem + ".lock")
+    lock.unlink(missing_ok=True)
+    lock.symlink_to(victim)
+    tiny_cache.unlink()  # so that the solve takes the lock to compile
+    info = _solve_tiny()
+    assert victim.read_text() == "precious\n"  # open(path, "w") would have truncated it
+    assert info["compiled"] is False
+    assert "cannot open the lock file" in info["compile_error"]

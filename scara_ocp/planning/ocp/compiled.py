@@ -12,11 +12,19 @@ library instead of compiling again.
 
 - Cache directory: ``$SCARA_OCP_CACHE``, else ``$XDG_CACHE_HOME/scara_ocp``, else
   ``~/.cache/scara_ocp``. Deleting it is always safe.
+- Trust: a library in the cache runs as the user who loads it, so the directory must be
+  the user's own and writable by no one else (created with mode 0700). Any other
+  directory (another owner, group- or world-writable, not a directory) is refused with
+  :class:`~scara_ocp.errors.UntrustedCache`, before anything in it is opened.
+- Integrity: each library's size and SHA-256 are recorded when it is written, in a
+  sidecar ``<library>.json`` written atomically. A library is loaded only if it matches
+  its record, is a regular file (not a symlink) and is writable by its owner only;
+  otherwise (truncated, replaced, half-copied) it is compiled again.
 - The compiler is ``$CC`` or ``gcc`` with :data:`COMPILER_FLAGS`. Without one, or when
   compiling fails, the solver runs uncompiled and the result's details say why.
-- A compile holds a lock file (POSIX ``flock``), so parallel sweep workers compile each
-  structure once. A library that does not load, or whose sizes do not match, is
-  compiled again.
+- A compile holds a lock file (POSIX ``flock``, opened with ``O_NOFOLLOW``, mode 0600),
+  so parallel sweep workers compile each structure once. A library that does not load,
+  or whose sizes do not match, is compiled again.
 
 This module is not for the collocation transcription, whose NLP embeds the task.
 """
@@ -24,9 +32,11 @@ This module is not for the collocation transcription, whose NLP embeds the task.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import platform
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -35,6 +45,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from ...errors import UntrustedCache
 from .problem import OcpSettings
 
 CACHE_ENV = "SCARA_OCP_CACHE"
@@ -49,11 +60,40 @@ _SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
 
 
 def cache_directory() -> Path:
-    """Where compiled NLPs are kept (created on first use)."""
+    """Where compiled NLPs are kept (created on first use by :func:`trusted_cache`)."""
     if os.environ.get(CACHE_ENV):
         return Path(os.environ[CACHE_ENV])
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
     return Path(base) / "scara_ocp"
+
+
+def trusted_cache() -> Path:
+    """The cache directory, created private (0700), once checked to be trustworthy.
+
+    Raises
+    ------
+    UntrustedCache
+        If it is not a directory, not owned by this user, or writable by group or others:
+        anyone who can write there could plant a library that this process would run.
+    """
+    directory = cache_directory()
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+        info = os.stat(directory)
+    except OSError as exc:
+        raise UntrustedCache(f"{directory}: cannot use as the compiled-NLP cache "
+                             f"({exc.strerror})") from None
+    fix = f"make it private (chmod 700) or set {CACHE_ENV} to a private directory"
+    if not stat.S_ISDIR(info.st_mode):
+        raise UntrustedCache(f"{directory}: the compiled-NLP cache is not a directory; "
+                             f"set {CACHE_ENV} to a private directory")
+    if hasattr(os, "geteuid") and info.st_uid != os.geteuid():
+        raise UntrustedCache(f"{directory}: the compiled-NLP cache belongs to user id "
+                             f"{info.st_uid}, not to this user ({os.geteuid()}); {fix}")
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise UntrustedCache(f"{directory}: the compiled-NLP cache is writable by group or "
+                             f"others (mode {stat.S_IMODE(info.st_mode):04o}); {fix}")
+    return directory
 
 
 def solver_options(settings: OcpSettings) -> dict:
@@ -95,10 +135,12 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
             try:
                 solver = _load(library, transcription, options)
             except (RuntimeError, ValueError):  # a damaged file: compile it again, once
-                library.unlink(missing_ok=True)
+                _discard(library)
                 library, source, seconds = compiled_library(transcription)
                 solver = _load(library, transcription, options)
             info.update(compiled=True, source=source, compile_time_s=seconds)
+        except UntrustedCache:  # refused, not worked around: the user must fix it
+            raise
         except (OSError, RuntimeError, ValueError, subprocess.SubprocessError) as error:
             text = getattr(error, "stderr", None) or str(error)
             info["compile_error"] = (text.strip().splitlines() or [repr(error)])[-1][:200]
@@ -121,6 +163,8 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
 
     Raises
     ------
+    UntrustedCache
+        The cache directory is not private to this user (:func:`trusted_cache`).
     OSError
         No C compiler, or the cache directory is not writable.
     subprocess.CalledProcessError
@@ -130,16 +174,16 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
     if compiler is None:
         raise OSError(f"no C compiler found ({os.environ.get('CC', 'gcc')}); set CC")
     flags_hash = hashlib.sha256(" ".join(COMPILER_FLAGS).encode()).hexdigest()[:8]
-    directory = cache_directory()
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = trusted_cache()
     library = directory / (f"ms_{transcription.structure.fingerprint()}_{flags_hash}_"
                            f"{sys.platform}-{platform.machine()}.so")
-    if library.exists():
+    if _intact(library):
         return library, "disk", 0.0
-    with open(directory / f"{library.stem}.lock", "w") as lock:
+    with _open_lock(directory / f"{library.stem}.lock") as lock:
         _lock(lock)  # another process may be compiling the same NLP
-        if library.exists():
+        if _intact(library):
             return library, "disk", 0.0
+        _discard(library)  # absent, or damaged: truncated, replaced, half-copied
         started = time.perf_counter()
         symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
                              {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
@@ -155,8 +199,61 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
             subprocess.run([compiler, *COMPILER_FLAGS, str(source), "-o", str(partial), "-lm"],
                            check=True, capture_output=True, text=True,
                            timeout=COMPILE_TIMEOUT_S)
-            os.replace(partial, library)  # atomic: readers see all of it or nothing
+            os.chmod(partial, 0o700)
+            record = Path(scratch) / "record.json"
+            record.write_text(json.dumps(_fingerprint_of(partial)) + "\n", encoding="utf-8")
+            # Atomic renames: readers see all of each file or nothing. The record goes
+            # last, so a reader between the two sees a mismatch and waits on the lock.
+            os.replace(partial, library)
+            os.replace(record, _record_path(library))
         return library, "compiled now", time.perf_counter() - started
+
+
+def _record_path(library: Path) -> Path:
+    return library.with_name(library.name + ".json")
+
+
+def _fingerprint_of(path: Path) -> dict:
+    """Size (bytes) and SHA-256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return {"size": os.stat(path).st_size, "sha256": digest.hexdigest()}
+
+
+def _intact(library: Path) -> bool:
+    """Whether ``library`` is a private regular file that matches its recorded checksum."""
+    try:
+        info = os.lstat(library)
+        record = json.loads(_record_path(library).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    if (not stat.S_ISREG(info.st_mode) or info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+            or (hasattr(os, "geteuid") and info.st_uid != os.geteuid())
+            or not isinstance(record, dict) or record.get("size") != info.st_size):
+        return False
+    try:
+        return _fingerprint_of(library) == record
+    except OSError:
+        return False
+
+
+def _discard(library: Path) -> None:
+    """Remove a library and its record (a process that loaded it keeps its mapping)."""
+    for path in (library, _record_path(library)):
+        path.unlink(missing_ok=True)
+
+
+def _open_lock(path: Path):
+    """The lock file, opened for writing without following a symlink, mode 0600."""
+    flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        descriptor = os.open(path, flags, 0o600)
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot open the lock file ({exc.strerror}; a symlink "
+                                 f"is refused)", str(path)) from None
+    return os.fdopen(descriptor, "w")
 
 
 def _lock(handle) -> None:
