@@ -1,12 +1,24 @@
 """Exception hierarchy of scara_ocp.
 
-Every error a user can cause subclasses a built-in, so callers may catch either the
-specific class or the built-in (``ValueError``, ``RuntimeError``).
+Every error a user can cause is a :class:`ScaraOcpError` and also subclasses a built-in,
+so callers may catch either the specific class or the built-in (``ValueError``,
+``RuntimeError``, ``OSError``, ...). The command line turns exactly these into one line on
+stderr (exit status 2; 1 for :class:`SolverFailed`); any other exception is a bug and
+keeps its traceback. Messages here describe the library's arguments, never command-line
+flags: the CLI adds those where it knows them.
 """
+
+from __future__ import annotations
+
+from pathlib import Path
 
 
 class ScaraOcpError(Exception):
     """Base class of every error raised on purpose by scara_ocp."""
+
+
+class InvalidArgument(ScaraOcpError, ValueError):
+    """An argument of the Python API has the wrong shape, type or value (NaN, inf, ...)."""
 
 
 class RobotFileError(ScaraOcpError, ValueError):
@@ -23,6 +35,34 @@ class UnreachableError(ScaraOcpError, ValueError):
 
 class NotPlanarScara(ScaraOcpError, ValueError):
     """The chain is not a planar SCARA, so it has no closed-form IK here."""
+
+
+class OutputExists(ScaraOcpError, FileExistsError):
+    """An output path exists and replacing it was not asked for (or is not allowed).
+
+    Attributes
+    ----------
+    path : Path
+        The output path.
+    reason : str
+        Why it was not replaced.
+    """
+
+    def __init__(self, path: str | Path, reason: str = "already exists"):
+        self.path, self.reason = Path(path), reason
+        super().__init__(f"{self.path}: {reason}")
+
+
+class OutputError(ScaraOcpError, OSError):
+    """Results could not be written (disk full, no permission, ...); names the path."""
+
+
+class UntrustedCache(ScaraOcpError, PermissionError):
+    """The compiled-NLP cache directory could let another user plant code in it."""
+
+
+class MissingDependency(ScaraOcpError, ImportError):
+    """An optional package that this feature needs is not installed."""
 
 
 class SolverFailed(ScaraOcpError, RuntimeError):

@@ -23,6 +23,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from ..errors import RobotFileError
+from ..input_bounds import MAX_JOINTS, magnitude_problem
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
@@ -183,6 +184,9 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     rows_raw = data["dh"]
     if not isinstance(rows_raw, list) or not rows_raw:
         raise RobotFileError(f"{source}: dh: expected a non-empty list of rows, got {rows_raw!r}")
+    if len(rows_raw) > MAX_JOINTS:
+        raise RobotFileError(f"{source}: dh: expected at most {MAX_JOINTS} rows (joints), "
+                             f"got {len(rows_raw)}")
     joints_raw = data["joints"]
     if not isinstance(joints_raw, list) or not all(isinstance(j, dict) for j in joints_raw):
         raise RobotFileError(
@@ -299,13 +303,20 @@ def _number(value: Any, where: str, minimum: float | None = None,
             strict: bool = False) -> float:
     if not _is_number(value):
         raise RobotFileError(f"{where}: expected a number, got {value!r}")
+    problem = magnitude_problem(value)
+    if problem is not None:  # nan, inf, 1e308 or a 400-digit integer
+        raise RobotFileError(f"{where}: expected {problem}, got {_short(value)}")
     value = float(value)
-    if not math.isfinite(value):
-        raise RobotFileError(f"{where}: expected a finite number, got {value!r}")
     if minimum is not None and (value < minimum or (strict and value == minimum)):
         relation = ">" if strict else ">="
         raise RobotFileError(f"{where}: expected a number {relation} {minimum:g}, got {value!r}")
     return value
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
 def _is_number(value: Any) -> bool:

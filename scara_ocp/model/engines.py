@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import MissingDependency
 from .description import RobotDescription
 
 SIMULATION_STEP = 1e-3
@@ -32,7 +33,7 @@ def _import_mujoco():
     try:
         import mujoco
     except ImportError as exc:
-        raise ImportError(
+        raise MissingDependency(
             "scara_ocp.model.engines needs MuJoCo for this function; install the test extra: "
             "pip install 'scara_ocp[test]' (or pip install mujoco)") from exc
     return mujoco
@@ -42,7 +43,7 @@ def _import_pinocchio():
     try:
         import pinocchio
     except ImportError as exc:
-        raise ImportError(
+        raise MissingDependency(
             "scara_ocp.model.engines needs Pinocchio for this function; install the test extra: "
             "pip install 'scara_ocp[test]' (or pip install pin)") from exc
     return pinocchio

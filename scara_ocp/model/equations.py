@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import casadi as ca
 
+from ..errors import InvalidArgument, MissingDependency
+
 if TYPE_CHECKING:
     import sympy
 
@@ -35,7 +37,7 @@ def _import_sympy():
     try:
         import sympy
     except ImportError as error:
-        raise ImportError(
+        raise MissingDependency(
             "printing the equations of motion needs sympy, an optional dependency: "
             "pip install scara_ocp[symbolic]") from error
     return sympy
@@ -287,10 +289,12 @@ def filter_matrix(matrix: Any, threshold: float = 1e-6, digits: int | None = 4) 
 
 def _check_options(threshold: Any, digits: Any) -> None:
     if not isinstance(threshold, (int, float)) or not math.isfinite(threshold) or threshold < 0:
-        raise ValueError(f"threshold: expected a finite number >= 0, got {threshold!r}")
+        raise InvalidArgument(f"threshold: expected a finite number >= 0, got {threshold!r}")
+    # A double holds 17 significant digits: more would print rounding noise.
     if digits is not None and (isinstance(digits, bool) or not isinstance(digits, int)
-                               or digits < 1):
-        raise ValueError(f"digits: expected an integer >= 1 or None, got {digits!r}")
+                               or not 1 <= digits <= 17):
+        raise InvalidArgument(f"digits: expected an integer from 1 to 17 or None, "
+                              f"got {digits!r}")
 
 
 # ---------------------------------------------------------------------- printing

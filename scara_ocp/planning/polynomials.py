@@ -14,6 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InvalidArgument
+from .input_bounds import MAX_RATE_HZ, MAX_SAMPLES
+
 # Coefficients of s(τ) = Σ c_k τ^k, lowest power first.
 PROFILES = {
     "345": (0, 0, 0, 10, -15, 6),
@@ -51,6 +54,22 @@ def profile(tau: Any, order: int = 0, kind: str = "4567") -> np.ndarray:
     return coefficients.deriv(order)(tau) if order else coefficients(tau)
 
 
+def check_sampling(duration: float, rate_hz: Any, name: str = "rate_hz") -> None:
+    """Refuse a sampling rate (Hz) outside (0, MAX_RATE_HZ], or too many samples.
+
+    ``duration`` (s) times ``rate_hz`` plus one may not exceed MAX_SAMPLES
+    (:mod:`scara_ocp.input_bounds`); ``name`` is the argument named in the message.
+    """
+    if (isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float))
+            or not 0.0 < rate_hz <= MAX_RATE_HZ):  # also refuses nan
+        raise InvalidArgument(f"{name}: expected a rate in (0, {MAX_RATE_HZ:g}] Hz, "
+                              f"got {rate_hz!r}")
+    samples = duration * rate_hz + 1
+    if samples > MAX_SAMPLES:
+        raise InvalidArgument(f"{name}: {rate_hz:g} Hz over {duration:g} s gives "
+                              f"{samples:.3g} samples; at most {MAX_SAMPLES} are allowed")
+
+
 @dataclass(frozen=True)
 class JointPolynomial:
     """A rest-to-rest joint move along a normalised polynomial profile.
@@ -74,15 +93,15 @@ class JointPolynomial:
         start = np.asarray(self.start, dtype=float)
         end = np.asarray(self.end, dtype=float)
         if start.shape != end.shape or start.ndim != 1:
-            raise ValueError(f"start, end: expected two (n,) arrays, got {start.shape} "
+            raise InvalidArgument(f"start, end: expected two (n,) arrays, got {start.shape} "
                              f"and {end.shape}")
         if not (np.all(np.isfinite(start)) and np.all(np.isfinite(end))):
-            raise ValueError("start, end: expected finite joint positions")
+            raise InvalidArgument("start, end: expected finite joint positions")
         if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"duration: expected a positive number of seconds, "
+            raise InvalidArgument(f"duration: expected a positive number of seconds, "
                              f"got {self.duration!r}")
         if self.kind not in PROFILES:
-            raise ValueError(f"kind: expected one of {', '.join(PROFILES)}, got {self.kind!r}")
+            raise InvalidArgument(f"kind: expected one of {', '.join(PROFILES)}, got {self.kind!r}")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "end", end)
 
@@ -94,7 +113,15 @@ class JointPolynomial:
         return base + np.outer(ds, self.end - self.start)
 
     def sample(self, rate_hz: float = 1000.0) -> dict[str, np.ndarray]:
-        """Sample at ``rate_hz``: a dict of ``t`` (N,) and ``q``, ``qd``, ``qdd``, ``qddd`` (N, n)."""
+        """Sample at ``rate_hz``: a dict of ``t`` (N,) and ``q``, ``qd``, ``qdd``, ``qddd`` (N, n).
+
+        Raises
+        ------
+        InvalidArgument
+            If ``rate_hz`` is not a number in (0, MAX_RATE_HZ] or the move would take more
+            than MAX_SAMPLES samples (:mod:`scara_ocp.input_bounds`).
+        """
+        check_sampling(self.duration, rate_hz)
         count = max(2, int(math.ceil(self.duration * rate_hz)) + 1)
         t = np.linspace(0.0, self.duration, count)
         return {"t": t, **{name: self.evaluate(t, order)

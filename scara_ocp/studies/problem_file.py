@@ -7,7 +7,6 @@ nothing: :mod:`scara_ocp.studies.study` does.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits
 from ..errors import ProblemFileError
+from ..input_bounds import MAX_DURATION_S, MAX_INTERVALS, MAX_ITERATIONS, magnitude_problem
 from ..planning.ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
 from ..planning.task import YAW_TOLERANCE, PickAndPlace
@@ -184,6 +184,9 @@ def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = No
                     f'methods.run (or give seconds)')
         else:
             duration = check.number(duration, f"methods.{method}.duration", positive=True)
+            if duration > MAX_DURATION_S:
+                check.fail(f"methods.{method}.duration", f"expected at most "
+                           f"{MAX_DURATION_S:g} s, got {duration!r}")
         durations[method] = duration
         key = "weights" if method == "torque_minimal" else "resistance"
         if key in options:
@@ -227,9 +230,10 @@ class _Checker:
                nonnegative: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(where, f"expected a number, got {value!r}")
+        problem = magnitude_problem(value)
+        if problem is not None:  # nan, inf, 1e308 or a 400-digit integer
+            self.fail(where, f"expected {problem}, got {_short(value)}")
         value = float(value)
-        if not math.isfinite(value):
-            self.fail(where, f"expected a finite number, got {value!r}")
         if positive and value <= 0:
             self.fail(where, f"expected a number > 0, got {value!r}")
         if nonnegative and value < 0:
@@ -244,10 +248,18 @@ class _Checker:
         return [self.number(v, f"{where}[{k}]", nonnegative=nonnegative)
                 for k, v in enumerate(value)]
 
-    def integer(self, value: Any, where: str, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            self.fail(where, f"expected an integer >= {minimum}, got {value!r}")
+    def integer(self, value: Any, where: str, minimum: int, maximum: int) -> int:
+        if (isinstance(value, bool) or not isinstance(value, int)
+                or not minimum <= value <= maximum):
+            self.fail(where, f"expected an integer from {minimum} to {maximum}, "
+                      f"got {_short(value)}")
         return value
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
 def _task(check: _Checker, table: dict) -> PickAndPlace:
@@ -335,7 +347,7 @@ def _multiple_shooting_flag(check: _Checker, table: dict, name: str, transcripti
 
 def _settings(check: _Checker, table: dict) -> OcpSettings:
     check.keys(table, _SOLVER_KEYS, "solver")
-    intervals = check.integer(table.get("N", 100), "solver.N", minimum=12)
+    intervals = check.integer(table.get("N", 100), "solver.N", 12, MAX_INTERVALS)
     transcription = table.get("transcription", "multiple_shooting")
     if transcription not in TRANSCRIPTIONS:
         check.fail("solver.transcription", f"expected one of {', '.join(TRANSCRIPTIONS)}, "
@@ -346,7 +358,8 @@ def _settings(check: _Checker, table: dict) -> OcpSettings:
     tolerance = check.number(table.get("tolerance", 1e-8), "solver.tolerance", positive=True)
     if tolerance >= 1:
         check.fail("solver.tolerance", f"expected a number in (0, 1), got {tolerance!r}")
-    iterations = check.integer(table.get("max_iterations", 500), "solver.max_iterations", 1)
+    iterations = check.integer(table.get("max_iterations", 500), "solver.max_iterations", 1,
+                               MAX_ITERATIONS)
     # Collocation holds efforts constant per interval, so accelerations jump; and its
     # NLP embeds the task, so it is not compiled.
     jerk = _multiple_shooting_flag(check, table, "jerk_limit", transcription,

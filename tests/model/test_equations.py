@@ -146,8 +146,8 @@ def test_efforts_equal_mass_matrix_coriolis_and_gravity_terms(robot):
 @pytest.mark.parametrize("options, message", [
     ({"threshold": -1.0}, r"threshold: expected a finite number >= 0, got -1.0"),
     ({"threshold": float("nan")}, r"threshold: expected a finite number >= 0, got nan"),
-    ({"digits": 0}, r"digits: expected an integer >= 1 or None, got 0"),
-    ({"digits": 2.5}, r"digits: expected an integer >= 1 or None, got 2.5"),
+    ({"digits": 0}, r"digits: expected an integer from 1 to 17 or None, got 0"),
+    ({"digits": 2.5}, r"digits: expected an integer from 1 to 17 or None, got 2.5"),
 ], ids=["negative-threshold", "nan-threshold", "zero-digits", "float-digits"])
 def test_options_are_checked(seed_robot, options, message):
     with pytest.raises(ValueError, match=message):

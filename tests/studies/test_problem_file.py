@@ -317,9 +317,9 @@ BAD_VALUES = {
                          r"methods\.torque_minimal\.weights: expected a list of numbers, "
                          r"got 1\.0"),
     "solver_not_table": ("solver", "ipopt", r"solver: expected a table, got 'ipopt'"),
-    "intervals_zero": ("solver.N", 0, r"solver\.N: expected an integer >= 12, got 0"),
-    "intervals_eleven": ("solver.N", 11, r"solver\.N: expected an integer >= 12, got 11"),
-    "intervals_bool": ("solver.N", True, r"solver\.N: expected an integer >= 12, got True"),
+    "intervals_zero": ("solver.N", 0, r"solver\.N: expected an integer from 12 to 1000, got 0"),
+    "intervals_eleven": ("solver.N", 11, r"solver\.N: expected an integer from 12 to 1000, got 11"),
+    "intervals_bool": ("solver.N", True, r"solver\.N: expected an integer from 12 to 1000, got True"),
     "transcription": ("solver.transcription", "direct", r"solver\.transcription: expected one "
                                                         r"of .*, got 'direct'"),
     "solver": ("solver.solver", "snopt", r"solver\.solver: expected one of ipopt, fatrop, "
@@ -329,9 +329,22 @@ BAD_VALUES = {
     "tolerance_negative": ("solver.tolerance", -1e-6, r"solver\.tolerance: expected a number "
                                                       r"> 0"),
     "max_iterations_zero": ("solver.max_iterations", 0, r"solver\.max_iterations: expected an "
-                                                        r"integer >= 1, got 0"),
+                                                        r"integer from 1 to 100000, got 0"),
     "max_iterations_float": ("solver.max_iterations", 10.0, r"solver\.max_iterations: expected "
-                                                            r"an integer >= 1, got 10\.0"),
+                                                            r"an integer from 1 to 100000, got 10\.0"),
+    "max_iterations_huge": ("solver.max_iterations", 2**62, r"solver\.max_iterations: "
+                            r"expected an integer from 1 to 100000, got 4611686018427387904"),
+    "intervals_huge": ("solver.N", 2**62, r"solver\.N: expected an integer from 12 to 1000, "
+                       r"got 4611686018427387904"),
+    "payload_huge_integer": ("task.payload", 10**400, r"task\.payload: expected a number of "
+                             r"magnitude at most 1e\+09, got 10000000000000000000\.\.\.\(401 "
+                             r"digits\)"),
+    "payload_1e308": ("task.payload", 1e308, r"task\.payload: expected a number of magnitude "
+                      r"at most 1e\+09, got 1e\+308"),
+    "duration_1e300": ("methods.torque_minimal.duration", 1e300, r"methods\.torque_minimal\."
+                       r"duration: expected a number of magnitude at most 1e\+09, got 1e\+300"),
+    "duration_too_long": ("methods.torque_minimal.duration", 1000.0, r"methods\."
+                          r"torque_minimal\.duration: expected at most 100 s, got 1000\.0"),
     "jerk_limit_int": ("solver.jerk_limit", 1, r"solver\.jerk_limit: expected true or false, "
                                                r"got 1"),
     "jerk_limit_collocation": ("solver", {"transcription": "collocation", "jerk_limit": True},
