@@ -1,18 +1,38 @@
 """The ``scara-ocp`` command line.
 
 Each subcommand parses its arguments, calls the library and prints a short report.
-A user's mistake (bad file, unreachable target, ...) is one line on stderr and exit
-status 2; a solver failure is exit status 1. Anything else is a bug and keeps its
-traceback.
+A user's mistake (bad file, unreachable target, an existing output, ...: a
+:class:`~scara_ocp.errors.ScaraOcpError`) is one line on stderr and exit status 2, as is
+an output that the system refuses to write (disk full, no permission: an ``OSError``
+naming its path). A solver failure (:class:`~scara_ocp.errors.SolverFailed`) is one line
+and exit status 1. Anything else is a bug and keeps its traceback. The exit codes and the
+other promises are in ``docs/reliability.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from .errors import ScaraOcpError, SolverFailed
+from .errors import InvalidArgument, OutputExists, ScaraOcpError, SolverFailed
+from .input_bounds import MAX_DURATION_S, MAX_FPS, MAX_MAGNITUDE, MAX_WORKERS
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported as one line (exit status 2), not the usage."""
+
+    def error(self, message: str):
+        self.exit(2, f"scara-ocp: error: {self.prog}: {message}\n")
+
+
+def _payload(text: str) -> float:
+    value = _floats(text)
+    if len(value) != 1 or not 0.0 <= value[0] <= MAX_MAGNITUDE:
+        raise argparse.ArgumentTypeError(f"expected a mass in [0, {MAX_MAGNITUDE:g}] kg, "
+                                         f"got {text!r}")
+    return value[0]
 
 
 def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:
@@ -22,20 +42,29 @@ def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> N
 
 def _floats(text: str) -> list[float]:
     try:
-        return [float(v) for v in text.split(",")]
+        values = [float(v) for v in text.split(",")]
     except ValueError:
+        values = []
+    if not values or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers, got {text!r}") from None
+            f"expected comma-separated finite numbers, got {text!r}")
+    return values
+
+
+def _bounded(flag: str, value: float | None, upper: float, unit: str) -> None:
+    """Refuse a command-line number outside (0, upper] (nan included), naming the flag."""
+    if value is not None and not 0.0 < value <= upper:
+        raise InvalidArgument(f"{flag}: expected a number of {unit} in (0, {upper:g}], "
+                              f"got {value}")
 
 
 def _command_forces(args: argparse.Namespace) -> int:
     from .studies.forces import default_move, evaluate_forces, report, write_forces
-    from .planning.polynomials import JointPolynomial
+    from .planning.polynomials import JointPolynomial, check_sampling
+    from .results_io import safe_name
     from .model.robot import load_robot
 
-    if not args.duration > 0:
-        raise ScaraOcpError(f"--duration: expected a positive number of seconds, "
-                            f"got {args.duration}")
+    _bounded("--duration", args.duration, MAX_DURATION_S, "seconds")
     robot = load_robot(args.robot, payload_mass=args.payload)
     move = default_move(robot, args.duration)
     if args.pick is not None or args.place is not None:
@@ -43,12 +72,13 @@ def _command_forces(args: argparse.Namespace) -> int:
         end = args.place if args.place is not None else move.end
         for label, values in (("--pick", start), ("--place", end)):
             if len(values) != robot.n_joints:
-                raise ScaraOcpError(f"{label}: expected {robot.n_joints} joint values "
-                                    f"({', '.join(robot.joint_names)}), got {len(values)}")
+                raise InvalidArgument(f"{label}: expected {robot.n_joints} joint values "
+                                      f"({', '.join(robot.joint_names)}), got {len(values)}")
         move = JointPolynomial(start, end, args.duration)
+    check_sampling(move.duration, args.rate, name="--rate")
     result = evaluate_forces(robot, move, rate_hz=args.rate, use_mujoco=not args.no_mujoco)
-    out = Path(args.out) if args.out else Path("results") / "forces" / robot.name
-    paths = write_forces(robot, result, out)
+    out = Path(args.out) if args.out else Path("results") / "forces" / safe_name(robot.name)
+    paths = write_forces(robot, result, out, force=args.force)
     print(report(robot, result))
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
@@ -58,6 +88,11 @@ def _command_equations(args: argparse.Namespace) -> int:
     from .model.equations import equations
     from .model.robot import load_robot
 
+    if not 1 <= args.digits <= 17:  # a double holds 17 significant digits
+        raise InvalidArgument(f"--digits: expected an integer from 1 to 17, got {args.digits}")
+    if not (math.isfinite(args.threshold) and args.threshold >= 0):
+        raise InvalidArgument(f"--threshold: expected a finite number >= 0, "
+                              f"got {args.threshold}")
     robot = load_robot(args.robot, payload_mass=args.payload)
     print(equations(robot, latex=args.latex, threshold=args.threshold, digits=args.digits))
     return 0
@@ -65,10 +100,11 @@ def _command_equations(args: argparse.Namespace) -> int:
 
 def _command_export_c(args: argparse.Namespace) -> int:
     from .export.export_c import export_c
+    from .results_io import safe_name
     from .model.robot import load_robot
 
     robot = load_robot(args.robot, payload_mass=args.payload)
-    out = Path(args.out) if args.out else Path("results") / "export-c" / robot.name
+    out = Path(args.out) if args.out else Path("results") / "export-c" / safe_name(robot.name)
     export = export_c(robot, out, prefix=args.prefix, payload_input=args.payload_input,
                       force=args.force)
     print(export.report())
@@ -80,9 +116,7 @@ def _command_export_c(args: argparse.Namespace) -> int:
 def _command_animate(args: argparse.Namespace) -> int:
     from .viz.animation import DEFAULT_METHODS, animate, side_by_side
 
-    if not args.fps > 0:
-        raise ScaraOcpError(f"--fps: expected a positive number of frames per second, "
-                            f"got {args.fps}")
+    _bounded("--fps", args.fps, MAX_FPS, "frames per second")
     if args.side_by_side:
         methods = args.methods or DEFAULT_METHODS
         paths = [side_by_side(args.result_dir, methods=methods, out=args.out, fps=args.fps)]
@@ -128,16 +162,20 @@ def _command_study(args: argparse.Namespace) -> int:
         if entry["status"] != "ok":
             failed.append(f"{method}: {entry['message']}")
     print(f"wrote {out}/ (summary.json, summary.md, <method>.csv, figures)")
-    for line in failed:
-        print(f"scara-ocp: solver failed: {line}", file=sys.stderr)
-    return 1 if failed else 0
+    if failed:  # the results are written: a failure is a result too
+        raise SolverFailed("; ".join(failed))
+    return 0
 
 
 def _command_sweep(args: argparse.Namespace) -> int:
     from .studies.sweep import run_sweep
 
-    if args.workers is not None and args.workers < 1:
-        raise ScaraOcpError(f"--workers: expected a positive integer, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise InvalidArgument(f"--workers: expected an integer from 1 to {MAX_WORKERS}, "
+                              f"got {args.workers}")
+    if args.scheduler is not None and args.executor != "dask":
+        raise InvalidArgument(f"--scheduler: needs --executor dask, got --executor "
+                              f"{args.executor}")
     result = run_sweep(args.problem, out=args.out, executor=args.executor,
                        scheduler=args.scheduler, max_workers=args.workers)
     print(f"{len(result.computed)} tasks computed, {len(result.reused)} reused, "
@@ -147,7 +185,7 @@ def _command_sweep(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="scara-ocp", description="SCARA dynamics and optimal pick-and-place motion.")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -157,10 +195,13 @@ def build_parser() -> argparse.ArgumentParser:
     forces.add_argument("--duration", type=float, default=1.0, help="move duration, s (default 1.0)")
     forces.add_argument("--pick", type=_floats, help="start joint values, comma-separated, SI (m, rad)")
     forces.add_argument("--place", type=_floats, help="end joint values, comma-separated, SI (m, rad)")
-    forces.add_argument("--payload", type=float, help="payload mass, kg (default: the robot file's)")
+    forces.add_argument("--payload", type=_payload,
+                        help="payload mass, kg (default: the robot file's)")
     forces.add_argument("--rate", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
     forces.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo overlay")
     forces.add_argument("--out", help="output folder (default results/forces/<robot>)")
+    forces.add_argument("--force", action="store_true",
+                        help="replace an existing output folder that scara-ocp wrote")
     forces.set_defaults(run=_command_forces)
 
     eqs = commands.add_parser("equations", help="print the closed-form equations of motion")
@@ -169,7 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
     eqs.add_argument("--threshold", type=float, default=1e-6,
                      help="drop coefficients below this magnitude (seed Algorithm 1)")
     eqs.add_argument("--digits", type=int, default=4, help="significant digits (default 4)")
-    eqs.add_argument("--payload", type=float, help="payload mass, kg (default: the robot file's)")
+    eqs.add_argument("--payload", type=_payload,
+                     help="payload mass, kg (default: the robot file's)")
     eqs.set_defaults(run=_command_equations)
 
     study = commands.add_parser(
@@ -185,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--out", help="output folder (default results/export-c/<robot>)")
     export.add_argument("--prefix",
                         help="prefix of every C symbol and file name (default: the robot's name)")
-    export.add_argument("--payload", type=float,
+    export.add_argument("--payload", type=_payload,
                         help="payload mass, kg: baked in, or example.c's with --payload-input "
                              "(default: the robot file's)")
     export.add_argument("--payload-input", action="store_true",
@@ -231,20 +273,27 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except SolverFailed as exc:
-        print(f"scara-ocp: solver failed: {exc}", file=sys.stderr)
+        print(f"scara-ocp: solver failed: {_one_line(exc)}", file=sys.stderr)
         return 1
-    except (ScaraOcpError, ValueError) as exc:
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"scara-ocp: error: {message}", file=sys.stderr)
+    except OutputExists as exc:
+        hint = " (use --force to replace it)" if exc.reason == "already exists" else ""
+        print(f"scara-ocp: error: {exc.path}: {exc.reason}{hint}", file=sys.stderr)
         return 2
-    except ImportError as exc:
-        print(f"scara-ocp: error: {exc}", file=sys.stderr)
+    except ScaraOcpError as exc:
+        print(f"scara-ocp: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:
-        # An output folder that cannot be created or written is the user's to fix.
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"scara-ocp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        if exc.filename is None:  # not a path the system refused: a bug
+            raise
+        # A file the system refuses to read or write (permission, disk full) is the
+        # user's to fix: name it.
+        print(f"scara-ocp: error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc)
+    return text.splitlines()[0] if text.strip() else type(exc).__name__
 
 
 if __name__ == "__main__":

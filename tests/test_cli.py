@@ -22,6 +22,7 @@ import pytest
 
 from scara_ocp import load_robot
 from scara_ocp.cli import main
+from scara_ocp.results_io import MARKER
 
 BAD_PROBLEMS = Path(__file__).parent / "data" / "bad_problems"
 BAD_ROBOTS = Path(__file__).parent / "data" / "bad_robots"
@@ -108,14 +109,14 @@ BAD_FILES = {
     "unknown_method_option": r"methods\.torque_minimal\.time: unknown field \(expected one of "
                              r"duration, weights\)$",
     # [solver]
-    "zero_intervals": r"solver\.N: expected an integer >= 12, got 0$",
-    "intervals_float": r"solver\.N: expected an integer >= 12, got 20\.5$",
+    "zero_intervals": r"solver\.N: expected an integer from 12 to 1000, got 0$",
+    "intervals_float": r"solver\.N: expected an integer from 12 to 1000, got 20\.5$",
     "unknown_solver": r"solver\.solver: expected one of ipopt, fatrop, got 'snopt'$",
     "fatrop_with_multiple_shooting": r"solver\.solver: fatrop needs transcription = \"collocation\"",
     "unknown_transcription": r"solver\.transcription: expected one of .*multiple_shooting.*, "
                              r"got 'pseudospectral'$",
     "tolerance_too_large": r"solver\.tolerance: expected a number in \(0, 1\), got 2\.0$",
-    "max_iterations_zero": r"solver\.max_iterations: expected an integer >= 1, got 0$",
+    "max_iterations_zero": r"solver\.max_iterations: expected an integer from 1 to 100000, got 0$",
     "jerk_limit_with_collocation": r"solver\.jerk_limit: expected false with transcription = "
                                    r"\"collocation\" .*, got true$",
     "jerk_limit_string": r"solver\.jerk_limit: expected true or false, got 'yes'$",
@@ -239,7 +240,7 @@ def small_study(tmp_path_factory):
 
 def test_study_writes_every_result_file(small_study):
     path, out = small_study
-    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, *RESULT_FILES])
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no staging left
     for name in ("joints.png", "workspace.png", "bars.png"):
         assert (out / name).read_bytes().startswith(b"\x89PNG\r\n\x1a\n"), name
@@ -311,7 +312,7 @@ def test_force_replaces_results_in_the_default_folder(small_study, tmp_path):
     assert run.returncode == 0, run.stderr
     assert "wrote results/small_seed_cycle/" in run.stdout
     # The folder is replaced as a whole, not merged into.
-    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, *RESULT_FILES])
     assert sorted(p.name for p in out.parent.iterdir()) == ["small_seed_cycle"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 
@@ -363,7 +364,7 @@ def test_forces_command(tmp_path):
 def test_forces_rejects_a_non_positive_duration(capsys):
     assert main(["forces", "--duration", "-1", "--no-mujoco"]) == 2
     line = one_error_line(capsys.readouterr().err)
-    assert line == f"{PREFIX}--duration: expected a positive number of seconds, got -1.0"
+    assert line == f"{PREFIX}--duration: expected a number of seconds in (0, 100], got -1.0"
 
 
 def test_robot_command(capsys):

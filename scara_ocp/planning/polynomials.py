@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidArgument
-from .input_bounds import MAX_RATE_HZ, MAX_SAMPLES
+from ..errors import InvalidArgument
+from ..input_bounds import MAX_RATE_HZ, MAX_SAMPLES
 
 # Coefficients of s(τ) = Σ c_k τ^k, lowest power first.
 PROFILES = {

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..planning.polynomials import JointPolynomial
-from ..results_io import atomic_write_text, csv_text, save_figure
+from ..results_io import atomic_folder, atomic_write_text, csv_text, save_figure
 from ..model.robot import Robot
 
 MODEL_LABELS = {"lagrange": "Model 1 (Lagrange)", "rnea": "Model 2 (Newton–Euler)",
@@ -144,9 +144,21 @@ def plot_forces(robot: Robot, result: ForcesResult):
     return figure
 
 
-def write_forces(robot: Robot, result: ForcesResult, out_dir: str | Path) -> list[Path]:
-    """Write ``forces.png``, ``forces.csv`` and ``forces.json`` into ``out_dir``."""
-    out_dir = Path(out_dir)
+def write_forces(robot: Robot, result: ForcesResult, out_dir: str | Path,
+                 force: bool = False) -> list[Path]:
+    """Write ``forces.png``, ``forces.csv`` and ``forces.json`` as the folder ``out_dir``.
+
+    The folder is written whole or not at all (:func:`scara_ocp.results_io.atomic_folder`);
+    an existing one is replaced only with ``force``, and only if scara_ocp wrote it.
+    Returns the paths of the three files.
+    """
+    destination = Path(out_dir)
+    with atomic_folder(destination, force=force) as folder:
+        names = _write_forces_files(robot, result, folder)
+    return [destination / name for name in names]
+
+
+def _write_forces_files(robot: Robot, result: ForcesResult, out_dir: Path) -> list[str]:
     header = ["t"]
     columns = [result.t[:, None]]
     for prefix, values in (("q", result.q), ("qd", result.qd), ("qdd", result.qdd)):
@@ -166,7 +178,7 @@ def write_forces(robot: Robot, result: ForcesResult, out_dir: str | Path) -> lis
     json_path = atomic_write_text(out_dir / "forces.json", json.dumps(summary, indent=2) + "\n")
     figure = plot_forces(robot, result)
     png_path = save_figure(figure, out_dir / "forces.png")
-    return [png_path, csv_path, json_path]
+    return [png_path.name, csv_path.name, json_path.name]
 
 
 def report(robot: Robot, result: ForcesResult) -> str:

@@ -20,7 +20,7 @@ from ..model.description import LIMIT_KINDS
 from ..errors import ProblemFileError, UnreachableError
 from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
 from .problem_file import Study, parse_problem, read_problem_file
-from ..results_io import atomic_folder, atomic_write_text, csv_text
+from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.trajectory import MethodResult
 from ..verification.verification import KIND_LETTERS
@@ -69,8 +69,10 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
                                                         torque_feasible=True)
     warm = _best_baseline(results)
     # The time-optimal duration is also the lower bound a fixed duration is checked against.
-    if warm is not None and wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
-        results["time_optimal"] = _time_optimal(robot, task, limits, study, results)
+    if wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
+        results["time_optimal"] = (_time_optimal(robot, task, limits, study, results)
+                                   if warm is not None else _no_warm_start("time_optimal",
+                                                                           results))
     optimum = results.get("time_optimal")
     minimum = optimum.duration if optimum is not None and optimum.ok else None
     for method, objective_type in (("torque_minimal", TorqueMinimal),
@@ -85,8 +87,7 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
         key = "weights" if method == "torque_minimal" else "resistance"
         objective = objective_type(duration, **{key: study.weights.get(method)})
         if warm is None:
-            results[method] = MethodResult(method, "no_warm_start",
-                                           "no baseline succeeded to start from")
+            results[method] = _no_warm_start(method, results)
             continue
         results[method] = solve_ocp(robot, task, limits, objective, warm, study.settings,
                                     minimum_duration=minimum)
@@ -115,6 +116,19 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     best.setup_time_s = sum(r.setup_time_s for r in solved)
     best.solve_time_s = sum(r.solve_time_s for r in solved)
     return best
+
+
+def _no_warm_start(method: str, results: dict[str, MethodResult]) -> MethodResult:
+    """The failure of an OCP that no baseline can start: status ``"no_warm_start"``.
+
+    The OCPs are started from a baseline only (no other initial guess is tried), so when
+    every baseline fails the OCP is not solved and its message gives each baseline's
+    cause: a payload the robot cannot hold, a limit too tight to move at all, ...
+    """
+    causes = "; ".join(f"{name}: {result.message}" for name, result in results.items()
+                       if not result.ok) or "none has the three segments of a pick-and-place"
+    return MethodResult(method, "no_warm_start",
+                        f"not solved: no baseline succeeded to start it from ({causes})")
 
 
 def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:
@@ -202,8 +216,7 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
     robot = load_robot(study.robot, payload_mass=study.task.payload)
     limits = study.limits_for(robot.limits, robot.joint_names)
     destination = Path(out) if out is not None else Path("results") / study.name
-    if destination.exists() and not force:
-        raise ProblemFileError(f"{destination}: already exists (use --force to replace it)")
+    check_destination(destination, force)  # at once, not after the solves
     results = plan_all(study, robot)
     for result in results.values():
         # Measured against the real limits, ignored kinds included.

@@ -21,15 +21,18 @@ import itertools
 import json
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
 
-from ..errors import ProblemFileError, ScaraOcpError, UnreachableError
+from ..errors import (InvalidArgument, MissingDependency, OutputError, ProblemFileError,
+                     ScaraOcpError, UnreachableError)
 from .problem_file import Study, parse_problem, tomllib
-from ..results_io import atomic_write_text
+from ..input_bounds import MAX_SWEEP_TASKS
+from ..results_io import atomic_write_text, remove_stale_temporaries
 
 EXECUTORS = ("serial", "process", "dask")
 TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
@@ -76,8 +79,27 @@ class Sweep:
 
     @property
     def fingerprint(self) -> str:
-        """Hash of the base study: a stored task is reused only if it matches."""
-        return _hash(self.base)
+        """Hash of everything a task's result depends on but its swept values.
+
+        That is the base study (task, ``[limits]``, methods, solver settings), the robot
+        file's content (a built-in's too), the scara_ocp and CasADi versions. A stored
+        task is reused only if its fingerprint matches, so editing the robot file or
+        upgrading the package recomputes every task.
+        """
+        import casadi as ca
+
+        from .. import __version__
+        from ..model.robot import BUILTIN_ROBOTS, builtin_robot_path
+
+        robot = self.study.robot
+        path = builtin_robot_path(robot) if robot in BUILTIN_ROBOTS else Path(robot)
+        try:
+            robot_digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        except OSError as exc:
+            raise ProblemFileError(f"{self.source}: study.robot: cannot read {path} "
+                                   f"({exc.strerror})") from None
+        return _hash({"study": self.base, "robot_file": robot_digest,
+                      "scara_ocp": __version__, "casadi": ca.__version__})
 
 
 @dataclass
@@ -163,6 +185,10 @@ def parse_sweep(data: dict, source: str = "<dict>", base_dir: Path | None = None
     if not axes and not factors:
         raise ProblemFileError(f"{source}: sweep: expected at least one swept field "
                                f"(e.g. place_x = [...]) or pareto_durations")
+    count = math.prod(len(v) for v in axes.values()) if axes else 0
+    if count + len(factors) > MAX_SWEEP_TASKS:
+        raise ProblemFileError(f"{source}: sweep: {count + len(factors)} tasks; at most "
+                               f"{MAX_SWEEP_TASKS} are allowed (fewer values per field)")
     return Sweep(study, base, axes, factors, source,
                  None if base_dir is None else str(base_dir))
 
@@ -247,13 +273,18 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None,
     if not isinstance(sweep, Sweep):
         sweep = read_sweep_file(sweep)
     if executor not in EXECUTORS:
-        raise ScaraOcpError(f"--executor: expected one of {', '.join(EXECUTORS)}, "
-                            f"got {executor!r}")
+        raise InvalidArgument(f"executor: expected one of {', '.join(EXECUTORS)}, "
+                              f"got {executor!r}")
     if scheduler is not None and executor != "dask":
-        raise ScaraOcpError(f"--scheduler: needs --executor dask, got --executor {executor}")
+        raise InvalidArgument(f"scheduler: needs executor 'dask', got {executor!r}")
     out = Path(out) if out is not None else Path("results") / sweep.study.name
     store = out / "tasks"
-    store.mkdir(parents=True, exist_ok=True)
+    try:
+        store.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{exc.filename or store}: cannot write ({exc.strerror})") from None
+    for folder in (out, store):  # what a killed run was writing
+        remove_stale_temporaries(folder)
     tasks = sweep.tasks()
     records, todo = {}, []
     for values in tasks:
@@ -315,7 +346,9 @@ def _execute(sweep: Sweep, todo: list[dict], executor: str, scheduler: str | Non
         return
     if executor == "process":
         from concurrent.futures import ProcessPoolExecutor, as_completed
-        pool = ProcessPoolExecutor(max_workers=max_workers or os.cpu_count())
+        pool = ProcessPoolExecutor(max_workers=max_workers or os.cpu_count(),
+                                   initializer=_die_with_parent,
+                                   initargs=(os.getpid(),))
         try:
             futures = [pool.submit(run_task, sweep, values) for values in todo]
             for future in as_completed(futures):
@@ -326,8 +359,8 @@ def _execute(sweep: Sweep, todo: list[dict], executor: str, scheduler: str | Non
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
-        raise ImportError("--executor dask needs the sweep extra: pip install "
-                          "'scara_ocp[sweep]' (dask[distributed])") from None
+        raise MissingDependency("the dask executor needs the sweep extra: pip install "
+                                "'scara_ocp[sweep]' (dask[distributed])") from None
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=max_workers or 2, threads_per_worker=1,
@@ -341,6 +374,40 @@ def _execute(sweep: Sweep, todo: list[dict], executor: str, scheduler: str | Non
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _die_with_parent(sweep_pid: int) -> None:
+    """Process-pool initializer: end this worker when the sweep's process dies.
+
+    A SIGKILLed sweep runs no clean-up, so without this its workers would keep
+    computing, orphaned. On Linux the kernel sends SIGKILL (``prctl(PR_SET_PDEATHSIG)``)
+    the moment the parent dies; everywhere a daemon thread also checks once a second
+    that the parent is still the one that started the worker.
+    """
+    import signal
+    import threading
+    import time
+
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        import ctypes
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # no prctl: the watchdog still runs
+            pass
+    import multiprocessing
+    # A forked worker's parent is the sweep: if it is not, the sweep died before prctl.
+    if multiprocessing.get_start_method() == "fork" and parent != sweep_pid:
+        os._exit(1)
+
+    def watchdog():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watchdog, name="scara_ocp-parent-watchdog", daemon=True).start()
 
 
 _ROBOTS: dict = {}

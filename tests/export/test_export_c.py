@@ -24,8 +24,9 @@ import pytest
 
 import scara_ocp
 from conftest import make_robot, random_state
-from scara_ocp.errors import ScaraOcpError
+from scara_ocp.errors import OutputExists, ScaraOcpError
 from scara_ocp.export.export_c import EXPORTED_FUNCTIONS, export_c, operation_count
+from scara_ocp.results_io import MARKER
 
 # The warnings the issue names (-Wall -Wextra), and -pedantic on top: C99 as written.
 STRICT_CFLAGS = "-O2 -Wall -Wextra -Werror -std=c99 -pedantic"
@@ -297,12 +298,20 @@ def test_existing_folder_is_kept_unless_forced(tmp_path):
     robot = scara_ocp.load_robot("seed")
     (tmp_path / "c").mkdir()
     (tmp_path / "c" / "mine.txt").write_text("keep")
-    with pytest.raises(ScaraOcpError, match=r"already exists \(use --force to replace it\)"):
+    # The library names no command-line flag: the CLI adds "(use --force ...)".
+    with pytest.raises(OutputExists, match=r"already exists$"):
         export_c(robot, tmp_path / "c")
     assert (tmp_path / "c" / "mine.txt").read_text() == "keep"
-    export = export_c(robot, tmp_path / "c", force=True)
-    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == sorted(
-        p.name for p in export.files)
+    # Issue 12: force replaces only a folder that scara_ocp wrote (it holds the marker).
+    with pytest.raises(OutputExists, match=r"was not written by scara_ocp"):
+        export_c(robot, tmp_path / "c", force=True)
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["mine.txt"]
+    export_c(robot, tmp_path / "ours")
+    (tmp_path / "ours" / "stale.txt").write_text("from an earlier run")
+    export = export_c(robot, tmp_path / "ours", force=True)
+    assert sorted(p.name for p in (tmp_path / "ours").iterdir()) == sorted(
+        [MARKER, *(p.name for p in export.files)])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c", "ours"]
 
 
 def test_only_a_robot_is_exported(tmp_path):
