@@ -17,7 +17,7 @@ import numpy as np
 from .description import Inertial, Limits, RobotDescription, read_robot_file
 from .dynamics import (coriolis_matrix, lagrange_inverse_dynamics,
                        mass_matrix_and_potential, rnea_inverse_dynamics)
-from ..errors import RobotFileError
+from ..errors import InvalidArgument, RobotFileError
 from .kinematics import frame_poses, geometric_jacobian, yaw_of
 
 BUILTIN_ROBOTS = ("seed", "irb910sc")
@@ -163,16 +163,24 @@ class Robot:
 
     # ------------------------------------------------------------------ evaluation
     def _call(self, name: str, *args: Any) -> list[np.ndarray]:
-        """Evaluate a function on single (n,) inputs or on batches (N, n)."""
-        arrays = [np.asarray(a, dtype=float) for a in args]
-        batched = arrays[0].ndim == 2
-        for a in arrays:
-            expected = 2 if batched else 1
-            if a.ndim != expected or a.shape[-1] != self.n_joints:
-                raise ValueError(
-                    f"{name}: expected joint arrays of shape ({self.n_joints},) or "
-                    f"(N, {self.n_joints}), got {a.shape}")
+        """Evaluate a function on single (n,) inputs or on batches (N, n).
+
+        Raises
+        ------
+        InvalidArgument
+            Naming the function and the argument (q, qd, qdd or tau), if an argument is
+            not real numbers, has the wrong shape (or not that of the first argument), or
+            holds NaN or inf.
+        """
         function = self.functions[name]
+        arrays = [_joint_array(name, function.name_in(k), a, self.n_joints)
+                  for k, a in enumerate(args)]
+        batched = arrays[0].ndim == 2
+        for k, a in enumerate(arrays[1:], start=1):
+            if a.shape != arrays[0].shape:
+                raise InvalidArgument(
+                    f"{name}: {function.name_in(k)}: expected the shape of "
+                    f"{function.name_in(0)}, {arrays[0].shape}, got {a.shape}")
         if not batched:
             outs = function.call([ca.DM(a) for a in arrays])
             return [_squeeze(np.array(o), function.name_out(k) in _SCALAR_OUTPUTS)
@@ -242,7 +250,7 @@ class Robot:
             Efforts: N for prismatic joints, N·m for revolute joints.
         """
         if model not in MODELS:
-            raise ValueError(f"model: expected one of {', '.join(MODELS)}, got {model!r}")
+            raise InvalidArgument(f"model: expected one of {', '.join(MODELS)}, got {model!r}")
         name = "inverse_dynamics" if model == "rnea" else "inverse_dynamics_lagrange"
         return self._call(name, q, qd, qdd)[0]
 
@@ -289,6 +297,30 @@ class Robot:
         """The robot as a URDF document; the payload is a child link on a fixed joint."""
         from .model_export import to_urdf
         return to_urdf(self.description)
+
+
+def _joint_array(function: str, argument: str, value: Any, n: int) -> np.ndarray:
+    """``value`` as a real (n,) or (N, n) array of finite numbers, or InvalidArgument."""
+    shape = f"({n},) or (N, {n})"
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):  # ragged lists
+        raise InvalidArgument(f"{function}: {argument}: expected an array of shape {shape}, "
+                              f"got {type(value).__name__} {value!r:.60}") from None
+    if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer)
+                                   or np.issubdtype(array.dtype, np.floating)):
+        raise InvalidArgument(f"{function}: {argument}: expected real numbers, got "
+                              f"dtype {array.dtype}")
+    if array.ndim not in (1, 2) or array.shape[-1] != n or array.size == 0:
+        raise InvalidArgument(f"{function}: {argument}: expected shape {shape}, "
+                              f"got {array.shape}")
+    array = array.astype(float)
+    bad = ~np.isfinite(array)
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InvalidArgument(f"{function}: {argument}: expected finite numbers, got "
+                              f"{array[index]} at index {index[0] if len(index) == 1 else index}")
+    return array
 
 
 def _bake_payload(function: ca.Function, payload_mass: float) -> ca.Function:
