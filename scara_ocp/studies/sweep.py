@@ -89,16 +89,8 @@ class Sweep:
         import casadi as ca
 
         from .. import __version__
-        from ..model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
-        robot = self.study.robot
-        path = builtin_robot_path(robot) if robot in BUILTIN_ROBOTS else Path(robot)
-        try:
-            robot_digest = hashlib.sha256(path.read_bytes()).hexdigest()
-        except OSError as exc:
-            raise ProblemFileError(f"{self.source}: study.robot: cannot read {path} "
-                                   f"({exc.strerror})") from None
-        return _hash({"study": self.base, "robot_file": robot_digest,
+        return _hash({"study": self.base, "robot_file": _robot_digest(self.study.robot),
                       "scara_ocp": __version__, "casadi": ca.__version__})
 
 
@@ -414,12 +406,22 @@ _ROBOTS: dict = {}
 
 
 def _robot(name: str, payload: float):
-    """The robot with a payload, loaded once per worker process."""
-    key = (name, payload)
+    """The robot with a payload, loaded once per worker process and robot-file content."""
+    key = (name, payload, _robot_digest(name))
     if key not in _ROBOTS:
         from ..model.robot import load_robot
         _ROBOTS[key] = load_robot(name, payload_mass=payload)
     return _ROBOTS[key]
+
+
+def _robot_digest(robot: str) -> str:
+    """SHA-256 of a robot file's content (a built-in robot's file too)."""
+    from ..model.robot import BUILTIN_ROBOTS, builtin_robot_path
+    path = builtin_robot_path(robot) if robot in BUILTIN_ROBOTS else Path(robot)
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read robot file ({exc.strerror})") from None
 
 
 def _row(identifier: str, method: str, result, limits, resistance) -> dict:

@@ -133,3 +133,141 @@ def test_shipped_sweep_files_parse():
     problems = Path(__file__).resolve().parents[2] / "problems"
     assert len(read_sweep_file(problems / "seed_sweep.toml").tasks()) == 9 + 4
     assert len(read_sweep_file(problems / "seed_sweep_400.toml").tasks()) == 400
+
+
+# --------------------------------------------------------------------------- reliability
+
+
+def _robot_file_sweep(tmp_path, **table):
+    """A poly4567-only sweep (no solver: fast) on a copy of the seed robot file."""
+    from scara_ocp.model.robot import builtin_robot_path
+    robot = tmp_path / "my_seed.toml"
+    robot.write_text(builtin_robot_path("seed").read_text(encoding="utf-8"), encoding="utf-8")
+    data = copy.deepcopy(BASE)
+    data["study"]["robot"] = str(robot)
+    data["methods"]["run"] = ["poly4567"]
+    data["sweep"] = table or {"place_x": [0.35, 0.45]}
+    return robot, parse_sweep(data, source="sweep.toml")
+
+
+def test_editing_the_robot_file_recomputes_every_task(tmp_path):
+    # Issue 12 (5): the fingerprint covered only the study file, so a changed robot file
+    # reused every stale result ("0 tasks computed, 16 reused").
+    robot, sweep = _robot_file_sweep(tmp_path)
+    out = tmp_path / "out"
+    first = run_sweep(sweep, out=out, executor="serial", progress=False, figures=False)
+    again = run_sweep(sweep, out=out, executor="serial", progress=False, figures=False)
+    assert (len(first.computed), len(again.computed), len(again.reused)) == (2, 0, 2)
+    # Halve the rail's speed limit: every poly4567 cycle gets slower.
+    text = robot.read_text(encoding="utf-8")
+    robot.write_text(text.replace("velocity = 1500.0", "velocity = 750.0", 1), encoding="utf-8")
+    edited = run_sweep(sweep, out=out, executor="serial", progress=False, figures=False)
+    assert (len(edited.computed), len(edited.reused)) == (2, 0)
+    assert all(durations(edited)[key] > value for key, value in durations(first).items())
+
+
+def test_a_new_package_version_recomputes_every_task(tmp_path, monkeypatch):
+    import scara_ocp
+    _, sweep = _robot_file_sweep(tmp_path)
+    before = sweep.fingerprint
+    monkeypatch.setattr(scara_ocp, "__version__", "0.0.0-other")
+    assert sweep.fingerprint != before
+
+
+def test_a_sweep_whose_baselines_all_fail_says_why(tmp_path):
+    # Issue 12 (2): time_optimal without a baseline to start from was a KeyError row.
+    data = copy.deepcopy(BASE)
+    data["sweep"] = {"payload": [0.5, 200.0]}  # 200 kg: gravity alone exceeds b4's limit
+    sweep = parse_sweep(data, source="sweep.toml")
+    result = run_sweep(sweep, out=tmp_path, executor="serial", progress=False, figures=False)
+    rows = {(r["payload"], r["method"]): r for r in result.rows}
+    assert rows[200.0, "poly4567"]["status"] == "infeasible"
+    failed = rows[200.0, "time_optimal"]
+    assert failed["status"] == "no_warm_start"
+    assert failed["message"] == ("not solved: no baseline succeeded to start it from "
+                                 "(poly4567: gravity alone exceeds the effort limit of b4)")
+    assert rows[0.5, "time_optimal"]["status"] == "ok"
+
+
+def test_a_sweep_of_too_many_tasks_is_refused():
+    values = [0.30 + 0.001 * k for k in range(101)]
+    with pytest.raises(ProblemFileError, match=r"sweep: 10201 tasks; at most 10000"):
+        sweep_of(place_x=values, place_y=[0.1 + 0.001 * k for k in range(101)])
+
+
+def _children(pid):
+    """The pids of ``pid``'s child processes (Linux /proc)."""
+    children = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        children |= {int(c) for c in (task / "children").read_text().split()}
+    return children
+
+
+def _gone(pid):
+    """Whether ``pid`` has exited (a zombie no one reaped has exited too)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] == "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_a_killed_sweep_leaves_no_worker_and_resumes(tmp_path):
+    # Issue 12 (8): a SIGKILLed sweep left its process-pool workers running. Killed
+    # while its workers compute, it must leave none and no half-written task; the next
+    # run reuses what was stored and computes the rest.
+    import signal
+    import subprocess
+    import sys
+    import time
+    sweep_file = tmp_path / "sweep.toml"
+    sweep_file.write_text(SWEEP_FILE, encoding="utf-8")
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "scara_ocp.cli", "sweep", str(sweep_file), "--out",
+               str(out), "--workers", "2"]
+    process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+    workers, deadline = set(), time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and process.poll() is None:
+            workers = _children(process.pid)
+            stored = list((out / "tasks").glob("*.json")) if (out / "tasks").is_dir() else []
+            if len(workers) >= 2 and stored:  # mid-run: workers up, a task already stored
+                break
+            time.sleep(0.05)
+        assert process.poll() is None and len(workers) >= 2, "the sweep ended too soon"
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and not all(_gone(w) for w in workers):
+        time.sleep(0.1)
+    assert all(_gone(w) for w in workers), "orphaned sweep workers survived"
+    stored = {p.stem for p in (out / "tasks").glob("*.json")}
+    resumed = run_sweep(str(sweep_file), out=out, executor="serial", progress=False,
+                        figures=False)
+    assert set(resumed.reused) == stored and len(resumed.computed) == 6 - len(stored)
+    assert sorted(p.name for p in (out / "tasks").iterdir()) == sorted(
+        f"{task_id(v)}.json" for v in parse_sweep_file(sweep_file).tasks())
+
+
+SWEEP_FILE = """\
+[study]
+name = "killed_sweep"
+robot = "seed"
+[task]
+pick = [0.40, -0.15, 0.10]
+place = [0.40, 0.15, 0.10]
+[methods]
+run = ["poly4567", "time_optimal"]
+[solver]
+N = 20
+[sweep]
+place_x = [0.35, 0.40, 0.45]
+place_y = [0.10, 0.15]
+"""
+
+
+def parse_sweep_file(path):
+    from scara_ocp.studies.sweep import read_sweep_file
+    return read_sweep_file(path)
