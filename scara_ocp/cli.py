@@ -28,11 +28,15 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _payload(text: str) -> float:
-    value = _floats(text)
-    if len(value) != 1 or not 0.0 <= value[0] <= MAX_MAGNITUDE:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= MAX_MAGNITUDE:  # also nan, and 400 digits (inf as a float)
+        shown = text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
         raise argparse.ArgumentTypeError(f"expected a mass in [0, {MAX_MAGNITUDE:g}] kg, "
-                                         f"got {text!r}")
-    return value[0]
+                                         f"got {shown!r}")
+    return value
 
 
 def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:

@@ -13,8 +13,9 @@ from typing import Any
 
 MAX_MAGNITUDE = 1e9
 """Largest magnitude of any number in a robot or study file, in the file's own units."""
-MAX_JOINTS = 8
-"""Most joints in a robot file (a SCARA has 3 to 5; model building grows fast with n)."""
+MAX_JOINTS = 6
+"""Most joints in a robot file. A SCARA has 3 to 5; building the model grows fast with n
+(here 1.1 s for 4 joints, 3.9 s for 6, 11.5 s for 8; a 20-joint file took minutes)."""
 MAX_INTERVALS = 1000
 """Largest ``solver.N`` (time intervals of an OCP)."""
 MAX_ITERATIONS = 100_000

@@ -125,6 +125,24 @@ BAD_FILES = {
                            r"\"collocation\"",
     "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, compile, "
                           r"jerk_limit, max_iterations, solver, tolerance, transcription\)$",
+    # issue 12: extreme numbers and sizes, each bounded before use (docs/reliability.md)
+    "payload_400_digits": r"task\.payload: expected a number of magnitude at most 1e\+09, "
+                          r"got 10000000000000000000\.\.\.\(401 digits\)$",
+    "payload_1e308": r"task\.payload: expected a number of magnitude at most 1e\+09, "
+                     r"got 1e\+308$",
+    "duration_1e300": r"methods\.torque_minimal\.duration: expected a number of magnitude at "
+                      r"most 1e\+09, got 1e\+300$",
+    "duration_too_long": r"methods\.energy_minimal\.duration: expected at most 100 s, "
+                         r"got 3600\.0$",
+    "intervals_2_62": r"solver\.N: expected an integer from 12 to 1000, "
+                      r"got 4611686018427387904$",
+    "intervals_100000": r"solver\.N: expected an integer from 12 to 1000, got 100000$",
+    "max_iterations_2_62": r"solver\.max_iterations: expected an integer from 1 to 100000, "
+                           r"got 4611686018427387904$",
+    "branch_float": r"task\.branch: expected 1, -1 or \"auto\", got 1\.0$",
+    "robot_too_many_joints": r"dh: expected at most 6 rows \(joints\), got 20$",
+    "robot_huge_mass": r"joints\[1\]\.link\.mass: expected a number of magnitude at most "
+                       r"1e\+09, got 1e\+308$",
 }
 
 # Defects inside the robot file a study names: the message starts with the robot file.
@@ -132,6 +150,8 @@ BAD_FILES = {
 ROBOT_FILE_DEFECTS = {
     "robot_bad_mass": BAD_PROBLEMS / "../bad_robots/negative_mass.toml",
     "robot_malformed": BAD_PROBLEMS / "../bad_robots/malformed.toml",
+    "robot_too_many_joints": BAD_PROBLEMS / "../bad_robots/too_many_joints.toml",
+    "robot_huge_mass": BAD_PROBLEMS / "../bad_robots/huge_mass.toml",
 }
 
 SMALL_STUDY = """\
@@ -399,3 +419,163 @@ def test_equations_command(tmp_path):
     run = run_cli("equations", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith("Equations of motion of robot 'seed'")
+
+
+# --------------------------------------------------------------------------- issue 12: flags
+
+ROBOTS = Path(__file__).parent / "data" / "robots"
+
+# Bad command-line values: (arguments, expected message after "scara-ocp: error: ").
+# Each is refused before any work, in one line, with exit status 2 and nothing written.
+BAD_FLAGS = {
+    "rate_1e12": (["forces", "--rate", "1e12"],
+                  r"--rate: expected a rate in \(0, 100000\] Hz, got 1000000000000\.0$"),
+    "rate_nan": (["forces", "--rate", "nan"], r"--rate: expected a rate in \(0, 100000\] Hz, "
+                                              r"got nan$"),
+    "rate_times_duration": (["forces", "--rate", "100000", "--duration", "60"],
+                            r"--rate: 100000 Hz over 60 s gives 6e\+06 samples; at most "
+                            r"1000000 are allowed$"),
+    "duration_1e300": (["forces", "--duration", "1e300"],
+                       r"--duration: expected a number of seconds in \(0, 100\], got 1e\+300$"),
+    "duration_nan": (["forces", "--duration", "nan"],
+                     r"--duration: expected a number of seconds in \(0, 100\], got nan$"),
+    "payload_1e308": (["forces", "--payload", "1e308"],
+                      r"scara-ocp forces: argument --payload: expected a mass in \[0, 1e\+09\] "
+                      r"kg, got '1e308'$"),
+    "payload_400_digits": (["export-c", "--payload", "1" + "0" * 400],
+                           r"scara-ocp export-c: argument --payload: expected a mass in "),
+    "pick_nan": (["forces", "--pick", "nan,0,0,0"],
+                 r"scara-ocp forces: argument --pick: expected comma-separated finite numbers"),
+    "pick_too_short": (["forces", "--pick", "0,0"],
+                       r"--pick: expected 4 joint values \(b1, theta2, theta3, b4\), got 2$"),
+    "digits_huge": (["equations", "--digits", "100000"],
+                    r"--digits: expected an integer from 1 to 17, got 100000$"),
+    "threshold_nan": (["equations", "--threshold", "nan"],
+                      r"--threshold: expected a finite number >= 0, got nan$"),
+    "fps_1e12": (["animate", "somewhere", "--fps", "1e12"],
+                 r"--fps: expected a number of frames per second in \(0, 240\], "),
+    "workers_huge": (["sweep", "problems/seed_sweep.toml", "--workers", "100000"],
+                     r"--workers: expected an integer from 1 to 256, got 100000$"),
+    "unknown_command": (["bogus"], r"scara-ocp: argument command: invalid choice: 'bogus'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FLAGS), ids=sorted(BAD_FLAGS))
+def test_bad_flag_is_one_line(case, tmp_path):
+    arguments, message = BAD_FLAGS[case]
+    run = run_cli(*arguments, cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    assert re.match(re.escape(PREFIX) + message, one_error_line(run.stderr)), run.stderr
+    assert run.stdout == "" and sorted(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("robot_file, folder", [
+    ("name_with_dotdot.toml", "_.._escape"), ("name_absolute.toml", "_tmp_absolute_escape"),
+], ids=["dotdot", "absolute"])
+def test_a_robot_name_never_leaves_the_output_folder(robot_file, folder, tmp_path):
+    # Issue 12 (7): a robot named "../../escape" or "/tmp/..." made forces write there.
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    run = run_cli("forces", "--robot", ROBOTS / robot_file, "--no-mujoco", "--rate", "100",
+                  cwd=work)
+    assert run.returncode == 0, run.stderr
+    assert sorted(p.name for p in (work / "results" / "forces").iterdir()) == [folder]
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()
+                  and "results" not in p.parts) == []
+    assert not Path("/tmp/absolute_escape").exists()
+
+
+def test_forces_does_not_overwrite_without_force(tmp_path):
+    out = tmp_path / "forces"
+    assert run_cli("forces", "--no-mujoco", "--rate", "100", "--out", out,
+                   cwd=tmp_path).returncode == 0
+    before = snapshot(out)
+    run = run_cli("forces", "--no-mujoco", "--rate", "100", "--out", out, cwd=tmp_path)
+    assert run.returncode == 2
+    assert one_error_line(run.stderr) == f"{PREFIX}{out}: already exists (use --force to " \
+                                         f"replace it)"
+    assert snapshot(out) == before
+    run = run_cli("forces", "--no-mujoco", "--rate", "200", "--out", out, "--force",
+                  cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert snapshot(out) != before and sorted(p.name for p in tmp_path.iterdir()) == ["forces"]
+
+
+def test_force_never_replaces_a_foreign_folder_or_a_file(tmp_path):
+    # Issue 12 (11): --force deleted a folder holding a thesis.
+    thesis = tmp_path / "thesis"
+    thesis.mkdir()
+    (thesis / "thesis.tex").write_text("years of work\n")
+    plain = tmp_path / "notes.txt"
+    plain.write_text("a file\n")
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'))
+    for out, reason in ((thesis, "exists and was not written by scara_ocp (no "
+                                 ".scara_ocp_results in it); it is not replaced"),
+                        (plain, "exists and is not a results folder; it is not replaced")):
+        run = run_cli("study", path, "--out", out, "--force", cwd=tmp_path)
+        assert run.returncode == 2
+        assert one_error_line(run.stderr) == f"{PREFIX}{out}: {reason}"
+    assert (thesis / "thesis.tex").read_text() == "years of work\n"
+    assert plain.read_text() == "a file\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "small.toml", "thesis"]
+
+
+def test_a_study_whose_baselines_all_fail_writes_its_summary(tmp_path):
+    # Issue 12 (2): a payload the robot cannot hold ended in KeyError: 'time_optimal'.
+    path = tmp_path / "heavy.toml"
+    path.write_text(SMALL_STUDY.replace("payload = 0.5", "payload = 200.0"))
+    out = tmp_path / "out"
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 1, run.stderr
+    assert one_error_line(run.stderr) == (
+        "scara-ocp: solver failed: poly4567: gravity alone exceeds the effort limit of b4; "
+        "time_optimal: not solved: no baseline succeeded to start it from (poly4567: "
+        "gravity alone exceeds the effort limit of b4)")
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert {m: e["status"] for m, e in summary["methods"].items()} == {
+        "poly4567": "infeasible", "time_optimal": "no_warm_start"}
+
+
+def test_a_cache_others_can_write_refuses_a_compiled_study(tmp_path):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    os.chmod(cache, 0o777)
+    path = tmp_path / "compiled.toml"
+    path.write_text(SMALL_STUDY.replace("N = 20", "N = 20\ncompile = true"))
+    env = {**os.environ, "MPLBACKEND": "Agg", "SCARA_OCP_CACHE": str(cache)}
+    run = subprocess.run([sys.executable, "-m", "scara_ocp.cli", "study", str(path), "--out",
+                          str(tmp_path / "out")], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 2, run.stderr
+    assert one_error_line(run.stderr) == (
+        f"{PREFIX}{cache}: the compiled-NLP cache is writable by group or others (mode "
+        f"0777); make it private (chmod 700) or set SCARA_OCP_CACHE to a private directory")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cache", "compiled.toml"]
+    assert list(cache.iterdir()) == []
+
+
+def test_a_study_killed_mid_write_leaves_nothing_the_next_run_keeps(tmp_path):
+    # Issue 12 (11): a killed study left its hidden staging folder forever.
+    import signal
+    import time
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'))
+    out = tmp_path / "results"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    process = subprocess.Popen([sys.executable, "-m", "scara_ocp.cli", "study", str(path),
+                                "--out", str(out)], cwd=tmp_path, env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, staging = time.monotonic() + 300, []
+    try:
+        while time.monotonic() < deadline and process.poll() is None and not staging:
+            staging = [p for p in tmp_path.iterdir() if p.name.startswith(".results.")]
+            time.sleep(0.005)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    assert staging, "the study ended before it was killed while writing"
+    assert not out.exists()  # never half a results folder
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "small.toml"]

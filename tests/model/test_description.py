@@ -101,6 +101,12 @@ BAD_FILES = {
                                     r"got \[100\.0, 659\.0\]",
     "zero_link_mass": r"joints\[3\]\.link\.mass: expected a number > 0, got 0\.0",
     "zero_velocity_limit": r"joints\[0\]\.velocity: expected a number > 0, got 0\.0",
+    # issue 12: extreme numbers and sizes
+    "huge_mass": r"joints\[1\]\.link\.mass: expected a number of magnitude at most 1e\+09, "
+                 r"got 1e\+308",
+    "huge_integer_mass": r"joints\[1\]\.link\.mass: expected a number of magnitude at most "
+                         r"1e\+09, got 10000000000000000000\.\.\.\(401 digits\)",
+    "too_many_joints": r"dh: expected at most 6 rows \(joints\), got 20",
 }
 
 
