@@ -32,7 +32,7 @@ __all__ = [
     "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError", "OutputExists",
     "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
     "RobotFileError", "ScaraOcpError", "SolverFailed", "TimeOptimal", "TorqueMinimal",
-    "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot", "parse_robot", "plan_poly4567",
-    "plan_ruckig", "plan_toppra", "read_robot_file", "run_study", "run_sweep", "solve_ocp",
-    "standard_cycle", "verify", "verify_result",
+    "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
+    "parse_robot", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
+    "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",
 ]

@@ -579,3 +579,19 @@ def test_a_study_killed_mid_write_leaves_nothing_the_next_run_keeps(tmp_path):
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "small.toml"]
+
+
+def test_a_limit_too_tight_to_move_is_one_line(tmp_path):
+    # Issue 12 (10): a tiny effort limit gave warnings and "Maximum allowed size exceeded"
+    # (the 4-5-6-7 baseline needs 2601 s, then everything samples it at 1 kHz).
+    path = tmp_path / "tight.toml"
+    path.write_text(SMALL_STUDY.replace("[methods]", "[limits]\neffort = { b1 = 1e-6 }\n\n"
+                                                     "[methods]"))
+    out = tmp_path / "out"
+    run = run_cli("study", path, "--out", out, cwd=tmp_path)
+    assert run.returncode == 1, run.stderr
+    assert one_error_line(run.stderr).startswith(
+        "scara-ocp: solver failed: poly4567: needs 2601 s, longer than the 100 s a motion may "
+        "last (is a limit too tight?); time_optimal: not solved: no baseline succeeded")
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["methods"]["poly4567"]["status"] == "too_long"

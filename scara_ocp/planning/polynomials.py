@@ -101,7 +101,8 @@ class JointPolynomial:
             raise InvalidArgument(f"duration: expected a positive number of seconds, "
                              f"got {self.duration!r}")
         if self.kind not in PROFILES:
-            raise InvalidArgument(f"kind: expected one of {', '.join(PROFILES)}, got {self.kind!r}")
+            raise InvalidArgument(f"kind: expected one of {', '.join(PROFILES)}, "
+                                  f"got {self.kind!r}")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "end", end)
 

@@ -18,6 +18,7 @@ import numpy as np
 from ..planning.baselines.poly4567 import plan_poly4567
 from ..model.description import LIMIT_KINDS
 from ..errors import ProblemFileError, UnreachableError
+from ..input_bounds import MAX_DURATION_S
 from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
 from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
@@ -67,6 +68,7 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
         results["ruckig"] = plan_ruckig(robot, waypoints, limits)
         results["ruckig_torque_feasible"] = plan_ruckig(robot, waypoints, limits,
                                                         torque_feasible=True)
+    results = {method: _within_duration_bound(result) for method, result in results.items()}
     warm = _best_baseline(results)
     # The time-optimal duration is also the lower bound a fixed duration is checked against.
     if wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
@@ -116,6 +118,20 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     best.setup_time_s = sum(r.setup_time_s for r in solved)
     best.solve_time_s = sum(r.solve_time_s for r in solved)
     return best
+
+
+def _within_duration_bound(result: MethodResult) -> MethodResult:
+    """``result``, or a failure if its motion lasts longer than MAX_DURATION_S.
+
+    Limits so tight that a baseline needs minutes (an effort limit of 1e-6 N) would make
+    every later step sample, verify and warm-start from a motion of that length; the
+    bound (docs/reliability.md) stops that here, with the cause.
+    """
+    if not result.ok or result.duration <= MAX_DURATION_S:
+        return result
+    return MethodResult(result.method, "too_long",
+                        f"needs {result.duration:.4g} s, longer than the {MAX_DURATION_S:g} s "
+                        f"a motion may last (is a limit too tight?)")
 
 
 def _no_warm_start(method: str, results: dict[str, MethodResult]) -> MethodResult:

@@ -29,7 +29,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from ..errors import (InvalidArgument, MissingDependency, OutputError, ProblemFileError,
-                     ScaraOcpError, UnreachableError)
+                     ScaraOcpError, UnreachableError, UntrustedCache)
 from .problem_file import Study, parse_problem, tomllib
 from ..input_bounds import MAX_SWEEP_TASKS
 from ..results_io import atomic_write_text, remove_stale_temporaries
@@ -229,6 +229,8 @@ def run_task(sweep: Sweep, values: dict) -> dict:
                           simulate=False, mujoco=False)
             record["rows"].append(_row(record["task_id"], method, result, limits,
                                        study.weights.get("energy_minimal")))
+    except UntrustedCache:  # the machine's fault, not the task's: stop, store nothing
+        raise
     except (ScaraOcpError, ValueError) as exc:
         return _failed(record, sweep.study.methods, "invalid", str(exc))
     except Exception as exc:  # noqa: BLE001 — a bug in one task must not stop a sweep
