@@ -22,7 +22,7 @@ MAX_ITERATIONS = 100_000
 """Largest ``solver.max_iterations`` (IPOPT's own counter is a 32-bit integer)."""
 MAX_DURATION_S = 100.0
 """Longest fixed duration, s (study files, ``forces --duration``)."""
-MAX_RATE_HZ = 100_000.0
+MAX_RATE_HZ = 1_000_000.0
 """Highest sampling rate, Hz (``forces --rate``)."""
 MAX_SAMPLES = 1_000_000
 """Most samples of one resampled move (duration × rate + 1)."""

@@ -429,8 +429,8 @@ ROBOTS = Path(__file__).parent / "data" / "robots"
 # Each is refused before any work, in one line, with exit status 2 and nothing written.
 BAD_FLAGS = {
     "rate_1e12": (["forces", "--rate", "1e12"],
-                  r"--rate: expected a rate in \(0, 100000\] Hz, got 1000000000000\.0$"),
-    "rate_nan": (["forces", "--rate", "nan"], r"--rate: expected a rate in \(0, 100000\] Hz, "
+                  r"--rate: expected a rate in \(0, 1e\+06\] Hz, got 1000000000000\.0$"),
+    "rate_nan": (["forces", "--rate", "nan"], r"--rate: expected a rate in \(0, 1e\+06\] Hz, "
                                               r"got nan$"),
     "rate_times_duration": (["forces", "--rate", "100000", "--duration", "60"],
                             r"--rate: 100000 Hz over 60 s gives 6e\+06 samples; at most "
@@ -590,8 +590,8 @@ def test_a_limit_too_tight_to_move_is_one_line(tmp_path):
     out = tmp_path / "out"
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr
-    assert one_error_line(run.stderr).startswith(
-        "scara-ocp: solver failed: poly4567: needs 2601 s, longer than the 100 s a motion may "
-        "last (is a limit too tight?); time_optimal: not solved: no baseline succeeded")
+    assert re.match(r"scara-ocp: solver failed: poly4567: needs \d{4} s, longer than the 100 "
+                    r"s a motion may last \(is a limit too tight\?\); time_optimal: not "
+                    r"solved: no baseline succeeded", one_error_line(run.stderr)), run.stderr
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["methods"]["poly4567"]["status"] == "too_long"

@@ -20,21 +20,19 @@ import io
 import itertools
 import json
 import math
-import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
-from ..errors import (InvalidArgument, MissingDependency, OutputError, ProblemFileError,
-                     ScaraOcpError, UnreachableError, UntrustedCache)
+from ..errors import (InvalidArgument, OutputError, ProblemFileError, ScaraOcpError,
+                     UnreachableError, UntrustedCache)
 from .problem_file import Study, parse_problem, tomllib
+from .sweep_executors import EXECUTORS, execute
 from ..input_bounds import MAX_SWEEP_TASKS
 from ..results_io import atomic_write_text, remove_stale_temporaries
 
-EXECUTORS = ("serial", "process", "dask")
 TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
              "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
              "lift": ("lift", None), "payload": ("payload", None)}
@@ -290,7 +288,7 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None,
     result = SweepResult([], out, reused=list(records))
     bar = _progress_bar(len(todo), progress)
     try:
-        for record in _execute(sweep, todo, executor, scheduler, max_workers):
+        for record in execute(run_task, sweep, todo, executor, scheduler, max_workers):
             atomic_write_text(store / f"{record['task_id']}.json",
                               json.dumps(record, indent=1) + "\n")
             records[record["task_id"]] = record
@@ -327,81 +325,6 @@ def rows_csv(rows: list[dict], axes: list[str]) -> str:
 
 
 # ----------------------------------------------------------------------------- helpers
-
-
-def _execute(sweep: Sweep, todo: list[dict], executor: str, scheduler: str | None,
-             max_workers: int | None) -> Iterator[dict]:
-    """Records in the order they finish."""
-    if not todo:
-        return
-    if executor == "serial":
-        for values in todo:
-            yield run_task(sweep, values)
-        return
-    if executor == "process":
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        pool = ProcessPoolExecutor(max_workers=max_workers or os.cpu_count(),
-                                   initializer=_die_with_parent,
-                                   initargs=(os.getpid(),))
-        try:
-            futures = [pool.submit(run_task, sweep, values) for values in todo]
-            for future in as_completed(futures):
-                yield future.result()
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-        return
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise MissingDependency("the dask executor needs the sweep extra: pip install "
-                                "'scara_ocp[sweep]' (dask[distributed])") from None
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=max_workers or 2, threads_per_worker=1,
-                               processes=True, dashboard_address=None)
-    client = Client(scheduler if scheduler is not None else cluster)
-    try:
-        futures = [client.submit(run_task, sweep, values, pure=False) for values in todo]
-        for future in as_completed(futures):
-            yield future.result()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-def _die_with_parent(sweep_pid: int) -> None:
-    """Process-pool initializer: end this worker when the sweep's process dies.
-
-    A SIGKILLed sweep runs no clean-up, so without this its workers would keep
-    computing, orphaned. On Linux the kernel sends SIGKILL (``prctl(PR_SET_PDEATHSIG)``)
-    the moment the parent dies; everywhere a daemon thread also checks once a second
-    that the parent is still the one that started the worker.
-    """
-    import signal
-    import threading
-    import time
-
-    parent = os.getppid()
-    if sys.platform.startswith("linux"):
-        import ctypes
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
-        except (OSError, AttributeError):  # no prctl: the watchdog still runs
-            pass
-    import multiprocessing
-    # A forked worker's parent is the sweep: if it is not, the sweep died before prctl.
-    if multiprocessing.get_start_method() == "fork" and parent != sweep_pid:
-        os._exit(1)
-
-    def watchdog():
-        while True:
-            time.sleep(1.0)
-            if os.getppid() != parent:
-                os._exit(1)
-
-    threading.Thread(target=watchdog, name="scara_ocp-parent-watchdog", daemon=True).start()
 
 
 _ROBOTS: dict = {}
