@@ -1,18 +1,21 @@
-"""Issue targets on the standard cycles, printed as tables.
+"""Issue targets on the standard cycles, printed as a table.
 
     python benchmarks/standard_cycle.py
 
-1. Every method on each robot's standard cycle (0.5 kg on the seed, 3 kg on the
-   irb910sc): duration, ratios to poly4567 and TOPP-RA, max limit violation, RMS effort.
-2. Convergence of the time-optimal duration with N = 50, 100, 200 and a Richardson
-   estimate of the limit (T(N) ≈ T* + c/N^p, p fitted from the three values).
+Every method on each robot's standard cycle (0.5 kg on the seed, 3 kg on the
+irb910sc, yaw free), N = 100: duration, ratios to poly4567, Ruckig and TOPP-RA, the
+kinds the method honours, the worst violation per kind on a 1 kHz resampling of its
+own interpolation (the jerk as the difference of the sampled accelerations over 1 ms,
+which cannot exceed the interpolation's own largest jerk), the total variation of
+τ/τ_max per joint, the yaw travel against its net change, the lift above the
+clearance, and for time_optimal the minimum time T* of its first stage. time_optimal
+starts from poly4567 and from Ruckig and keeps the faster, as a study does.
 
-Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
+The convergence of the minimum time with N is in benchmarks/convergence.py. Timings
+are wall-clock on whatever machine runs this: see benchmarks/README.md.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -21,10 +24,28 @@ from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
+from scara_ocp.planning.ocp.path_constraints import yaw_values
 from scara_ocp.planning.task import standard_cycle
-from scara_ocp.verification.verification import verify
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
+KINDS = ("position", "velocity", "acceleration", "jerk", "effort")
+
+
+def violations(robot, result, limits) -> dict[str, float]:
+    """Worst relative excess over each limit kind on the 1 kHz resampling (0 if within)."""
+    samples = result.trajectory.sample(1000.0)
+    q, qd, qdd = samples["q"], samples["qd"], samples["qdd"]
+    values = {"position": q, "velocity": qd, "acceleration": qdd,
+              "jerk": np.diff(qdd, axis=0) / np.diff(samples["t"])[:, None],
+              "effort": robot.inverse_dynamics(q, qd, qdd)}
+    excess = {}
+    for kind in KINDS:
+        bounds = getattr(limits, kind)
+        lower, upper = bounds[:, 0], bounds[:, 1]
+        scale = np.where(np.isfinite(upper - lower), np.maximum(-lower, upper), np.inf)
+        over = np.maximum(values[kind] - upper, lower - values[kind]) / scale
+        excess[kind] = float(max(np.nanmax(np.where(np.isfinite(over), over, 0.0)), 0.0))
+    return excess
 
 
 def methods_table(name: str) -> None:
@@ -34,73 +55,47 @@ def methods_table(name: str) -> None:
     waypoints = task.waypoints(robot)
     results = {"poly4567": plan_poly4567(robot, waypoints, limits),
                "toppra": plan_toppra(robot, waypoints, limits),
-               "ruckig": plan_ruckig(robot, waypoints, limits),
-               "ruckig_torque_feasible": plan_ruckig(robot, waypoints, limits,
-                                                     torque_feasible=True)}
+               "ruckig": plan_ruckig(robot, waypoints, limits)}
     base = results["poly4567"]
-    warm = min((results["poly4567"], results["toppra"]), key=lambda r: r.duration)
     settings = OcpSettings(intervals=100)
-    results["time_optimal"] = solve_ocp(robot, task, limits, TimeOptimal(), warm, settings)
+    starts = [results["poly4567"], results["ruckig"]]
+    solved = [solve_ocp(robot, task, limits, TimeOptimal(), start, settings)
+              for start in starts if start.ok]
+    results["time_optimal"] = min(solved, key=lambda r: (not r.ok, r.duration if r.ok else 0))
+    warm = results["poly4567"]
     for objective in (TorqueMinimal(base.duration), EnergyMinimal(base.duration)):
         results[objective.name] = solve_ocp(robot, task, limits, objective, warm, settings)
     scale = limits.magnitude("effort")
     print(f"\n{name}, standard cycle, payload {PAYLOADS[name]} kg, N = 100")
-    print(f"{'method':24s} {'status':8s} {'T [s]':>8s} {'T/poly':>7s} {'T/toppra':>8s} "
-          f"{'violation':>9s} {'RMS/limit':>9s} {'energy J':>8s} {'iter':>5s} {'solve s':>8s}")
-    rms_base = None
+    print(f"{'method':15s} {'T [s]':>7s} {'/poly':>6s} {'/ruckig':>7s} {'/toppra':>7s} "
+          f"{'honours':>9s} " + " ".join(f"{kind[:5]:>6s}" for kind in KINDS)
+          + f" {'TV(τ/τmax) per joint':>22s} {'yaw travel/net °':>16s} {'lift mm':>7s}")
     for method, result in results.items():
         if not result.ok:
-            print(f"{method:24s} {result.status:8s} {result.message[:60]}")
+            print(f"{method:15s} {result.status}: {result.message[:90]}")
             continue
-        report = verify(robot, result.trajectory, limits, mujoco=False)
-        rms = float(np.sqrt(np.mean((report["rms_effort"] / scale) ** 2)))
-        rms_base = rms if method == "poly4567" else rms_base
-        print(f"{method:24s} {result.status:8s} {result.duration:8.4f} "
-              f"{result.duration / base.duration:7.3f} "
-              f"{result.duration / results['toppra'].duration:8.3f} "
-              f"{report['max_limit_violation']:9.2g} {rms:9.3f} {report['energy_J']:8.3g} "
-              f"{result.iterations:5d} {result.solve_time_s:8.3f}")
-    print(f"torque_minimal RMS cut vs poly4567 at equal time: "
-          f"{1 - _rms(robot, results['torque_minimal'], scale) / rms_base:.1%}")
-
-
-def _rms(robot, result, scale):
-    report = verify(robot, result.trajectory, robot.limits, simulate=False)
-    return float(np.sqrt(np.mean((report["rms_effort"] / scale) ** 2)))
-
-
-def convergence_table(name: str) -> None:
-    robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
-    task = standard_cycle(robot, payload=PAYLOADS[name])
-    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    durations = []
-    print(f"\n{name}: time-optimal duration against N")
-    print(f"{'N':>5s} {'T [s]':>10s} {'iter':>5s} {'setup s':>8s} {'solve s':>8s} {'violation':>9s}")
-    for intervals in (50, 100, 200):
-        result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                           OcpSettings(intervals=intervals, max_iterations=3000))
-        if not result.ok:
-            print(f"{intervals:5d} {result.status}: {result.message[:80]}")
-            return
-        report = verify(robot, result.trajectory, robot.limits, simulate=False)
-        durations.append(result.duration)
-        print(f"{intervals:5d} {result.duration:10.6f} {result.iterations:5d} "
-              f"{result.setup_time_s:8.2f} {result.solve_time_s:8.2f} "
-              f"{report['max_limit_violation']:9.2g}")
-    t50, t100, t200 = durations
-    ratio = (t50 - t100) / (t100 - t200) if t100 != t200 else math.inf
-    if ratio > 1:
-        order = math.log2(ratio)
-        limit = t200 - (t100 - t200) / (2**order - 1)
-        print(f"Richardson: order p = {order:.2f}, estimated limit T* = {limit:.6f} s")
-    else:
-        print(f"not monotone in N (ratio {ratio:.2f}): no Richardson estimate")
+        excess = violations(robot, result, limits)
+        samples = result.trajectory.sample(1000.0)
+        tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+        variation = np.abs(np.diff(tau / scale, axis=0)).sum(axis=0)
+        yaw = yaw_values(robot, samples["q"])
+        lift = 1000 * (robot.fk(samples["q"])[0][:, 2].max() - task.clearance_z)
+        honours = "".join(kind[0] for kind in KINDS if kind in result.honours) or "-"
+        print(f"{method:15s} {result.duration:7.4f} {result.duration / base.duration:6.3f} "
+              f"{result.duration / results['ruckig'].duration:7.3f} "
+              f"{result.duration / results['toppra'].duration:7.3f} {honours:>9s} "
+              + " ".join(f"{excess[kind]:6.1%}" for kind in KINDS)
+              + f" {' '.join(f'{v:4.1f}' for v in variation):>22s}"
+              f" {np.degrees(np.abs(np.diff(yaw)).sum()):7.1f}/"
+              f"{np.degrees(abs(yaw[-1] - yaw[0])):<8.1f} {lift:7.1f}")
+    optimum = results["time_optimal"]
+    if optimum.ok:
+        print(f"time_optimal: T* = {optimum.details['minimum_time_s']:.6f} s, returned "
+              f"T = {optimum.duration:.6f} s (+{optimum.duration / optimum.details['minimum_time_s'] - 1:.3%}), "
+              f"warm start {optimum.details.get('warm_start')}")
+    print("honours: p position, v velocity, a acceleration, j jerk, e effort")
 
 
 if __name__ == "__main__":
-    import sys
-    if "--convergence-only" not in sys.argv:
-        for robot_name in PAYLOADS:
-            methods_table(robot_name)
     for robot_name in PAYLOADS:
-        convergence_table(robot_name)
+        methods_table(robot_name)

@@ -1,6 +1,7 @@
 """Tests of scara_ocp.planning.ocp.collocation: Radau collocation against multiple shooting, a
 closed form, and re-checks of its own interpolation at 1 kHz."""
 
+import dataclasses
 import math
 
 import casadi as ca
@@ -39,25 +40,33 @@ def seed(registered):
 
 @pytest.fixture(scope="module")
 def time_optimal(seed):
+    # Collocation cannot bound the jerk (its efforts jump), so both solve the problem
+    # with the jerk ignored, as a study's [limits] ignore = ["jerk"] does: infinite.
     robot, task, base = seed
-    return {name: solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+    limits = dataclasses.replace(robot.limits,
+                                 jerk=np.tile([-np.inf, np.inf], (robot.n_joints, 1)))
+    return {name: solve_ocp(robot, task, limits, TimeOptimal(time_slack=0.0), base,
                             OcpSettings(intervals=N_COMPARE, transcription=name))
             for name in ("multiple_shooting", "collocation")}
 
 
 def test_time_optimal_agrees_with_multiple_shooting(time_optimal):
-    # Two independent transcriptions (piecewise-constant accelerations with efforts
-    # checked at three points per interval, versus piecewise-constant efforts with
-    # Radau polynomials) of the same continuous problem. Multiple shooting converges
-    # as about 0.095 s / N (0.67 % at N = 60, 0.40 % at N = 100); collocation is
-    # within 0.05 % of the limit extrapolated from multiple shooting at N = 50 and 100.
+    # Two independent transcriptions (piecewise-constant jerks with efforts checked at
+    # two points per interval, versus piecewise-constant efforts with Radau polynomials)
+    # of the same continuous problem, jerk unbounded. Multiple shooting keeps the
+    # acceleration continuous and the arm still until the transfer, so it ramps the
+    # acceleration up over the first transfer interval and down over the last: it is
+    # slower by O(h) (measured 0.3370 s at N = 60, 0.3347 s at N = 120); collocation
+    # bounds the acceleration at its points only and is 0.3310 s at N = 60. Hence 2 %
+    # on the cycle time, collocation the faster, and 4 % on the phases.
     shooting, collocation = time_optimal["multiple_shooting"], time_optimal["collocation"]
     assert shooting.ok, shooting.message
     assert collocation.ok, collocation.message
-    assert collocation.duration == pytest.approx(shooting.duration, rel=0.01)
+    assert collocation.duration == pytest.approx(shooting.duration, rel=0.02)
+    assert collocation.duration <= shooting.duration
     # The phases agree too: the rise and descent are set by the quill, the rest by the arm.
     np.testing.assert_allclose(collocation.details["segment_durations_s"],
-                               shooting.details["segment_durations_s"], rtol=0.02)
+                               shooting.details["segment_durations_s"], rtol=0.04)
 
 
 def test_resampled_solution_holds_the_limits(seed, time_optimal):

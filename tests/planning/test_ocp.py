@@ -1,6 +1,7 @@
 """Tests of the pick-and-place OCPs (scara_ocp.planning.ocp) against closed forms, the baselines
 and independent re-checks of the solutions."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
+from scara_ocp.planning.ocp.path_constraints import yaw_values
 from scara_ocp.planning.task import PickAndPlace, standard_cycle
 from scara_ocp.verification.verification import verify
 
@@ -25,14 +27,26 @@ def _link(mass):
 
 @pytest.fixture(scope="module")
 def gantry():
-    """A Cartesian P-P robot: a rail along world y carrying 3.0 kg, a strong light quill."""
+    """A Cartesian P-P robot: a rail along world y carrying 3.0 kg, a strong light quill;
+    no acceleration or jerk limits."""
+    return _gantry()
+
+
+def _gantry(rail_acceleration=None, rail_jerk=None, quill_acceleration=None, quill_jerk=None):
+    rail = {"name": "rail", "position": [-0.5, 0.5], "velocity": 100.0, "effort": 60.0,
+            "link": _link(2.9)}
+    quill = {"name": "quill", "position": [0.0, 0.5], "velocity": 100.0, "effort": 1e4,
+             "link": _link(0.1)}
+    for joint, acceleration, jerk in ((rail, rail_acceleration, rail_jerk),
+                                      (quill, quill_acceleration, quill_jerk)):
+        if acceleration is not None:
+            joint["acceleration"] = acceleration
+        if jerk is not None:
+            joint["jerk"] = jerk
     data = {"name": "gantry", "units": {"length": "m", "angle": "rad"},
             "base": {"rpy": [-np.pi / 2, 0.0, 0.0]},
             "dh": [[0.0, "y", np.pi / 2, 0.0, "P"], [0.3, "z", 0.0, 0.0, "P"]],
-            "joints": [{"name": "rail", "position": [-0.5, 0.5], "velocity": 100.0,
-                        "effort": 60.0, "link": _link(2.9)},
-                       {"name": "quill", "position": [0.0, 0.5], "velocity": 100.0,
-                        "effort": 1e4, "link": _link(0.1)}]}
+            "joints": [rail, quill]}
     return scara_ocp.Robot(scara_ocp.parse_robot(data))
 
 
@@ -46,32 +60,97 @@ def seed_case():
     return robot, task, base, optimum
 
 
+@pytest.fixture(scope="module")
+def seed_fastest(seed_case):
+    """The first stage alone (time_slack = 0): the minimum-time motion itself."""
+    robot, task, base, _ = seed_case
+    return solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                     OcpSettings(intervals=N_TEST))
+
+
 @pytest.mark.parametrize("intervals", [24, 48], ids=["N24", "N48"])
 def test_gantry_matches_bang_bang_closed_form(gantry, intervals):
     # The rail moves only once the quill is at the clearance, so T = T_rail + rise +
     # descent. Rail: bang-bang over d = 0.3 m with F = 60 N on m = 3.0 kg gives
     # T_rail = 2·sqrt(d·m/F). The quill (1e4 N on 0.1 kg) needs about sqrt(2·h/a) ≈ 0.7 ms
-    # per 25 mm: the total lies within 2 ms above T_rail, and the transfer alone must
-    # take T_rail within the discretisation (bang-bang switches fall on nodes).
+    # per 25 mm. The acceleration is a state (continuous, linear on each interval) and
+    # the rail is still, acceleration included, until the transfer begins: without a
+    # jerk limit it ramps up to ±a over the first and the last transfer interval, which
+    # costs half an interval each (the velocity lags by a·h/2), so the transfer lies
+    # within one interval h = T₂/N₂ above T_rail (10 % margin for the switch in the
+    # middle, which costs O(h²)).
     task = PickAndPlace((0.3, -0.15, 0.1), (0.3, 0.15, 0.1))
     base = plan_poly4567(gantry, task.waypoints(gantry), gantry.limits)
-    result = solve_ocp(gantry, task, gantry.limits, TimeOptimal(), base,
+    result = solve_ocp(gantry, task, gantry.limits, TimeOptimal(time_slack=0.0), base,
                        OcpSettings(intervals=intervals))
     t_rail = 2 * math.sqrt(0.3 * 3.0 / 60.0)
+    transfer_intervals = result.details["intervals"][1]
     assert result.ok, result.message
-    assert t_rail <= result.duration <= t_rail + 2e-3
-    assert result.details["segment_durations_s"][1] == pytest.approx(t_rail, rel=1e-3)
+    transfer = result.details["segment_durations_s"][1]
+    assert t_rail * (1 - 1e-6) <= transfer <= t_rail + 1.1 * transfer / transfer_intervals
+    assert transfer <= result.duration <= transfer + 2e-3
+
+
+def test_acceleration_limited_closed_form():
+    # Only the rail's acceleration limit binds (5 m/s² needs 15 N of its 60 N): the
+    # rest-to-rest transfer over d = 0.3 m takes T = 2·sqrt(d/a), within one interval
+    # above it without a jerk limit (the ramps of the force-limited case above).
+    robot = _gantry(rail_acceleration=5.0)
+    task = PickAndPlace((0.3, -0.15, 0.1), (0.3, 0.15, 0.1))
+    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=42))
+    assert result.ok, result.message
+    closed_form = 2 * math.sqrt(0.3 / 5.0)
+    transfer_intervals = result.details["intervals"][1]
+    transfer = result.details["segment_durations_s"][1]
+    assert closed_form * (1 - 1e-6) <= transfer <= closed_form + 1.1 * transfer / transfer_intervals
+    assert "acceleration rail" in result.details["active_limits"]
+
+
+def test_jerk_limited_closed_form_equals_ruckig():
+    # A rest-to-rest double integrator under a = 5 m/s² and j = 50 m/s³ (velocity far
+    # from binding): the time-optimal profile is jerk +j, 0, −j, −j, 0, +j with
+    # T_j = a/j = 0.1 s each and T = T_j + sqrt(T_j² + 4d/a) = 0.6 s for d = 0.3 m.
+    # Ruckig (the real library) must give the same. The jerk switches at multiples of
+    # T/6, which are nodes when the transfer has a multiple of 6 intervals (N = 42:
+    # 30), so the OCP is exact there up to the solver's tolerance.
+    ruckig = pytest.importorskip("ruckig")
+    a, j, d = 5.0, 50.0, 0.3
+    closed_form = a / j + math.sqrt((a / j) ** 2 + 4 * d / a)
+    assert closed_form == pytest.approx(0.6, rel=1e-12)
+    otg_input = ruckig.InputParameter(1)
+    otg_input.current_position, otg_input.target_position = [0.0], [d]
+    otg_input.max_velocity, otg_input.max_acceleration, otg_input.max_jerk = [100.0], [a], [j]
+    trajectory = ruckig.Trajectory(1)
+    ruckig.Ruckig(1).calculate(otg_input, trajectory)
+    assert trajectory.duration == pytest.approx(closed_form, rel=1e-9)
+
+    # The quill gets limits too (50 m/s², 5000 m/s³: a 56 ms rise), so that the rise is
+    # not the 0.7 ms of an unlimited quill, on which IPOPT stalls at its tolerance.
+    robot = _gantry(rail_acceleration=a, rail_jerk=j, quill_acceleration=50.0, quill_jerk=5e3)
+    task = PickAndPlace((0.3, -0.15, 0.1), (0.3, 0.15, 0.1))
+    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=42))
+    assert result.ok, result.message
+    assert result.details["intervals"][1] % 6 == 0
+    # 1e-6: the regularisation ε·∫(τ/τ_max)² shifts T by far less (τ ≈ 15/60 of the
+    # limit on the rail only), plus IPOPT's tolerance 1e-8.
+    assert result.details["segment_durations_s"][1] == pytest.approx(closed_form, rel=1e-6)
 
 
 def test_time_optimal_beats_the_baselines(seed_case):
+    # Ruckig honours the same limits (velocity, acceleration, jerk; its efforts fit here)
+    # and is time-optimal per segment; the OCP may blend the segments and choose the path.
     robot, task, base, optimum = seed_case
     assert optimum.ok, optimum.message
     assert optimum.duration <= 0.65 * base.duration
-    from scara_ocp.planning.baselines.toppra_path import plan_toppra
-    toppra = plan_toppra(robot, task.waypoints(robot), robot.limits)
-    assert toppra.ok
-    # TOPP-RA is time-optimal along one fixed path; the OCP may choose the path.
-    assert optimum.duration <= 0.9 * toppra.duration
+    pytest.importorskip("ruckig")
+    from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
+    ruckig = plan_ruckig(robot, task.waypoints(robot), robot.limits)
+    assert ruckig.ok
+    assert optimum.duration <= 0.95 * ruckig.duration
 
 
 def test_time_optimal_holds_limits_between_grid_points(seed_case):
@@ -84,16 +163,106 @@ def test_time_optimal_holds_limits_between_grid_points(seed_case):
     assert report["end_error_m"] <= 1e-4
 
 
-def test_time_optimal_rides_a_limit_everywhere(seed_case):
-    # Minimum time: at every node some effort or velocity limit is (nearly) active,
-    # otherwise that interval could be shortened.
-    robot, _, _, optimum = seed_case
-    trajectory = optimum.trajectory
+@pytest.mark.parametrize("which", ["fastest", "smoothed"])
+def test_acceleration_and_jerk_hold_everywhere(seed_case, seed_fastest, which):
+    # The acceleration is a state (linear on each interval) and the jerk the control:
+    # the node values and a 1 kHz resampling of the cubic segments stay within the
+    # limits up to the solver's tolerance (1e-6 relative).
+    robot, _, _, smoothed = seed_case
+    result = seed_fastest if which == "fastest" else smoothed
+    assert result.ok, result.message
+    assert "acceleration" in result.honours and "jerk" in result.honours
     limits = robot.limits
-    q, qd, qdd = trajectory.evaluate(trajectory.knots[:-1] + 1e-9)
-    effort = np.abs(robot.inverse_dynamics(q, qd, qdd)) / limits.magnitude("effort")
-    speed = np.abs(qd) / limits.magnitude("velocity")
-    assert np.all(np.maximum(effort.max(axis=1), speed.max(axis=1)) >= 0.95)
+    trajectory = result.trajectory
+    samples = trajectory.sample(1000.0)
+    for qdd in (samples["qdd"], trajectory.evaluate(trajectory.knots)[2]):
+        assert np.all(np.abs(qdd) <= limits.magnitude("acceleration") * (1 + 1e-6))
+    # The jerk of the cubic segments: the difference of the (linear) accelerations at
+    # each interval's ends over its length.
+    knots = trajectory.knots
+    inside = 0.5 * (knots[:-1] + knots[1:])
+    width = 0.25 * np.diff(knots)[:, None]
+    jerk = (trajectory.evaluate(inside + width[:, 0])[2]
+            - trajectory.evaluate(inside - width[:, 0])[2]) / (2 * width)
+    assert np.all(np.abs(jerk) <= limits.magnitude("jerk") * (1 + 1e-6))
+    assert np.max(np.abs(jerk) / limits.magnitude("jerk")) >= 0.999  # and it binds
+    assert np.all(np.abs(samples["qd"]) <= limits.magnitude("velocity") * (1 + 1e-6))
+
+
+def test_time_optimal_rides_a_limit_everywhere(seed_case, seed_fastest):
+    # Minimum time: on every interval some jerk, acceleration, velocity or effort limit
+    # is (nearly) active, otherwise that interval could be shortened. The efforts are
+    # bounded at each interval's start and middle (and the last node): look there. A
+    # jerk switch that falls inside an interval leaves that interval's jerk between its
+    # limits, so "nearly" is 90 % (the lowest here: 0.948).
+    robot, result = seed_case[0], seed_fastest
+    trajectory = result.trajectory
+    limits = robot.limits
+    knots = trajectory.knots
+    start = knots[:-1] + 1e-9
+    q, qd, qdd = trajectory.evaluate(start)
+    jerk = (trajectory.evaluate(knots[1:] - 1e-9)[2] - qdd) / np.diff(knots)[:, None]
+    effort = np.maximum.reduce([
+        np.abs(robot.inverse_dynamics(*trajectory.evaluate(t))) / limits.magnitude("effort")
+        for t in (start, 0.5 * (knots[:-1] + knots[1:]), knots[1:])])
+    ratios = [effort, np.abs(qd) / limits.magnitude("velocity"),
+              np.abs(qdd) / limits.magnitude("acceleration"),
+              np.abs(jerk) / limits.magnitude("jerk")]
+    assert np.all(np.max([r.max(axis=1) for r in ratios], axis=0) >= 0.9)
+
+
+def test_smoothing_stage_keeps_the_time_and_calms_the_efforts(seed_case, seed_fastest):
+    # Stage 2 keeps T within (1 + δ)·T*, reports T*, and its efforts do not chatter:
+    # the issue's target is a total variation of τ/τ_max of at most 6 per joint.
+    robot, _, _, smoothed = seed_case
+    minimum = smoothed.details["minimum_time_s"]
+    assert minimum == pytest.approx(seed_fastest.duration, rel=1e-9)
+    assert smoothed.details["smoothing"]["status"] == "ok"
+    # 1e-7: IPOPT holds the scaled duration row to its tolerance (1e-8).
+    assert minimum * (1 - 1e-7) <= smoothed.duration <= minimum * (1 + 0.005) * (1 + 1e-7)
+    samples = smoothed.trajectory.sample(1000.0)
+    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    variation = np.abs(np.diff(tau / robot.limits.magnitude("effort"), axis=0)).sum(axis=0)
+    assert np.all(variation <= 6.0), variation
+
+
+def test_an_ignored_limit_is_no_bound(seed_case):
+    # A kind a study ignores arrives as (-inf, inf): no NaN, a valid solve, and without
+    # the jerk bound the motion can only be faster.
+    robot, task, base, optimum = seed_case
+    free = dataclasses.replace(robot.limits,
+                               jerk=np.tile([-np.inf, np.inf], (robot.n_joints, 1)))
+    result = solve_ocp(robot, task, free, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_TEST))
+    assert result.ok, result.message
+    assert result.duration < optimum.details["minimum_time_s"]
+    assert np.all(np.abs(result.trajectory.sample(1000.0)["qdd"])
+                  <= robot.limits.magnitude("acceleration") * (1 + 1e-6))
+
+
+@pytest.fixture(scope="module", params=["seed", "irb910sc"])
+def standard_optimum(request):
+    payload = {"seed": 0.5, "irb910sc": 3.0}[request.param]
+    robot = scara_ocp.load_robot(request.param, payload_mass=payload)
+    task = standard_cycle(robot, payload=payload)
+    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    return robot, task, solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                                  OcpSettings(intervals=N_TEST))
+
+
+def test_tool_yaw_does_not_spin(standard_optimum):
+    # The yaw travel (on a 1 kHz resampling, unwrapped) is at most its net change plus
+    # the task's yaw tolerance, and no revolute joint turns by more than that plus the
+    # travel of the arm joints that carry the wrist: no 2π spins.
+    robot, task, result = standard_optimum
+    assert result.ok, result.message
+    q = result.trajectory.sample(1000.0)["q"]
+    yaw = yaw_values(robot, q)
+    travel = np.abs(np.diff(yaw)).sum()
+    assert travel <= abs(yaw[-1] - yaw[0]) + task.yaw_tolerance
+    joint_travel = np.abs(np.diff(q, axis=0)).sum(axis=0)
+    revolute = [j for j, kind in enumerate(robot.joint_types) if kind == "R"]
+    assert max(joint_travel[revolute]) <= np.pi
 
 
 def test_path_constraints_hold(seed_case):
@@ -177,34 +346,18 @@ def test_bad_settings_are_refused(kwargs, message):
         OcpSettings(**kwargs)
 
 
-def test_jerk_limit_bounds_acceleration_steps(seed_case):
-    # With the jerk option, the held acceleration changes by at most j_max·h between
-    # intervals (and from/to rest at both ends), and the motion takes longer.
-    robot, task, base, optimum = seed_case
-    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                       OcpSettings(intervals=N_TEST, jerk_limit=True))
-    assert result.ok, result.message
-    assert result.duration > optimum.duration
-    t, qdd = result.t, result.qdd[:-1]
-    h = np.diff(t)
-    steps = np.abs(np.diff(np.vstack([np.zeros(robot.n_joints), qdd, np.zeros(robot.n_joints)]),
-                           axis=0))
-    allowed = np.concatenate([h, h[-1:]])[:, None] * robot.limits.magnitude("jerk")
-    assert np.all(steps <= allowed * (1 + 1e-6) + 1e-9)
-
-
 def test_fine_grids_are_reached_by_continuation(seed_case):
-    # Straight from poly4567 the seed's N = 200 time-optimal NLP stalls for thousands of
-    # iterations (its redundant rail makes it nearly singular); from the N = 100 optimum
-    # it converges. The result reports every stage and the summed effort, and refining
-    # can only shorten the optimum by the discretisation error (N = 100: 0.3034 s,
-    # Richardson limit 0.3007 s, benchmarks/README.md).
+    # Straight from poly4567 the seed's N = 200 time-optimal NLP may stall (its redundant
+    # rail makes it nearly singular); from the N = 100 optimum it converges. The result
+    # reports every stage and the summed effort, and refining can only shorten the
+    # minimum time by the discretisation error (benchmarks/convergence.py: N = 100
+    # 0.455792 s, N = 200 0.455629 s, Richardson limit 0.455584 s).
     robot, task, base, _ = seed_case
     settings = OcpSettings(intervals=200)
-    fine = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    fine = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base, settings)
     assert fine.ok, fine.message
     stages = fine.details["continuation"]
     assert [s["intervals"] for s in stages] == [100, 200]
     assert all(s["status"] == "ok" for s in stages)
     assert fine.iterations == sum(s["iterations"] for s in stages)
-    assert 0.3000 <= fine.duration <= 0.3035
+    assert 0.45550 <= fine.duration <= 0.45580

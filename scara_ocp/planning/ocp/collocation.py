@@ -15,6 +15,11 @@ finely:
 * velocity limits, position limits and the path constraints also hold at the
   collocation points inside each interval, not only on the nodes (the vertical rise
   and descent there to within :data:`HORIZONTAL_TOLERANCE`, see its note);
+* acceleration limits (``FD(q, q̇, τ_k)``) hold at each interval's start and inner
+  collocation points, not in between (see :data:`HONOURS`);
+* the end yaws, where given, are imposed on the unwrapped yaw and the yaw stays within
+  ``task.yaw_tolerance`` of its short-way path at the nodes; with a free yaw that
+  band is not imposed (it would couple the first and the last stage);
 * the costs integrate exactly for piecewise-constant efforts; the energy objective's
   positive power ``max(τ_i q̇_i, 0)`` is bounded by slacks at the collocation points
   and integrated by the Radau quadrature;
@@ -27,6 +32,7 @@ gap constraint ``x_{k+1} − x(t_{k+1})``, the structure fatrop detects.
 
 Not supported: jerk limits. The efforts, hence the accelerations, jump between
 intervals, so a jerk bound needs efforts that are states, a different formulation.
+:data:`HONOURS` leaves "jerk" out accordingly.
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory
-from .multiple_shooting import node_times
+from .multiple_shooting import limit_scales, node_times
 from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
 from .path_constraints import node_constraints as task_node_constraints
 from .stagewise import StageLayout, StagewiseNlp, layout_fields
@@ -50,6 +56,12 @@ DEGREE = 3
 """Collocation points per interval."""
 SCHEME = "radau"
 """Legendre–Gauss–Radau points (Radau IIA): stiffly accurate, the last point at the end."""
+HONOURS = ("position", "velocity", "effort")
+"""The limit kinds collocation is built to respect: efforts everywhere (they are the
+controls), positions and velocities at the nodes and the collocation points. The
+acceleration is bounded at each interval's start and inner collocation points only
+and exceeds its limit in between (by 2.6 % on the seed's standard cycle at N = 50), so
+it is not listed; nor is the jerk, which is unbounded (the efforts jump)."""
 HORIZONTAL_TOLERANCE = 1e-4
 """m, how far the tool may leave the vertical line of the rise or descent at the
 collocation points inside an interval (it is exactly on it at the nodes).
@@ -88,6 +100,7 @@ class CollocationTranscription(StageLayout):
     effort_limits: np.ndarray
     inverse_dynamics: ca.Function
     constraint_groups: list[tuple[str, int, slice]] = field(default_factory=list)
+    honours: tuple[str, ...] = HONOURS
 
     @property
     def has_power(self) -> bool:
@@ -199,7 +212,9 @@ class CollocationTranscription(StageLayout):
 
 
 def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objective,
-                      settings: OcpSettings, time_scale: float) -> CollocationTranscription:
+                      settings: OcpSettings, time_scale: float,
+                      end_yaws: tuple[float | None, float | None] = (None, None)
+                      ) -> CollocationTranscription:
     """Transcribe the pick-and-place OCP by Radau collocation.
 
     Parameters
@@ -214,6 +229,8 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         ``intervals`` and ``rise_fraction`` set the grid; ``jerk_limit`` must be False.
     time_scale : float
         A typical duration of the motion, s, used to scale the phase durations.
+    end_yaws : (2,) tuple of float or None
+        Unwrapped yaws to impose at the pick and the place, rad; None leaves one free.
 
     Raises
     ------
@@ -237,8 +254,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     band = HORIZONTAL_TOLERANCE
 
     tau_lower, tau_upper = limits.effort[:, 0], limits.effort[:, 1]
-    tau_scale = np.maximum(-tau_lower, tau_upper)
-    velocity_scale = limits.magnitude("velocity")
+    scales = limit_scales(robot, limits, time_scale, total)
+    tau_scale, velocity_scale = scales["effort"], scales["velocity"]
+    acceleration_scale = scales["acceleration"]
     power_scale = float(np.max(tau_scale * velocity_scale))
     energy = isinstance(objective, EnergyMinimal)
     state_size = 2 * n + 3
@@ -288,7 +306,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     def node_constraints(k, q, durations):
         """Where the tool may be at node k: the same semantics as multiple shooting."""
         task_node_constraints(constrain, robot, task, objective, phases, time_scale, k, q,
-                              durations)
+                              durations, end_yaws)
 
     def interior_constraints(k, phase, q):
         """Where the tool may be strictly inside interval k (its phase's path)."""
@@ -314,12 +332,21 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
 
         node_constraints(k, x[:n], durations)
         constrain(u[:n], tau_lower / tau_scale, tau_upper / tau_scale, "effort", k)
+        # The acceleration at the interval's start and its inner collocation points
+        # (at its end, the row would sit beside the gap to x_{k+1} and stall fatrop).
+        qdd_start = forward_dynamics(x[:n], velocity_scale * x[n:2 * n], tau)
+        constrain(qdd_start / acceleration_scale, limits.acceleration[:, 0] / acceleration_scale,
+                  limits.acceleration[:, 1] / acceleration_scale, "acceleration", k)
         for j in range(1, d + 1):
             q_j, v_j = points[j][:n], points[j][n:]
             slope = sum(coefficients[r, j - 1] * points[r] for r in range(d + 1))
             qd_j = velocity_scale * v_j
-            rate = ca.vertcat(qd_j, forward_dynamics(q_j, qd_j, tau) / velocity_scale)
+            qdd_j = forward_dynamics(q_j, qd_j, tau)
+            rate = ca.vertcat(qd_j, qdd_j / velocity_scale)
             constrain(slope - h * rate, 0.0, 0.0, "collocation", k)
+            if j in inside:
+                constrain(qdd_j / acceleration_scale, limits.acceleration[:, 0] / acceleration_scale,
+                          limits.acceleration[:, 1] / acceleration_scale, "acceleration", k)
             if j in inside:
                 interior_constraints(k, phase, q_j)
 

@@ -4,15 +4,20 @@ Formulation (docs/ocp.md has the equations):
 
 * three phases — rise, transfer, descent — with free durations ``T_1, T_2, T_3`` and
   ``N_1, N_2, N_3`` intervals of length ``h_p = T_p / N_p``;
-* stage state ``x_k = (q_k, q̇_k, T_1, T_2, T_3[, q̈_{k-1}])``, control ``u_k = q̈_k``
-  held on the interval (plus power slacks for the energy objective), so the
-  integration ``q_{k+1} = q_k + h q̇_k + h²/2 u_k``, ``q̇_{k+1} = q̇_k + h u_k`` is exact;
-* efforts from our inverse dynamics at both ends and the middle of every interval, so
-  the torque limits hold between the nodes too (to well under 1 %); velocity limits on the nodes
-  (velocity is linear within an interval, so that is exact); position limits on the
-  nodes;
+* stage state ``x_k = (q_k, q̇_k, q̈_k, T_1, T_2, T_3, φ_A, φ_B)``, control the jerk
+  ``u_k = q⃛_k`` held on the interval (plus power slacks for the energy objective), so
+  the cubic segments are integrated exactly;
+* limits that hold at every instant, not only on the nodes: the jerk is bounded as the
+  control; the acceleration, linear on an interval, at the nodes; the velocity and the
+  position through the Bernstein coefficients of their quadratic and cubic pieces (a
+  sufficient condition); the efforts from our inverse dynamics at the start and the
+  middle of every interval and at the final node;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
-  rise and at the place during the descent, ``z ≥`` the clearance during the transfer.
+  rise and at the place during the descent, ``z ≥`` the clearance during the transfer;
+  the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path.
+
+An infinite limit (a kind a study ignores, or a robot file without it) is no bound:
+its rows or variable bounds are infinite and its scale falls back to a finite one.
 
 Variables are declared stage by stage (x0, u0, x1, u1, …, xN) and every stage's
 constraints depend only on that stage, which is the structure fatrop detects.
@@ -32,14 +37,23 @@ import numpy as np
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import PickAndPlace
-from ..trajectory import Trajectory, piecewise_constant_acceleration
-from .path_constraints import tool_rows
-from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from ..trajectory import Trajectory, piecewise_constant_jerk
+from .path_constraints import horizontal_joints, linear_yaw, tool_rows, yaw_values
+from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal, objective_kind
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
 from .stagewise import RowBounds, StageLayout
 
 INF = np.inf
+ROTATION_WEIGHT = 1e-3
+"""Weight of the squared net rotation of free end yaws, s/rad² (in the cost's units):
+it picks the least rotation among otherwise equal optima and costs 1 ms per rad²."""
+LIFT_WEIGHT = 100.0
+"""Weight of the lift above the clearance in the smoothing stage of ``time_optimal``."""
+YAW_WEIGHT = 10.0
+"""Weight of the yaw's deviation from its short-way path in the smoothing stage."""
+HONOURS = ("position", "velocity", "acceleration", "jerk", "effort")
+"""The limit kinds this transcription bounds at every instant."""
 
 
 @dataclass
@@ -54,6 +68,9 @@ class Transcription(StageLayout):
     structure: ShootingStructure | None = None
     parameters: np.ndarray | None = None
     robot: Robot | None = None
+    end_yaws: tuple[float | None, float | None] = (None, None)
+    limits: Limits | None = None
+    honours: tuple[str, ...] = HONOURS
 
     def symbolic(self) -> dict:
         """The MX problem dict ``{x, p, f, g}`` (built on first use)."""
@@ -62,16 +79,20 @@ class Transcription(StageLayout):
         return self.nlp
 
     def unpack(self, w: np.ndarray) -> dict[str, np.ndarray]:
-        """Physical node values from a (scaled) solution vector."""
-        n, w = self.n, np.asarray(w, dtype=float).ravel()
+        """Physical node values from a (scaled) solution vector.
+
+        Returns ``t`` (N+1,) s; ``q``, ``qd``, ``qdd`` (N+1, n) on the nodes; ``jerk``
+        (N, n) per interval; ``phase_durations`` (3,) s; ``end_yaws`` (2,) rad.
+        """
+        n, s, w = self.n, self.scales, np.asarray(w, dtype=float).ravel()
         states = np.array([w[self._state_slice(k)] for k in range(self.intervals + 1)])
         controls = np.array([w[self._control_slice(k)] for k in range(self.intervals)])
-        q = states[:, :n]
-        qd = states[:, n:2 * n] * self.scales["velocity"]
-        phase_durations = states[0, 2 * n:2 * n + 3] * self.scales["time"]
-        qdd = controls[:, :n] * self.scales["acceleration"]
-        times = node_times(phase_durations, self.phases)
-        return {"t": times, "q": q, "qd": qd, "qdd": qdd, "phase_durations": phase_durations}
+        phase_durations = states[0, 3 * n:3 * n + 3] * s["time"]
+        return {"t": node_times(phase_durations, self.phases), "q": states[:, :n],
+                "qd": states[:, n:2 * n] * s["velocity"],
+                "qdd": states[:, 2 * n:3 * n] * s["acceleration"],
+                "jerk": controls[:, :n] * s["jerk"],
+                "phase_durations": phase_durations, "end_yaws": states[0, 3 * n + 3:]}
 
     def initial_guess(self, trajectory: Trajectory, segment_durations: np.ndarray) -> np.ndarray:
         """A scaled variable vector sampled from a baseline trajectory.
@@ -79,40 +100,40 @@ class Transcription(StageLayout):
         Parameters
         ----------
         trajectory : Trajectory
-            Its rise, transfer and descent last ``segment_durations`` (3,), s.
+            Its rise, transfer and descent last ``segment_durations`` (3,), s. The jerk
+            on each interval is the difference of its accelerations at the nodes.
         """
         phase_durations = np.asarray(segment_durations, dtype=float)
         times = node_times(phase_durations, self.phases)
-        q, qd, _ = trajectory.evaluate(times)
-        qdd = np.diff(qd, axis=0) / np.diff(times)[:, None]
-        return self.pack(q, qd, qdd, phase_durations)
+        q, qd, qdd = trajectory.evaluate(times)
+        jerk = np.diff(qdd, axis=0) / np.diff(times)[:, None]
+        yaws = yaw_values(self.robot, q[[0, -1]])
+        yaws = [given if given is not None else guess
+                for given, guess in zip(self.end_yaws, yaws)]
+        return self.pack(q, qd, qdd, jerk, phase_durations, np.array(yaws))
 
     def trajectory(self, robot: Robot, w: np.ndarray) -> tuple[Trajectory, np.ndarray]:
-        """The solution's trajectory (exact piecewise-quadratic q) and phase durations (s)."""
+        """The solution's trajectory (exact piecewise-cubic q) and phase durations (s)."""
         nodes = self.unpack(w)
         times, q, qd, qdd = nodes["t"], nodes["q"], nodes["qd"], nodes["qdd"]
-        evaluate = piecewise_constant_acceleration(times, q, qd, qdd)
-        tau = robot.inverse_dynamics(q, qd, np.vstack([qdd, qdd[-1:]]))
+        evaluate = piecewise_constant_jerk(times, q, qd, qdd, nodes["jerk"])
+        tau = robot.inverse_dynamics(q, qd, qdd)
         return Trajectory(float(times[-1]), evaluate, times, tau), nodes["phase_durations"]
 
-    def pack(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-             phase_durations: np.ndarray) -> np.ndarray:
-        """A scaled variable vector from physical node values (the inverse of unpack)."""
+    def pack(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
+             phase_durations: np.ndarray, end_yaws: np.ndarray) -> np.ndarray:
+        """A scaled variable vector from physical values (the inverse of :meth:`unpack`)."""
         w = np.zeros(self.lbx.size)
         n, s = self.n, self.scales
+        carried = np.concatenate([np.asarray(phase_durations) / s["time"], end_yaws])
         for k in range(self.intervals + 1):
-            state = np.zeros(self.state_size)
-            state[:n] = q[k]
-            state[n:2 * n] = qd[k] / s["velocity"]
-            state[2 * n:2 * n + 3] = phase_durations / s["time"]
-            if self.state_size > 2 * n + 3:
-                state[2 * n + 3:] = (qdd[k - 1] if k > 0 else 0.0) / s["acceleration"]
-            w[self._state_slice(k)] = state
+            w[self._state_slice(k)] = np.concatenate(
+                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried])
             if k < self.intervals:
                 control = np.zeros(self.control_size)
-                control[:n] = qdd[k] / s["acceleration"]
+                control[:n] = jerk[k] / s["jerk"]
                 w[self._control_slice(k)] = control
-        return w
+        return np.clip(w, self.lbx, self.ubx)
 
 
 def node_times(phase_durations: np.ndarray, phases: tuple[int, int, int]) -> np.ndarray:
@@ -124,8 +145,35 @@ def node_times(phase_durations: np.ndarray, phases: tuple[int, int, int]) -> np.
     return np.concatenate(pieces)
 
 
+def limit_scales(robot: Robot, limits: Limits, time_scale: float,
+                 intervals: int) -> dict[str, np.ndarray]:
+    """Finite scales of the effort, acceleration, velocity and jerk, SI.
+
+    Each is the limit's magnitude where it is finite. Otherwise: the effort
+    ``M_ii · a`` (or 1); the acceleration ``τ_max / M_ii`` at the middle of the joint
+    ranges, as before acceleration limits were bounded (or 1); the velocity
+    ``a · t_s / 4`` and the jerk ``a · N / t_s``, typical of a motion lasting ``t_s``.
+    """
+    middle = np.where(np.all(np.isfinite(limits.position), axis=1),
+                      limits.position.mean(axis=1), 0.0)
+    mass_diagonal = np.diag(robot.mass_matrix(middle))
+    effort = limits.magnitude("effort")
+    acceleration = limits.magnitude("acceleration")
+    acceleration = np.where(np.isfinite(acceleration), acceleration,
+                            np.where(np.isfinite(effort), effort / mass_diagonal, 1.0))
+    effort = np.where(np.isfinite(effort), effort, mass_diagonal * acceleration)
+    velocity = limits.magnitude("velocity")
+    velocity = np.where(np.isfinite(velocity), velocity, acceleration * time_scale / 4)
+    jerk = limits.magnitude("jerk")
+    jerk = np.where(np.isfinite(jerk), jerk, acceleration * intervals / time_scale)
+    return {"effort": effort, "acceleration": acceleration, "velocity": velocity,
+            "jerk": jerk}
+
+
 def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, objective,
-                            settings: OcpSettings, time_scale: float) -> Transcription:
+                            settings: OcpSettings, time_scale: float,
+                            end_yaws: tuple[float | None, float | None] = (None, None)
+                            ) -> Transcription:
     """Transcribe the pick-and-place OCP: its structure, bounds and parameter values.
 
     Parameters
@@ -134,11 +182,15 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         With the task's payload.
     task : PickAndPlace
     limits : Limits
-        Position, velocity and effort limits (jerk if ``settings.jerk_limit``).
-    objective : TimeOptimal, TorqueMinimal or EnergyMinimal
+        Position, velocity, acceleration, jerk and effort limits; an infinite one is
+        no bound.
+    objective : TimeOptimal, SmoothTimeOptimal, TorqueMinimal or EnergyMinimal
     settings : OcpSettings
     time_scale : float
         A typical duration of the motion, s, used to scale the phase durations.
+    end_yaws : (2,) tuple of float or None
+        Unwrapped yaws to impose at the pick and the place, rad
+        (:func:`scara_ocp.planning.ocp.path_constraints.end_yaw_targets`); None leaves one free.
 
     Returns
     -------
@@ -148,36 +200,34 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     """
     n = robot.n_joints
     phases = settings.phase_intervals()
-    jerk = settings.jerk_limit
-    if jerk and not np.all(np.isfinite(limits.jerk)):
-        raise ValueError("jerk_limit: every joint needs a finite jerk limit")
-    structure = ShootingStructure(robot_model_text(robot), n, phases, objective.name, jerk,
-                                  task.pick_yaw is not None, task.place_yaw is not None)
-    tau_lower, tau_upper = limits.effort[:, 0], limits.effort[:, 1]
-    tau_scale = np.maximum(-tau_lower, tau_upper)
-    velocity_scale = limits.magnitude("velocity")
-    mass_diagonal = np.diag(robot.mass_matrix(limits.position.mean(axis=1)))
-    acceleration_scale = tau_scale / mass_diagonal
-    power_scale = float(np.max(tau_scale * velocity_scale))
+    total = sum(phases)
+    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective))
+    scales = limit_scales(robot, limits, time_scale, total)
+    tau_scale = scales["effort"]
+    power_scale = float(np.max(tau_scale * scales["velocity"]))
     if isinstance(objective, TimeOptimal):
         weights = objective.regularization / tau_scale**2
     elif isinstance(objective, TorqueMinimal):
         weights = diagonal(objective.weights, 1.0 / tau_scale**2, "weights")
-    else:
+    elif structure.kind == "energy_minimal":
         weights = diagonal(objective.resistance, 50.0 / tau_scale**2, "resistance")
+    else:
+        weights = np.zeros(n)
+    tolerance = task.yaw_tolerance if linear_yaw(robot) else np.sin(task.yaw_tolerance)
     values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
-              "velocity_scale": velocity_scale, "acceleration_scale": acceleration_scale,
-              "effort_scale": tau_scale,
-              "jerk_limit": limits.magnitude("jerk") if jerk else np.ones(n),
+              "velocity_scale": scales["velocity"], "acceleration_scale": scales["acceleration"],
+              "jerk_scale": scales["jerk"], "effort_scale": tau_scale,
               "power_scale": power_scale, "effort_weights": weights,
-              "pick_yaw": task.pick_yaw or 0.0, "place_yaw": task.place_yaw or 0.0,
-              "duration": getattr(objective, "duration", 0.0)}
+              "rotation_weight": ROTATION_WEIGHT, "clearance_z": task.clearance_z,
+              "lift_scale": task.lift, "lift_weight": LIFT_WEIGHT,
+              "yaw_tolerance": tolerance, "yaw_weight": YAW_WEIGHT}
     parameters = np.concatenate([np.broadcast_to(values[name], size)
                                  for name, size in parameter_layout(n)]).astype(float)
 
-    lbx, ubx = _variable_bounds(structure, limits, velocity_scale, time_scale)
+    still = horizontal_joints(robot)
+    lbx, ubx = _variable_bounds(structure, limits, scales, time_scale, end_yaws, still)
+    tau_lower, tau_upper = limits.effort[:, 0] / tau_scale, limits.effort[:, 1] / tau_scale
     bounds = RowBounds()
-    total = sum(phases)
     for k in range(total):
         for role, size in stage_blocks(structure, first=(k == 0)):
             if role == "gap":
@@ -185,55 +235,93 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
             elif role in ("xy", "z"):
                 name, _, lower, upper = next(row for row in tool_rows(task, phases, k)
                                              if row[1] == role)
+                if role == "xy" and still is not None and 0 < k < total \
+                        and np.all(np.isfinite(lower)):
+                    # The still joints hold x–y from the pick (or to the place): the row
+                    # would repeat the first (last) node's and break LICQ.
+                    lower, upper = np.full(2, -INF), np.full(2, INF)
                 bounds.add(name, k, lower, upper)
+            elif role == "yaw band":
+                bounds.add("yaw band", k, -tolerance, tolerance)
             elif role == "position":
-                bounds.add("position", k, limits.position[:, 0], limits.position[:, 1])
+                bounds.add("position", k, np.tile(limits.position[:, 0], 2),
+                           np.tile(limits.position[:, 1], 2))
+            elif role == "velocity":
+                bounds.add("velocity", k, limits.velocity[:, 0] / scales["velocity"],
+                           limits.velocity[:, 1] / scales["velocity"])
             elif role == "effort":
-                for _ in range(3):  # at the start, the middle and the end
-                    bounds.add("effort", k, tau_lower / tau_scale, tau_upper / tau_scale)
-            elif role == "jerk":
-                bounds.add("jerk", k, -np.ones(size), np.ones(size))
+                bounds.add("effort", k, np.tile(tau_lower, 2), np.tile(tau_upper, 2))
             elif role == "positive power":
                 bounds.add("positive power", k, np.zeros(size), np.full(size, INF))
-            elif role == "rest":
-                bounds.add("rest at the pick", k, np.zeros(size))
             else:
                 bounds.add("pick yaw", k, np.zeros(1))
     for role, size in terminal_blocks(structure):
-        if role == "rest":
-            bounds.add("rest at the place", total, np.zeros(size))
-        elif role == "jerk":
-            bounds.add("jerk", total, -np.ones(size), np.ones(size))
+        if role == "effort":
+            bounds.add("effort", total, tau_lower, tau_upper)
         elif role == "place position":
             bounds.add("place position", total, np.array(task.place))
         elif role == "place yaw":
             bounds.add("place yaw", total, np.zeros(1))
+        elif structure.kind == "smooth_time_optimal":
+            bounds.add("duration", total, np.zeros(1), np.array([objective.duration / time_scale]))
         else:
             bounds.add("duration", total, np.array([objective.duration / time_scale]))
-    scales = {"velocity": velocity_scale, "acceleration": acceleration_scale,
-              "time": np.array(time_scale), "effort": tau_scale}
     return Transcription(
         nlp=None, lbx=lbx, ubx=ubx, **bounds.fields(), phases=phases, n=n,
         state_size=structure.state_size, control_size=structure.control_size,
-        scales=scales, structure=structure, parameters=parameters, robot=robot)
+        scales={**scales, "time": np.array(time_scale)}, structure=structure,
+        parameters=parameters, robot=robot, end_yaws=tuple(end_yaws), limits=limits)
 
 
-def _variable_bounds(structure: ShootingStructure, limits: Limits, velocity_scale: np.ndarray,
-                     time_scale: float) -> tuple[np.ndarray, np.ndarray]:
+def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
+                     time_scale: float, end_yaws,
+                     still: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of every stage's state and control.
+
+    At rest at both ends: no velocity, and no acceleration where the jerk is bounded
+    (the acceleration cannot jump from the zero it has at rest). On the nodes of the
+    rise and the descent the ``still`` joints (those that move the tool horizontally)
+    have no velocity and no acceleration either: with the jerk held on an interval,
+    they then stay exactly still in between, and the tool exactly on its vertical line.
+    """
     n, phases = structure.n, structure.phases
-    state_lower = np.full(structure.state_size, -INF)
-    state_upper = np.full(structure.state_size, INF)
-    state_lower[:n], state_upper[:n] = limits.position[:, 0], limits.position[:, 1]
-    state_lower[n:2 * n] = limits.velocity[:, 0] / velocity_scale
-    state_upper[n:2 * n] = limits.velocity[:, 1] / velocity_scale
-    state_lower[2 * n:2 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
-    state_upper[2 * n:2 * n + 3] = 100.0 / time_scale
-    control_lower = np.full(structure.control_size, -INF)
-    control_lower[n:] = 0.0  # power slacks (energy objective) are non-negative
-    control_upper = np.full(structure.control_size, INF)
+    lower = np.full(structure.state_size, -INF)
+    upper = np.full(structure.state_size, INF)
+    lower[:n], upper[:n] = limits.position[:, 0], limits.position[:, 1]
+    lower[n:2 * n] = limits.velocity[:, 0] / scales["velocity"]
+    upper[n:2 * n] = limits.velocity[:, 1] / scales["velocity"]
+    lower[2 * n:3 * n] = limits.acceleration[:, 0] / scales["acceleration"]
+    upper[2 * n:3 * n] = limits.acceleration[:, 1] / scales["acceleration"]
+    lower[3 * n:3 * n + 3] = 1e-6 * np.array(phases) / time_scale  # h ≥ 1 µs
+    upper[3 * n:3 * n + 3] = 100.0 / time_scale
     total = sum(phases)
-    lower = np.concatenate([np.tile(np.concatenate([state_lower, control_lower]), total),
-                            state_lower])
-    upper = np.concatenate([np.tile(np.concatenate([state_upper, control_upper]), total),
-                            state_upper])
-    return lower, upper
+    bounded_jerk = np.isfinite(limits.jerk).all(axis=1)
+    rise_end, descent_start = phases[0], phases[0] + phases[1]
+    state_lower, state_upper = [], []
+    for k in range(total + 1):
+        node_lower, node_upper = lower.copy(), upper.copy()
+        resting = np.zeros(n, dtype=bool)
+        if k in (0, total):
+            node_lower[n:2 * n] = node_upper[n:2 * n] = 0.0
+            resting |= bounded_jerk
+        if still is not None and (k <= rise_end or k >= descent_start):
+            node_lower[n:2 * n][still] = node_upper[n:2 * n][still] = 0.0
+            resting |= still
+        node_lower[2 * n:3 * n][resting] = node_upper[2 * n:3 * n][resting] = 0.0
+        if k == 0:
+            # Given end yaws are fixed on the first stage only: the gap rows carry them
+            # on (fixing every copy would leave constant rows 0 = 0, which stall IPOPT).
+            for index, yaw in enumerate(end_yaws):
+                if yaw is not None:
+                    node_lower[3 * n + 3 + index] = node_upper[3 * n + 3 + index] = yaw
+        state_lower.append(node_lower)
+        state_upper.append(node_upper)
+    control_lower = np.full(structure.control_size, -INF)
+    control_upper = np.full(structure.control_size, INF)
+    control_lower[:n] = limits.jerk[:, 0] / scales["jerk"]
+    control_upper[:n] = limits.jerk[:, 1] / scales["jerk"]
+    control_lower[n:] = 0.0  # power slacks (energy objective) are non-negative
+    lower_parts = [np.concatenate([state_lower[k], control_lower]) for k in range(total)]
+    upper_parts = [np.concatenate([state_upper[k], control_upper]) for k in range(total)]
+    return (np.concatenate(lower_parts + [state_lower[total]]),
+            np.concatenate(upper_parts + [state_upper[total]]))

@@ -11,16 +11,21 @@ the yaw and the fixed duration, for collocation. Transcription-specific conditio
 
 from __future__ import annotations
 
+import math
+import weakref
 from typing import Callable
 
 import casadi as ca
 import numpy as np
 
+from ...errors import NotPlanarScara
+from ...model.ik.scara_layout import detect_planar_scara
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from .problem import TimeOptimal
 
 INF = np.inf
+_LINEAR_YAW: "weakref.WeakKeyDictionary[Robot, tuple | None]" = weakref.WeakKeyDictionary()
 
 
 def angle_error(angle, target):
@@ -28,9 +33,99 @@ def angle_error(angle, target):
     return ca.sin(angle - target)
 
 
+def wrap(angle: float) -> float:
+    """An angle wrapped into [-π, π), rad."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def linear_yaw(robot: Robot) -> tuple[float, np.ndarray] | None:
+    """The unwrapped tool yaw of a planar SCARA as ``offset + coefficients @ q``.
+
+    Returns ``(offset, coefficients (n,))`` read off the robot's own FK by
+    :func:`scara_ocp.model.ik.scara_layout.detect_planar_scara`, or None when the chain is not a
+    planar SCARA (its yaw is then only known wrapped, through an atan2). Unlike the
+    atan2, the linear form counts whole turns, so a 2π spin of the wrist is visible.
+    """
+    if robot not in _LINEAR_YAW:
+        try:
+            layout = detect_planar_scara(robot)
+            _LINEAR_YAW[robot] = (float(layout.angle_offsets[2]),
+                                  np.array(layout.angle_signs[2], dtype=float))
+        except NotPlanarScara:
+            _LINEAR_YAW[robot] = None
+    return _LINEAR_YAW[robot]
+
+
+_HORIZONTAL: "weakref.WeakKeyDictionary[Robot, np.ndarray | None]" = weakref.WeakKeyDictionary()
+
+
+def horizontal_joints(robot: Robot, samples: int = 16) -> np.ndarray | None:
+    """(n,) bool: the joints that move the tool horizontally, or None if no other joint
+    can move it vertically (then a vertical rise needs them all).
+
+    Read off the x–y rows of the robot's Jacobian at the middle of the joint ranges and
+    at seeded random configurations within them. On a SCARA these are the rail and the
+    two arm joints; the quill and a wrist roll whose axis passes through the tool point
+    leave the tool's x–y alone.
+    """
+    if robot not in _HORIZONTAL:
+        lower, upper = (np.clip(v, -np.pi, np.pi) for v in robot.limits.position.T)
+        rng = np.random.default_rng(0)
+        configurations = np.vstack([0.5 * (lower + upper),
+                                    rng.uniform(lower, upper, (samples, robot.n_joints))])
+        moves = np.zeros(robot.n_joints, dtype=bool)
+        lifts = np.zeros(robot.n_joints, dtype=bool)
+        for q in configurations:
+            linear = np.asarray(robot.jacobian(q))[3:6]  # rows: angular, then linear
+            moves |= np.any(np.abs(linear[:2]) > 1e-9, axis=0)
+            lifts |= np.abs(linear[2]) > 1e-9
+        _HORIZONTAL[robot] = moves if np.any(lifts & ~moves) else None
+    return _HORIZONTAL[robot]
+
+
+def yaw_expression(robot: Robot, q, payload_mass=None):
+    """The tool yaw at symbolic (n,) q, rad: unwrapped where :func:`linear_yaw` applies.
+
+    ``payload_mass`` is the symbolic payload of the parametric functions (None: the
+    robot's own payload).
+    """
+    linear = linear_yaw(robot)
+    if linear is not None:
+        return linear[0] + ca.dot(ca.DM(linear[1]), q)
+    if payload_mass is None:
+        return robot.functions["yaw"](q)
+    return robot.parametric_functions["yaw"](q, payload_mass)
+
+
+def yaw_values(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """(K,) tool yaw at (K, n) joint positions, rad, unwrapped (continuous in K)."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    linear = linear_yaw(robot)
+    if linear is not None:
+        return linear[0] + q @ linear[1]
+    return np.unwrap(np.atleast_1d(robot.yaw(q)))
+
+
+def end_yaw_targets(robot: Robot, task: PickAndPlace,
+                    q_start: np.ndarray) -> tuple[float | None, float | None]:
+    """The unwrapped end yaws to impose, rad (None where the task leaves the yaw free).
+
+    The pick yaw is the angle equal to ``task.pick_yaw`` modulo 2π nearest the yaw at
+    ``q_start`` (the planner's start configuration, within the joint limits); the place
+    yaw then lies the short way from it, φ_B' = φ_A' + wrap(φ_B − φ_A'). So the yaw
+    joint takes the shortest equivalent angle.
+    """
+    start = float(yaw_values(robot, q_start)[0])
+    pick = None if task.pick_yaw is None else start + wrap(task.pick_yaw - start)
+    origin = start if pick is None else pick
+    place = None if task.place_yaw is None else origin + wrap(task.place_yaw - origin)
+    return pick, place
+
+
 def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, objective,
                      phases: tuple[int, int, int], time_scale: float, k: int, q: ca.SX,
-                     durations: ca.SX) -> None:
+                     durations: ca.SX,
+                     end_yaws: tuple[float | None, float | None] = (None, None)) -> None:
     """Queue the task's constraints at node ``k`` through ``constrain``.
 
     Parameters
@@ -49,21 +144,33 @@ def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, obje
         Joint positions at the node.
     durations : (3,) SX
         Phase durations, s.
+    end_yaws : (2,) tuple of float or None
+        The unwrapped pick and place yaws from :func:`end_yaw_targets`. When both are
+        given, the yaw stays within ``task.yaw_tolerance`` of the short-way reference
+        at every node (φ_A in the rise, φ_B in the descent, linear in between).
     """
-    fk, yaw = robot.functions["fk"], robot.functions["yaw"]
+    fk = robot.functions["fk"]
     position = fk(q)[0]
     for name, role, lower, upper in tool_rows(task, phases, k):
         if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
             continue
         constrain(position[:2] if role == "xy" else position[2], lower, upper, name, k)
+    pick_yaw, place_yaw = end_yaws
+    gap = (lambda target: yaw_expression(robot, q) - target) if linear_yaw(robot) \
+        else (lambda target: angle_error(yaw_expression(robot, q), target))
     if k == 0:
-        if task.pick_yaw is not None:
-            constrain(angle_error(yaw(q), task.pick_yaw), 0.0, 0.0, "pick yaw", k)
+        if pick_yaw is not None:
+            constrain(gap(pick_yaw), 0.0, 0.0, "pick yaw", k)
         if not isinstance(objective, TimeOptimal):
             target = objective.duration / time_scale
             constrain(ca.sum1(durations) / time_scale, target, target, "duration", k)
-    elif k == sum(phases) and task.place_yaw is not None:
-        constrain(angle_error(yaw(q), task.place_yaw), 0.0, 0.0, "place yaw", k)
+    elif k == sum(phases) and place_yaw is not None:
+        constrain(gap(place_yaw), 0.0, 0.0, "place yaw", k)
+    elif 0 < k < sum(phases) and pick_yaw is not None and place_yaw is not None:
+        fraction = min(max((k - phases[0]) / phases[1], 0.0), 1.0)
+        reference = pick_yaw + fraction * (place_yaw - pick_yaw)
+        tolerance = task.yaw_tolerance if linear_yaw(robot) else math.sin(task.yaw_tolerance)
+        constrain(gap(reference), -tolerance, tolerance, "yaw band", k)
 
 
 def tool_rows(task: PickAndPlace, phases: tuple[int, int, int],

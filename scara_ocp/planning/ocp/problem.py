@@ -19,21 +19,63 @@ SOLVERS = ("ipopt", "fatrop")
 
 @dataclass(frozen=True)
 class TimeOptimal:
-    """Minimise the cycle time ``T`` (free final time).
+    """Minimise the cycle time ``T`` (free final time), then smooth it (two stages).
+
+    Stage 1 minimises ``T + regularization · ∫ Σ (τ_i/τ_max,i)² dt``; its duration is
+    the minimum time ``T*``. Stage 2 (when ``time_slack > 0``) keeps ``T ≤ (1 + δ)·T*``
+    with ``δ = time_slack`` and minimises the effort rate ``t_s ∫ Σ (τ̇_i/τ_max,i)² dt``
+    plus the lift above the clearance (:class:`SmoothTimeOptimal`), so that among the
+    nearly time-optimal motions the one returned does not chatter between effort limits
+    and does not rise higher than it must.
 
     Attributes
     ----------
     regularization : float
-        Weight of ``∫ Σ (τ_i/τ_max,i)² dt`` added to the cost (s per s). It picks one
+        Weight of ``∫ Σ (τ_i/τ_max,i)² dt`` added to the stage-1 cost (s per s). It picks one
         optimum where the time-optimal problem has many (joints that do not bind) and
         changes ``T`` by at most ``regularization · n · T`` relative.
+    time_slack : float
+        δ, the relative time the smoothing stage may add to ``T*`` (default 0.005,
+        i.e. 0.5 %; 0 returns the stage-1 optimum).
     """
 
     regularization: float = 1e-4
+    time_slack: float = 0.005
     name: str = "time_optimal"
 
     def __post_init__(self):
         _check_nonnegative(self.regularization, "regularization")
+        _check_nonnegative(self.time_slack, "time_slack")
+        if self.time_slack > 0.05:
+            raise ValueError(f"time_slack: expected at most 0.05 (5 %), got {self.time_slack!r}")
+
+
+@dataclass(frozen=True)
+class SmoothTimeOptimal:
+    """The smoothing stage of :class:`TimeOptimal`: ``T ≤ duration``, the smoothest motion.
+
+    Minimises ``t_s ∫ Σ (τ̇_i/τ_max,i)² dt + w ∫_transfer ((z − z_c)/h)² dt / t_s``, the
+    effort rate in effort-normalised units and the tool's height above the clearance
+    ``z_c`` relative to the lift ``h`` (``w`` =
+    :data:`scara_ocp.planning.ocp.multiple_shooting.LIFT_WEIGHT`). Multiple shooting only.
+
+    Attributes
+    ----------
+    duration : float
+        The longest cycle time allowed, s: ``(1 + δ)·T*``.
+    """
+
+    duration: float
+    name: str = "time_optimal"
+    kind: str = "smooth_time_optimal"
+
+    def __post_init__(self):
+        _check_duration(self.duration)
+
+
+def objective_kind(objective) -> str:
+    """The transcription's name for an objective: its ``kind``, else its ``name``."""
+    return getattr(objective, "kind", objective.name)
 
 
 @dataclass(frozen=True)
@@ -87,7 +129,7 @@ class OcpSettings:
     intervals : int
         Number of control intervals N over the whole motion (≥ 12).
     transcription : {"multiple_shooting", "collocation"}
-        ``"multiple_shooting"``: exact integration of piecewise-constant accelerations,
+        ``"multiple_shooting"``: exact integration of piecewise-constant jerks,
         efforts from the inverse dynamics. ``"collocation"``: Radau collocation (degree 3)
         of the forward dynamics with piecewise-constant efforts as the controls.
     solver : {"ipopt", "fatrop"}
@@ -95,7 +137,9 @@ class OcpSettings:
         Solver convergence tolerance.
     max_iterations : int
     jerk_limit : bool
-        Also bound the change of acceleration between intervals by the jerk limit.
+        Deprecated, without effect: multiple shooting bounds the jerk whenever its limits
+        are finite (a study's ``[limits] ignore = ["jerk"]`` lifts the bound), and
+        collocation cannot bound it.
     rise_fraction : float
         Share of the intervals given to each of the rise and the descent.
     verbose : bool

@@ -3,20 +3,27 @@
 The NLP depends on the task, the limits and the payload only through its bounds and a
 parameter vector, so one NLP (and one compiled solver) serves every task of a sweep.
 What it does depend on is a :class:`ShootingStructure`: the robot's kinematic and
-inertial model, the phase grid, the objective's kind and the jerk and yaw options.
+inertial model, the phase grid and the objective's kind.
+
+The stage state is ``x = (q, q̇/v_s, q̈/a_s, T_1/t_s, T_2/t_s, T_3/t_s, φ_A, φ_B)``
+(3n + 5) and the control ``u = (q⃛/j_s[, power slacks (2n)])``: the jerk is held on each
+interval, so q is cubic, q̇ quadratic and q̈ linear in time, and the integration is
+exact. The phase durations and the end yaws φ_A, φ_B are carried from stage to stage
+(their bounds fix them when they are given).
 
 Each interval's rows are built once, as an SX function of the interval's state,
 control and next state, and applied to all intervals with ``casadi.Function.map``; the
 first interval and the final node have their own small functions. The rows of one
 interval, in order (see :func:`stage_blocks`)::
 
-    gap (state), tool x–y (2), tool z (1), mid-interval position (n),
-    efforts at start, middle, end (3n), [jerk (n)], [positive power (2n)],
-    first interval only: [rest (n, or 2n with jerk)], [pick yaw (1)]
+    gap (state), tool x–y (2), tool z (1), yaw band (1),
+    position control points (2n), velocity control point (n),
+    efforts at start and middle (2n), [positive power (2n)],
+    first interval only: pick yaw (1)
 
 and of the final node::
 
-    rest (n), [jerk (n)], tool position (3), [place yaw (1)], [duration (1)]
+    efforts (n), tool position (3), place yaw (1), [duration (1)]
 
 This module builds expressions only; the bounds, the parameter values and reading a
 solution are in :mod:`scara_ocp.planning.ocp.multiple_shooting`.
@@ -36,12 +43,17 @@ import numpy as np
 
 from ...model import dynamics, kinematics
 from ...model import robot as robot_module
+from ...model.ik import scara_layout
 from ...model.robot import Robot
-from .path_constraints import angle_error
+from . import path_constraints
+from .path_constraints import linear_yaw, yaw_expression
 
 # The modules whose code shapes the NLP's expressions (their source is hashed into the
 # cache key). Modules, not file paths, so that moving a file cannot break the key.
-FORMULATION_MODULES = (sys.modules[__name__], robot_module, kinematics, dynamics)
+FORMULATION_MODULES = (sys.modules[__name__], path_constraints, robot_module, kinematics,
+                       dynamics, scara_layout)
+KINDS = ("time_optimal", "smooth_time_optimal", "torque_minimal", "energy_minimal")
+SELECTOR_SIZE = 5  # three phase weights, the yaw reference's fraction, the lift weight
 
 
 @dataclass(frozen=True)
@@ -57,24 +69,19 @@ class ShootingStructure:
         Number of joints.
     phases : (3,) tuple of int
         Intervals of the rise, the transfer and the descent.
-    kind : {"time_optimal", "torque_minimal", "energy_minimal"}
-    jerk : bool
-        Jerk rows between intervals.
-    pick_yaw, place_yaw : bool
-        Whether the tool yaw is imposed at the pick and at the place.
+    kind : str
+        One of :data:`KINDS`; ``"smooth_time_optimal"`` is the second stage of
+        ``time_optimal`` (a bounded duration, the effort rate and the lift as the cost).
     """
 
     robot_model: str
     n: int
     phases: tuple[int, int, int]
     kind: str
-    jerk: bool
-    pick_yaw: bool
-    place_yaw: bool
 
     @property
     def state_size(self) -> int:
-        return 2 * self.n + 3 + (self.n if self.jerk else 0)
+        return 3 * self.n + 5
 
     @property
     def control_size(self) -> int:
@@ -117,47 +124,50 @@ def _jsonable(value):
 def parameter_layout(n: int) -> tuple[tuple[str, int], ...]:
     """Names and sizes of the NLP parameter vector's blocks, in order."""
     return (("payload_mass", 1), ("time_scale", 1), ("velocity_scale", n),
-            ("acceleration_scale", n), ("effort_scale", n), ("jerk_limit", n),
-            ("power_scale", 1), ("effort_weights", n), ("pick_yaw", 1), ("place_yaw", 1),
-            ("duration", 1))
+            ("acceleration_scale", n), ("jerk_scale", n), ("effort_scale", n),
+            ("power_scale", 1), ("effort_weights", n), ("rotation_weight", 1),
+            ("clearance_z", 1), ("lift_scale", 1), ("lift_weight", 1),
+            ("yaw_tolerance", 1), ("yaw_weight", 1))
 
 
 def stage_blocks(structure: ShootingStructure, first: bool) -> list[tuple[str, int]]:
     """(role, rows) of one interval's constraint rows, in order."""
     n = structure.n
-    blocks = [("gap", structure.state_size), ("xy", 2), ("z", 1), ("position", n),
-              ("effort", 3 * n)]
-    if structure.jerk:
-        blocks.append(("jerk", n))
+    blocks = [("gap", structure.state_size), ("xy", 2), ("z", 1), ("yaw band", 1),
+              ("position", 2 * n), ("velocity", n), ("effort", 2 * n)]
     if structure.kind == "energy_minimal":
         blocks.append(("positive power", 2 * n))
     if first:
-        blocks.append(("rest", 2 * n if structure.jerk else n))
-        if structure.pick_yaw:
-            blocks.append(("pick yaw", 1))
+        blocks.append(("pick yaw", 1))
     return blocks
 
 
 def terminal_blocks(structure: ShootingStructure) -> list[tuple[str, int]]:
     """(role, rows) of the final node's constraint rows, in order."""
-    blocks = [("rest", structure.n)]
-    if structure.jerk:
-        blocks.append(("jerk", structure.n))
-    blocks.append(("place position", 3))
-    if structure.place_yaw:
-        blocks.append(("place yaw", 1))
+    blocks = [("effort", structure.n), ("place position", 3), ("place yaw", 1)]
     if structure.kind != "time_optimal":
         blocks.append(("duration", 1))
     return blocks
 
 
 def interval_selectors(phases: tuple[int, int, int]) -> np.ndarray:
-    """(3, N) the weights turning the phase durations into each interval's length."""
-    selectors = np.zeros((3, sum(phases)))
+    """(SELECTOR_SIZE, N) per-interval constants of the mapped stage function.
+
+    Rows 0–2 turn the phase durations into the interval's length; row 3 is the
+    fraction of the way from φ_A to φ_B of the yaw reference at the interval's first
+    node (0 in the rise, rising linearly over the transfer, 1 in the descent); row 4 is
+    1 on the nodes that must be at or above the clearance (the lift cost), else 0.
+    """
+    total = sum(phases)
+    selectors = np.zeros((SELECTOR_SIZE, total))
     start = 0
     for phase, count in enumerate(phases):
         selectors[phase, start:start + count] = 1.0 / count
         start += count
+    k = np.arange(total)
+    rise, transfer = phases[0], phases[1]
+    selectors[3] = np.clip((k - rise) / transfer, 0.0, 1.0)
+    selectors[4] = ((k >= rise) & (k <= rise + transfer)).astype(float)
     return selectors
 
 
@@ -174,7 +184,7 @@ def build_nlp(robot: Robot, structure: ShootingStructure) -> dict:
     total = sum(structure.phases)
     size_p = sum(size for _, size in parameter_layout(n))
     x, u, x_next = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("x_next", nx)
-    selector, p = ca.SX.sym("selector", 3), ca.SX.sym("p", size_p)
+    selector, p = ca.SX.sym("selector", SELECTOR_SIZE), ca.SX.sym("p", size_p)
     par = _split_parameters(p, n)
 
     first = _stage_function(robot, structure, par, p, x, u, x_next, selector, True)
@@ -204,75 +214,101 @@ def _split_parameters(p: ca.SX, n: int) -> dict[str, ca.SX]:
 
 
 def _physical(x, n: int, par: dict):
-    return (x[:n], x[n:2 * n] * par["velocity_scale"],
-            x[2 * n:2 * n + 3] * par["time_scale"])
+    """q, q̇, q̈ (SI), the phase durations (s) and the end yaws (rad) of a stage state."""
+    return (x[:n], x[n:2 * n] * par["velocity_scale"], x[2 * n:3 * n] * par["acceleration_scale"],
+            x[3 * n:3 * n + 3] * par["time_scale"], x[3 * n + 3:3 * n + 5])
 
 
 def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x, u, x_next,
                     selector, first: bool) -> ca.Function:
-    n, jerk = structure.n, structure.jerk
+    n = structure.n
     mass = par["payload_mass"]
     inverse_dynamics = robot.parametric_functions["inverse_dynamics"]
     fk = robot.parametric_functions["fk"]
-    q, qd, durations = _physical(x, n, par)
-    h = ca.dot(selector, durations)
-    qdd = u[:n] * par["acceleration_scale"]
-    q_end = q + h * qd + 0.5 * h**2 * qdd
-    qd_end = qd + h * qdd
-    q_mid = q + 0.5 * h * qd + 0.125 * h**2 * qdd
+    q, qd, qdd, durations, yaws = _physical(x, n, par)
+    h = ca.dot(selector[:3], durations)
+    jerk = u[:n] * par["jerk_scale"]
+    # Exact for a jerk held on the interval.
+    q_end = q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk
+    qd_end = qd + h * qdd + h**2 / 2 * jerk
+    qdd_end = qdd + h * jerk
+    q_mid = q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk
+    qd_mid = qd + h / 2 * qdd + h**2 / 8 * jerk
+    qdd_mid = qdd + h / 2 * jerk
+    predicted = ca.vertcat(q_end, qd_end / par["velocity_scale"],
+                           qdd_end / par["acceleration_scale"], x[3 * n:])
+    # Bernstein (Bézier) coefficients of the cubic q and the quadratic q̇ on the
+    # interval: the polynomial lies in their convex hull, so bounding them (with the
+    # node values, which are variables) bounds q and q̇ at every instant.
+    position_points = ca.vertcat(q + h / 3 * qd, q_end - h / 3 * qd_end)
+    velocity_point = (qd + h / 2 * qdd) / par["velocity_scale"]
     tau_start = inverse_dynamics(q, qd, qdd, mass)
-    # The velocity-squared terms bulge between the ends: bound the midpoint too.
-    tau_mid = inverse_dynamics(q_mid, qd + 0.5 * h * qdd, qdd, mass)
-    tau_end = inverse_dynamics(q_end, qd_end, qdd, mass)
-    predicted = ca.vertcat(q_end, qd_end / par["velocity_scale"], x[2 * n:2 * n + 3])
-    if jerk:
-        predicted = ca.vertcat(predicted, u[:n])
+    tau_mid = inverse_dynamics(q_mid, qd_mid, qdd_mid, mass)
+    tau_end = inverse_dynamics(q_end, qd_end, qdd_end, mass)
     position = fk(q, mass)[0]
+    yaw = yaw_expression(robot, q, mass)
+    reference = yaws[0] + selector[3] * (yaws[1] - yaws[0])
     scale = par["effort_scale"]
-    rows = [x_next - predicted, position[:2], position[2], q_mid,
-            tau_start / scale, tau_mid / scale, tau_end / scale]
-    if jerk:
-        qdd_previous = x[2 * n + 3:] * par["acceleration_scale"]
-        rows.append((qdd - qdd_previous) / (h * par["jerk_limit"]))
+    yaw_deviation = _yaw_gap(robot, yaw, reference)
+    rows = [x_next - predicted, position[:2], position[2], yaw_deviation,
+            position_points, velocity_point, tau_start / scale, tau_mid / scale]
     weights = par["effort_weights"]
-    cost = ca.dot(weights, tau_start**2) + ca.dot(weights, tau_end**2)
+    if structure.kind == "smooth_time_optimal":
+        # ∫ Σ (τ̇_i/τ_max,i)² dt · t_s (differences over half intervals), plus the lift
+        # above the clearance, ∫ ((z − z_c)/h_lift)² dt / t_s on the transfer's nodes,
+        # plus the yaw's deviation from its reference, ∫ (Δφ/φ_tol)² dt / t_s (the
+        # efforts of a light wrist hardly count, so without it the yaw may wander
+        # anywhere in its band).
+        rate = ca.sumsqr((tau_mid - tau_start) / scale) + ca.sumsqr((tau_end - tau_mid) / scale)
+        lift = (position[2] - par["clearance_z"]) / par["lift_scale"]
+        deviation = yaw_deviation / par["yaw_tolerance"]
+        cost = (2.0 * par["time_scale"] / h * rate
+                + h / par["time_scale"] * (par["lift_weight"] * selector[4] * lift**2
+                                           + par["yaw_weight"] * deviation**2))
+    else:
+        # Simpson's rule: exact for the effort's quadratic part on the interval.
+        cost = h / 6 * (ca.dot(weights, tau_start**2) + 4 * ca.dot(weights, tau_mid**2)
+                        + ca.dot(weights, tau_end**2))
     if structure.kind == "energy_minimal":
         power_start = u[n:2 * n] * par["power_scale"]
         power_end = u[2 * n:] * par["power_scale"]
         rows += [(power_start - tau_start * qd) / par["power_scale"],
                  (power_end - tau_end * qd_end) / par["power_scale"]]
-        cost += ca.sum1(power_start) + ca.sum1(power_end)
+        cost += 0.5 * h * (ca.sum1(power_start) + ca.sum1(power_end))
     if first:
-        rows.append(ca.vertcat(x[n:2 * n], x[2 * n + 3:]) if jerk else x[n:2 * n])
-        if structure.pick_yaw:
-            rows.append(angle_error(robot.parametric_functions["yaw"](q, mass),
-                                    par["pick_yaw"]))
+        rows.append(_yaw_gap(robot, yaw, yaws[0]))
     name = "first_interval" if first else "interval"
-    return ca.Function(name, [x, u, x_next, selector, p], [ca.vertcat(*rows), 0.5 * h * cost],
+    return ca.Function(name, [x, u, x_next, selector, p], [ca.vertcat(*rows), cost],
                        ["x", "u", "x_next", "selector", "p"], ["g", "cost"],
                        {"cse": True, "is_diff_in": [True, True, True, False, False]})
+
+
+def _yaw_gap(robot: Robot, yaw, reference):
+    """yaw − reference: exact for a planar SCARA (its unwrapped yaw is linear in q),
+    the sine of the difference otherwise (the yaw is then an atan2, wrapped)."""
+    if linear_yaw(robot) is not None:
+        return yaw - reference
+    return ca.sin(yaw - reference)
 
 
 def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
                        x) -> ca.Function:
     n = structure.n
     mass = par["payload_mass"]
-    q, _, durations = _physical(x, n, par)
-    rows = [x[n:2 * n]]
-    if structure.jerk:
-        # After T the acceleration is 0: the last held value may jump there by j·h only.
-        h_last = durations[2] / structure.phases[2]
-        rows.append(x[2 * n + 3:] * par["acceleration_scale"] / (h_last * par["jerk_limit"]))
-    rows.append(robot.parametric_functions["fk"](q, mass)[0])
-    if structure.place_yaw:
-        rows.append(angle_error(robot.parametric_functions["yaw"](q, mass),
-                                par["place_yaw"]))
+    q, qd, qdd, durations, yaws = _physical(x, n, par)
+    tau = robot.parametric_functions["inverse_dynamics"](q, qd, qdd, mass)
+    rows = [tau / par["effort_scale"], robot.parametric_functions["fk"](q, mass)[0],
+            _yaw_gap(robot, yaw_expression(robot, q, mass), yaws[1])]
     if structure.kind != "time_optimal":
         rows.append(ca.sum1(durations) / par["time_scale"])
-    cost = ca.sum1(durations) if structure.kind == "time_optimal" else ca.SX(0)
+    # The free end yaws' net rotation, lightly penalised: among end yaws that are as
+    # good otherwise, the one that turns the tool least (a constant when they are fixed).
+    cost = par["rotation_weight"] * (yaws[1] - yaws[0])**2
+    if structure.kind == "time_optimal":
+        cost += ca.sum1(durations)
     return ca.Function("final_node", [x, p], [ca.vertcat(*rows), cost], ["x", "p"],
                        ["g", "cost"], {"cse": True, "is_diff_in": [True, False]})
 
 
-__all__ = ["ShootingStructure", "build_nlp", "interval_selectors",
+__all__ = ["KINDS", "SELECTOR_SIZE", "ShootingStructure", "build_nlp", "interval_selectors",
            "parameter_layout", "robot_model_text", "stage_blocks", "terminal_blocks"]

@@ -22,7 +22,8 @@ from ..trajectory import MethodResult, Trajectory
 from .collocation import build_collocation
 from .compiled import shooting_solver, solver_options
 from .multiple_shooting import build_multiple_shooting
-from .problem import OcpSettings, TimeOptimal
+from .path_constraints import end_yaw_targets, yaw_values
+from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 
 IPOPT_STATUS = {
     "Solve_Succeeded": "ok",
@@ -62,15 +63,60 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     if not math.isclose(task.payload, robot.payload.mass, abs_tol=1e-12):
         raise ValueError(f"task.payload: {task.payload:g} kg differs from the robot's payload "
                          f"{robot.payload.mass:g} kg (use robot.with_payload(task.payload))")
+    result = _solve_stage(robot, task, limits, objective, warm_start, settings,
+                          minimum_duration)
+    if isinstance(objective, TimeOptimal) and result.ok:
+        result.details["minimum_time_s"] = result.duration
+        if objective.time_slack > 0 and settings.transcription == "multiple_shooting":
+            result = _smooth(robot, task, limits, objective, result, settings)
+    return result
+
+
+def _solve_stage(robot, task, limits, objective, warm_start, settings,
+                 minimum_duration, end_yaws=None) -> MethodResult:
     if settings.continuation and settings.intervals > CONTINUATION_ABOVE \
             and settings.transcription == "multiple_shooting":
         return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
-                                      minimum_duration)
-    return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration)
+                                      minimum_duration, end_yaws)
+    return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration,
+                       end_yaws)
+
+
+def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
+            settings: OcpSettings) -> MethodResult:
+    """Stage 2 of ``time_optimal``: the smoothest motion with ``T ≤ (1 + δ)·T*``.
+
+    Starts from the stage-1 optimum on the same grid, its end yaws fixed. If it fails,
+    the stage-1 optimum is returned, and ``details["smoothing"]`` says why.
+    """
+    minimum = fastest.duration
+    q = fastest.q
+    end_yaws = tuple(float(v) for v in yaw_values(robot, q[[0, -1]]))
+    smooth = _solve_once(robot, task, limits,
+                         SmoothTimeOptimal((1.0 + objective.time_slack) * minimum), fastest,
+                         settings, None, end_yaws)
+    stage = {"time_slack": objective.time_slack, "status": smooth.status,
+             "iterations": smooth.iterations}
+    if not smooth.ok:
+        fastest.details["smoothing"] = {**stage, "message": smooth.message}
+        fastest.message += f"; the smoothing stage failed ({smooth.status}), kept the fastest"
+        return fastest
+    smooth.details["minimum_time_s"] = minimum
+    smooth.details["smoothing"] = stage
+    for key in ("continuation", "warm_start"):  # how the minimum time was reached
+        if key in fastest.details:
+            smooth.details[key] = fastest.details[key]
+    smooth.iterations += fastest.iterations
+    smooth.setup_time_s += fastest.setup_time_s
+    smooth.solve_time_s += fastest.solve_time_s
+    smooth.message = (f"minimum time {minimum:.6g} s ({fastest.message}); smoothed within "
+                      f"{100 * objective.time_slack:.3g} % to {smooth.duration:.6g} s in "
+                      f"{stage['iterations']} iterations")
+    return smooth
 
 
 def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
-                           minimum_duration) -> MethodResult:
+                           minimum_duration, end_yaws=None) -> MethodResult:
     """Solve on half the grid first (recursively), then refine from that solution.
 
     Measured on the seed's time-optimal cycle (the redundant rail makes its NLP nearly
@@ -79,9 +125,9 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
     shooting only: on collocation the direct solve was the steadier one. When the
     refined solve fails, the fine problem is solved once more from ``warm_start``.
     """
-    coarse = solve_ocp(robot, task, limits, objective, warm_start,
-                       replace(settings, intervals=settings.intervals // 2),
-                       minimum_duration)
+    coarse = _solve_stage(robot, task, limits, objective, warm_start,
+                          replace(settings, intervals=settings.intervals // 2),
+                          minimum_duration, end_yaws)
     stages = list(coarse.details.get("continuation") or [
         {"intervals": settings.intervals // 2, "start": warm_start.method,
          "status": coarse.status, "iterations": coarse.iterations}])
@@ -89,14 +135,14 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
     fine = None
     if coarse.ok:
         fine = _solve_once(robot, task, limits, objective, coarse, settings,
-                           minimum_duration)
+                           minimum_duration, end_yaws)
         stages.append({"intervals": settings.intervals, "start": "the coarse optimum",
                        "status": fine.status, "iterations": fine.iterations})
     if fine is None or not fine.ok:
         if fine is not None:
             attempts.append(fine)
         fine = _solve_once(robot, task, limits, objective, warm_start, settings,
-                           minimum_duration)
+                           minimum_duration, end_yaws)
         stages.append({"intervals": settings.intervals, "start": warm_start.method,
                        "status": fine.status, "iterations": fine.iterations})
     fine.details["continuation"] = stages
@@ -111,7 +157,7 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
 
 
 def _solve_once(robot, task, limits, objective, warm_start, settings,
-                minimum_duration) -> MethodResult:
+                minimum_duration, end_yaws=None) -> MethodResult:
     started = time.perf_counter()
     segments = np.asarray(warm_start.details["segment_durations_s"], dtype=float)
     if segments.size != 3:
@@ -119,8 +165,13 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
                          "(rise, transfer, descent)")
     baseline_duration = float(segments.sum())
     target = baseline_duration if isinstance(objective, TimeOptimal) else objective.duration
+    if isinstance(objective, SmoothTimeOptimal):
+        target = baseline_duration  # the stage-1 optimum, already in time
+    if end_yaws is None:
+        end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
     build = TRANSCRIBERS[settings.transcription]
-    transcription = build(robot, task, limits, objective, settings, time_scale=target)
+    transcription = build(robot, task, limits, objective, settings, time_scale=target,
+                          end_yaws=end_yaws)
     stretch = target / baseline_duration
     w0 = transcription.initial_guess(_time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
@@ -152,7 +203,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "constraints": int(transcription.lbg.size),
         **solver_info,
         "warm_start": warm_start.method,
-        "active_limits": _active_limits(robot, transcription, g),
+        "active_limits": _active_limits(robot, transcription, g, w),
     }
     cost = float(solution["f"])
     iterations = int(stats.get("iter_count", -1))
@@ -160,10 +211,10 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         message = (f"{settings.solver} converged in {iterations} iterations; binding: "
                    + (", ".join(details["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
-                            setup_time, solve_time, details)
+                            setup_time, solve_time, details, honours=transcription.honours)
     message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details)
+                        setup_time, solve_time, details, honours=transcription.honours)
 
 
 def _make_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
@@ -200,15 +251,26 @@ def _violations(transcription, g: np.ndarray) -> dict[str, float]:
     return result
 
 
-def _active_limits(robot: Robot, transcription, g: np.ndarray) -> list[str]:
-    """Joints whose effort reaches 99.9 % of a limit somewhere."""
-    active = set()
+def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) -> list[str]:
+    """Limits reached to 99.9 % somewhere: efforts (rows), and the node accelerations
+    and interval jerks of multiple shooting (variables)."""
+    n, active = robot.n_joints, set()
     for name, _, rows in transcription.constraint_groups:
         if name != "effort":
             continue
         values, lower, upper = g[rows], transcription.lbg[rows], transcription.ubg[rows]
         for j in np.flatnonzero((values >= 0.999 * upper) | (values <= 0.999 * lower)):
-            active.add(f"effort {robot.joint_names[j]}")
+            active.add(f"effort {robot.joint_names[j % n]}")
+    if "jerk" in transcription.honours:
+        nodes = transcription.unpack(w)
+        limits = getattr(transcription, "limits", None)
+        for kind, values in (("acceleration", nodes["qdd"]), ("jerk", nodes["jerk"])):
+            bounds = getattr(limits, kind) if limits is not None else None
+            if bounds is None:
+                continue
+            reached = (values >= 0.999 * bounds[:, 1]) | (values <= 0.999 * bounds[:, 0])
+            for j in np.flatnonzero(reached.any(axis=0)):
+                active.add(f"{kind} {robot.joint_names[j]}")
     return sorted(active)
 
 
