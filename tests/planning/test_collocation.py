@@ -82,8 +82,11 @@ def test_resampled_solution_holds_the_limits(seed, time_optimal):
     assert limit_excess(tau, limits.effort, "torque").max() <= 0.01
     assert limit_excess(qd, limits.velocity, "velocity").max() <= 0.01
     assert limit_excess(q, limits.position, "position").max() <= 0.01
-    # The optimum uses the full effort of every joint somewhere.
-    assert np.all(limit_excess(tau, limits.effort, "torque").max(axis=0) >= -1e-3)
+    # The optimum uses the full effort or the full acceleration of every joint somewhere
+    # (the acceleration is bounded now, and it binds on the quill).
+    effort = limit_excess(tau, limits.effort, "torque").max(axis=0)
+    acceleration = (np.abs(qdd) / limits.magnitude("acceleration") - 1.0).max(axis=0)
+    assert np.all(np.maximum(effort, acceleration) >= -1e-3)
 
 
 def test_path_constraints_hold_between_the_nodes(seed, time_optimal):

@@ -162,6 +162,11 @@ def test_the_structure_fingerprint_follows_what_the_expressions_depend_on():
     assert fingerprint(robot, PickAndPlace((0.3, -0.1, 0.1), (0.45, 0.1, 0.12))) == reference
     assert fingerprint(robot, objective=TimeOptimal(regularization=1e-3)) == reference
     assert fingerprint(scara_ocp.load_robot("seed", payload_mass=0.5)) == reference
+    # The jerk is always bounded through the control's bounds (jerk_limit has no effect)
+    # and the end yaws are bounds of the carried yaw states.
+    assert fingerprint(robot, jerk_limit=True) == reference
+    assert fingerprint(robot, PickAndPlace(task.pick, task.place, pick_yaw=0.3,
+                                           payload=0.5)) == reference
     # Expressions: a different NLP.
     different = {
         "payload CoM": fingerprint(robot.with_payload(0.5, com=[0.013, 0.0, 0.0])),
@@ -169,9 +174,6 @@ def test_the_structure_fingerprint_follows_what_the_expressions_depend_on():
                              standard_cycle(scara_ocp.load_robot("irb910sc"), payload=0.5)),
         "objective": fingerprint(robot, objective=TorqueMinimal(1.0)),
         "intervals": fingerprint(robot, intervals=N_SMALL + 2),
-        "jerk": fingerprint(robot, jerk_limit=True),
-        "yaw": fingerprint(robot, PickAndPlace(task.pick, task.place, pick_yaw=0.3,
-                                               payload=0.5)),
     }
     assert all(value != reference for value in different.values()), \
         [name for name, value in different.items() if value == reference]
@@ -186,7 +188,8 @@ def test_continuation_records_each_grid_once(monkeypatch):
     robot, task, base = _seed()
     calls = []
 
-    def fake_solve_once(robot_, task_, limits, objective, warm_start, settings, minimum):
+    def fake_solve_once(robot_, task_, limits, objective, warm_start, settings, minimum,
+                        end_yaws=None):
         calls.append((settings.intervals, warm_start.method))
         ok = not (settings.intervals == 400 and warm_start.method == "time_optimal")
         return MethodResult("time_optimal", "ok" if ok else "max_iterations", "stub", None,
@@ -194,7 +197,8 @@ def test_continuation_records_each_grid_once(monkeypatch):
                             {"segment_durations_s": [0.05, 0.2, 0.05]})
 
     monkeypatch.setattr(solve_module, "_solve_once", fake_solve_once)
-    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+    # time_slack = 0: the minimum-time stage alone (a stub has no trajectory to smooth).
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
                        OcpSettings(intervals=400))
     # The refined N = 400 solve "fails", so N = 400 is solved again from poly4567.
     assert calls == [(100, "poly4567"), (200, "time_optimal"), (400, "time_optimal"),
