@@ -62,7 +62,8 @@ def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
     assert compiled.details["compiled"] is True
     assert compiled.details["source"] == "compiled now"
     assert compiled.details["compile_time_s"] > 0
-    assert cache_directory() == cache and len(list(cache.glob("*.so"))) == 1
+    # Two libraries: time_optimal's two stages (minimum time, then smoothing) are two NLPs.
+    assert cache_directory() == cache and len(list(cache.glob("*.so"))) == 2
     # The same NLP, evaluated by generated C instead of CasADi's virtual machine: the
     # iterates may differ by rounding only, so the optima agree to the solver tolerance.
     assert compiled.duration == pytest.approx(symbolic.duration, rel=1e-7)
@@ -77,9 +78,9 @@ def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
     assert fresh["duration"] == pytest.approx(compiled.duration, rel=1e-9)
 
     # A damaged library (a crash mid-copy by another tool, a full disk) is rebuilt.
-    library = next(cache.glob("*.so"))
-    library.unlink()  # a new file: the loaded one stays mapped in this process
-    library.write_bytes(b"not a shared library")
+    for library in list(cache.glob("*.so")):
+        library.unlink()  # a new file: the loaded one stays mapped in this process
+        library.write_bytes(b"not a shared library")
     clear_process_cache()
     rebuilt = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
                         OcpSettings(intervals=N_SMALL, compile=True))
