@@ -14,7 +14,7 @@ Formulation (docs/ocp.md has the equations):
   middle of every interval and at the final node;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
   rise and at the place during the descent, ``z ≥`` the clearance during the transfer;
-  the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path.
+  the unwrapped tool yaw within a quarter of ``task.yaw_tolerance`` of its short-way path.
 
 An infinite limit (a kind a study ignores, or a robot file without it) is no bound:
 its rows or variable bounds are infinite and its scale falls back to a finite one.
@@ -38,7 +38,7 @@ from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
-from .path_constraints import horizontal_joints, linear_yaw, tool_rows, yaw_values
+from .path_constraints import horizontal_joints, tool_rows, yaw_band, yaw_values
 from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal, objective_kind
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
@@ -213,7 +213,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         weights = diagonal(objective.resistance, 50.0 / tau_scale**2, "resistance")
     else:
         weights = np.zeros(n)
-    tolerance = task.yaw_tolerance if linear_yaw(robot) else np.sin(task.yaw_tolerance)
+    tolerance = yaw_band(robot, task)
     values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
               "velocity_scale": scales["velocity"], "acceleration_scale": scales["acceleration"],
               "jerk_scale": scales["jerk"], "effort_scale": tau_scale,

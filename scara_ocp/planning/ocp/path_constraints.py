@@ -146,7 +146,7 @@ def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, obje
         Phase durations, s.
     end_yaws : (2,) tuple of float or None
         The unwrapped pick and place yaws from :func:`end_yaw_targets`. When both are
-        given, the yaw stays within ``task.yaw_tolerance`` of the short-way reference
+        given, the yaw stays within :func:`yaw_band` of the short-way reference
         at every node (φ_A in the rise, φ_B in the descent, linear in between).
     """
     fk = robot.functions["fk"]
@@ -169,8 +169,23 @@ def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, obje
     elif 0 < k < sum(phases) and pick_yaw is not None and place_yaw is not None:
         fraction = min(max((k - phases[0]) / phases[1], 0.0), 1.0)
         reference = pick_yaw + fraction * (place_yaw - pick_yaw)
-        tolerance = task.yaw_tolerance if linear_yaw(robot) else math.sin(task.yaw_tolerance)
-        constrain(gap(reference), -tolerance, tolerance, "yaw band", k)
+        band = yaw_band(robot, task)
+        constrain(gap(reference), -band, band, "yaw band", k)
+
+
+def yaw_band(robot: Robot, task: PickAndPlace) -> float:
+    """The yaw band's half-width in the units of the yaw rows.
+
+    A quarter of the task's ``yaw_tolerance``: a yaw that swings once to each edge of
+    the band and back (as a fixed-time objective does when the arm turns and the wrist
+    stays still) then adds at most the tolerance to its travel, which is what the
+    tolerance promises (travel ≤ |net change| + tolerance). The band does not bound a
+    yaw that oscillates across it several times; the verification measures the travel.
+    Radians on a planar layout, whose yaw rows are linear in q; the sine of the angle
+    where the yaw is an angle error.
+    """
+    half = 0.25 * task.yaw_tolerance
+    return half if linear_yaw(robot) else math.sin(half)
 
 
 def tool_rows(task: PickAndPlace, phases: tuple[int, int, int],
