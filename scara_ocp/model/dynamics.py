@@ -7,7 +7,12 @@
   in world-frame vectors.
 
 Both include the payload as an extra body fixed to the tool frame, whose mass is a
-symbol so that one expression serves every payload. No friction, armature or damping.
+symbol so that one expression serves every payload. Both add each joint's drive train
+(:class:`~scara_ocp.description.Drive`): the reflected rotor inertia ``r² J_m`` on the
+diagonal of ``M`` (the rotor's gyroscopic coupling with the links is neglected, as in
+MuJoCo's ``armature`` and Pinocchio's ``model.armature``), viscous friction ``b q̇`` and
+Coulomb friction smoothed as ``F_c tanh(q̇ / w)``. A joint without a drive table gets
+none of these terms, so a drive-free robot's expressions are exactly the rigid-body ones.
 This module does not wrap anything numerically: see :class:`scara_ocp.model.robot.Robot`.
 """
 
@@ -19,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from .description import RobotDescription
-from .kinematics import angular_jacobian, frame_poses
+from .kinematics import angular_jacobian, frame_poses, joint_axes
 
 
 @dataclass(frozen=True)
@@ -42,9 +47,44 @@ def bodies(description: RobotDescription, payload_mass: ca.SX) -> list[Body]:
     return result
 
 
-def _joint_axes(poses: list[ca.SX]) -> list[ca.SX]:
-    """World direction of each joint axis ``Z_i`` (the z column of ``F_i``)."""
-    return [pose[:3, 2] for pose in poses[:-1]]
+def reflected_inertias(description: RobotDescription) -> np.ndarray:
+    """(n,) ``r² J_m`` of each joint's drive, kg·m² (prismatic: kg); 0 without a drive."""
+    return np.array([0.0 if description.drive(i) is None else
+                     description.drive(i).reflected_inertia
+                     for i in range(description.n_joints)])
+
+
+def friction_efforts(description: RobotDescription, qd: ca.SX) -> ca.SX:
+    """(n,) joint-side friction ``b q̇ + F_c tanh(q̇ / w)``, N·m or N; 0 without a drive.
+
+    Parameters
+    ----------
+    qd : (n, 1) SX
+        Joint velocities, rad/s or m/s.
+    """
+    efforts = []
+    for i in range(description.n_joints):
+        drive, effort = description.drive(i), ca.SX(0)
+        if drive is not None:
+            if drive.viscous_friction:
+                effort = effort + drive.viscous_friction * qd[i]
+            if drive.coulomb_friction:
+                effort = effort + drive.coulomb_friction * ca.tanh(qd[i] / drive.coulomb_width)
+        efforts.append(effort)
+    return ca.vertcat(*efforts)
+
+
+def _add_drives(description: RobotDescription, efforts: ca.SX, qd: ca.SX,
+                qdd: ca.SX | None) -> ca.SX:
+    """``efforts`` plus friction and, when ``qdd`` is given, ``r² J_m q̈``."""
+    if not description.has_drives:
+        return efforts
+    rotor = reflected_inertias(description)
+    extra = friction_efforts(description, qd)
+    if qdd is not None:
+        extra = extra + ca.vertcat(*[rotor[i] * qdd[i] if rotor[i] else ca.SX(0)
+                                     for i in range(description.n_joints)])
+    return efforts + extra
 
 
 def mass_matrix_and_potential(description: RobotDescription, q: ca.SX,
@@ -65,18 +105,25 @@ def mass_matrix_and_potential(description: RobotDescription, q: ca.SX,
         mass_matrix += body.mass * ca.mtimes(j_linear.T, j_linear)
         mass_matrix += ca.mtimes([j_angular.T, inertia_world, j_angular])
         potential -= body.mass * ca.dot(gravity, com)
+    for i, rotor in enumerate(reflected_inertias(description)):
+        if rotor:
+            mass_matrix[i, i] = mass_matrix[i, i] + rotor
     return mass_matrix, potential
 
 
 def lagrange_inverse_dynamics(description: RobotDescription, q: ca.SX, qd: ca.SX,
                               qdd: ca.SX, payload_mass: ca.SX) -> ca.SX:
-    """Model 1 (seed Eq. 9): joint efforts (n,) in N·m or N from the Lagrangian."""
+    """Model 1 (seed Eq. 9): joint efforts (n,) in N·m or N from the Lagrangian.
+
+    ``M`` holds the rotor inertias, so ``M q̈`` covers them; friction is added after.
+    """
     n = description.n_joints
     mass_matrix, potential = mass_matrix_and_potential(description, q, payload_mass)
     kinetic = 0.5 * ca.mtimes([qd.T, mass_matrix, qd])
     mass_matrix_rate = ca.reshape(ca.jtimes(ca.vec(mass_matrix), q, qd), n, n)
-    return (ca.mtimes(mass_matrix, qdd) + ca.mtimes(mass_matrix_rate, qd)
-            - ca.gradient(kinetic, q) + ca.gradient(potential, q))
+    efforts = (ca.mtimes(mass_matrix, qdd) + ca.mtimes(mass_matrix_rate, qd)
+               - ca.gradient(kinetic, q) + ca.gradient(potential, q))
+    return _add_drives(description, efforts, qd, None)
 
 
 def rnea_inverse_dynamics(description: RobotDescription, q: ca.SX, qd: ca.SX,
@@ -89,14 +136,14 @@ def rnea_inverse_dynamics(description: RobotDescription, q: ca.SX, qd: ca.SX,
     """
     n = description.n_joints
     poses = frame_poses(description, q)
-    axes = _joint_axes(poses)
+    axes = joint_axes(description, poses)
     origins = [pose[:3, 3] for pose in poses]
     gravity = ca.DM(description.gravity)
     body_list = bodies(description, payload_mass)
 
     omega, alpha, accel = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(3)
     link_motion = []
-    for i, row in enumerate(description.dh):
+    for i, row in enumerate(description.joints):
         z, rate, rate2 = axes[i], row.sign * qd[i], row.sign * qdd[i]
         r = origins[i + 1] - origins[i]
         if row.joint_type == "R":
@@ -125,11 +172,11 @@ def rnea_inverse_dynamics(description: RobotDescription, q: ca.SX, qd: ca.SX,
             force = force + body_force
             moment = moment + body_moment + ca.cross(origins[i + 1] + r - origins[i],
                                                      body_force)
-        row = description.dh[i]
+        row = description.joints[i]
         transmitted = moment if row.joint_type == "R" else force
         efforts[i] = row.sign * ca.dot(axes[i], transmitted)
         force_next, moment_next = force, moment
-    return ca.vertcat(*efforts)
+    return _add_drives(description, ca.vertcat(*efforts), qd, qdd)
 
 
 def coriolis_matrix(mass_matrix: ca.SX, q: ca.SX, qd: ca.SX) -> ca.SX:

@@ -7,9 +7,20 @@ and RK4 forward simulation on :func:`~scara_ocp.model.model_export.to_mjcf`) and
 ``test`` extra (``pip install 'scara_ocp[test]'``). This module does not plan motions or
 judge results; it only evaluates the engines.
 
+Drives: MuJoCo takes the reflected rotor inertia as ``armature`` and the viscous friction
+as ``damping``; Pinocchio takes the rotor inertia as ``model.armature`` (its ``rnea``
+adds ``armature · q̈``), and we add ``b q̇`` to its result. The Coulomb friction is a
+dry-friction constraint in MuJoCo (``frictionloss``) and absent from Pinocchio's
+``rnea``, so both references disable it and add our smooth ``F_c tanh(q̇ / w)``, whose
+closed form is tested on its own (tests/test_dynamics.py).
+
+In a MuJoCo simulation the smooth Coulomb term is MuJoCo's passive-force callback
+(``mjcb_passive``), set for the duration of :func:`mujoco_simulate` only.
+
 Compiled models are cached per robot description, so repeated calls cost only the
 engine's own evaluation. The inverse-dynamics functions share one scratch ``MjData`` or
-Pinocchio ``Data`` per model, so they are not thread-safe.
+Pinocchio ``Data`` per model, and the simulation sets a process-wide MuJoCo callback,
+so they are not thread-safe.
 """
 
 from __future__ import annotations
@@ -51,22 +62,45 @@ def _import_pinocchio():
 
 @functools.lru_cache(maxsize=32)
 def _mujoco_model(description: RobotDescription) -> tuple[Any, Any]:
-    """Compiled ``(MjModel, MjData)`` of a description (the data is scratch space)."""
+    """Compiled ``(MjModel, MjData)`` of a description (the data is scratch space).
+
+    Its ``frictionloss`` constraint is disabled: :func:`coulomb_friction` replaces it.
+    """
     from .model_export import to_mjcf
     mujoco = _import_mujoco()
     model = mujoco.MjModel.from_xml_string(to_mjcf(description))
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     return model, mujoco.MjData(model)
 
 
 @functools.lru_cache(maxsize=32)
 def _pinocchio_model(description: RobotDescription) -> tuple[Any, Any]:
-    """Built ``(Model, Data)`` of a description, with the description's gravity."""
+    """Built ``(Model, Data)`` of a description, with its gravity and rotor inertias."""
+    from .dynamics import reflected_inertias
     from .model_export import to_urdf
     pinocchio = _import_pinocchio()
     model = pinocchio.buildModelFromXML(to_urdf(description))
     # URDF carries no gravity: Pinocchio's spatial gravity is [linear; angular].
     model.gravity = pinocchio.Motion(np.concatenate([description.gravity, np.zeros(3)]))
+    model.armature = reflected_inertias(description)
     return model, model.createData()
+
+
+def viscous_coefficients(description: RobotDescription) -> np.ndarray:
+    """(n,) each joint's viscous friction b, N·m·s/rad or N·s/m (0 without a drive)."""
+    return np.array([0.0 if description.drive(i) is None
+                     else description.drive(i).viscous_friction
+                     for i in range(description.n_joints)])
+
+
+def coulomb_friction(description: RobotDescription, qd: np.ndarray) -> np.ndarray:
+    """(N, n) the smooth Coulomb friction ``F_c tanh(q̇ / w)`` at velocities (N, n), N·m or N."""
+    efforts = np.zeros_like(qd)
+    for i in range(description.n_joints):
+        drive = description.drive(i)
+        if drive is not None and drive.coulomb_friction:
+            efforts[:, i] = drive.coulomb_friction * np.tanh(qd[:, i] / drive.coulomb_width)
+    return efforts
 
 
 def mujoco_model(robot: Any) -> Any:
@@ -94,6 +128,9 @@ def _states(robot: Any, *arrays: Any) -> list[np.ndarray]:
 def mujoco_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     """Joint efforts from MuJoCo's ``mj_inverse`` on :meth:`Robot.to_mjcf`.
 
+    Rotor inertia and viscous friction are MuJoCo's (``armature``, ``damping``); the
+    smooth Coulomb friction is added in closed form (see the module docstring).
+
     Parameters
     ----------
     robot : Robot
@@ -119,11 +156,14 @@ def mujoco_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndarray
         data.qpos[:], data.qvel[:], data.qacc[:] = q[k], qd[k], qdd[k]
         mujoco.mj_inverse(model, data)
         efforts[k] = data.qfrc_inverse
-    return efforts
+    return efforts + coulomb_friction(robot.description, qd)
 
 
 def pinocchio_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     """Joint efforts from Pinocchio's ``rnea`` on :meth:`Robot.to_urdf`.
+
+    Rotor inertia through ``model.armature``; viscous and smooth Coulomb friction are
+    added to ``rnea``'s result (it has neither).
 
     Parameters
     ----------
@@ -145,8 +185,12 @@ def pinocchio_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndar
     pinocchio = _import_pinocchio()
     q, qd, qdd = _states(robot, q, qd, qdd)
     model, data = _pinocchio_model(robot.description)
-    return np.array([pinocchio.rnea(model, data, q[k], qd[k], qdd[k])
-                     for k in range(q.shape[0])]).reshape(q.shape)
+    efforts = np.array([pinocchio.rnea(model, data, q[k], qd[k], qdd[k])
+                        for k in range(q.shape[0])]).reshape(q.shape)
+    if not robot.description.has_drives:
+        return efforts
+    return (efforts + viscous_coefficients(robot.description) * qd
+            + coulomb_friction(robot.description, qd))
 
 
 def mujoco_simulate(robot: Any, t: Any, tau: Any, q0: Any, qd0: Any,
@@ -217,18 +261,27 @@ def mujoco_simulate(robot: Any, t: Any, tau: Any, q0: Any, qd0: Any,
         index = np.searchsorted(t, grid[:-1] + 1e-9 * step, side="right") - 1
         held = tau[index]
 
-    model = _mujoco_model(robot.description)[0]
+    description = robot.description
+    model = _mujoco_model(description)[0]
     data = mujoco.MjData(model)
-    saved_step = model.opt.timestep
+    saved_step, saved_passive = model.opt.timestep, mujoco.get_mjcb_passive()
     q, qd = np.empty((steps + 1, n)), np.empty((steps + 1, n))
     data.qpos[:], data.qvel[:], data.time = q0[0], qd0[0], t[0]
     q[0], qd[0] = q0[0], qd0[0]
+
+    def smooth_coulomb(_model, stage):
+        # MuJoCo calls this at every RK4 stage, so the friction follows the state.
+        stage.qfrc_passive[:] -= coulomb_friction(description, stage.qvel[None, :])[0]
+
     try:
         model.opt.timestep = step
+        if any(d is not None and d.coulomb_friction for d in description.drives):
+            mujoco.set_mjcb_passive(smooth_coulomb)
         for k in range(steps):
             data.qfrc_applied[:] = held[k]
             mujoco.mj_step(model, data)
             q[k + 1], qd[k + 1] = data.qpos, data.qvel
     finally:
         model.opt.timestep = saved_step
+        mujoco.set_mjcb_passive(saved_passive)
     return {"t": grid, "q": q, "qd": qd, "tau": held}

@@ -1,4 +1,4 @@
-"""Symbolic kinematics: DH frames, tool pose and Jacobians as CasADi SX expressions.
+"""Symbolic kinematics: joint frames, tool pose and Jacobians as CasADi SX expressions.
 
 Builds expressions only; numeric wrappers live on :class:`scara_ocp.model.robot.Robot` and the
 inverse kinematics in :mod:`scara_ocp.model.ik.inverse_kinematics`.
@@ -12,6 +12,11 @@ Conventions (Angeles, as in the seed): row ``i`` of the DH table maps frame ``F_
 
 Joint ``i`` moves along or about ``Z_i``; link ``i`` is fixed to ``F_{i+1}``; the tool frame
 is ``F_{n+1}``. Twists are ordered as in Angeles, angular part first: ``t = [ω; ṗ]``.
+
+A robot read from a URDF is a general chain instead (:class:`~scara_ocp.description.ChainJoint`):
+``T_i = Motion(axis_i, q_i) · L_i``, a rotation about or a translation along a unit axis
+through the origin of ``F_i``, then a constant pose ``L_i``. Everything below except
+:func:`dh_transform` works for both; DH robots keep their DH expressions exactly.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .description import DHRow, RobotDescription
+from .description import ChainJoint, DHRow, RobotDescription
 
 
 def dh_transform(row: DHRow, q: ca.SX) -> ca.SX:
@@ -39,6 +44,54 @@ def dh_transform(row: DHRow, q: ca.SX) -> ca.SX:
     return ca.vertcat(ca.horzcat(rotation, translation), ca.DM([[0, 0, 0, 1]]))
 
 
+def chain_transform(joint: ChainJoint, q: ca.SX) -> ca.SX:
+    """(4, 4) transform ``Motion(axis, q) · L`` of a general chain joint (q in m or rad)."""
+    axis = np.asarray(joint.axis, dtype=float)
+    motion = ca.SX.eye(4)
+    if joint.joint_type == "P":
+        for k in range(3):
+            if axis[k] != 0.0:
+                motion[k, 3] = axis[k] * q
+    else:
+        # Rodrigues: R = c I + s [a]x + (1 - c) a aᵀ, leaving out the terms whose
+        # coefficient is zero so that an axis along x, y or z gives the plain rotation.
+        c, s = ca.cos(q), ca.sin(q)
+        skew = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                         [-axis[1], axis[0], 0.0]])
+        outer = np.outer(axis, axis)
+        for i in range(3):
+            for j in range(3):
+                entry = c if i == j else ca.SX(0)
+                if skew[i, j] != 0.0:
+                    entry = entry + skew[i, j] * s
+                if outer[i, j] != 0.0:
+                    entry = entry + outer[i, j] * (1 - c)
+                motion[i, j] = entry
+    return ca.mtimes(motion, ca.DM(np.array(joint.link_frame, dtype=float)))
+
+
+def joint_transform(joint: DHRow | ChainJoint, q: ca.SX) -> ca.SX:
+    """(4, 4) transform from ``F_i`` to ``F_{i+1}`` of a DH row or a chain joint."""
+    if isinstance(joint, DHRow):
+        return dh_transform(joint, q)
+    return chain_transform(joint, q)
+
+
+def joint_axes(description: RobotDescription, poses: list[ca.SX]) -> list[ca.SX]:
+    """World direction (3,) of each joint's axis, from the poses of :func:`frame_poses`.
+
+    For a DH row it is ``Z_i`` (the joint's ``sign`` multiplies the rate separately); for
+    a chain joint, its axis turned into the world.
+    """
+    axes = []
+    for joint, pose in zip(description.joints, poses):
+        if isinstance(joint, DHRow):
+            axes.append(pose[:3, 2])
+        else:
+            axes.append(ca.mtimes(pose[:3, :3], ca.DM(joint.axis)))
+    return axes
+
+
 def base_transform(description: RobotDescription) -> ca.DM:
     """(4, 4) pose of frame ``F_1`` in the world frame."""
     pose = np.eye(4)
@@ -50,8 +103,8 @@ def base_transform(description: RobotDescription) -> ca.DM:
 def frame_poses(description: RobotDescription, q: ca.SX) -> list[ca.SX]:
     """World poses of ``F_1`` (the base) to ``F_{n+1}`` (the tool), each (4, 4)."""
     poses = [ca.SX(base_transform(description))]
-    for i, row in enumerate(description.dh):
-        poses.append(ca.mtimes(poses[-1], dh_transform(row, q[i])))
+    for i, joint in enumerate(description.joints):
+        poses.append(ca.mtimes(poses[-1], joint_transform(joint, q[i])))
     return poses
 
 

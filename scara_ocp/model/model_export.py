@@ -3,8 +3,10 @@
 The exports are exact copies of our model, so that MuJoCo and Pinocchio can serve as
 independent references for our kinematics and dynamics (:mod:`scara_ocp.model.engines`):
 same frames, same joint variables (offsets and signs included), same inertias, the
-payload as its own body, the description's gravity, and no friction, damping, armature
-or contact. Numbers are written with ``repr`` so that nothing is lost to formatting.
+payload as its own body, the description's gravity, each drive's reflected rotor inertia
+and friction (MJCF ``armature``, ``damping``, ``frictionloss``; URDF ``<dynamics damping
+friction>``), and no contact. Numbers are written with ``repr`` so that nothing is lost
+to formatting.
 This module only writes text; it imports neither MuJoCo nor Pinocchio.
 
 Frames (Angeles DH, see :mod:`scara_ocp.model.kinematics`): row ``i`` maps ``F_i`` to
@@ -19,6 +21,10 @@ Frames (Angeles DH, see :mod:`scara_ocp.model.kinematics`): row ``i`` maps ``F_i
   frame* ``J_i = F_i Rz(θ) Tz(b)`` (on ``Z_i``, with the joint variable included, axis
   ``sign * z``), and ``F_{i+1} = J_i Tx(a) Rx(α)`` enters the next joint's origin, the
   link's inertial origin and the fixed joint of the ``tool`` link (``F_{n+1}``).
+
+A general chain joint (a robot read from a URDF, :class:`~scara_ocp.description.ChainJoint`)
+has ``J_i = F_i``, its own axis, and ``F_{i+1} = J_i L_i``; the functions below take
+either kind of joint.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .description import DHRow, Inertial, RobotDescription
+from .description import ChainJoint, DHRow, Drive, Inertial, RobotDescription
 
 VISUAL_RADIUS = 0.02
 """m, radius of the MJCF visual capsules and spheres (they carry no mass)."""
@@ -60,19 +66,32 @@ def _translate(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
     return pose
 
 
-def joint_frame_at_zero(row: DHRow) -> np.ndarray:
-    """(4, 4) ``Rz(θ) Tz(b)`` of a DH row at ``q = 0``: the joint frame ``J_i`` in ``F_i``."""
+def joint_frame_at_zero(row: DHRow | ChainJoint) -> np.ndarray:
+    """(4, 4) the joint frame ``J_i`` in ``F_i`` at ``q = 0``: ``Rz(θ) Tz(b)`` of a DH row,
+    the identity for a chain joint."""
+    if isinstance(row, ChainJoint):
+        return np.eye(4)
     theta = row.offset if row.joint_type == "R" else row.theta
     b = row.offset if row.joint_type == "P" else row.b
     return _rot_z(theta) @ _translate(z=b)
 
 
-def link_frame_in_joint_frame(row: DHRow) -> np.ndarray:
-    """(4, 4) ``Tx(a) Rx(α)``: frame ``F_{i+1}`` in the joint frame ``J_i`` (constant)."""
+def link_frame_in_joint_frame(row: DHRow | ChainJoint) -> np.ndarray:
+    """(4, 4) frame ``F_{i+1}`` in the joint frame ``J_i`` (constant): ``Tx(a) Rx(α)`` of a
+    DH row, ``L_i`` of a chain joint."""
+    if isinstance(row, ChainJoint):
+        return np.array(row.link_frame, dtype=float)
     return _translate(x=row.a) @ _rot_x(row.alpha)
 
 
-def dh_at_zero(row: DHRow) -> np.ndarray:
+def joint_axis(row: DHRow | ChainJoint) -> np.ndarray:
+    """(3,) the joint's axis in ``J_i``, the direction in which ``q`` grows."""
+    if isinstance(row, ChainJoint):
+        return np.array(row.axis, dtype=float)
+    return np.array([0.0, 0.0, row.sign])
+
+
+def dh_at_zero(row: DHRow | ChainJoint) -> np.ndarray:
     """(4, 4) ``T_i`` at ``q = 0``: frame ``F_{i+1}`` in ``F_i``."""
     return joint_frame_at_zero(row) @ link_frame_in_joint_frame(row)
 
@@ -140,6 +159,15 @@ def _symmetric_magnitude(pair: tuple[float, float]) -> float:
     return min(-pair[0], pair[1])
 
 
+def _mjcf_drive(drive: Drive | None) -> str:
+    """The joint attributes of a drive: `` armature=... damping=... frictionloss=...``."""
+    if drive is None:
+        return ""
+    return (f' armature="{_num(drive.reflected_inertia)}" '
+            f'damping="{_num(drive.viscous_friction)}" '
+            f'frictionloss="{_num(drive.coulomb_friction)}"')
+
+
 # --------------------------------------------------------------------------- MJCF
 
 
@@ -184,9 +212,13 @@ def to_mjcf(description: RobotDescription) -> str:
     Notes
     -----
     Joint ranges are written, but the ``limit`` flag is disabled, as are contacts, so
-    no constraint force ever acts in ``mj_inverse`` or in a simulation. Geoms are
-    visual only: ``contype = conaffinity = 0`` and no mass. There is no armature,
-    damping, friction loss, spring or actuator; apply efforts through ``qfrc_applied``.
+    no limit or contact force ever acts in ``mj_inverse`` or in a simulation. Geoms are
+    visual only: ``contype = conaffinity = 0`` and no mass. A joint with a drive table
+    gets ``armature`` ``r² J_m``, ``damping`` (viscous friction) and ``frictionloss``
+    (Coulomb friction). MuJoCo treats ``frictionloss`` as a dry-friction constraint, not
+    as our smooth ``F_c tanh(q̇ / w)``; :mod:`scara_ocp.engines` disables it and applies
+    the smooth term instead. There is no spring or actuator; apply efforts through
+    ``qfrc_applied``.
     """
     d = description
     lines = [
@@ -208,18 +240,20 @@ def to_mjcf(description: RobotDescription) -> str:
     lines.append(f'{indent}<body name="base" pos="{_vec(base[:3, 3])}" '
                  f'quat="{_vec(quaternion(base[:3, :3]))}">')
     lines.append(f'{indent}  <geom class="visual" type="sphere" size="{_num(VISUAL_RADIUS)}"/>')
-    for row, name, link, limits in zip(d.dh, d.joint_names, d.links, d.limits):
+    for i, (row, name, link, limits) in enumerate(zip(d.joints, d.joint_names, d.links,
+                                                       d.limits)):
         indent += "  "
         pose = dh_at_zero(row)                       # F_{i+1} in F_i at q = 0
         anchor = -pose[:3, :3].T @ pose[:3, 3]       # o_i in F_{i+1}
-        axis = row.sign * pose[:3, :3].T[:, 2]       # sign * Z_i in F_{i+1}
+        # The axis (sign * Z_i for a DH row) in F_{i+1}.
+        axis = pose[:3, :3].T @ (joint_frame_at_zero(row)[:3, :3] @ joint_axis(row))
         axis = np.array([_snap(v) for v in axis])
         kind = "hinge" if row.joint_type == "R" else "slide"
         lines.append(f'{indent}<body name={quoteattr(_link_name(name))} '
                      f'pos="{_vec(pose[:3, 3])}" quat="{_vec(quaternion(pose[:3, :3]))}">')
         lines.append(f'{indent}  <joint name={quoteattr(name)} type="{kind}" '
                      f'pos="{_vec(anchor)}" axis="{_vec(axis)}" limited="true" '
-                     f'range="{_vec(limits.position)}"/>')
+                     f'range="{_vec(limits.position)}"{_mjcf_drive(d.drive(i))}/>')
         lines.append(_mjcf_inertial(link, indent + "  "))
         lines.append(_mjcf_visual(anchor, indent + "  "))
     inner = indent + "  "
@@ -259,6 +293,13 @@ def _urdf_inertial(body: Inertial, frame: np.ndarray, indent: str) -> list[str]:
     ]
 
 
+def _urdf_dynamics(drive: Drive | None) -> list[str]:
+    if drive is None:
+        return []
+    return [f'    <dynamics damping="{_num(drive.viscous_friction)}" '
+            f'friction="{_num(drive.coulomb_friction)}"/>']
+
+
 def _urdf_fixed(name: str, parent: str, child: str, pose: np.ndarray) -> list[str]:
     return [
         f"  <joint name={quoteattr(name)} type=\"fixed\">",
@@ -287,12 +328,14 @@ def to_urdf(description: RobotDescription) -> str:
         limits; link ``<joint>_link`` in the joint frame ``J_i`` (see the module
         docstring) with its inertial at the CoM, inertia about the CoM in ``F_{i+1}``
         axes; a link ``tool`` at ``F_{n+1}`` on a fixed joint; and a link ``payload`` on
-        a fixed joint to ``tool`` (left out when its mass is 0).
+        a fixed joint to ``tool`` (left out when its mass is 0). A joint with a drive gets
+        ``<dynamics damping="b" friction="F_c"/>``.
 
     Notes
     -----
-    URDF has no gravity: set it in the consumer (e.g. ``model.gravity`` in Pinocchio)
-    from ``description.gravity``.
+    URDF has no gravity, rotor inertia, gear, envelope, acceleration or jerk: set gravity
+    in the consumer (e.g. ``model.gravity`` in Pinocchio) from ``description.gravity``,
+    and see :func:`scara_ocp.urdf.side_file` for the rest.
     """
     d = description
     lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>",
@@ -300,7 +343,8 @@ def to_urdf(description: RobotDescription) -> str:
     lines += _urdf_fixed("base_joint", "world", "base", base_pose(d))
     lines.append('  <link name="base"/>')
     parent, previous_link = "base", np.eye(4)        # F_i in the parent link's frame
-    for row, name, link, limits in zip(d.dh, d.joint_names, d.links, d.limits):
+    for i, (row, name, link, limits) in enumerate(zip(d.joints, d.joint_names, d.links,
+                                                       d.limits)):
         child = _link_name(name)
         kind = "revolute" if row.joint_type == "R" else "prismatic"
         effort = _symmetric_magnitude(limits.effort)
@@ -310,9 +354,10 @@ def to_urdf(description: RobotDescription) -> str:
             f"    <parent link={quoteattr(parent)}/>",
             f"    <child link={quoteattr(child)}/>",
             _urdf_origin(previous_link @ joint_frame_at_zero(row), "    "),
-            f'    <axis xyz="0 0 {_num(row.sign)}"/>',
+            f'    <axis xyz="{_vec(joint_axis(row))}"/>',
             f'    <limit lower="{_num(limits.position[0])}" upper="{_num(limits.position[1])}" '
             f'effort="{_num(effort)}" velocity="{_num(velocity)}"/>',
+            *_urdf_dynamics(d.drive(i)),
             "  </joint>",
             f"  <link name={quoteattr(child)}>",
             *_urdf_inertial(link, link_frame_in_joint_frame(row), "    "),

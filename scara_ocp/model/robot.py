@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from .description import Inertial, Limits, RobotDescription, read_robot_file
-from .dynamics import (coriolis_matrix, lagrange_inverse_dynamics,
+from .dynamics import (coriolis_matrix, friction_efforts, lagrange_inverse_dynamics,
                        mass_matrix_and_potential, rnea_inverse_dynamics)
 from ..errors import InvalidArgument, RobotFileError
 from .kinematics import frame_poses, geometric_jacobian, yaw_of
@@ -159,6 +159,7 @@ class Robot:
             "gravity": function("gravity", [q], [gravity]),
             "potential_energy": function("potential_energy", [q], [potential]),
             "forward_dynamics": function("forward_dynamics", [q, qd, tau], [qdd_forward]),
+            "friction": function("friction", [qd], [friction_efforts(d, qd)]),
         }
 
     # ------------------------------------------------------------------ evaluation
@@ -255,7 +256,7 @@ class Robot:
         return self._call(name, q, qd, qdd)[0]
 
     def mass_matrix(self, q: Any) -> np.ndarray:
-        """(n, n) joint-space mass matrix M(q), kg or kg·m² entries."""
+        """(n, n) joint-space mass matrix M(q), kg or kg·m² entries, rotor inertias included."""
         return self._call("mass_matrix", q)[0]
 
     def coriolis(self, q: Any, qd: Any) -> np.ndarray:
@@ -271,8 +272,23 @@ class Robot:
         return self._call("potential_energy", q)[0]
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> np.ndarray:
-        """(n,) or (N, n) joint accelerations q̈ = M⁻¹(τ − C q̇ − g)."""
+        """(n,) or (N, n) joint accelerations q̈ = M⁻¹(τ − C q̇ − g − τ_f(q̇))."""
         return self._call("forward_dynamics", q, qd, tau)[0]
+
+    def friction(self, qd: Any) -> np.ndarray:
+        """Joint-side drive friction ``b q̇ + F_c tanh(q̇ / w)``.
+
+        Parameters
+        ----------
+        qd : (n,) or (N, n) array_like
+            Joint velocities, rad/s or m/s.
+
+        Returns
+        -------
+        (n,) or (N, n) ndarray
+            N·m for revolute, N for prismatic joints; zero for joints without a drive.
+        """
+        return self._call("friction", qd)[0]
 
     def kinetic_energy(self, q: Any, qd: Any) -> float:
         """Kinetic energy ½ q̇ᵀ M q̇, J, for one state."""
@@ -289,7 +305,7 @@ class Robot:
         return self._ik.solve(position, phi=phi, branch=branch, **options)
 
     def to_mjcf(self) -> str:
-        """The robot as a MuJoCo MJCF document (no friction, armature or damping)."""
+        """The robot as a MuJoCo MJCF document (drives as armature, damping, frictionloss)."""
         from .model_export import to_mjcf
         return to_mjcf(self.description)
 
@@ -344,6 +360,7 @@ _OUTPUT_NAMES = {
     "gravity": ("g",),
     "potential_energy": ("V",),
     "forward_dynamics": ("qdd",),
+    "friction": ("tau",),
 }
 
 

@@ -24,8 +24,8 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from scara_ocp import Limits, RobotFileError, load_robot, parse_robot, read_robot_file
-from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS, _TOP_KEYS,
-                                   rpy_to_matrix)
+from scara_ocp.model.description import (_DRIVE_KEYS, _JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS,
+                                         _TOP_KEYS, COULOMB_WIDTH, Drive, rpy_to_matrix)
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
 BAD_ROBOTS = Path(__file__).parents[1] / "data" / "bad_robots"
@@ -54,6 +54,22 @@ BAD_FILES = {
                                    r"name its variable as a string, got 0\.0",
     "dh_variable_missing": r"dh\[1\]\[3\] \(theta\): a R joint moves theta, so this cell must "
                            r"name its variable as a string, got 0\.0",
+    "drive_corner_above_max": r"joints\[1\]\.drive\.corner_speed: expected a number < max_speed "
+                              r"\(300\.0\), got 300\.0",
+    "drive_corner_without_max": r"joints\[1\]\.drive\.corner_speed: needs max_speed",
+    "drive_negative_friction": r"joints\[1\]\.drive\.viscous_friction: expected a number >= 0, "
+                               r"got -0\.05",
+    "drive_negative_rotor_inertia": r"joints\[1\]\.drive\.rotor_inertia: expected a number > 0, "
+                                    r"got -3e-05",
+    "drive_not_table": r"joints\[1\]\.drive: expected a table, got 80\.0",
+    "drive_rated_above_peak": r"joints\[1\]\.drive\.rated_torque: expected a number <= "
+                              r"peak_torque \(0\.64\), got 0\.7",
+    "drive_resistance_without_torque_constant": r"joints\[1\]\.drive\.resistance: needs "
+                                                r"torque_constant",
+    "drive_string_for_number": r"joints\[1\]\.drive\.peak_torque: expected a number, got '0\.64'",
+    "drive_unknown_field": r"joints\[1\]\.drive\.gear_ration: unknown field \(expected one of "
+                           r"corner_speed, coulomb_friction, coulomb_width, gear_ratio, ",
+    "drive_zero_gear_ratio": r"joints\[1\]\.drive\.gear_ratio: expected a nonzero number, got 0\.0",
     "duplicate_joint_name": r"joints\[2\]\.name: duplicate joint name 'theta2'",
     "empty_dh": r"dh: expected a non-empty list of rows, got \[\]",
     "empty_name": r"name: expected a non-empty string, got ''",
@@ -92,7 +108,7 @@ BAD_FILES = {
     "string_for_number": r"joints\[1\]\.link\.mass: expected a number, got '0\.8'",
     "unit_as_list": r"units\.length: expected \"m\" or \"mm\", got \['mm'\]",
     "unknown_joint_field": r"joints\[1\]\.torque: unknown field \(expected one of acceleration, "
-                           r"effort, jerk, link, name, offset, position, sign, velocity\)",
+                           r"drive, effort, jerk, link, name, offset, position, sign, velocity\)",
     "unknown_link_field": r"joints\[0\]\.link\.centre_of_mass: unknown field \(expected one of "
                           r"com, inertia, mass, source\)",
     "unknown_top_field": r"gravty: unknown field \(expected one of base, dh, gravity, joints, "
@@ -445,13 +461,66 @@ def test_documented_example_uses_every_field():
     assert set().union(*data["joints"]) == _JOINT_KEYS
     assert set().union(*(joint["link"] for joint in data["joints"])) == _LINK_KEYS
     assert set(data["payload"]) == _PAYLOAD_KEYS
+    assert set().union(*(joint.get("drive", {}) for joint in data["joints"])) == _DRIVE_KEYS
 
 
 def test_every_field_is_documented():
     text = ROBOT_FORMAT.read_text(encoding="utf-8")
-    fields = _TOP_KEYS | _JOINT_KEYS | _LINK_KEYS | _PAYLOAD_KEYS | {"position", "rpy",
-                                                                     "length", "angle"}
+    fields = (_TOP_KEYS | _JOINT_KEYS | _LINK_KEYS | _PAYLOAD_KEYS | _DRIVE_KEYS
+              | {"position", "rpy", "length", "angle"})
     # A table may be written as `[base]`, `[[joints]]` or `[joints.link]`.
     missing = sorted(field for field in fields
                      if not re.search(rf"`\[{{0,2}}(joints\.)?{field}\]{{0,2}}`", text))
     assert not missing, f"fields not documented in docs/robot-format.md: {missing}"
+
+
+# --------------------------------------------------------------------------- drives
+
+
+def test_drive_table_is_si_whatever_the_units():
+    """A drive is never converted: the seed file is in mm and deg, its drive stays SI."""
+    data = seed_data()
+    drive = {"gear_ratio": 80, "rotor_inertia": 3.0e-5, "viscous_friction": 0.05,
+             "coulomb_friction": 0.2, "peak_torque": 0.64, "rated_torque": 0.32,
+             "max_speed": 500.0, "corner_speed": 300.0, "torque_constant": 0.5,
+             "resistance": 1.2}
+    data["joints"][1]["drive"] = drive
+    d = parse_robot(data, source="seed+drive")
+    assert d.drives[1] == Drive(**{**drive, "gear_ratio": 80.0})
+    assert d.drive(0) is None and d.drive(2) is None and d.has_drives
+    assert d.drives[1].coulomb_width == COULOMB_WIDTH
+    assert d.drives[1].reflected_inertia == pytest.approx(80.0**2 * 3.0e-5, rel=1e-15)
+
+
+def test_drive_fields_are_optional():
+    d = parse_robot(one_joint_robot(drive={}), source="one")
+    assert d.drives == (Drive(),)
+    assert (d.drives[0].gear_ratio, d.drives[0].rotor_inertia) == (1.0, 0.0)
+    assert math.isinf(d.drives[0].peak_torque) and d.drives[0].torque_constant is None
+
+
+def test_drive_free_robot_has_no_drives():
+    d = read_robot_file(builtin_robot_path("seed"))
+    assert d.drives == () and not d.has_drives and d.drive(3) is None
+
+
+@pytest.mark.parametrize("ratio", [-50.0, 0.5], ids=["reversed", "step-up"])
+def test_gear_ratio_may_be_any_nonzero_number(ratio):
+    d = parse_robot(one_joint_robot(drive={"gear_ratio": ratio}), source="one")
+    assert d.drives[0].gear_ratio == ratio
+
+
+def test_max_speed_alone_gives_a_flat_envelope():
+    d = parse_robot(one_joint_robot(drive={"max_speed": 400.0}), source="one")
+    assert d.drives[0].corner_speed == d.drives[0].max_speed == 400.0
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("coulomb_width", 0.0, r"coulomb_width: expected a number > 0, got 0\.0"),
+    ("peak_torque", float("nan"), r"peak_torque: expected a finite number, got nan"),
+    ("torque_constant", -0.5, r"torque_constant: expected a number > 0, got -0\.5"),
+    ("max_speed", True, r"max_speed: expected a number, got True"),
+], ids=["zero-width", "nan-peak", "negative-kt", "bool-speed"])
+def test_bad_drive_field_is_named(field, value, message):
+    with pytest.raises(RobotFileError, match=r"^one: joints\[0\]\.drive\." + message):
+        parse_robot(one_joint_robot(drive={field: value}), source="one")
