@@ -129,7 +129,7 @@ def main() -> None:
           "guess, IPOPT defaults (tol 1e-8).")
     print(f"{'robot':9s} {'N':>4s} {'status':28s} {'build_s':>8s} {'solve_s':>8s} "
           f"{'iter':>5s} {'T_s':>8s}")
-    for name in scara_ocp.BUILTIN_ROBOTS:
+    for name in PAYLOADS:  # the seed study's robots (irb910sc_drives is for drive studies)
         robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
         task = scara_ocp.planning.task.standard_cycle(robot, payload=PAYLOADS[name])
         slow = False

@@ -1,9 +1,12 @@
 """Shared fixtures: the built-in robots, loaded once per session."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 import scara_ocp
+from scara_ocp.model.description import Drive
 
 ROBOT_NAMES = ("seed", "irb910sc")
 
@@ -34,8 +37,21 @@ def random_state(robot, rng, scale=1.0):
 
 
 # The robots of the export and engine comparisons (tests/model, tests/export): both built-ins
-# with and without a payload, and "twisted", which uses every feature of the robot format.
-CASES = ("seed+0kg", "seed+2kg", "irb910sc+0kg", "irb910sc+3kg", "twisted")
+# with and without a payload, and "twisted", which uses every feature of the robot format;
+# two with drives: irb910sc_drives and "twisted+drives".
+CASES = ("seed+0kg", "seed+2kg", "irb910sc+0kg", "irb910sc+3kg", "twisted",
+         "irb910sc_drives+3kg", "twisted+drives")
+
+# Drives of "twisted+drives": every field that enters the dynamics, a negative gear ratio
+# on t3, a geared prismatic joint (motor rad per m) and a drive with no rotor inertia.
+TWISTED_DRIVES = (
+    Drive(gear_ratio=100.0, rotor_inertia=4.0e-5, viscous_friction=0.8,
+          coulomb_friction=2.0, coulomb_width=0.05),
+    Drive(gear_ratio=400.0, rotor_inertia=1.0e-5, viscous_friction=25.0,
+          coulomb_friction=8.0, coulomb_width=0.02),
+    Drive(gear_ratio=-60.0, rotor_inertia=2.0e-5, viscous_friction=0.3),
+    Drive(viscous_friction=0.05, coulomb_friction=0.2, coulomb_width=0.1),
+)
 
 
 def _link(mass, com, inertia):
@@ -76,5 +92,7 @@ def make_robot(case: str) -> scara_ocp.Robot:
     """The robot of a case id: ``"<built-in>+<mass>kg"`` or ``"twisted"``."""
     if case == "twisted":
         return scara_ocp.Robot(twisted_description())
+    if case == "twisted+drives":
+        return scara_ocp.Robot(replace(twisted_description(), drives=TWISTED_DRIVES))
     name, mass = case.split("+")
     return scara_ocp.load_robot(name, payload_mass=float(mass.removesuffix("kg")))

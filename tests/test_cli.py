@@ -45,7 +45,7 @@ BAD_FILES = {
     "study_name_empty": r"study\.name: expected a non-empty string, got ''$",
     "robot_not_string": r"study\.robot: expected a non-empty string, got 7$",
     "robot_no_such_file": r"study\.robot: no such robot file '.*robots/no_such_robot\.toml', "
-                          r"and not a built-in robot \(seed, irb910sc\)$",
+                          r"and not a built-in robot \(seed, irb910sc, irb910sc_drives\)$",
     "robot_unknown_name": r"study\.robot: no such robot file '.*seeed', and not a built-in",
     "robot_bad_mass": r"joints\[1\]\.link\.mass: expected a number > 0, got -0\.8$",
     "robot_malformed": r"malformed TOML \(.*line 17",

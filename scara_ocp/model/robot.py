@@ -20,12 +20,12 @@ from .dynamics import (coriolis_matrix, friction_efforts, lagrange_inverse_dynam
 from ..errors import InvalidArgument, RobotFileError
 from .kinematics import frame_poses, geometric_jacobian, yaw_of
 
-BUILTIN_ROBOTS = ("seed", "irb910sc")
+BUILTIN_ROBOTS = ("seed", "irb910sc", "irb910sc_drives")
 MODELS = ("rnea", "lagrange")
 
 
 def builtin_robot_path(name: str) -> Path:
-    """Path of a built-in robot file (``"seed"`` or ``"irb910sc"``)."""
+    """Path of a built-in robot file (a name in :data:`BUILTIN_ROBOTS`)."""
     return Path(str(resources.files("scara_ocp.model") / "robots" / f"{name}.toml"))
 
 
@@ -35,7 +35,8 @@ def load_robot(name_or_path: str | Path, payload_mass: float | None = None) -> "
     Parameters
     ----------
     name_or_path : str or Path
-        ``"seed"``, ``"irb910sc"`` or the path of a TOML robot file.
+        ``"seed"``, ``"irb910sc"``, ``"irb910sc_drives"`` (irb910sc with estimated drive
+        trains) or the path of a TOML robot file.
     payload_mass : float, optional
         Replace the file's payload mass (kg).
 

@@ -230,7 +230,7 @@ def test_missing_file_is_a_robot_file_error(tmp_path):
 def test_unknown_robot_name_lists_the_builtin_robots():
     with pytest.raises(RobotFileError,
                        match=r"^seeed: no such robot file, and not a built-in robot "
-                             r"\(built-in: seed, irb910sc\)$"):
+                             r"\(built-in: seed, irb910sc, irb910sc_drives\)$"):
         load_robot("seeed")
 
 
@@ -250,7 +250,8 @@ def test_parse_robot_names_its_source():
 @pytest.mark.parametrize("name, types, joint_names", [
     ("seed", ("P", "R", "R", "P"), ("b1", "theta2", "theta3", "b4")),
     ("irb910sc", ("R", "R", "P", "R"), ("axis1", "axis2", "axis3", "axis4")),
-], ids=["seed", "irb910sc"])
+    ("irb910sc_drives", ("R", "R", "P", "R"), ("axis1", "axis2", "axis3", "axis4")),
+], ids=["seed", "irb910sc", "irb910sc_drives"])
 def test_builtin_robot_loads(name, types, joint_names):
     assert name in BUILTIN_ROBOTS
     robot = load_robot(name)
@@ -524,3 +525,20 @@ def test_max_speed_alone_gives_a_flat_envelope():
 def test_bad_drive_field_is_named(field, value, message):
     with pytest.raises(RobotFileError, match=r"^one: joints\[0\]\.drive\." + message):
         parse_robot(one_joint_robot(drive={field: value}), source="one")
+
+
+def test_irb910sc_drives_is_irb910sc_with_drives():
+    """The drive variant copies irb910sc.toml: everything but the drives must be equal."""
+    plain = read_robot_file(builtin_robot_path("irb910sc"))
+    geared = read_robot_file(builtin_robot_path("irb910sc_drives"))
+    assert not plain.has_drives and all(d is not None for d in geared.drives)
+    assert dataclasses.replace(geared, name=plain.name, notes=plain.notes, source=plain.source,
+                               drives=()) == plain
+
+
+def test_irb910sc_drives_reach_the_published_speeds():
+    # The gear ratios were chosen so that the joints' top speeds stay within the motors'.
+    d = read_robot_file(builtin_robot_path("irb910sc_drives"))
+    for drive, limits in zip(d.drives, d.limits):
+        motor_speed = abs(drive.gear_ratio) * limits.velocity[1]
+        assert motor_speed <= drive.max_speed

@@ -15,7 +15,7 @@ from conftest import random_state
 
 PROPERTY = settings(max_examples=1000, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
-CASES = ("seed", "irb910sc", "seed+2kg", "irb910sc+2kg")
+CASES = ("seed", "irb910sc", "seed+2kg", "irb910sc+2kg", "irb910sc_drives")
 
 
 def relative_error(a, b):
@@ -36,7 +36,7 @@ def states(robot):
 
 @pytest.fixture(scope="module", params=CASES, ids=CASES)
 def case(request, robots):
-    robot = robots[request.param]
+    robot = robots.get(request.param) or scara_ocp.load_robot(request.param)
     q, qd, qdd = robot._q, robot._qd, robot._qdd
     mass = robot.functions["mass_matrix"](q)
     n = robot.n_joints
@@ -99,7 +99,8 @@ def test_property_mass_rate_minus_twice_coriolis_is_skew(case):
 
 
 def test_property_power_balance(case):
-    # d(T + V)/dt = τ·q̇ with τ from RNEA and T, V from the Lagrangian side.
+    # d(T + V)/dt = (τ − τ_f)·q̇ with τ from RNEA and T, V from the Lagrangian side: the
+    # friction τ_f dissipates (it is zero without drives); T includes the rotors' ½ r²J q̇².
     robot, checks = case
 
     @PROPERTY
@@ -107,7 +108,7 @@ def test_property_power_balance(case):
     def check(state):
         q, qd, qdd = state
         power = float(checks(q, qd, qdd)[1])
-        tau = robot.inverse_dynamics(q, qd, qdd)
+        tau = robot.inverse_dynamics(q, qd, qdd) - robot.friction(qd)
         assert power == pytest.approx(float(tau @ qd), rel=1e-10,
                                       abs=1e-10 * max(np.abs(tau).max(), 1.0))
     check()
@@ -119,7 +120,8 @@ def test_coriolis_matrix_reproduces_velocity_terms(case):
     for _ in range(20):
         q, qd, _ = random_state(robot, rng)
         bias = robot.inverse_dynamics(q, qd, np.zeros(robot.n_joints))
-        np.testing.assert_allclose(robot.coriolis(q, qd) @ qd + robot.gravity(q), bias,
+        np.testing.assert_allclose(robot.coriolis(q, qd) @ qd + robot.gravity(q)
+                                   + robot.friction(qd), bias,
                                    rtol=1e-10, atol=1e-10)
 
 
@@ -189,3 +191,80 @@ def test_unknown_model_is_refused(robot):
 def test_wrong_shape_is_refused(robot):
     with pytest.raises(ValueError, match=r"shape \(4,\)"):
         robot.mass_matrix(np.zeros(3))
+
+
+# --------------------------------------------------------------------------- drives
+
+
+def geared_joint(joint_type, drive, sign=1.0):
+    """One vertical joint (revolute about, or prismatic along, world z) with a drive.
+
+    The link: 2 kg, CoM 0.3 m from the axis (revolute) and I_zz = 0.05 kg·m² about it.
+    """
+    data = {
+        "name": "geared", "units": {"length": "m", "angle": "rad"},
+        "dh": [[0.5, 0.0, 0.0, "q", "R"]] if joint_type == "R" else [[0.0, "q", 0.0, 0.0, "P"]],
+        "joints": [{"name": "q", "sign": sign, "position": [-2.0, 2.0], "velocity": 5.0,
+                    "effort": 100.0, "drive": drive,
+                    "link": {"mass": 2.0, "com": [-0.2, 0.0, 0.0],
+                             "inertia": [0.01, 0.05, 0.05, 0.0, 0.0, 0.0]}}],
+    }
+    return scara_ocp.Robot(scara_ocp.parse_robot(data, source="geared"))
+
+
+GEARED = {"gear_ratio": -80.0, "rotor_inertia": 3.0e-5, "viscous_friction": 0.5,
+          "coulomb_friction": 2.0, "coulomb_width": 0.05}
+# Rounding only: the closed forms below add the same few terms in another order.
+CLOSED_FORM = 1e-12
+
+
+@pytest.mark.parametrize("joint_type, sign", [("R", 1.0), ("R", -1.0), ("P", 1.0), ("P", -1.0)],
+                         ids=["revolute", "revolute-reversed", "prismatic", "prismatic-reversed"])
+def test_single_geared_joint_closed_form(joint_type, sign):
+    # τ = (I + r² J_m) q̈ + b q̇ + F_c tanh(q̇ / w) (+ m g for the prismatic joint, which
+    # lifts the link along z: DH b = sign·q). Revolute: I = I_zz + m d² about the axis.
+    robot = geared_joint(joint_type, GEARED, sign)
+    r, jm, b, fc, w = (GEARED[k] for k in ("gear_ratio", "rotor_inertia", "viscous_friction",
+                                            "coulomb_friction", "coulomb_width"))
+    m, g = 2.0, 9.81
+    rigid = 0.05 + m * 0.3**2 if joint_type == "R" else m
+    weight = m * g * sign if joint_type == "P" else 0.0
+    # (a 1×1 matrix comes back squeezed)
+    assert robot.mass_matrix([0.3]).ravel()[0] == pytest.approx(rigid + r**2 * jm, rel=CLOSED_FORM)
+    for q, qd, qdd in ((0.0, 0.0, 1.0), (0.7, 2.0, -3.0), (-1.5, -0.01, 0.5), (0.2, 0.05, 0.0)):
+        expected = (rigid + r**2 * jm) * qdd + b * qd + fc * np.tanh(qd / w) + weight
+        for model in ("rnea", "lagrange"):
+            got = robot.inverse_dynamics([q], [qd], [qdd], model)[0]
+            assert got == pytest.approx(expected, rel=CLOSED_FORM, abs=CLOSED_FORM)
+        assert robot.forward_dynamics([q], [qd], [expected])[0] == pytest.approx(
+            qdd, rel=1e-10, abs=1e-10)
+
+
+def test_smoothed_coulomb_friction_closed_form():
+    # F_c tanh(q̇ / w): odd, 0 at rest, tanh(1) = 0.76159 of F_c at q̇ = w, F_c far away.
+    robot = geared_joint("R", {"coulomb_friction": 2.0, "coulomb_width": 0.05})
+    for qd, expected in ((0.0, 0.0), (0.05, 2.0 * 0.7615941559557649),
+                         (-0.05, -2.0 * 0.7615941559557649), (1.0, 2.0 * np.tanh(20.0))):
+        assert robot.friction([qd])[0] == pytest.approx(expected, rel=1e-15, abs=1e-300)
+    assert robot.friction([10.0])[0] == pytest.approx(2.0, rel=1e-15)
+
+
+def test_default_coulomb_width_is_documented_value():
+    robot = geared_joint("R", {"coulomb_friction": 1.0})
+    width = scara_ocp.description.COULOMB_WIDTH
+    assert robot.friction([width])[0] == pytest.approx(np.tanh(1.0), rel=1e-15)
+
+
+def test_rotor_inertia_alone_changes_only_the_diagonal():
+    plain = scara_ocp.load_robot("irb910sc")
+    geared = scara_ocp.load_robot("irb910sc_drives")
+    rotor = scara_ocp.dynamics.reflected_inertias(geared.description)
+    q = np.array([0.3, -1.1, 0.05, 2.0])
+    np.testing.assert_allclose(geared.mass_matrix(q) - plain.mass_matrix(q), np.diag(rotor),
+                               rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(geared.gravity(q), plain.gravity(q))
+
+
+def test_drive_free_robot_has_no_friction(robot):
+    assert not robot.description.has_drives
+    np.testing.assert_array_equal(robot.friction(np.ones(robot.n_joints)), 0.0)

@@ -3,7 +3,10 @@ MuJoCo's open-loop replay of our torques.
 
 Both of our models (RNEA and Lagrange) are compared with ``mj_inverse`` and Pinocchio's
 ``rnea`` on random states and along a 4-5-6-7 move, for both built-in robots with and
-without payload and for the "twisted" robot of tests/model/test_model_export.py. The export
+without payload, for the "twisted" robot of tests/model/test_model_export.py, and for the two
+cases with drives there (MuJoCo's armature and damping, Pinocchio's armature; the smooth
+Coulomb term, which neither engine has, is tested against its closed form in
+tests/model/test_dynamics.py). The export
 itself (frames, mass matrix) is tested there.
 """
 
@@ -24,6 +27,7 @@ NO_PINOCCHIO = "Pinocchio is not installed (pip install 'scara_ocp[test]', packa
 MOVES = {
     "seed": ([-0.1, -0.5, 0.8, 0.02], [0.2, 0.9, -0.6, 0.15], 1.0),
     "irb910sc": ([-1.0, 1.2, 0.02, -2.0], [1.0, -0.8, 0.15, 1.5], 1.0),
+    "irb910sc_drives": ([-1.0, 1.2, 0.02, -2.0], [1.0, -0.8, 0.15, 1.5], 1.0),
     "twisted": ([-1.0, -0.05, 0.5, -1.5], [1.2, 0.08, -1.0, 2.0], 1.5),
 }
 
@@ -42,7 +46,7 @@ SIMULATION_TOOL_BOUND = 1e-5      # m, tool point at the end
 # an open-loop replay drifts at most polynomially. "twisted" ends in a pose that gravity
 # makes unstable (eigenvalues of -M⁻¹ ∂g/∂q up to +50 s⁻², an e-folding time of 0.14 s),
 # which amplifies the same O(h²) error to 3e-3 rad; it is in the convergence test instead.
-SIMULATION_CASES = tuple(case for case in CASES if case != "twisted")
+SIMULATION_CASES = tuple(case for case in CASES if not case.startswith("twisted"))
 
 
 def relative_error(ours, reference):
@@ -167,7 +171,7 @@ def test_simulation_reproduces_the_move(case):
     assert end_tool <= SIMULATION_TOOL_BOUND
 
 
-CONVERGENCE_CASES = ("seed+2kg", "irb910sc+3kg", "twisted")
+CONVERGENCE_CASES = ("seed+2kg", "irb910sc+3kg", "twisted", "irb910sc_drives+3kg")
 
 
 @pytest.mark.parametrize("case", CONVERGENCE_CASES, ids=CONVERGENCE_CASES)

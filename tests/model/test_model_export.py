@@ -5,8 +5,11 @@ pose must equal ours. Both built-in robots are checked with and without a payloa
 so is "twisted", a made-up robot with everything the built-ins lack (offsets, a
 revolute joint with sign -1, twists of 15-90 deg, a rotated and shifted base, off-diagonal
 inertias, a payload with inertia, tilted gravity), so that every term of the export
-is exercised. The dynamics comparisons are in tests/model/test_engines.py.
+is exercised. Two cases carry drives: the built-in irb910sc_drives and "twisted+drives"
+(a reversed gear, a geared prismatic joint, a drive with friction only). The dynamics
+comparisons are in tests/model/test_engines.py.
 """
+
 
 import xml.etree.ElementTree as ElementTree
 
@@ -14,7 +17,8 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.model.description import rpy_to_matrix
+from scara_ocp.model.description import Drive, rpy_to_matrix
+from scara_ocp.model.dynamics import reflected_inertias
 from scara_ocp.model.model_export import quaternion, roll_pitch_yaw, to_mjcf, to_urdf
 
 from conftest import CASES, make_robot, twisted_description
@@ -56,8 +60,12 @@ def test_mjcf_parses_with_the_description_inside(robot):
     np.testing.assert_array_equal(model.body_mass, [0.0, 0.0, *(l.mass for l in d.links), *payload])
     assert (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload") >= 0) == bool(payload)
     assert not model.geom_contype.any() and not model.geom_conaffinity.any()
-    assert not (model.dof_armature.any() or model.dof_damping.any()
-                or model.dof_frictionloss.any() or model.jnt_stiffness.any())
+    drives = [drive or Drive() for drive in
+              (d.drives or (None,) * robot.n_joints)]
+    np.testing.assert_array_equal(model.dof_armature, reflected_inertias(d))
+    np.testing.assert_array_equal(model.dof_damping, [x.viscous_friction for x in drives])
+    np.testing.assert_array_equal(model.dof_frictionloss, [x.coulomb_friction for x in drives])
+    assert not model.jnt_stiffness.any()
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_LIMIT
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
@@ -114,11 +122,16 @@ def test_urdf_parses_with_the_description_inside(robot):
     np.testing.assert_array_equal(model.velocityLimit, limits.magnitude("velocity"))
     total = sum(link.mass for link in d.links) + d.payload.mass
     assert pinocchio.computeTotalMass(model) == pytest.approx(total, rel=1e-15)
+    drives = [drive or Drive() for drive in
+              (d.drives or (None,) * robot.n_joints)]
+    np.testing.assert_array_equal(model.damping, [x.viscous_friction for x in drives])
+    np.testing.assert_array_equal(model.friction, [x.coulomb_friction for x in drives])
 
 
 def test_pinocchio_mass_matrix_and_frames_equal_ours(robot):
     pinocchio = pytest.importorskip("pinocchio", reason=NO_PINOCCHIO)
     model = pinocchio.buildModelFromXML(robot.to_urdf())
+    model.armature = reflected_inertias(robot.description)   # URDF has no rotor inertia
     data = model.createData()
     tool, base = model.getFrameId("tool"), model.getFrameId("base")
     worst = {"mass matrix": 0.0, "base": 0.0, "tool": 0.0}

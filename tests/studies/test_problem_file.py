@@ -245,7 +245,7 @@ BAD_VALUES = {
     "unknown_study_key": ("study.title", "x", r"study\.title: unknown field"),
     "robot_missing_file": ("study.robot", "no/such/robot.toml",
                            r"study\.robot: no such robot file 'no/such/robot\.toml', and not "
-                           r"a built-in robot \(seed, irb910sc\)"),
+                           r"a built-in robot \(seed, irb910sc, irb910sc_drives\)"),
     "missing_pick": ("task.pick", ..., r"task\.pick: missing required field"),
     "pick_short": ("task.pick", [0.4, 0.1], r"task\.pick: expected a list of 3 numbers, "
                                             r"got \[0\.4, 0\.1\]"),
