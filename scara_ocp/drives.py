@@ -1,0 +1,230 @@
+"""Motor-side quantities of a trajectory: torque, speed, envelope, RMS torque, electrical energy.
+
+Each joint's :class:`~scara_ocp.description.Drive` is a motor behind a gear of ratio ``r``
+(motor rad per joint rad, or per joint m). For a trajectory sampled as joint velocities
+``q̇`` and efforts ``τ`` (the efforts of the full model, friction and rotor inertia
+included), this module computes what the motor sees: its torque ``τ_m = τ / r``, its speed
+``ω_m = r q̇``, its torque–speed envelope, the RMS torque over the cycle repeated back to
+back, and the electrical energy. All numpy, SI units; a joint without a drive table
+behaves as a direct drive (``r = 1``) with an unbounded envelope.
+
+This module only evaluates; the limit checks of :mod:`scara_ocp.verification` and the
+planners' constraints are to call it (they do not yet).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .description import Drive, RobotDescription
+
+
+def drives_of(description: RobotDescription) -> tuple[Drive, ...]:
+    """Every joint's drive; a joint without a drive table gets the neutral :class:`Drive`."""
+    return tuple(description.drive(i) or Drive() for i in range(description.n_joints))
+
+
+def _gear_ratios(description: RobotDescription) -> np.ndarray:
+    return np.array([drive.gear_ratio for drive in drives_of(description)])
+
+
+def _joint_array(value: Any, n: int, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim not in (1, 2) or array.shape[-1] != n:
+        raise ValueError(f"{name}: expected shape ({n},) or (N, {n}), got {array.shape}")
+    return array
+
+
+def motor_torque(description: RobotDescription, tau: Any) -> np.ndarray:
+    """Motor torques ``τ_m = τ / r``.
+
+    Parameters
+    ----------
+    description : RobotDescription
+        The robot and its drives.
+    tau : (n,) or (N, n) array_like
+        Joint efforts, N·m (revolute) or N (prismatic).
+
+    Returns
+    -------
+    (n,) or (N, n) ndarray
+        N·m, motor side.
+    """
+    tau = _joint_array(tau, description.n_joints, "tau")
+    return tau / _gear_ratios(description)
+
+
+def motor_speed(description: RobotDescription, qd: Any) -> np.ndarray:
+    """Motor speeds ``ω_m = r q̇``.
+
+    Parameters
+    ----------
+    qd : (n,) or (N, n) array_like
+        Joint velocities, rad/s (revolute) or m/s (prismatic).
+
+    Returns
+    -------
+    (n,) or (N, n) ndarray
+        rad/s, motor side (negative when the motor turns backwards).
+    """
+    qd = _joint_array(qd, description.n_joints, "qd")
+    return qd * _gear_ratios(description)
+
+
+def torque_envelope(drive: Drive, speed: Any) -> np.ndarray:
+    """The motor's torque–speed envelope ``τ_env(ω)``.
+
+    ``peak_torque`` for ``|ω| ≤ corner_speed``, then falling linearly to zero at
+    ``max_speed``, and zero beyond.
+
+    Parameters
+    ----------
+    drive : Drive
+        The joint's drive.
+    speed : array_like
+        Motor speeds ω, rad/s (the sign is ignored).
+
+    Returns
+    -------
+    ndarray
+        N·m, motor side, the shape of ``speed``; ``inf`` where the drive gives no peak.
+    """
+    speed = np.abs(np.asarray(speed, dtype=float))
+    peak, corner, top = drive.peak_torque, drive.corner_speed, drive.max_speed
+    envelope = np.full(speed.shape, peak)
+    if np.isfinite(top):
+        falling = speed > corner
+        if corner < top:
+            envelope[falling] = peak * (top - speed[falling]) / (top - corner)
+        envelope[speed >= top] = 0.0
+    return envelope
+
+
+def effort_envelope(description: RobotDescription, qd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The joint efforts the drives allow at each velocity, capped by the joint ``effort``.
+
+    ``|τ| ≤ |r| τ_env(|r q̇|)``, intersected with the joint's ``effort`` limits.
+
+    Parameters
+    ----------
+    qd : (n,) or (N, n) array_like
+        Joint velocities, rad/s or m/s.
+
+    Returns
+    -------
+    lower, upper : (n,) or (N, n) ndarray
+        The allowed efforts, N·m or N.
+    """
+    qd = _joint_array(qd, description.n_joints, "qd")
+    speeds = motor_speed(description, qd)
+    drives = drives_of(description)
+    drive_bound = np.stack([abs(d.gear_ratio) * torque_envelope(d, speeds[..., i])
+                            for i, d in enumerate(drives)], axis=-1)
+    effort = np.array([limits.effort for limits in description.limits])
+    return np.maximum(-drive_bound, effort[:, 0]), np.minimum(drive_bound, effort[:, 1])
+
+
+def _check_times(t: Any, rows: int) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size != rows or t.size < 2 or not np.all(np.diff(t) > 0):
+        raise ValueError(f"t: expected ({rows},) strictly increasing times, got shape {t.shape}")
+    return t
+
+
+def rms_motor_torque(description: RobotDescription, t: Any, tau: Any) -> np.ndarray:
+    """RMS motor torque over the cycle, repeated back to back without rest.
+
+    A cycle repeated back to back has the RMS of one cycle, ``sqrt(∫ τ_m² dt / T)``. The
+    efforts are taken as the piecewise-linear interpolant of the samples, whose square
+    integrates exactly: ``Δt (a² + a b + b²) / 3`` per interval.
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Strictly increasing sample times, s; the cycle lasts ``t[-1] - t[0]``.
+    tau : (N, n) array_like
+        Joint efforts at ``t``, N·m or N.
+
+    Returns
+    -------
+    (n,) ndarray
+        N·m, motor side; compare with each drive's ``rated_torque``.
+    """
+    torque = motor_torque(description, tau)
+    if torque.ndim != 2:
+        raise ValueError(f"tau: expected shape (N, {description.n_joints}), got {torque.shape}")
+    t = _check_times(t, torque.shape[0])
+    a, b = torque[:-1], torque[1:]
+    squares = (np.diff(t)[:, None] * (a * a + a * b + b * b) / 3.0).sum(axis=0)
+    return np.sqrt(squares / (t[-1] - t[0]))
+
+
+def has_electrical_model(description: RobotDescription) -> bool:
+    """Whether every joint's drive gives ``torque_constant`` and ``resistance``."""
+    return all(d is not None and d.torque_constant is not None and d.resistance is not None
+               for d in (description.drive(i) for i in range(description.n_joints)))
+
+
+def electrical_power(description: RobotDescription, qd: Any, tau: Any) -> np.ndarray:
+    """Electrical power drawn by each motor, ``τ_m ω_m + R (τ_m / k_t)²``.
+
+    ``τ_m ω_m = τ q̇`` is the mechanical power (friction in the efforts, so gear losses
+    included); ``R (τ_m / k_t)²`` the copper losses. Negative where the motor brakes.
+
+    Parameters
+    ----------
+    qd, tau : (n,) or (N, n) array_like
+        Joint velocities (rad/s, m/s) and efforts (N·m, N).
+
+    Returns
+    -------
+    (n,) or (N, n) ndarray
+        W.
+
+    Raises
+    ------
+    ValueError
+        If a joint lacks ``torque_constant`` or ``resistance``.
+    """
+    if not has_electrical_model(description):
+        missing = [name for i, name in enumerate(description.joint_names)
+                   if description.drive(i) is None or description.drive(i).resistance is None]
+        raise ValueError(f"{description.source}: electrical power needs torque_constant and "
+                         f"resistance in every joint's drive; missing for {', '.join(missing)}")
+    torque = motor_torque(description, tau)
+    speed = motor_speed(description, qd)
+    drives = drives_of(description)
+    resistance = np.array([d.resistance for d in drives])
+    torque_constant = np.array([d.torque_constant for d in drives])
+    return torque * speed + resistance * (torque / torque_constant) ** 2
+
+
+def electrical_energy(description: RobotDescription, t: Any, qd: Any, tau: Any,
+                      regeneration: bool = False) -> np.ndarray:
+    """Electrical energy each motor draws over a trajectory.
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Strictly increasing sample times, s.
+    qd, tau : (N, n) array_like
+        Joint velocities (rad/s, m/s) and efforts (N·m, N) at ``t``.
+    regeneration : bool
+        False (default): braking power is burnt in the drive's brake resistor, so only
+        positive power counts. True: braking power returns to the supply.
+
+    Returns
+    -------
+    (n,) ndarray
+        J per joint (trapezoidal rule on the sampled power); the sum is the robot's.
+    """
+    power = electrical_power(description, qd, tau)
+    if power.ndim != 2:
+        raise ValueError(f"qd, tau: expected shape (N, {description.n_joints}), "
+                         f"got {power.shape}")
+    t = _check_times(t, power.shape[0])
+    if not regeneration:
+        power = np.maximum(power, 0.0)
+    return (0.5 * np.diff(t)[:, None] * (power[:-1] + power[1:])).sum(axis=0)
