@@ -239,7 +239,8 @@ def read_robot_file(path: str | Path) -> RobotDescription:
     Parameters
     ----------
     path : str or Path
-        A TOML robot file (see ``docs/robot-format.md``).
+        A TOML robot file (see ``docs/robot-format.md``), or a URDF (a name ending in
+        ``.urdf``), read by :func:`scara_ocp.urdf.read_urdf` with its side file if any.
 
     Raises
     ------
@@ -247,6 +248,9 @@ def read_robot_file(path: str | Path) -> RobotDescription:
         If the file cannot be read or parsed, or any field is missing, unknown or invalid.
     """
     path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        from .urdf import read_urdf   # urdf builds on this module's validators
+        return read_urdf(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:

@@ -335,7 +335,7 @@ def to_urdf(description: RobotDescription) -> str:
     -----
     URDF has no gravity, rotor inertia, gear, envelope, acceleration or jerk: set gravity
     in the consumer (e.g. ``model.gravity`` in Pinocchio) from ``description.gravity``,
-    and see :func:`scara_ocp.urdf.side_file` for the rest.
+    and see :func:`scara_ocp.urdf.side_file_text` for the rest.
     """
     d = description
     lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>",

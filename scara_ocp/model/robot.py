@@ -29,25 +29,39 @@ def builtin_robot_path(name: str) -> Path:
     return Path(str(resources.files("scara_ocp.model") / "robots" / f"{name}.toml"))
 
 
-def load_robot(name_or_path: str | Path, payload_mass: float | None = None) -> "Robot":
-    """Load a built-in robot by name, or a robot file by path.
+def load_robot(name_or_path: str | Path, payload_mass: float | None = None, *,
+               side_file: str | Path | None = None, acceleration: Any = None,
+               jerk: Any = None) -> "Robot":
+    """Load a built-in robot by name, or a robot file (TOML or URDF) by path.
 
     Parameters
     ----------
     name_or_path : str or Path
         ``"seed"``, ``"irb910sc"``, ``"irb910sc_drives"`` (irb910sc with estimated drive
-        trains) or the path of a TOML robot file.
+        trains), the path of a TOML robot file, or the path of a ``.urdf``.
     payload_mass : float, optional
         Replace the file's payload mass (kg).
+    side_file, acceleration, jerk : optional
+        For a URDF only: its TOML side file (default ``<path>.toml`` if it exists) and
+        acceleration and jerk limits by joint name; see :func:`scara_ocp.urdf.read_urdf`.
 
     Raises
     ------
     RobotFileError
         If the name is not built in and no such file exists, or the file is invalid.
+    ValueError
+        If URDF options are given for a robot that is not a URDF.
     """
     text = str(name_or_path)
+    urdf_options = {"side_file": side_file, "acceleration": acceleration, "jerk": jerk}
+    is_urdf = Path(text).suffix.lower() == ".urdf"
+    if not is_urdf and any(value is not None for value in urdf_options.values()):
+        raise ValueError(f"{text}: side_file, acceleration and jerk are for URDF robots only")
     if text in BUILTIN_ROBOTS:
         description = read_robot_file(builtin_robot_path(text))
+    elif is_urdf and Path(text).is_file():
+        from .urdf import read_urdf
+        description = read_urdf(text, **urdf_options)
     elif Path(text).is_file():
         description = read_robot_file(text)
     else:
