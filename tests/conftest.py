@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.model.description import Drive
+from scara_ocp.model.drives import Drive
 
 ROBOT_NAMES = ("seed", "irb910sc")
 

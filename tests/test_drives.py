@@ -11,7 +11,7 @@ import pytest
 
 import scara_ocp
 from scara_ocp import drives
-from scara_ocp.description import Drive
+from scara_ocp.drives import Drive
 from scara_ocp.polynomials import JointPolynomial
 
 # Hand computations and the module do the same few float operations in another order.

@@ -34,7 +34,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .description import ChainJoint, DHRow, Drive, Inertial, RobotDescription
+from .description import ChainJoint, DHRow, Inertial, RobotDescription
+from .drives import Drive
 
 VISUAL_RADIUS = 0.02
 """m, radius of the MJCF visual capsules and spheres (they carry no mass)."""

@@ -24,8 +24,9 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from scara_ocp import Limits, RobotFileError, load_robot, parse_robot, read_robot_file
-from scara_ocp.model.description import (_DRIVE_KEYS, _JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS,
-                                         _TOP_KEYS, COULOMB_WIDTH, Drive, rpy_to_matrix)
+from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS, _TOP_KEYS,
+                                         rpy_to_matrix)
+from scara_ocp.model.drives import _DRIVE_KEYS, COULOMB_WIDTH, Drive
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
 BAD_ROBOTS = Path(__file__).parents[1] / "data" / "bad_robots"

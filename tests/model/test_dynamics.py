@@ -251,7 +251,7 @@ def test_smoothed_coulomb_friction_closed_form():
 
 def test_default_coulomb_width_is_documented_value():
     robot = geared_joint("R", {"coulomb_friction": 1.0})
-    width = scara_ocp.description.COULOMB_WIDTH
+    width = scara_ocp.drives.COULOMB_WIDTH
     assert robot.friction([width])[0] == pytest.approx(np.tanh(1.0), rel=1e-15)
 
 

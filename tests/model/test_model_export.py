@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.model.description import Drive, rpy_to_matrix
+from scara_ocp.model.description import rpy_to_matrix
 from scara_ocp.model.dynamics import reflected_inertias
+from scara_ocp.model.drives import Drive
 from scara_ocp.model.model_export import quaternion, roll_pitch_yaw, to_mjcf, to_urdf
 
 from conftest import CASES, make_robot, twisted_description

@@ -29,10 +29,10 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from .description import (_DRIVE_KEYS, ChainJoint, Drive, Inertial, JointLimits,
-                          RobotDescription, _check_keys, _inertia, _number, _pair, _tuple2,
-                          _vector, parse_drive, rpy_to_matrix)
-from .errors import RobotFileError
+from .description import (ChainJoint, Inertial, JointLimits, RobotDescription, _check_keys,
+                          _inertia, _number, _pair, _tuple2, _vector, rpy_to_matrix)
+from .drives import _DRIVE_KEYS, Drive, parse_drive
+from ..errors import RobotFileError
 
 MOVABLE = {"revolute": "R", "continuous": "R", "prismatic": "P"}
 SIDE_SUFFIX = ".toml"
