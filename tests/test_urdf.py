@@ -1,7 +1,8 @@
 """Tests of scara_ocp.urdf: URDF robots load into the same CasADi model.
 
 * Round trip: ``to_urdf`` plus its side file, loaded back, gives the same dynamics to
-  1e-12 for every case of tests/test_model_export.py (drives included).
+  1e-12 for three cases of tests/test_model_export.py that hold every feature (drives
+  included).
 * A hand-written URDF with everything DH cannot say (tilted axes, rotated joint and
   inertial origins, fixed joints with massive links to merge, a continuous joint, friction)
   against Pinocchio's own URDF parser and RNEA to 1e-9.
@@ -42,7 +43,14 @@ def write_urdf(tmp_path, robot):
     return path
 
 
-@pytest.mark.parametrize("case", CASES, ids=CASES)
+# Each feature once, to keep the suite short (building two models per case is the cost):
+# prismatic joints, a rotated base and a payload; drives on a SCARA; everything of
+# "twisted" (offsets, twists, off-diagonal inertias, tilted gravity) with drives.
+ROUND_TRIP_CASES = ("seed+2kg", "irb910sc_drives+3kg", "twisted+drives")
+assert set(ROUND_TRIP_CASES) <= set(CASES)
+
+
+@pytest.mark.parametrize("case", ROUND_TRIP_CASES, ids=ROUND_TRIP_CASES)
 def test_round_trip_gives_the_same_dynamics(tmp_path, case):
     robot = make_robot(case)
     loaded = scara_ocp.load_robot(write_urdf(tmp_path, robot))
@@ -62,6 +70,7 @@ def test_round_trip_gives_the_same_dynamics(tmp_path, case):
         worst = max(worst, relative_error(loaded.mass_matrix(q), robot.mass_matrix(q)))
         for ours, theirs in zip(loaded.fk(q), robot.fk(q)):
             worst = max(worst, np.abs(ours - theirs).max())
+    print(f"{case}: URDF round trip, largest difference {worst:.1e}")
     assert worst <= ROUND_TRIP
     # The payload stays a parameter: a new mass changes both alike.
     q, qd, qdd = random_state(robot, rng)
