@@ -141,7 +141,7 @@ class RobotDescription:
     source: str = "<dict>"
     notes: str = ""
     drives: tuple[Drive | None, ...] = ()
-    """Per joint, its :class:`~scara_ocp.drives.Drive` or None; empty when no joint has a
+    """Per joint, its :class:`~scara_ocp.model.drives.Drive` or None; empty when no joint has a
     drive table."""
     chain: tuple[ChainJoint, ...] = ()
     """The joints of a general chain (from a URDF); empty for a DH robot, whose ``dh``
@@ -188,7 +188,7 @@ def read_robot_file(path: str | Path) -> RobotDescription:
     ----------
     path : str or Path
         A TOML robot file (see ``docs/robot-format.md``), or a URDF (a name ending in
-        ``.urdf``), read by :func:`scara_ocp.urdf.read_urdf` with its side file if any.
+        ``.urdf``), read by :func:`scara_ocp.model.urdf.read_urdf` with its side file if any.
 
     Raises
     ------

@@ -1,7 +1,7 @@
 """Drive trains: the ``[joints.drive]`` data and the motor-side quantities of a trajectory.
 
 :class:`Drive` and :func:`parse_drive` are the validated data of a robot file's
-``[joints.drive]`` table (read by :mod:`scara_ocp.description`). The functions compute,
+``[joints.drive]`` table (read by :mod:`scara_ocp.model.description`). The functions compute,
 for a trajectory, the motor torque, speed, torque–speed envelope, the RMS torque and the
 electrical energy.
 

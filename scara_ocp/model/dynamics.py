@@ -8,7 +8,7 @@
 
 Both include the payload as an extra body fixed to the tool frame, whose mass is a
 symbol so that one expression serves every payload. Both add each joint's drive train
-(:class:`~scara_ocp.drives.Drive`): the reflected rotor inertia ``r² J_m`` on the
+(:class:`~scara_ocp.model.drives.Drive`): the reflected rotor inertia ``r² J_m`` on the
 diagonal of ``M`` (the rotor's gyroscopic coupling with the links is neglected, as in
 MuJoCo's ``armature`` and Pinocchio's ``model.armature``), viscous friction ``b q̇`` and
 Coulomb friction smoothed as ``F_c tanh(q̇ / w)``. A joint without a drive table gets

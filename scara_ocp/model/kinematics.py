@@ -13,7 +13,7 @@ Conventions (Angeles, as in the seed): row ``i`` of the DH table maps frame ``F_
 Joint ``i`` moves along or about ``Z_i``; link ``i`` is fixed to ``F_{i+1}``; the tool frame
 is ``F_{n+1}``. Twists are ordered as in Angeles, angular part first: ``t = [ω; ṗ]``.
 
-A robot read from a URDF is a general chain instead (:class:`~scara_ocp.description.ChainJoint`):
+A robot read from a URDF is a general chain instead (:class:`~scara_ocp.model.description.ChainJoint`):
 ``T_i = Motion(axis_i, q_i) · L_i``, a rotation about or a translation along a unit axis
 through the origin of ``F_i``, then a constant pose ``L_i``. Everything below except
 :func:`dh_transform` works for both; DH robots keep their DH expressions exactly.

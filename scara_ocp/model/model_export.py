@@ -22,7 +22,7 @@ Frames (Angeles DH, see :mod:`scara_ocp.model.kinematics`): row ``i`` maps ``F_i
   ``sign * z``), and ``F_{i+1} = J_i Tx(a) Rx(α)`` enters the next joint's origin, the
   link's inertial origin and the fixed joint of the ``tool`` link (``F_{n+1}``).
 
-A general chain joint (a robot read from a URDF, :class:`~scara_ocp.description.ChainJoint`)
+A general chain joint (a robot read from a URDF, :class:`~scara_ocp.model.description.ChainJoint`)
 has ``J_i = F_i``, its own axis, and ``F_{i+1} = J_i L_i``; the functions below take
 either kind of joint.
 """
@@ -217,7 +217,7 @@ def to_mjcf(description: RobotDescription) -> str:
     visual only: ``contype = conaffinity = 0`` and no mass. A joint with a drive table
     gets ``armature`` ``r² J_m``, ``damping`` (viscous friction) and ``frictionloss``
     (Coulomb friction). MuJoCo treats ``frictionloss`` as a dry-friction constraint, not
-    as our smooth ``F_c tanh(q̇ / w)``; :mod:`scara_ocp.engines` disables it and applies
+    as our smooth ``F_c tanh(q̇ / w)``; :mod:`scara_ocp.model.engines` disables it and applies
     the smooth term instead. There is no spring or actuator; apply efforts through
     ``qfrc_applied``.
     """
@@ -336,7 +336,7 @@ def to_urdf(description: RobotDescription) -> str:
     -----
     URDF has no gravity, rotor inertia, gear, envelope, acceleration or jerk: set gravity
     in the consumer (e.g. ``model.gravity`` in Pinocchio) from ``description.gravity``,
-    and see :func:`scara_ocp.urdf.side_file_text` for the rest.
+    and see :func:`scara_ocp.model.urdf.side_file_text` for the rest.
     """
     d = description
     lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>",

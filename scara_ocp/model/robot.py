@@ -43,7 +43,7 @@ def load_robot(name_or_path: str | Path, payload_mass: float | None = None, *,
         Replace the file's payload mass (kg).
     side_file, acceleration, jerk : optional
         For a URDF only: its TOML side file (default ``<path>.toml`` if it exists) and
-        acceleration and jerk limits by joint name; see :func:`scara_ocp.urdf.read_urdf`.
+        acceleration and jerk limits by joint name; see :func:`scara_ocp.model.urdf.read_urdf`.
 
     Raises
     ------

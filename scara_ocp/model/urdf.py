@@ -1,4 +1,4 @@
-"""Read a URDF robot into a :class:`~scara_ocp.description.RobotDescription`.
+"""Read a URDF robot into a :class:`~scara_ocp.model.description.RobotDescription`.
 
 A URDF (the format robot vendors and ROS packages publish) gives the joints' origins
 (``xyz``, ``rpy``), axes and ``<limit>`` tags (``lower``, ``upper``, ``effort``,
@@ -6,7 +6,7 @@ A URDF (the format robot vendors and ROS packages publish) gives the joints' ori
 ``<dynamics damping friction>``. It lacks acceleration and jerk limits, gravity and the
 drives' gears, rotor inertias and envelopes: those come from an optional TOML side file
 (``arm.urdf.toml`` beside ``arm.urdf``, or ``side_file=``) or from keyword arguments.
-The result is a general chain (:class:`~scara_ocp.description.ChainJoint`), not a DH
+The result is a general chain (:class:`~scara_ocp.model.description.ChainJoint`), not a DH
 table; the format is documented in ``docs/robot-format.md``.
 
 This module parses and validates. It builds no CasADi expressions, and it refuses any
@@ -453,7 +453,7 @@ def _check_side(side: dict, source: str) -> dict:
 
 
 def side_file_text(description: RobotDescription) -> str:
-    """The TOML side file of :func:`~scara_ocp.model_export.to_urdf`'s URDF.
+    """The TOML side file of :func:`~scara_ocp.model.model_export.to_urdf`'s URDF.
 
     It holds what URDF cannot: gravity, acceleration and jerk limits, and every drive
     field but the friction (which the URDF's ``<dynamics>`` carries), so that the URDF

@@ -12,6 +12,8 @@ from hypothesis import strategies as st
 
 import scara_ocp
 from conftest import random_state
+from scara_ocp.model.drives import COULOMB_WIDTH
+from scara_ocp.model.dynamics import reflected_inertias
 
 PROPERTY = settings(max_examples=1000, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -251,14 +253,14 @@ def test_smoothed_coulomb_friction_closed_form():
 
 def test_default_coulomb_width_is_documented_value():
     robot = geared_joint("R", {"coulomb_friction": 1.0})
-    width = scara_ocp.drives.COULOMB_WIDTH
+    width = COULOMB_WIDTH
     assert robot.friction([width])[0] == pytest.approx(np.tanh(1.0), rel=1e-15)
 
 
 def test_rotor_inertia_alone_changes_only_the_diagonal():
     plain = scara_ocp.load_robot("irb910sc")
     geared = scara_ocp.load_robot("irb910sc_drives")
-    rotor = scara_ocp.dynamics.reflected_inertias(geared.description)
+    rotor = reflected_inertias(geared.description)
     q = np.array([0.3, -1.1, 0.05, 2.0])
     np.testing.assert_allclose(geared.mass_matrix(q) - plain.mass_matrix(q), np.diag(rotor),
                                rtol=0, atol=1e-14)

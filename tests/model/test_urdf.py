@@ -1,4 +1,4 @@
-"""Tests of scara_ocp.urdf: URDF robots load into the same CasADi model.
+"""Tests of scara_ocp.model.urdf: URDF robots load into the same CasADi model.
 
 * Round trip: ``to_urdf`` plus its side file, loaded back, gives the same dynamics to
   1e-12 for three cases of tests/test_model_export.py that hold every feature (drives
@@ -17,10 +17,9 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from conftest import random_state
+from conftest import CASES, make_robot, random_state
 from scara_ocp import RobotFileError
-from scara_ocp.urdf import parse_urdf, read_urdf, side_file_text
-from test_model_export import CASES, make_robot
+from scara_ocp.model.urdf import parse_urdf, read_urdf, side_file_text
 
 NO_PINOCCHIO = "Pinocchio is not installed (pip install 'scara_ocp[test]', package 'pin')"
 # The round trip re-expresses frames and inertias (rpy, products of rotations): 1e-12

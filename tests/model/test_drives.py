@@ -1,4 +1,4 @@
-"""Tests of scara_ocp.drives against hand computations.
+"""Tests of scara_ocp.model.drives against hand computations.
 
 Every expected value below is worked out from the definitions (docs/robot-format.md,
 [joints.drive]) with the drive's own numbers, not with the module's code.
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp import drives
-from scara_ocp.drives import Drive
-from scara_ocp.polynomials import JointPolynomial
+from scara_ocp.model import drives
+from scara_ocp.model.drives import Drive
+from scara_ocp.planning.polynomials import JointPolynomial
 
 # Hand computations and the module do the same few float operations in another order.
 HAND = 1e-12
