@@ -80,7 +80,7 @@ def test_round_trip_gives_the_same_dynamics(tmp_path, case):
 
 def test_urdf_robot_exports_again(tmp_path):
     # A chain robot's own MJCF and URDF: MuJoCo and Pinocchio agree with it.
-    from scara_ocp import engines
+    from scara_ocp.model import engines
     pytest.importorskip("mujoco")
     pytest.importorskip("pinocchio", reason=NO_PINOCCHIO)
     robot = scara_ocp.load_robot(write_urdf(tmp_path, make_robot("twisted+drives")))
