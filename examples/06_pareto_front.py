@@ -23,11 +23,11 @@ import numpy as np  # noqa: E402
 import scara_ocp  # noqa: E402
 from scara_ocp import (EnergyMinimal, OcpSettings, TimeOptimal, plan_poly4567,  # noqa: E402
                        solve_ocp, verify)
+from scara_ocp.planning.ocp import winding_loss_J  # noqa: E402
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))
 PAYLOAD = 0.5        # kg
-LOSS_AT_LIMIT = 50.0  # W, EnergyMinimal's default winding loss at the effort limit
 SETTINGS = OcpSettings(intervals=40)
 
 robot = scara_ocp.load_robot("seed", payload_mass=PAYLOAD)
@@ -42,8 +42,8 @@ if not fastest.ok:
 def energy(result):
     """(winding loss, positive work) in J, from the 1 kHz verification of a result."""
     check = verify(robot, result.trajectory, limits, simulate=False)
-    ratio = check["rms_effort"] / limits.magnitude("effort")
-    return LOSS_AT_LIMIT * np.sum(ratio**2) * result.duration, check["energy_J"]
+    weights = EnergyMinimal(result.duration).weights_for(limits)  # its default R, W/(N·m)²
+    return winding_loss_J(check["rms_effort"], result.duration, weights), check["energy_J"]
 
 
 front = []

@@ -38,7 +38,6 @@ TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("plac
              "lift": ("lift", None), "payload": ("payload", None)}
 CSV_FIELDS = ("task_id", "method", "status", "duration_s", "energy_J", "loss_J",
               "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
-DEFAULT_RESISTANCE_W = 50.0  # W at the effort limit: EnergyMinimal's default R = 50 / τ_max²
 
 
 @dataclass(frozen=True)
@@ -357,14 +356,14 @@ def _row(identifier: str, method: str, result, limits, resistance) -> dict:
            "max_limit_violation": None, "solve_time_s": result.solve_time_s,
            "message": result.message}
     if v:
-        scale = limits.magnitude("effort")
-        rms = np.asarray(v["rms_effort"])
-        weights = (np.asarray(resistance, float) if resistance is not None
-                   else DEFAULT_RESISTANCE_W / scale**2)
+        from ..planning.ocp.problem import winding_loss_J, winding_loss_weights
+
         row.update(energy_J=float(v["energy_J"]),
-                   # ∫ τᵀRτ dt = T Σ R_i rms_i²: the winding loss EnergyMinimal also counts.
-                   loss_J=float(v["duration_s"] * np.sum(weights * rms**2)),
-                   rms_effort_ratio=float(np.sqrt(np.mean((rms / scale) ** 2))),
+                   # The winding loss EnergyMinimal counts, with the weights it solves with.
+                   loss_J=winding_loss_J(v["rms_effort"], v["duration_s"],
+                                         winding_loss_weights(limits, resistance)),
+                   rms_effort_ratio=float(np.sqrt(np.mean(
+                       (np.asarray(v["rms_effort"]) / limits.magnitude("effort")) ** 2))),
                    max_limit_violation=float(v["max_limit_violation"]))
     return {k: (None if isinstance(x, float) and not math.isfinite(x) else x)
             for k, x in row.items()}

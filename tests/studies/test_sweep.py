@@ -2,12 +2,15 @@
 
 import copy
 import csv
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
+from scara_ocp import (EnergyMinimal, OcpSettings, load_robot, plan_poly4567, solve_ocp,
+                       standard_cycle, verify_result)
 from scara_ocp.errors import ProblemFileError
-from scara_ocp.studies.sweep import parse_sweep, run_sweep, task_id
+from scara_ocp.studies.sweep import _row, parse_sweep, run_sweep, task_id
 
 BASE = {
     "study": {"name": "sweep_test", "robot": "seed"},
@@ -51,6 +54,29 @@ def test_grid_table_and_figures(grid_serial):
         assert by_key[tid, "time_optimal"] < by_key[tid, "poly4567"]
     assert (result.out / "cycle_time_map.png").stat().st_size > 0
     assert len(list((result.out / "tasks").glob("*.json"))) == 4
+
+
+def test_row_loss_is_the_solved_winding_loss_with_asymmetric_effort_limits():
+    """A sweep row's loss_J + energy_J is the energy-minimal optimum's own cost.
+
+    The effort limits are made asymmetric (upper bound 1.5 times the lower's magnitude), so
+    a loss weighted by the smaller bound instead of the larger one, which the transcription
+    uses, would be 2.25 times too large on every joint. The row is computed on the 1 kHz
+    resampling and the cost by the transcription's trapezoidal rule on N = 30 intervals:
+    they agree to well under 2 % (measured 0.6 %); the smaller bound would give 79 % more.
+    """
+    robot = load_robot("seed", payload_mass=0.5)
+    task = standard_cycle(robot, payload=0.5)
+    effort = robot.limits.effort.copy()
+    effort[:, 1] *= 1.5
+    limits = replace(robot.limits, effort=effort)
+    poly = plan_poly4567(robot, task.waypoints(robot), limits)
+    result = solve_ocp(robot, task, limits, EnergyMinimal(duration=poly.duration), poly,
+                       OcpSettings(intervals=30))
+    assert result.ok, result.message
+    verify_result(robot, result, limits, simulate=False, mujoco=False)
+    row = _row("asymmetric", "energy_minimal", result, limits, None)
+    assert row["loss_J"] + row["energy_J"] == pytest.approx(result.cost, rel=0.02)
 
 
 def test_dask_local_cluster_matches_serial(grid_serial, tmp_path):

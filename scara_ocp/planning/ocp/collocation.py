@@ -47,7 +47,7 @@ from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory
 from .multiple_shooting import limit_scales, node_times
-from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, diagonal
+from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal
 from .path_constraints import node_constraints as task_node_constraints
 from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
@@ -264,9 +264,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
 
     forward_dynamics = robot.functions["forward_dynamics"]
     fk = robot.functions["fk"]
-    weights = diagonal(getattr(objective, "weights", None), 1.0 / tau_scale**2, "weights")
-    resistance = diagonal(getattr(objective, "resistance", None), 50.0 / tau_scale**2,
-                          "resistance")
+    weights = objective.weights_for(limits, tau_scale)  # W or R on τ²
     regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
 
     parts = StagewiseNlp()
@@ -360,7 +358,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
                 mechanical = tau * points[j][n:] * velocity_scale
                 constrain((power[:, j - 1] - mechanical) / power_scale, 0.0, INF,
                           "positive power", k)
-            cost += h * (ca.dot(resistance, tau**2)
+            cost += h * (ca.dot(weights, tau**2)
                          + ca.sum1(ca.mtimes(power, ca.DM(quadrature))))
 
         x_next = new_state(k + 1)

@@ -39,7 +39,7 @@ from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
 from .path_constraints import horizontal_joints, tool_rows, yaw_band, yaw_values
-from .problem import OcpSettings, TimeOptimal, TorqueMinimal, diagonal, objective_kind
+from .problem import OcpSettings, objective_kind
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
 from .stagewise import RowBounds, StageLayout
@@ -205,14 +205,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     scales = limit_scales(robot, limits, time_scale, total)
     tau_scale = scales["effort"]
     power_scale = float(np.max(tau_scale * scales["velocity"]))
-    if isinstance(objective, TimeOptimal):
-        weights = objective.regularization / tau_scale**2
-    elif isinstance(objective, TorqueMinimal):
-        weights = diagonal(objective.weights, 1.0 / tau_scale**2, "weights")
-    elif structure.kind == "energy_minimal":
-        weights = diagonal(objective.resistance, 50.0 / tau_scale**2, "resistance")
-    else:
-        weights = np.zeros(n)
+    weights = objective.weights_for(limits, tau_scale)
     tolerance = yaw_band(robot, task)
     values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
               "velocity_scale": scales["velocity"], "acceleration_scale": scales["acceleration"],

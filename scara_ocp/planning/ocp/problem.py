@@ -15,6 +15,36 @@ import numpy as np
 
 TRANSCRIPTIONS = ("multiple_shooting", "collocation")
 SOLVERS = ("ipopt", "fatrop")
+WINDING_LOSS_AT_LIMIT_W = 50.0
+"""EnergyMinimal's default winding loss at the effort limit, W (typical of 200–400 W servos)."""
+
+
+def effort_scale(limits: Any) -> np.ndarray:
+    """(n,) the effort limit's magnitude per joint (the smaller bound), N·m or N.
+
+    The scale every cost weight is relative to: the transcriptions normalise the efforts
+    by it (where it is finite) and pass it to ``weights_for``, and the sweep reports the
+    winding loss with the same weights.
+    """
+    return limits.magnitude("effort")
+
+
+def _scale(limits: Any, scale: Any) -> np.ndarray:
+    return effort_scale(limits) if scale is None else np.asarray(scale, dtype=float)
+
+
+def winding_loss_weights(limits: Any, resistance: Any = None, scale: Any = None) -> np.ndarray:
+    """(n,) the diagonal of R, W/(N·m)² or W/N²: ``resistance``, or by default
+    ``WINDING_LOSS_AT_LIMIT_W / scale²`` (that loss at the effort limit; ``scale`` defaults
+    to :func:`effort_scale`)."""
+    return diagonal(resistance, WINDING_LOSS_AT_LIMIT_W / _scale(limits, scale) ** 2,
+                    "resistance")
+
+
+def winding_loss_J(rms_effort: Any, duration_s: float, weights: Any) -> float:
+    """J, the winding-loss term ∫ τᵀRτ dt = T Σᵢ Rᵢ rmsᵢ² of a motion, from its (n,) RMS
+    efforts (N·m or N), its duration (s) and R's diagonal (:func:`winding_loss_weights`)."""
+    return float(duration_s * np.sum(np.asarray(weights, float) * np.asarray(rms_effort) ** 2))
 
 
 @dataclass(frozen=True)
@@ -49,6 +79,10 @@ class TimeOptimal:
         if self.time_slack > 0.05:
             raise ValueError(f"time_slack: expected at most 0.05 (5 %), got {self.time_slack!r}")
 
+    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+        """(n,) the regularization's weights on τ², ``regularization / scale²``."""
+        return self.regularization / _scale(limits, scale) ** 2
+
 
 @dataclass(frozen=True)
 class SmoothTimeOptimal:
@@ -72,11 +106,14 @@ class SmoothTimeOptimal:
     def __post_init__(self):
         _check_duration(self.duration)
 
+    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+        """(n,) zeros: this stage puts no weight on τ² (it penalises the effort rate)."""
+        return np.zeros(len(_scale(limits, scale)))
+
 
 def objective_kind(objective) -> str:
     """The transcription's name for an objective: its ``kind``, else its ``name``."""
     return getattr(objective, "kind", objective.name)
-
 
 @dataclass(frozen=True)
 class TorqueMinimal:
@@ -98,6 +135,10 @@ class TorqueMinimal:
     def __post_init__(self):
         _check_duration(self.duration)
 
+    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+        """(n,) the diagonal of W for these limits: ``weights``, or ``1 / scale²``."""
+        return diagonal(self.weights, 1.0 / _scale(limits, scale) ** 2, "weights")
+
 
 @dataclass(frozen=True)
 class EnergyMinimal:
@@ -109,7 +150,8 @@ class EnergyMinimal:
         s.
     resistance : (n,) array_like or None
         Diagonal of R, W/(N·m)² or W/N²; None means ``50 W / τ_max²`` per joint
-        (a winding loss of 50 W at the effort limit, typical of 200–400 W servos).
+        (a winding loss of :data:`WINDING_LOSS_AT_LIMIT_W` at the effort limit, τ_max the
+        effort limit's magnitude).
     """
 
     duration: float
@@ -118,6 +160,10 @@ class EnergyMinimal:
 
     def __post_init__(self):
         _check_duration(self.duration)
+
+    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+        """(n,) the diagonal of R for these limits (:func:`winding_loss_weights`)."""
+        return winding_loss_weights(limits, self.resistance, scale)
 
 
 @dataclass(frozen=True)
