@@ -41,7 +41,7 @@ rms_ratio = {}
 for method, result, color in (("poly4567", poly, "tab:gray"),
                               ("torque_minimal", torque, "tab:blue")):
     check = verify(robot, result.trajectory, limits, simulate=False)
-    rms_ratio[method] = float(np.sqrt(np.mean((check["rms_effort"] / scale) ** 2)))
+    rms_ratio[method] = check["rms_effort_ratio"]
     print(f"{method:14s} cycle time {result.duration:.4f} s, RMS effort " + ", ".join(
         f"{n} {r:.3f} {u}" for n, r, u in zip(robot.joint_names, check["rms_effort"], units))
         + f"; RMS effort/limit {rms_ratio[method]:.3f}, peak effort/limit "

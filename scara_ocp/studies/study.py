@@ -169,11 +169,11 @@ def _duration(study: Study, method: str, results: dict[str, MethodResult]) -> fl
 def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[str, Any]:
     """The per-method summary written to ``summary.json``.
 
-    ``rms_effort_ratio`` is the RMS over joints of each joint's RMS effort divided by its
+    The figures are the verification's (:func:`scara_ocp.verification.verification.verify`),
+    e.g. ``rms_effort_ratio``, the RMS over joints of each joint's RMS effort divided by its
     effort limit: one dimensionless number per method. ``honours`` are the kinds the
     verification counted in ``max_limit_violation`` (the method's, less any ignored).
     """
-    effort_scale = limits.magnitude("effort")
     summary: dict[str, Any] = {}
     for method, result in results.items():
         v = result.verification
@@ -189,8 +189,7 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                 "peak_effort_ratio": dict(zip(robot.joint_names,
                                               np.asarray(v["peak_effort_ratio"]).tolist())),
                 "rms_effort": dict(zip(robot.joint_names, np.asarray(v["rms_effort"]).tolist())),
-                "rms_effort_ratio": float(np.sqrt(np.mean(
-                    (np.asarray(v["rms_effort"]) / effort_scale) ** 2))),
+                "rms_effort_ratio": v["rms_effort_ratio"],
                 "energy_J": v["energy_J"], "effort_squared_integral": v["effort_squared_integral"],
                 "max_limit_violation": v["max_limit_violation"],
                 "unhonoured_violations": v["unhonoured_violations"],

@@ -24,8 +24,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..errors import (InvalidArgument, OutputError, ProblemFileError, ScaraOcpError,
                      UnreachableError, UntrustedCache)
 from .problem_file import Study, parse_problem, tomllib
@@ -362,8 +360,7 @@ def _row(identifier: str, method: str, result, limits, resistance) -> dict:
                    # The winding loss EnergyMinimal counts, with the weights it solves with.
                    loss_J=winding_loss_J(v["rms_effort"], v["duration_s"],
                                          winding_loss_weights(limits, resistance)),
-                   rms_effort_ratio=float(np.sqrt(np.mean(
-                       (np.asarray(v["rms_effort"]) / limits.magnitude("effort")) ** 2))),
+                   rms_effort_ratio=v["rms_effort_ratio"],
                    max_limit_violation=float(v["max_limit_violation"]))
     return {k: (None if isinstance(x, float) and not math.isfinite(x) else x)
             for k, x in row.items()}

@@ -128,6 +128,9 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
             Per joint, the largest |τ| / (the effort bound on τ's side).
         ``rms_effort`` : (n,) ndarray
             N or N·m, sqrt((1/T) ∫ τ² dt), trapezoidal over the samples.
+        ``rms_effort_ratio`` : float
+            The RMS over joints of each joint's RMS effort divided by its effort limit
+            (the smaller of the two bounds): one dimensionless number per motion.
         ``energy_J`` : float
             J, the positive mechanical work ∫ Σᵢ max(τᵢ q̇ᵢ, 0) dt: each joint's motor
             pays for driving its joint and recovers nothing while braking, and no joint
@@ -368,18 +371,22 @@ def effort_figures(t: Any, qd: Any, tau: Any, effort_limits: Any) -> dict[str, A
     Returns
     -------
     dict
-        ``peak_effort_ratio`` (n,), ``rms_effort`` (n,) N or N·m, ``energy_J`` (J) and
-        ``effort_squared_integral``, as defined in :func:`verify`; integrals by the
-        trapezoidal rule.
+        ``peak_effort_ratio`` (n,), ``rms_effort`` (n,) N or N·m, ``rms_effort_ratio``,
+        ``energy_J`` (J) and ``effort_squared_integral``, as defined in :func:`verify`;
+        integrals by the trapezoidal rule.
     """
     t = np.asarray(t, dtype=float)
     qd = np.asarray(qd, dtype=float)
     tau = np.asarray(tau, dtype=float)
     duration = t[-1] - t[0]
     power = np.maximum(tau * qd, 0.0).sum(axis=1)
+    rms = np.sqrt(_trapezoid(tau**2, t) / duration)
+    bounds = np.asarray(effort_limits, dtype=float)
     return {
         "peak_effort_ratio": (limit_excess(tau, effort_limits, "torque") + 1.0).max(axis=0),
-        "rms_effort": np.sqrt(_trapezoid(tau**2, t) / duration),
+        "rms_effort": rms,
+        "rms_effort_ratio": float(np.sqrt(np.mean(
+            (rms / np.minimum(-bounds[:, 0], bounds[:, 1])) ** 2))),
         "energy_J": float(_trapezoid(power, t)),
         "effort_squared_integral": float(_trapezoid((tau**2).sum(axis=1), t)),
     }

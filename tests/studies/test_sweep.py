@@ -77,6 +77,7 @@ def test_row_loss_is_the_solved_winding_loss_with_asymmetric_effort_limits():
     verify_result(robot, result, limits, simulate=False, mujoco=False)
     row = _row("asymmetric", "energy_minimal", result, limits, None)
     assert row["loss_J"] + row["energy_J"] == pytest.approx(result.cost, rel=0.02)
+    assert row["rms_effort_ratio"] == result.verification["rms_effort_ratio"]
 
 
 def test_dask_local_cluster_matches_serial(grid_serial, tmp_path):

@@ -215,6 +215,9 @@ def test_rms_effort_and_energy_of_the_rail_move(seed):
     slope_at_half = power_scale / duration * s3(0.5) * s1(0.5)   # d(F q̇)/dt at T/2, W/s
     trapezoid_bias = h**2 / 12 * slope_at_half
     np.testing.assert_allclose(report["rms_effort"], rms, rtol=1e-9, atol=ROUNDING)
+    # The one RMS-effort ratio every report (summary, sweep row) takes from here.
+    ratio = math.sqrt(np.mean((np.array(rms) / seed.limits.magnitude("effort")) ** 2))
+    assert report["rms_effort_ratio"] == pytest.approx(ratio, rel=1e-9)
     assert report["effort_squared_integral"] == pytest.approx(squared, rel=1e-9)
     assert report["energy_J"] == pytest.approx(work + trapezoid_bias, rel=1e-9)
     assert abs(trapezoid_bias) < 1e-4 * work
