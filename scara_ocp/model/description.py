@@ -17,13 +17,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from ..errors import RobotFileError
 from ..input_bounds import MAX_JOINTS, magnitude_problem
+from ..toml_io import read_toml
 
 if TYPE_CHECKING:
     from .drives import Drive
@@ -199,20 +195,7 @@ def read_robot_file(path: str | Path) -> RobotDescription:
     if path.suffix.lower() == ".urdf":
         from .urdf import read_urdf   # urdf builds on this module's validators
         return read_urdf(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(f"{path}: cannot read robot file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        line = exc.object[:exc.start].count(b"\n") + 1
-        raise RobotFileError(
-            f"{path}: expected a UTF-8 text file, got byte {exc.object[exc.start]:#04x} "
-            f"on line {line}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{path}: malformed TOML ({exc})") from None
-    return parse_robot(data, source=str(path))
+    return parse_robot(read_toml(path, RobotFileError, "robot file"), source=str(path))
 
 
 _TOP_KEYS = {"name", "notes", "units", "gravity", "base", "dh", "joints", "payload"}

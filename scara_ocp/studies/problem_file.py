@@ -16,14 +16,11 @@ import numpy as np
 from ..model.description import LIMIT_KINDS, Limits
 from ..errors import ProblemFileError
 from ..input_bounds import MAX_DURATION_S, MAX_INTERVALS, MAX_ITERATIONS, magnitude_problem
+from ..toml_io import read_toml
 from ..planning.ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
 from ..planning.task import YAW_TOLERANCE, PickAndPlace
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
 
 METHODS = ("poly4567", "toppra", "ruckig", "time_optimal", "torque_minimal", "energy_minimal")
 FIXED_DURATION_METHODS = ("torque_minimal", "energy_minimal")
@@ -119,17 +116,8 @@ def read_problem_file(path: str | Path) -> Study:
         If the file cannot be read or parsed, or any field is missing, unknown or invalid.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot read problem file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ProblemFileError(f"{path}: expected a UTF-8 text file ({exc.reason})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(f"{path}: malformed TOML ({exc})") from None
-    return parse_problem(data, source=str(path), base_dir=path.parent)
+    return parse_problem(read_toml(path, ProblemFileError, "problem file"), source=str(path),
+                         base_dir=path.parent)
 
 
 def parse_problem(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Study:

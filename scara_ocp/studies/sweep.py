@@ -26,10 +26,11 @@ from typing import Any
 
 from ..errors import (InvalidArgument, OutputError, ProblemFileError, ScaraOcpError,
                      UnreachableError, UntrustedCache)
-from .problem_file import Study, parse_problem, tomllib
-from .sweep_executors import EXECUTORS, execute
 from ..input_bounds import MAX_SWEEP_TASKS
 from ..results_io import atomic_write_text, remove_stale_temporaries
+from ..toml_io import read_toml
+from .problem_file import Study, parse_problem
+from .sweep_executors import EXECUTORS, execute
 
 TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
              "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
@@ -109,15 +110,8 @@ def task_id(values: dict) -> str:
 def read_sweep_file(path: str | Path) -> Sweep:
     """Read and validate a sweep file; every error is one line naming the file and field."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot read sweep file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ProblemFileError(f"{path}: expected a UTF-8 text file ({exc.reason})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(f"{path}: malformed TOML ({exc})") from None
-    return parse_sweep(data, source=str(path), base_dir=path.parent)
+    return parse_sweep(read_toml(path, ProblemFileError, "sweep file"), source=str(path),
+                       base_dir=path.parent)
 
 
 def parse_sweep(data: dict, source: str = "<dict>", base_dir: Path | None = None) -> Sweep:
