@@ -9,9 +9,9 @@ The data flow, one subpackage per role (docs/architecture.md)::
     export: the model's functions as C sources.
 """
 
-from .errors import (InvalidArgument, MissingDependency, NotPlanarScara, OutputError,
-                     OutputExists, ProblemFileError, RobotFileError, ScaraOcpError,
-                     SolverFailed, UnreachableError, UntrustedCache)
+from .errors import (InvalidArgument, InvalidSetting, MissingDependency, NotPlanarScara,
+                     OutputError, OutputExists, ProblemFileError, RobotFileError,
+                     ScaraOcpError, SolverFailed, UnreachableError, UntrustedCache)
 from .export.export_c import CExport, export_c
 from .model.description import Limits, RobotDescription, parse_robot, read_robot_file
 from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
@@ -28,9 +28,9 @@ from .verification.verification import verify, verify_result
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "Limits", "MethodResult",
-    "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError", "OutputExists",
-    "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
+    "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "InvalidSetting", "Limits",
+    "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
+    "OutputExists", "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
     "RobotFileError", "ScaraOcpError", "SolverFailed", "TimeOptimal", "TorqueMinimal",
     "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
     "parse_robot", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",

@@ -65,5 +65,18 @@ class MissingDependency(ScaraOcpError, ImportError):
     """An optional package that this feature needs is not installed."""
 
 
+class InvalidSetting(ScaraOcpError, ValueError):
+    """A settings object refuses a value: ``field`` names the field, ``reason`` says what
+    was expected and what was given. Readers of files re-raise it naming the file's key."""
+
+    def __init__(self, field: str, reason: str) -> None:
+        super().__init__(field, reason)
+        self.field = field
+        self.reason = reason
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.reason}"
+
+
 class SolverFailed(ScaraOcpError, RuntimeError):
     """A numerical solver did not return a trustworthy solution."""

@@ -49,3 +49,9 @@ def magnitude_problem(value: Any) -> str | None:
     if abs(number) > MAX_MAGNITUDE:
         return f"a number of magnitude at most {MAX_MAGNITUDE:g}"
     return None
+
+
+def short_repr(value: Any) -> str:
+    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"

@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits
-from ..errors import ProblemFileError
-from ..input_bounds import MAX_DURATION_S, MAX_INTERVALS, MAX_ITERATIONS, magnitude_problem
+from ..errors import InvalidSetting, ProblemFileError
+from ..input_bounds import MAX_DURATION_S, magnitude_problem, short_repr
 from ..toml_io import read_toml
-from ..planning.ocp.problem import SOLVERS, TRANSCRIPTIONS, OcpSettings
+from ..planning.ocp.problem import OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
 from ..planning.task import YAW_TOLERANCE, PickAndPlace
 
@@ -31,6 +31,7 @@ _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
 # Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
 _FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
                "energy_minimal": {"duration", "resistance"}}
+_SETTING_OF_KEY = {"N": "intervals"}  # [solver] keys named differently in OcpSettings
 _SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit",
                 "compile"}
 
@@ -244,10 +245,7 @@ class _Checker:
         return value
 
 
-def _short(value: Any) -> str:
-    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+_short = short_repr
 
 
 def _task(check: _Checker, table: dict) -> PickAndPlace:
@@ -321,42 +319,12 @@ def _limits(check: _Checker, table: dict) -> tuple[dict, tuple[str, ...]]:
     return overrides, tuple(k for k in LIMIT_KINDS if k in ignore)
 
 
-def _multiple_shooting_flag(check: _Checker, table: dict, name: str, transcription: str,
-                            reason: str) -> bool:
-    """A boolean ``[solver]`` field that only multiple shooting may set to true."""
-    value = table.get(name, False)
-    if not isinstance(value, bool):
-        check.fail(f"solver.{name}", f"expected true or false, got {value!r}")
-    if value and transcription == "collocation":
-        check.fail(f"solver.{name}", 'expected false with transcription = "collocation" '
-                   f"({reason}), got true")
-    return value
-
-
 def _settings(check: _Checker, table: dict) -> OcpSettings:
+    """The ``[solver]`` table as OcpSettings, which validates it; its refusals name the key."""
     check.keys(table, _SOLVER_KEYS, "solver")
-    intervals = check.integer(table.get("N", 100), "solver.N", 12, MAX_INTERVALS)
-    transcription = table.get("transcription", "multiple_shooting")
-    if transcription not in TRANSCRIPTIONS:
-        check.fail("solver.transcription", f"expected one of {', '.join(TRANSCRIPTIONS)}, "
-                   f"got {transcription!r}")
-    solver = table.get("solver", "ipopt")
-    if solver not in SOLVERS:
-        check.fail("solver.solver", f"expected one of {', '.join(SOLVERS)}, got {solver!r}")
-    tolerance = check.number(table.get("tolerance", 1e-8), "solver.tolerance", positive=True)
-    if tolerance >= 1:
-        check.fail("solver.tolerance", f"expected a number in (0, 1), got {tolerance!r}")
-    iterations = check.integer(table.get("max_iterations", 500), "solver.max_iterations", 1,
-                               MAX_ITERATIONS)
-    # Collocation holds efforts constant per interval, so accelerations jump; and its
-    # NLP embeds the task, so it is not compiled.
-    jerk = _multiple_shooting_flag(check, table, "jerk_limit", transcription,
-                                   'use "multiple_shooting" for jerk-limited motions')
-    compile_ = _multiple_shooting_flag(check, table, "compile", transcription,
-                                       "only the multiple-shooting NLP is compiled")
-    if solver == "fatrop" and transcription == "multiple_shooting":
-        check.fail("solver.solver", 'fatrop needs transcription = "collocation" (it does '
-                   'not converge on the multiple-shooting NLP here), got "multiple_shooting"')
-    return OcpSettings(intervals=intervals, transcription=transcription, solver=solver,
-                       tolerance=tolerance, max_iterations=iterations, jerk_limit=jerk,
-                       compile=compile_)
+    try:
+        return OcpSettings(**{_SETTING_OF_KEY.get(key, key): value
+                              for key, value in table.items()})
+    except InvalidSetting as exc:
+        key = next((k for k, f in _SETTING_OF_KEY.items() if f == exc.field), exc.field)
+        check.fail(f"solver.{key}", exc.reason)

@@ -140,7 +140,8 @@ def test_no_compiler_falls_back_to_the_symbolic_solver_and_says_why(cache, monke
 
 
 def test_compile_is_refused_with_collocation():
-    with pytest.raises(ValueError, match="compile: supported with transcription"):
+    with pytest.raises(ValueError,
+                       match='compile: expected false with transcription = "collocation"'):
         OcpSettings(compile=True, transcription="collocation")
     with pytest.raises(ValueError, match="compile: expected true or false"):
         OcpSettings(compile="yes")

@@ -356,7 +356,7 @@ def test_fatrop_matches_ipopt_on_collocation(seed_case):
 
 
 def test_fatrop_with_multiple_shooting_is_refused():
-    with pytest.raises(ValueError, match="fatrop is supported with transcription"):
+    with pytest.raises(ValueError, match='solver: fatrop needs transcription = "collocation"'):
         OcpSettings(solver="fatrop")
 
 

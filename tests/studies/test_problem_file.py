@@ -21,7 +21,8 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from scara_ocp import ProblemFileError, load_robot
+from scara_ocp import OcpSettings, ProblemFileError, load_robot
+from scara_ocp.errors import InvalidSetting
 from scara_ocp.planning.ocp.problem import SOLVERS, TRANSCRIPTIONS
 from scara_ocp.studies.problem_file import (_FIXED_KEYS, _SECTIONS, _SOLVER_KEYS, _STUDY_KEYS,
                                     _TASK_KEYS, METHODS, parse_problem, read_problem_file)
@@ -327,7 +328,7 @@ BAD_VALUES = {
     "tolerance_one": ("solver.tolerance", 1, r"solver\.tolerance: expected a number in "
                                              r"\(0, 1\), got 1\.0"),
     "tolerance_negative": ("solver.tolerance", -1e-6, r"solver\.tolerance: expected a number "
-                                                      r"> 0"),
+                                                      r"in \(0, 1\), got -1e-06"),
     "max_iterations_zero": ("solver.max_iterations", 0, r"solver\.max_iterations: expected an "
                                                         r"integer from 1 to 100000, got 0"),
     "max_iterations_float": ("solver.max_iterations", 10.0, r"solver\.max_iterations: expected "
@@ -352,6 +353,30 @@ BAD_VALUES = {
                                r"\"collocation\""),
     "unknown_solver_key": ("solver.print_level", 5, r"solver\.print_level: unknown field"),
 }
+
+
+# [solver] tables that OcpSettings refuses: the file must give OcpSettings' own reason,
+# under the file's key (N for intervals), not a second, drifting copy of the rule.
+SETTINGS_REFUSED = {
+    "N": {"N": 11}, "N_float": {"N": 12.5}, "transcription": {"transcription": "direct"},
+    "solver": {"solver": "snopt"}, "tolerance": {"tolerance": 0.0},
+    "tolerance_string": {"tolerance": "1e-8"}, "max_iterations": {"max_iterations": 0},
+    "jerk_limit": {"jerk_limit": "yes"}, "compile": {"compile": 1},
+    "fatrop_multiple_shooting": {"solver": "fatrop"},
+    "jerk_limit_collocation": {"transcription": "collocation", "jerk_limit": True},
+    "compile_collocation": {"transcription": "collocation", "compile": True},
+}
+
+
+@pytest.mark.parametrize("case", sorted(SETTINGS_REFUSED), ids=sorted(SETTINGS_REFUSED))
+def test_solver_table_gives_the_settings_own_reason(case):
+    table = SETTINGS_REFUSED[case]
+    with pytest.raises(InvalidSetting) as direct:
+        OcpSettings(**{("intervals" if k == "N" else k): v for k, v in table.items()})
+    key = "N" if direct.value.field == "intervals" else direct.value.field
+    with pytest.raises(ProblemFileError,
+                       match=re.escape(f"<dict>: solver.{key}: {direct.value.reason}") + "$"):
+        parse_problem(changed("solver", table))
 
 
 @pytest.mark.parametrize("case", sorted(BAD_VALUES), ids=sorted(BAD_VALUES))

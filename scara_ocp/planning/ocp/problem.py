@@ -13,6 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import InvalidSetting
+from ...input_bounds import MAX_INTERVALS, MAX_ITERATIONS, short_repr
+
 TRANSCRIPTIONS = ("multiple_shooting", "collocation")
 SOLVERS = ("ipopt", "fatrop")
 WINDING_LOSS_AT_LIMIT_W = 50.0
@@ -213,37 +216,50 @@ class OcpSettings:
     compile: bool = False
 
     def __post_init__(self):
+        # The one validation of the solver settings; problem files rely on it too.
         if isinstance(self.intervals, bool) or not isinstance(self.intervals, int) \
-                or self.intervals < 12:
-            raise ValueError(f"intervals: expected an integer >= 12, got {self.intervals!r}")
+                or not 12 <= self.intervals <= MAX_INTERVALS:
+            raise InvalidSetting("intervals", f"expected an integer from 12 to {MAX_INTERVALS}, "
+                                 f"got {short_repr(self.intervals)}")
         if self.transcription not in TRANSCRIPTIONS:
-            raise ValueError(f"transcription: expected one of {', '.join(TRANSCRIPTIONS)}, "
-                             f"got {self.transcription!r}")
+            raise InvalidSetting("transcription", f"expected one of {', '.join(TRANSCRIPTIONS)}, "
+                                 f"got {self.transcription!r}")
         if self.solver not in SOLVERS:
-            raise ValueError(f"solver: expected one of {', '.join(SOLVERS)}, "
-                             f"got {self.solver!r}")
+            raise InvalidSetting("solver", f"expected one of {', '.join(SOLVERS)}, "
+                                 f"got {self.solver!r}")
+        if isinstance(self.tolerance, int) and not isinstance(self.tolerance, bool):
+            object.__setattr__(self, "tolerance", float(self.tolerance))  # a TOML 1 is 1.0
         if not (isinstance(self.tolerance, float) and 0 < self.tolerance < 1):
-            raise ValueError(f"tolerance: expected a number in (0, 1), got {self.tolerance!r}")
+            raise InvalidSetting("tolerance", f"expected a number in (0, 1), "
+                                 f"got {self.tolerance!r}")
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
-                or self.max_iterations < 1:
-            raise ValueError(f"max_iterations: expected a positive integer, "
-                             f"got {self.max_iterations!r}")
-        if self.solver == "fatrop" and self.transcription == "multiple_shooting":
+                or not 1 <= self.max_iterations <= MAX_ITERATIONS:
+            raise InvalidSetting("max_iterations", f"expected an integer from 1 to "
+                                 f"{MAX_ITERATIONS}, got {short_repr(self.max_iterations)}")
+        collocation = self.transcription == "collocation"
+        # Collocation holds efforts constant per interval, so accelerations jump; and its
+        # NLP embeds the task, so it is not compiled.
+        for name, reason in (("jerk_limit", 'use "multiple_shooting" for jerk-limited motions'),
+                             ("compile", "only the multiple-shooting NLP is compiled")):
+            value = getattr(self, name)
+            if not isinstance(value, bool):
+                raise InvalidSetting(name, f"expected true or false, got {value!r}")
+            if value and collocation:
+                raise InvalidSetting(name, 'expected false with transcription = "collocation" '
+                                     f"({reason}), got true")
+        if self.solver == "fatrop" and not collocation:
             # Measured here: fatrop stalls for hundreds of iterations on the
             # multiple-shooting time-optimal NLP while it converges on collocation.
-            raise ValueError('solver: fatrop is supported with transcription = '
-                             '"collocation" (it does not converge on multiple shooting here)')
+            raise InvalidSetting("solver", 'fatrop needs transcription = "collocation" (it does '
+                                 'not converge on the multiple-shooting NLP here), '
+                                 f"got {self.transcription!r}")
         if not isinstance(self.continuation, bool):
-            raise ValueError(f"continuation: expected true or false, "
-                             f"got {self.continuation!r}")
-        if not isinstance(self.compile, bool):
-            raise ValueError(f"compile: expected true or false, got {self.compile!r}")
-        if self.compile and self.transcription != "multiple_shooting":
-            raise ValueError('compile: supported with transcription = "multiple_shooting" '
-                             'only (the collocation NLP embeds the task)')
-        if not 0.02 <= self.rise_fraction <= 0.4:
-            raise ValueError(f"rise_fraction: expected a number in [0.02, 0.4], "
-                             f"got {self.rise_fraction!r}")
+            raise InvalidSetting("continuation", f"expected true or false, "
+                                 f"got {self.continuation!r}")
+        if not (isinstance(self.rise_fraction, (int, float))
+                and 0.02 <= self.rise_fraction <= 0.4):
+            raise InvalidSetting("rise_fraction", f"expected a number in [0.02, 0.4], "
+                                 f"got {self.rise_fraction!r}")
 
     def phase_intervals(self) -> tuple[int, int, int]:
         """Intervals of the rise, the transfer and the descent."""
