@@ -27,8 +27,8 @@ OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))
 PAYLOAD = 0.5  # kg
 
-robot = scara_ocp.load_robot("seed", payload_mass=PAYLOAD)   # the robot carries the payload
-task = scara_ocp.standard_cycle(robot, payload=PAYLOAD)
+task = scara_ocp.standard_cycle("seed", payload=PAYLOAD)
+robot = task.carried_by(scara_ocp.load_robot("seed"))   # the robot carries the task's payload
 limits = robot.limits
 waypoints = task.waypoints(robot)               # (4, n): pick, lifted, lifted, place
 poly = plan_poly4567(robot, waypoints, limits)

@@ -25,8 +25,8 @@ OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))
 PAYLOAD = 0.5  # kg
 
-robot = scara_ocp.load_robot("seed", payload_mass=PAYLOAD)
-task = scara_ocp.standard_cycle(robot, payload=PAYLOAD)
+task = scara_ocp.standard_cycle("seed", payload=PAYLOAD)
+robot = task.carried_by(scara_ocp.load_robot("seed"))
 limits = robot.limits
 poly = plan_poly4567(robot, task.waypoints(robot), limits)
 torque = solve_ocp(robot, task, limits, TorqueMinimal(duration=poly.duration),

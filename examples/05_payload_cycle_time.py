@@ -29,9 +29,9 @@ PAYLOADS = np.linspace(0.0, 6.0, 5)  # kg
 
 times, phases = [], []
 for payload in PAYLOADS:
-    # The Robot's payload drives the dynamics; the task only records it.
-    robot = scara_ocp.load_robot("irb910sc", payload_mass=payload)
-    task = scara_ocp.standard_cycle(robot, payload=payload)
+    # The task holds the payload; the robot that carries it drives the dynamics.
+    task = scara_ocp.standard_cycle("irb910sc", payload=payload)
+    robot = task.carried_by(scara_ocp.load_robot("irb910sc"))
     waypoints = task.waypoints(robot)
     poly = plan_poly4567(robot, waypoints, robot.limits)
     toppra = plan_toppra(robot, waypoints, robot.limits)

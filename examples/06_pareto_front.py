@@ -30,8 +30,8 @@ OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
 PAYLOAD = 0.5        # kg
 SETTINGS = OcpSettings(intervals=40)
 
-robot = scara_ocp.load_robot("seed", payload_mass=PAYLOAD)
-task = scara_ocp.standard_cycle(robot, payload=PAYLOAD)
+task = scara_ocp.standard_cycle("seed", payload=PAYLOAD)
+robot = task.carried_by(scara_ocp.load_robot("seed"))
 limits = robot.limits
 poly = plan_poly4567(robot, task.waypoints(robot), limits)
 fastest = solve_ocp(robot, task, limits, TimeOptimal(), warm_start=poly, settings=SETTINGS)

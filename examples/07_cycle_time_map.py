@@ -30,8 +30,8 @@ OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
 PAYLOAD = 3.0                                   # kg, the rated payload
 RADII, ANGLES = np.array([0.3, 0.4, 0.5, 0.6]), np.radians(np.arange(0, 121, 30))  # m, rad
 
-robot = scara_ocp.load_robot("irb910sc", payload_mass=PAYLOAD)
-base_task = scara_ocp.standard_cycle(robot, payload=PAYLOAD)
+base_task = scara_ocp.standard_cycle("irb910sc", payload=PAYLOAD)
+robot = base_task.carried_by(scara_ocp.load_robot("irb910sc"))
 optimal = np.full((RADII.size, ANGLES.size), np.nan)   # s; rows: radii, columns: angles
 ratio = optimal.copy()
 for (i, radius), (k, angle) in itertools.product(enumerate(RADII), enumerate(ANGLES)):

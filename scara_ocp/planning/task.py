@@ -114,6 +114,16 @@ class PickAndPlace:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
 
+    def carried_by(self, robot: Robot) -> Robot:
+        """``robot`` carrying this task's payload (itself when it already does).
+
+        The task is the one source of the payload: the planners that take a task, and the
+        studies, get their robot from here rather than setting the mass a second time.
+        """
+        if math.isclose(robot.payload.mass, self.payload, rel_tol=0.0, abs_tol=1e-12):
+            return robot
+        return robot.with_payload(self.payload)
+
     def waypoints(self, robot: Robot) -> np.ndarray:
         """(4, n) joint configurations at the via points, by IK, for a tool that does not spin.
 

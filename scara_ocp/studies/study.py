@@ -228,7 +228,7 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
     from ..verification.verification import verify_result
 
     study = load_study(problem)
-    robot = load_robot(study.robot, payload_mass=study.task.payload)
+    robot = study.task.carried_by(load_robot(study.robot))
     limits = study.limits_for(robot.limits, robot.joint_names)
     destination = Path(out) if out is not None else Path("results") / study.name
     check_destination(destination, force)  # at once, not after the solves

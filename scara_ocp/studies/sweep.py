@@ -193,7 +193,7 @@ def run_task(sweep: Sweep, values: dict) -> dict:
             base_dir = None if sweep.base_dir is None else Path(sweep.base_dir)
             study = parse_problem(_variant(sweep.base, values, factor is not None),
                                   source=sweep.source, base_dir=base_dir)
-            robot = _robot(study.robot, study.task.payload)
+            robot = _robot(study)
             limits = study.limits_for(robot.limits, robot.joint_names)
             study.task.waypoints(robot)
         except UnreachableError as exc:
@@ -321,12 +321,13 @@ def rows_csv(rows: list[dict], axes: list[str]) -> str:
 _ROBOTS: dict = {}
 
 
-def _robot(name: str, payload: float):
-    """The robot with a payload, loaded once per worker process and robot-file content."""
-    key = (name, payload, _robot_digest(name))
+def _robot(study: Study):
+    """The study's robot carrying its task's payload, loaded once per worker process and
+    robot-file content."""
+    key = (study.robot, study.task.payload, _robot_digest(study.robot))
     if key not in _ROBOTS:
         from ..model.robot import load_robot
-        _ROBOTS[key] = load_robot(name, payload_mass=payload)
+        _ROBOTS[key] = study.task.carried_by(load_robot(study.robot))
     return _ROBOTS[key]
 
 

@@ -153,6 +153,20 @@ def test_time_optimal_beats_the_baselines(seed_case):
     assert optimum.duration <= 0.95 * ruckig.duration
 
 
+def test_the_payload_comes_from_the_task(seed_case):
+    # The same task solved from the robot without payload: solve_ocp takes the payload
+    # from the task (it used to refuse the mismatch), so it solves the very same NLP and
+    # IPOPT takes the very same steps; 1e-9 s only allows for the order of floating-point
+    # sums.
+    robot, task, base, optimum = seed_case
+    bare = scara_ocp.load_robot("seed", payload_mass=0.0)
+    result = solve_ocp(bare, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=N_TEST))
+    assert result.ok, result.message
+    assert result.duration == pytest.approx(optimum.duration, abs=1e-9)
+    assert result.iterations == optimum.iterations
+
+
 def test_time_optimal_holds_limits_between_grid_points(seed_case):
     # Resampled at 1 kHz from its own interpolation and re-checked with our inverse
     # dynamics: the efforts at both interval ends keep any violation below 1 %.

@@ -47,7 +47,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     Parameters
     ----------
     robot : Robot
-        Carrying the task's payload.
+        The robot; the task's payload replaces its own (:meth:`PickAndPlace.carried_by`).
     task : PickAndPlace
     limits : Limits
     objective : TimeOptimal, TorqueMinimal or EnergyMinimal
@@ -60,9 +60,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
         problem that fails.
     """
     settings = settings or OcpSettings()
-    if not math.isclose(task.payload, robot.payload.mass, abs_tol=1e-12):
-        raise ValueError(f"task.payload: {task.payload:g} kg differs from the robot's payload "
-                         f"{robot.payload.mass:g} kg (use robot.with_payload(task.payload))")
+    robot = task.carried_by(robot)
     result = _solve_stage(robot, task, limits, objective, warm_start, settings,
                           minimum_duration)
     if isinstance(objective, TimeOptimal) and result.ok:
