@@ -22,9 +22,11 @@ NEEDS = ("toppra", "ruckig", "sympy")
 # Modules whose functions the doc names without a ``scara_ocp.`` prefix.
 # The package comes last: its attribute ``equations`` is the module, not the function.
 MODULES = ("scara_ocp.planning.polynomials", "scara_ocp.planning.baselines.poly4567",
-           "scara_ocp.planning.baselines.toppra_path", "scara_ocp.planning.baselines.ruckig_segments",
-           "scara_ocp.planning.ocp", "scara_ocp.verification.verification", "scara_ocp.studies.forces",
-           "scara_ocp.model.equations", "scara_ocp.errors", "scara_ocp.planning.trajectory", "scara_ocp")
+           "scara_ocp.planning.baselines.toppra_path",
+           "scara_ocp.planning.baselines.ruckig_segments", "scara_ocp.planning.ocp",
+           "scara_ocp.verification.verification", "scara_ocp.studies.forces",
+           "scara_ocp.model.equations", "scara_ocp.errors", "scara_ocp.planning.trajectory",
+           "scara_ocp")
 HEADING_NAME = re.compile(r"`([A-Za-z_][\w.]*)[`(]")
 
 

@@ -1,4 +1,5 @@
-"""Tests of scara_ocp/model/ik/inverse_kinematics.py: the closed form, the numerical IK, their errors."""
+"""Tests of scara_ocp/model/ik/inverse_kinematics.py: the closed form, the numerical IK and
+their errors."""
 
 import copy
 import functools

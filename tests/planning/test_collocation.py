@@ -10,7 +10,8 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
-from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, problem, solve, solve_ocp
+from scara_ocp.planning.ocp import (OcpSettings, TimeOptimal, TorqueMinimal, problem, solve,
+                                    solve_ocp)
 from scara_ocp.planning.ocp.collocation import (DEGREE, HORIZONTAL_TOLERANCE, build_collocation,
                                        collocation_roots, lagrange_basis)
 from scara_ocp.planning.task import PickAndPlace, standard_cycle

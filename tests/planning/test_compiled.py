@@ -1,4 +1,5 @@
-"""Tests of scara_ocp.planning.ocp.compiled: one solver per NLP structure, compiled once per machine."""
+"""Tests of scara_ocp.planning.ocp.compiled: one solver per NLP structure, compiled once per
+machine."""
 
 import hashlib
 import json

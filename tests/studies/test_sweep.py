@@ -1,4 +1,5 @@
-"""Tests of scara_ocp/studies/sweep.py: grids, failed tasks, resume, executors, sweep-file errors."""
+"""Tests of scara_ocp/studies/sweep.py: grids, failed tasks, resume, executors and sweep-file
+errors."""
 
 import copy
 import csv

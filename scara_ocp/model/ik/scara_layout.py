@@ -3,8 +3,8 @@
 :func:`detect_planar_scara` reads a :class:`PlanarScaraLayout` (which joints are the
 shoulder, elbow, wrist roll, quill and rail; the link lengths; the signs and offsets of
 the link angles) off a robot's own forward kinematics and confirms it on random
-configurations (FK∘IK = identity), so no number is hard-coded. :class:`~scara_ocp.errors.NotPlanarScara`
-says why a chain does not fit.
+configurations (FK∘IK = identity), so no number is hard-coded.
+:class:`~scara_ocp.errors.NotPlanarScara` says why a chain does not fit.
 
 :func:`_closed_form` is the IK on that layout (it lives here because the detection confirms
 the layout with it); the solver users call, and the numerical method for other chains,

@@ -1,7 +1,7 @@
 """Solvers for the multiple-shooting NLP: reused within a process, compiled once per machine.
 
-The multiple-shooting NLP depends on a :class:`~scara_ocp.planning.ocp.shooting_stages.ShootingStructure`
-only (task, limits and payload are parameters), so its solver is built once per
+The multiple-shooting NLP depends on a
+:class:`~scara_ocp.planning.ocp.shooting_stages.ShootingStructure` only (task, limits and payload are parameters), so its solver is built once per
 structure and solver options and kept for the life of the process. With
 ``OcpSettings(compile=True)`` the NLP's functions (cost, constraints, gradient, Jacobian,
 Hessian of the Lagrangian) are also written as C by CasADi, compiled with the system C
