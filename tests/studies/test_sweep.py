@@ -61,10 +61,10 @@ def test_row_loss_is_the_solved_winding_loss_with_asymmetric_effort_limits():
     """A sweep row's loss_J + energy_J is the energy-minimal optimum's own cost.
 
     The effort limits are made asymmetric (upper bound 1.5 times the lower's magnitude), so
-    a loss weighted by the smaller bound instead of the larger one, which the transcription
-    uses, would be 2.25 times too large on every joint. The row is computed on the 1 kHz
-    resampling and the cost by the transcription's trapezoidal rule on N = 30 intervals:
-    they agree to well under 2 % (measured 0.6 %); the smaller bound would give 79 % more.
+    a loss weighted by one bound while the transcription weights its cost by the other is
+    off by a factor 2.25 on every joint (79 % more loss on this motion, measured when the
+    two differed). The row is computed on the 1 kHz resampling and the cost by the
+    transcription's trapezoidal rule on N = 30 intervals: within 2 % (0.6 % measured).
     """
     robot = load_robot("seed", payload_mass=0.5)
     task = standard_cycle(robot, payload=0.5)
