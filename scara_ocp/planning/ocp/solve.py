@@ -100,7 +100,10 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         fastest.message += f"; the smoothing stage failed ({smooth.status}), kept the fastest"
         return fastest
     smooth.details["minimum_time_s"] = minimum
-    smooth.details["smoothing"] = stage
+    # MethodResult.cost stays stage 1's objective (s, about T*): callers that pick the
+    # best of several warm starts compare minimum times, not smoothing costs.
+    smooth.details["smoothing"] = {**stage, "cost": smooth.cost}
+    smooth.cost = fastest.cost
     for key in ("continuation", "warm_start"):  # how the minimum time was reached
         if key in fastest.details:
             smooth.details[key] = fastest.details[key]
