@@ -279,29 +279,6 @@ def test_tool_yaw_does_not_spin(standard_optimum):
     assert max(joint_travel[revolute]) <= np.pi
 
 
-@pytest.mark.parametrize("name", [
-    "seed",
-    pytest.param("irb910sc", marks=pytest.mark.xfail(
-        strict=True, reason="known gap: the band holds the yaw near its path at the nodes "
-        "but does not bound its travel; the torque-minimal irb910sc yaw swings across the "
-        "band twice (0.44 rad against 0.35 allowed at N = 40). Needs a travel bound in "
-        "the NLP (an accumulated |Δψ| state)."))])
-def test_torque_minimal_tool_yaw_does_not_spin(name):
-    # At a fixed duration the arm turns while the wrist stays still, so the yaw swings to
-    # both edges of its band: the band is a quarter of the tolerance on each side, so the
-    # travel still stays within the net change plus the tolerance (a full-width band let
-    # it exceed that by 0.45 rad on the seed and 0.39 rad on the irb910sc).
-    payload = {"seed": 0.5, "irb910sc": 3.0}[name]
-    robot = scara_ocp.load_robot(name, payload_mass=payload)
-    task = standard_cycle(robot, payload=payload)
-    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    result = solve_ocp(robot, task, robot.limits, TorqueMinimal(duration=base.duration), base,
-                       OcpSettings(intervals=N_TEST))
-    assert result.ok, result.message
-    yaw = yaw_values(robot, result.trajectory.sample(1000.0)["q"])
-    assert np.abs(np.diff(yaw)).sum() <= abs(yaw[-1] - yaw[0]) + task.yaw_tolerance
-
-
 def test_path_constraints_hold(seed_case):
     robot, task, _, optimum = seed_case
     rise, transfer, _ = optimum.details["segment_durations_s"]

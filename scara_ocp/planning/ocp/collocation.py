@@ -18,7 +18,7 @@ finely:
 * acceleration limits (``FD(q, q̇, τ_k)``) hold at each interval's start and inner
   collocation points, not in between (see :data:`HONOURS`);
 * the end yaws, where given, are imposed on the unwrapped yaw and the yaw stays within
-  a quarter of ``task.yaw_tolerance`` of its short-way path at the nodes; with a free yaw that
+  ``task.yaw_tolerance`` of its short-way path at the nodes; with a free yaw that
   band is not imposed (it would couple the first and the last stage);
 * the costs integrate exactly for piecewise-constant efforts; the energy objective's
   positive power ``max(τ_i q̇_i, 0)`` is bounded by slacks at the collocation points

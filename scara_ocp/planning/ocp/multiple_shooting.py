@@ -14,7 +14,7 @@ Formulation (docs/ocp.md has the equations):
   middle of every interval and at the final node;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
   rise and at the place during the descent, ``z ≥`` the clearance during the transfer;
-  the unwrapped tool yaw within a quarter of ``task.yaw_tolerance`` of its short-way path.
+  the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path.
 
 An infinite limit (a kind a study ignores, or a robot file without it) is no bound:
 its rows or variable bounds are infinite and its scale falls back to a finite one.

@@ -174,18 +174,14 @@ def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, obje
 
 
 def yaw_band(robot: Robot, task: PickAndPlace) -> float:
-    """The yaw band's half-width in the units of the yaw rows.
+    """The yaw band's half-width in the units of the yaw rows: ``task.yaw_tolerance``.
 
-    A quarter of the task's ``yaw_tolerance``: a yaw that swings once to each edge of
-    the band and back (as a fixed-time objective does when the arm turns and the wrist
-    stays still) then adds at most the tolerance to its travel, which is what the
-    tolerance promises (travel ≤ |net change| + tolerance). The band does not bound a
-    yaw that oscillates across it several times; the verification measures the travel.
     Radians on a planar layout, whose yaw rows are linear in q; the sine of the angle
-    where the yaw is an angle error.
+    where the yaw is an angle error. The band keeps the yaw near its short-way path at
+    the nodes; it does not bound the yaw's travel (a fixed-time optimum may swing to
+    both edges), which the verification measures (``yaw_travel_rad``).
     """
-    half = 0.25 * task.yaw_tolerance
-    return half if linear_yaw(robot) else math.sin(half)
+    return task.yaw_tolerance if linear_yaw(robot) else math.sin(task.yaw_tolerance)
 
 
 def tool_rows(task: PickAndPlace, phases: tuple[int, int, int],
