@@ -12,10 +12,12 @@ other promises are in ``docs/reliability.md``.
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import sys
 from pathlib import Path
 
+from . import __version__
 from .errors import InvalidArgument, OutputExists, ScaraOcpError, SolverFailed
 from .input_bounds import MAX_DURATION_S, MAX_FPS, MAX_MAGNITUDE, MAX_WORKERS
 
@@ -37,6 +39,8 @@ def _payload(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a mass in [0, {MAX_MAGNITUDE:g}] kg, "
                                          f"got {shown!r}")
     return value
+
+_log = logging.getLogger("scara_ocp.cli")
 
 
 def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:
@@ -84,7 +88,7 @@ def _command_forces(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / "forces" / safe_name(robot.name)
     paths = write_forces(robot, result, out, force=args.force)
     print(report(robot, result))
-    print("wrote " + ", ".join(str(p) for p in paths))
+    _log.info("wrote %s", ", ".join(str(p) for p in paths))
     return 0
 
 
@@ -112,8 +116,8 @@ def _command_export_c(args: argparse.Namespace) -> int:
     export = export_c(robot, out, prefix=args.prefix, payload_input=args.payload_input,
                       force=args.force)
     print(export.report())
-    print(f"wrote {out}/ ({', '.join(p.name for p in export.files)})")
-    print(f"build with: make -C {out}")
+    _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
+    _log.info("build with: make -C %s", out)
     return 0
 
 
@@ -126,7 +130,7 @@ def _command_animate(args: argparse.Namespace) -> int:
         paths = [side_by_side(args.result_dir, methods=methods, out=args.out, fps=args.fps)]
     else:
         paths = animate(args.result_dir, out=args.out, methods=args.methods, fps=args.fps)
-    print("wrote " + ", ".join(str(p) for p in paths))
+    _log.info("wrote %s", ", ".join(str(p) for p in paths))
     return 0
 
 
@@ -147,25 +151,14 @@ def _command_robot(args: argparse.Namespace) -> int:
 
 
 def _command_study(args: argparse.Namespace) -> int:
-    from .studies.study import (honours_letters, run_study, violation_text,
-                                worst_other_violation)
+    from .studies.study import run_study
 
-    summary = run_study(args.problem, out=args.out, force=args.force)
+    # Each method's line is logged by run_study as the method finishes.
+    summary = run_study(args.problem, out=args.out, force=args.force, verbose=args.verbose)
     out = Path(args.out) if args.out else Path("results") / summary["study"]
-    failed = []
-    for method, entry in summary["methods"].items():
-        duration = entry["duration_s"]
-        text = f"{duration:.4f} s" if duration is not None else "   –    "
-        # The violation is over the honoured kinds only; the others are shown beside it.
-        end_error = entry.get("end_error_m")
-        extra = (f"  honours {honours_letters(entry['honours'])}  violation "
-                 f"{violation_text(entry)}  other {worst_other_violation(entry)}  end error "
-                 + (f"{end_error:.1e} m" if end_error is not None else "–")
-                 if "max_limit_violation" in entry else "")
-        print(f"{method:24s} {entry['status']:16s} {text}{extra}")
-        if entry["status"] != "ok":
-            failed.append(f"{method}: {entry['message']}")
-    print(f"wrote {out}/ (summary.json, summary.md, <method>.csv, figures)")
+    failed = [f"{method}: {entry['message']}" for method, entry in summary["methods"].items()
+              if entry["status"] != "ok"]
+    _log.info("wrote %s/ (summary.json, summary.md, timings.json, <method>.csv, figures)", out)
     if failed:  # the results are written: a failure is a result too
         raise SolverFailed("; ".join(failed))
     return 0
@@ -181,20 +174,48 @@ def _command_sweep(args: argparse.Namespace) -> int:
         raise InvalidArgument(f"--scheduler: needs --executor dask, got --executor "
                               f"{args.executor}")
     result = run_sweep(args.problem, out=args.out, executor=args.executor,
-                       scheduler=args.scheduler, max_workers=args.workers)
-    print(f"{len(result.computed)} tasks computed, {len(result.reused)} reused, "
-          f"{len(result.failed)} failed")
-    print(f"wrote {result.out}/ ({', '.join(p.name for p in result.files)}, tasks/)")
+                       scheduler=args.scheduler, max_workers=args.workers,
+                       progress=not args.quiet)
+    _log.info("%d tasks computed, %d reused, %d failed", len(result.computed),
+              len(result.reused), len(result.failed))
+    _log.info("wrote %s/ (%s, tasks/)", result.out, ", ".join(p.name for p in result.files))
     return 0
+
+
+def _configure_logging(args: argparse.Namespace) -> None:
+    """Progress on stdout through the ``scara_ocp`` logger: INFO by default, DEBUG with
+    --verbose, nothing below WARNING with --quiet."""
+    level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
+    logger = logging.getLogger("scara_ocp")
+    for handler in list(logger.handlers):
+        if getattr(handler, "_scara_ocp_cli", False):
+            logger.removeHandler(handler)
+    handler = logging.StreamHandler(sys.stdout)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    handler._scara_ocp_cli = True
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    logger.propagate = False
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="scara-ocp", description="SCARA dynamics and optimal pick-and-place motion.")
+    parser.add_argument("--version", action="version", version=f"scara-ocp {__version__}")
+    # Accepted before and after the subcommand; SUPPRESS keeps a subcommand's default from
+    # overwriting a flag given before it.
+    talk = argparse.ArgumentParser(add_help=False)
+    for holder in (parser, talk):
+        volume = holder.add_mutually_exclusive_group()
+        volume.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                            help="say more: each warm start, and the solver's iterations")
+        volume.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                            help="print nothing but errors")
     commands = parser.add_subparsers(dest="command", required=True)
 
     forces = commands.add_parser(
-        "forces", help="efforts along a 4-5-6-7 move: Model 1, Model 2 and MuJoCo (seed Figs 3-4)")
+        "forces", parents=[talk],
+        help="efforts along a 4-5-6-7 move: Model 1, Model 2 and MuJoCo (seed Figs 3-4)")
     _robot_argument(forces)
     forces.add_argument("--duration", type=float, default=1.0, help="move duration, s (default 1.0)")
     forces.add_argument("--pick", type=_floats, help="start joint values, comma-separated, SI (m, rad)")
@@ -208,7 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="replace an existing output folder that scara-ocp wrote")
     forces.set_defaults(run=_command_forces)
 
-    eqs = commands.add_parser("equations", help="print the closed-form equations of motion")
+    eqs = commands.add_parser(
+        "equations", parents=[talk],
+        help="print the closed-form equations of motion")
     _robot_argument(eqs)
     eqs.add_argument("--latex", action="store_true", help="LaTeX instead of plain text")
     eqs.add_argument("--threshold", type=float, default=1e-6,
@@ -219,14 +242,16 @@ def build_parser() -> argparse.ArgumentParser:
     eqs.set_defaults(run=_command_equations)
 
     study = commands.add_parser(
-        "study", help="run a study file: every method on one task, verified, to results/")
+        "study", parents=[talk],
+        help="run a study file: every method on one task, verified, to results/")
     study.add_argument("problem", help="problem file (problems/*.toml)")
     study.add_argument("--out", help="output folder (default results/<study name>)")
     study.add_argument("--force", action="store_true", help="replace an existing output folder")
     study.set_defaults(run=_command_study)
 
     export = commands.add_parser(
-        "export-c", help="write the model functions as a C library (header, Makefile, example)")
+        "export-c", parents=[talk],
+        help="write the model functions as a C library (header, Makefile, example)")
     _robot_argument(export)
     export.add_argument("--out", help="output folder (default results/export-c/<robot>)")
     export.add_argument("--prefix",
@@ -240,7 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(run=_command_export_c)
 
     animation = commands.add_parser(
-        "animate", help="GIFs of a study's results: the robot from above and the side, efforts")
+        "animate", parents=[talk],
+        help="GIFs of a study's results: the robot from above and the side, efforts")
     animation.add_argument("result_dir", help="a study's results folder (results/<study name>)")
     animation.add_argument("--methods", nargs="+",
                            help="methods to draw (default: time_optimal and poly4567, if present)")
@@ -253,7 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     animation.set_defaults(run=_command_animate)
 
     sweep = commands.add_parser(
-        "sweep", help="run a study over a grid of tasks (resumable), to a table and figures")
+        "sweep", parents=[talk],
+        help="run a study over a grid of tasks (resumable), to a table and figures")
     sweep.add_argument("problem", help="sweep file (problems/*sweep*.toml)")
     sweep.add_argument("--executor", choices=("serial", "process", "dask"), default="process",
                        help="where tasks run (default process: a local pool)")
@@ -264,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "tasks already stored there are reused")
     sweep.set_defaults(run=_command_sweep)
 
-    robot = commands.add_parser("robot", help="check a robot file and print its joints")
+    robot = commands.add_parser("robot", parents=[talk], help="check a robot file and print its joints")
     robot.add_argument("robot", help="built-in robot name or robot file")
     robot.set_defaults(run=_command_robot)
     return parser
@@ -274,6 +301,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``scara-ocp``; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.verbose, args.quiet = getattr(args, "verbose", False), getattr(args, "quiet", False)
+    if args.verbose and args.quiet:
+        parser.error("--verbose and --quiet exclude each other")
+    _configure_logging(args)
     try:
         return args.run(args)
     except SolverFailed as exc:

@@ -100,6 +100,31 @@ def csv_text(header: Sequence[str], columns: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
+def read_csv_columns(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str | None]]:
+    """Read a CSV written by :func:`csv_text`: ``{name: (rows,) array}`` and
+    ``{name: unit}``, the names without their ``[unit]`` (see :mod:`scara_ocp.units`).
+
+    Raises
+    ------
+    ScaraOcpError
+        If the file cannot be read or is not a numeric table.
+    """
+    from .units import split_column
+
+    path = Path(path)
+    try:
+        with open(path, encoding="utf-8") as stream:
+            header = stream.readline().rstrip("\n").split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise ScaraOcpError(f"{path}: cannot be read as a CSV table ({exc})") from None
+    if data.shape[1] != len(header):
+        raise ScaraOcpError(f"{path}: {len(header)} columns in the header, "
+                            f"{data.shape[1]} in the rows")
+    names, units = zip(*(split_column(cell) for cell in header))
+    return ({name: data[:, k] for k, name in enumerate(names)}, dict(zip(names, units)))
+
+
 def save_figure(figure, path: str | Path, dpi: int = 110) -> Path:
     """Save a matplotlib figure atomically (format from the suffix)."""
     import io

@@ -170,12 +170,12 @@ run = ["poly4567", "time_optimal"]
 [solver]
 N = 20
 """
-RESULT_FILES = ("summary.json", "summary.md", "poly4567.csv", "time_optimal.csv",
-                "joints.png", "workspace.png", "bars.png")
+RESULT_FILES = ("summary.json", "summary.md", "timings.json", "poly4567.csv",
+                "time_optimal.csv", "joints.png", "workspace.png", "bars.png")
+# Set-up and solve times moved to timings.json (issue 15: summary.json is reproducible).
 SUMMARY_METHOD_FIELDS = ("duration_s", "peak_effort_ratio", "rms_effort", "rms_effort_ratio",
                          "energy_J", "max_limit_violation", "end_error_m",
-                         "end_error_mujoco_m", "iterations", "setup_time_s", "solve_time_s",
-                         "status", "message")
+                         "end_error_mujoco_m", "iterations", "status", "message")
 
 
 def run_cli(*args, cwd: Path) -> subprocess.CompletedProcess:
@@ -292,9 +292,10 @@ def test_study_csv_columns_follow_the_joint_names(small_study, method):
     path, out = small_study
     joints = load_robot("seed").joint_names
     lines = (out / f"{method}.csv").read_text(encoding="utf-8").splitlines()
+    # Each header cell carries its unit, and the tool's columns follow (issue 15).
     expected = ["t"] + [f"{prefix}_{name}" for prefix in ("q", "qd", "qdd", "tau")
-                        for name in joints]
-    assert lines[0].split(",") == expected
+                        for name in joints] + ["tool_x", "tool_y", "tool_z", "tool_yaw"]
+    assert [cell.split("[", 1)[0] for cell in lines[0].split(",")] == expected
     first, last = ([float(v) for v in line.split(",")] for line in (lines[1], lines[-1]))
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert first[0] == 0.0

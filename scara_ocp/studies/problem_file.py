@@ -33,7 +33,7 @@ _FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
                "energy_minimal": {"duration", "resistance"}}
 _SETTING_OF_KEY = {"N": "intervals"}  # [solver] keys named differently in OcpSettings
 _SOLVER_KEYS = {"N", "transcription", "solver", "tolerance", "max_iterations", "jerk_limit",
-                "compile"}
+                "compile", "verbose"}
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,12 @@ temporary folder that is renamed into place only when everything is written.
 from __future__ import annotations
 
 import json
+import logging
 import math
+import time
+from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -24,12 +27,18 @@ from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.trajectory import MethodResult
+from ..units import column, trajectory_columns, units_table
 from ..verification.verification import KIND_LETTERS
 
 SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_ratio",
                   "rms_effort", "rms_effort_ratio", "energy_J", "max_limit_violation",
                   "unhonoured_violations", "yaw_travel_rad", "joint_travel", "end_error_m",
-                  "end_error_mujoco_m", "iterations", "setup_time_s", "solve_time_s")
+                  "end_error_mujoco_m", "iterations")
+# How a solver was obtained depends on the machine and its cache, not on the task: these
+# details go to timings.json with every "*time_s", so that summary.json is reproducible.
+MACHINE_DETAILS = ("compiled", "compile_error", "source", "timings")
+
+log = logging.getLogger(__name__)
 
 
 def load_study(problem: str | Path | dict) -> Study:
@@ -39,11 +48,13 @@ def load_study(problem: str | Path | dict) -> Study:
     return read_problem_file(problem)
 
 
-def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
+def plan_all(study: Study, robot: Robot,
+             finished: Callable[[MethodResult], None] | None = None) -> dict[str, MethodResult]:
     """Run every requested method (and the ones they depend on) on the study's task.
 
     Returns the results keyed by method, in the study's order; ``"ruckig"`` also adds
-    ``"ruckig_torque_feasible"``.
+    ``"ruckig_torque_feasible"``. ``finished``, if given, is called with each result the
+    moment it is planned (to verify and report it while the others still run).
 
     Raises
     ------
@@ -58,23 +69,27 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
     except UnreachableError as exc:
         raise ProblemFileError(f"{study.source}: task: {exc}") from None
     results: dict[str, MethodResult] = {}
-    results["poly4567"] = plan_poly4567(robot, waypoints, limits)
+
+    def add(result: MethodResult) -> None:
+        result = _within_duration_bound(result)
+        results[result.method] = result
+        if finished is not None:
+            finished(result)
+
+    add(plan_poly4567(robot, waypoints, limits))
     wanted = set(study.methods)
     if "toppra" in wanted:
         from ..planning.baselines.toppra_path import plan_toppra
-        results["toppra"] = plan_toppra(robot, waypoints, limits)
+        add(plan_toppra(robot, waypoints, limits))
     if "ruckig" in wanted:
         from ..planning.baselines.ruckig_segments import plan_ruckig
-        results["ruckig"] = plan_ruckig(robot, waypoints, limits)
-        results["ruckig_torque_feasible"] = plan_ruckig(robot, waypoints, limits,
-                                                        torque_feasible=True)
-    results = {method: _within_duration_bound(result) for method, result in results.items()}
+        add(plan_ruckig(robot, waypoints, limits))
+        add(plan_ruckig(robot, waypoints, limits, torque_feasible=True))
     warm = _best_baseline(results)
     # The time-optimal duration is also the lower bound a fixed duration is checked against.
     if wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
-        results["time_optimal"] = (_time_optimal(robot, task, limits, study, results)
-                                   if warm is not None else _no_warm_start("time_optimal",
-                                                                           results))
+        add(_time_optimal(robot, task, limits, study, results) if warm is not None
+            else _no_warm_start("time_optimal", results))
     optimum = results.get("time_optimal")
     minimum = optimum.duration if optimum is not None and optimum.ok else None
     for method, objective_type in (("torque_minimal", TorqueMinimal),
@@ -89,10 +104,12 @@ def plan_all(study: Study, robot: Robot) -> dict[str, MethodResult]:
         key = "weights" if method == "torque_minimal" else "resistance"
         objective = objective_type(duration, **{key: study.weights.get(method)})
         if warm is None:
-            results[method] = _no_warm_start(method, results)
+            add(_no_warm_start(method, results))
             continue
-        results[method] = solve_ocp(robot, task, limits, objective, warm, study.settings,
-                                    minimum_duration=minimum)
+        log.info("%s: solving (N = %d, %.4g s, from %s) ...", method,
+                 study.settings.intervals, duration, warm.method)
+        add(solve_ocp(robot, task, limits, objective, warm, study.settings,
+                      minimum_duration=minimum))
     order = [m for m in study.methods for m in ([m, "ruckig_torque_feasible"]
                                                 if m == "ruckig" else [m])]
     return {m: results[m] for m in order}
@@ -110,13 +127,25 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
         if result.ok and len(segments) == 3 and segments not in seen:
             seen.add(segments)
             starts.append(result)
-    solved = [solve_ocp(robot, task, limits, TimeOptimal(), start, study.settings)
-              for start in starts]
+    log.info("time_optimal: solving (N = %d) from each of %s ...", study.settings.intervals,
+             ", ".join(start.method for start in starts))
+    solved = []
+    for start in starts:
+        solved.append(solve_ocp(robot, task, limits, TimeOptimal(), start, study.settings))
+        log.debug("time_optimal from %s: %s, %.4g s, %d iterations in %.2f s", start.method,
+                  solved[-1].status, solved[-1].duration, solved[-1].iterations,
+                  solved[-1].solve_time_s)
     best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
     best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status)
                                    for start, r in zip(starts, solved)}
-    best.setup_time_s = sum(r.setup_time_s for r in solved)
-    best.solve_time_s = sum(r.solve_time_s for r in solved)
+    # The returned solve keeps its own times; the others' go to timings.json.
+    best.details["timings"] = {
+        "total_setup_time_s": sum(r.setup_time_s for r in solved),
+        "total_solve_time_s": sum(r.solve_time_s for r in solved),
+        "warm_starts": {start.method: {"setup_time_s": r.setup_time_s,
+                                       "solve_time_s": r.solve_time_s,
+                                       "iterations": r.iterations}
+                        for start, r in zip(starts, solved)}}
     return best
 
 
@@ -182,7 +211,6 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
             "duration_s": result.duration if result.trajectory is not None else None,
             "honours": list(v["honours"]) if v else list(result.honours),
             "iterations": result.iterations,
-            "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
         }
         if v:
             entry.update({
@@ -200,14 +228,62 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                 "joint_travel": dict(zip(robot.joint_names,
                                          np.asarray(v["joint_travel"]).tolist())),
             })
-        entry["details"] = result.details
+        entry["details"] = _split_timings(result.details)[0]
         summary[method] = entry
     return _jsonable(summary)
 
 
+def timings(results: dict[str, MethodResult]) -> dict[str, Any]:
+    """The machine-specific part of each method's result, written to ``timings.json``.
+
+    Per method: ``setup_time_s`` and ``solve_time_s`` of the returned solve,
+    ``total_solve_time_s`` over every solve it took (the time-optimal problem is solved
+    from each baseline and the fastest kept), ``warm_start`` (the start that won) and the
+    details that depend on the machine or its cache (compile time, solver source, the
+    baselines' own timings), in s.
+    """
+    table: dict[str, Any] = {}
+    for method, result in results.items():
+        machine = _split_timings(result.details)[1]
+        extra = machine.pop("timings", {})
+        table[method] = {
+            "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
+            "total_solve_time_s": extra.pop("total_solve_time_s", result.solve_time_s),
+            "total_setup_time_s": extra.pop("total_setup_time_s", result.setup_time_s),
+            "warm_start": result.details.get("warm_start"), **extra, "details": machine}
+    return _jsonable(table)
+
+
+def _split_timings(details: Any, path: str = "") -> tuple[Any, dict[str, Any]]:
+    """``details`` without the machine-specific entries, and those entries keyed by path."""
+    machine: dict[str, Any] = {}
+    if isinstance(details, dict):
+        kept = {}
+        for key, value in details.items():
+            where = f"{path}.{key}" if path else str(key)
+            if str(key).endswith("time_s") or (not path and key in MACHINE_DETAILS):
+                machine[where] = value
+            else:
+                kept[key], inner = _split_timings(value, where)
+                machine.update(inner)
+        return kept, machine
+    if isinstance(details, (list, tuple)):
+        kept = []
+        for k, value in enumerate(details):
+            item, inner = _split_timings(value, f"{path}[{k}]")
+            kept.append(item)
+            machine.update(inner)
+        return kept, machine
+    return details, machine
+
+
 def run_study(problem: str | Path | dict, out: str | Path | None = None,
-              force: bool = False, figures: bool = True) -> dict[str, Any]:
+              force: bool = False, figures: bool = True,
+              verbose: bool = False) -> dict[str, Any]:
     """Run a study and write its results folder.
+
+    Each method is verified the moment it is planned and reported on the
+    ``scara_ocp.study`` logger (INFO: one line per method; DEBUG: each warm start).
 
     Parameters
     ----------
@@ -219,31 +295,45 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
         Replace an existing output folder.
     figures : bool
         Also draw the figures.
+    verbose : bool
+        Let the solver print its iterations (as ``[solver] verbose = true``).
 
     Returns
     -------
     dict
-        The summary, as written to ``summary.json``.
+        The summary, as written to ``summary.json``. The machine-specific timings are
+        written to ``timings.json`` beside it, which git ignores.
     """
     from ..verification.verification import verify_result
 
     study = load_study(problem)
+    if verbose:
+        study = replace(study, settings=replace(study.settings, verbose=True))
     robot = study.task.carried_by(load_robot(study.robot))
     limits = study.limits_for(robot.limits, robot.joint_names)
     destination = Path(out) if out is not None else Path("results") / study.name
     check_destination(destination, force)  # at once, not after the solves
-    results = plan_all(study, robot)
-    for result in results.values():
+    started = time.perf_counter()
+
+    def finished(result: MethodResult) -> None:
         # Measured against the real limits, ignored kinds included.
         verify_result(robot, result, limits, ignored=study.ignored_limits)
+        log.info("%s", method_line(summarize(robot, {result.method: result},
+                                             limits)[result.method], result.method))
+
+    results = plan_all(study, robot, finished)
     summary = {"study": study.name, "robot": robot.name, "source": study.source,
                "task": _task_dict(study), "joint_names": list(robot.joint_names),
                "limits": {k: np.asarray(getattr(limits, k)).tolist() for k in LIMIT_KINDS},
                "ignored_limits": list(study.ignored_limits),
-               "methods": summarize(robot, results, limits)}
+               "methods": summarize(robot, results, limits),
+               "units": units_table(robot.joint_names, robot.joint_types)}
     with atomic_folder(destination, force=force) as folder:
         atomic_write_text(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
         atomic_write_text(folder / "summary.md", summary_markdown(summary))
+        atomic_write_text(folder / "timings.json", json.dumps(
+            {"study_time_s": time.perf_counter() - started, "methods": timings(results)},
+            indent=2) + "\n")
         for method, result in results.items():
             if result.trajectory is not None:
                 atomic_write_text(folder / f"{method}.csv", trajectory_csv(robot, result))
@@ -254,14 +344,36 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
 
 
 def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0) -> str:
-    """CSV of a trajectory resampled at ``rate_hz``: t, q_*, qd_*, qdd_*, tau_*."""
+    """CSV of a trajectory resampled at ``rate_hz``.
+
+    Columns ``t``, ``q_<joint>``, ``qd_<joint>``, ``qdd_<joint>``, ``tau_<joint>``, then
+    the tool point ``tool_x``, ``tool_y``, ``tool_z`` (m, world frame) and ``tool_yaw``
+    (rad, unwrapped along the motion); each header cell carries its unit, ``q_b1[m]``
+    (:mod:`scara_ocp.units`).
+    """
     samples = result.trajectory.sample(rate_hz)
     tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
-    header = ["t"] + [f"{prefix}_{name}" for prefix in ("q", "qd", "qdd", "tau")
-                      for name in robot.joint_names]
+    tool = robot.fk(samples["q"])[0]
+    yaw = np.unwrap(np.atleast_1d(robot.yaw(samples["q"])).ravel())
+    units = trajectory_columns(robot.joint_names, robot.joint_types)
     columns = np.hstack([samples["t"][:, None], samples["q"], samples["qd"],
-                         samples["qdd"], tau])
-    return csv_text(header, columns)
+                         samples["qdd"], tau, tool, yaw[:, None]])
+    return csv_text([column(name, unit) for name, unit in units.items()], columns)
+
+
+def method_line(entry: dict[str, Any], method: str) -> str:
+    """One line of progress for a method's summary entry: status, duration, honoured
+    kinds, the violations (honoured and other) and the end error."""
+    duration = entry.get("duration_s")
+    text = f"{duration:.4f} s" if duration is not None else "   –    "
+    extra = ""
+    if "max_limit_violation" in entry:
+        # The violation is over the honoured kinds only; the others are shown beside it.
+        end_error = entry.get("end_error_m")
+        extra = (f"  honours {honours_letters(entry['honours'])}  violation "
+                 f"{violation_text(entry)}  other {worst_other_violation(entry)}  end error "
+                 + (f"{end_error:.1e} m" if end_error is not None else "–"))
+    return f"{method:24s} {entry['status']:16s} {text}{extra}"
 
 
 def honours_letters(kinds: Any) -> str:
@@ -315,8 +427,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     lines = [f"# {summary['study']} ({summary['robot']})", "",
              "| method | status | duration [s] | honours | peak effort / limit "
              "| RMS effort / limit | energy [J] | max limit violation | worst other violation "
-             "| yaw travel [rad] | end error [m] | iterations | solve [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| yaw travel [rad] | end error [m] | iterations |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for method, entry in summary["methods"].items():
         def fmt(key, spec=".4g"):
             value = entry.get(key)
@@ -330,7 +442,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             f"{fmt('rms_effort_ratio', '.3f')} | {fmt('energy_J', '.3g')} | "
             f"{violation_text(entry)} | {worst_other_violation(entry)} | "
             f"{fmt('yaw_travel_rad', '.3f')} | {fmt('end_error_m', '.1e')} | "
-            f"{entry['iterations']} | {fmt('solve_time_s', '.3f')} |")
+            f"{entry['iterations']} |")
     ignored = summary.get("ignored_limits") or []
     lines += ["", f"Peak effort ratios per joint in the order {', '.join(names)}. "
               "Every trajectory is resampled at 1 kHz from its own interpolation; efforts are "
@@ -339,7 +451,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
               "respect (P position, V velocity, A acceleration, J jerk, E effort; · not); "
               "*max limit violation* is the worst over those, *worst other violation* the "
               "worst over the rest, measured all the same (∞: the acceleration jumps, so the "
-              "jerk is unbounded).", ""]
+              "jerk is unbounded). Set-up and solve times depend on the machine: they are in "
+              "`timings.json`.", ""]
     if ignored:
         lines += [f"Ignored limits (`[limits] ignore`): {', '.join(ignored)}. The planners "
                   "were not given them; the verification still measures them against the "

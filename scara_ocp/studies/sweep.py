@@ -13,12 +13,14 @@ does.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import hashlib
 import io
 import itertools
 import json
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,12 +33,14 @@ from ..results_io import atomic_write_text, remove_stale_temporaries
 from ..toml_io import read_toml
 from .problem_file import Study, parse_problem
 from .sweep_executors import EXECUTORS, execute
+from ..planning.ocp.compiled import cache_directory
 
 TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
              "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
              "lift": ("lift", None), "payload": ("payload", None)}
 CSV_FIELDS = ("task_id", "method", "status", "duration_s", "energy_J", "loss_J",
               "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -277,18 +281,26 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None,
         else:
             records[stored["task_id"]] = stored
     result = SweepResult([], out, reused=list(records))
+    settings = sweep.study.settings
+    log.info("sweep %s: %d tasks, %d stored already, %d to run (%s executor)",
+             sweep.study.name, len(tasks), len(records), len(todo), executor)
+    if todo and settings.compile:
+        # The first task of each worker waits for it: say so before the bar stands still.
+        log.info("compiling the NLP (once, ~10 s) unless %s has it; the bar moves after",
+                 cache_directory())
     bar = _progress_bar(len(todo), progress)
     try:
-        for record in execute(run_task, sweep, todo, executor, scheduler, max_workers):
-            atomic_write_text(store / f"{record['task_id']}.json",
-                              json.dumps(record, indent=1) + "\n")
-            records[record["task_id"]] = record
-            result.computed.append(record["task_id"])
-            if record["status"] != "ok":
-                result.failed.append(record["task_id"])
-            if bar is not None:
-                bar.set_postfix(done=len(result.computed), failed=len(result.failed))
-                bar.update()
+        with _logging_above(bar):
+            for record in execute(run_task, sweep, todo, executor, scheduler, max_workers):
+                atomic_write_text(store / f"{record['task_id']}.json",
+                                  json.dumps(record, indent=1) + "\n")
+                records[record["task_id"]] = record
+                result.computed.append(record["task_id"])
+                if record["status"] != "ok":
+                    result.failed.append(record["task_id"])
+                if bar is not None:
+                    bar.set_postfix(done=len(result.computed), failed=len(result.failed))
+                    bar.update()
     finally:
         if bar is not None:
             bar.close()
@@ -434,3 +446,11 @@ def _progress_bar(total: int, enabled: bool):
         return None
     from tqdm import tqdm
     return tqdm(total=total, desc="sweep", unit="task", postfix={"done": 0, "failed": 0})
+
+
+def _logging_above(bar):
+    """While the bar runs, log lines (a worker compiling, say) go above it (tqdm.write)."""
+    if bar is None:
+        return contextlib.nullcontext()
+    from tqdm.contrib.logging import logging_redirect_tqdm
+    return logging_redirect_tqdm(loggers=[logging.getLogger("scara_ocp")])

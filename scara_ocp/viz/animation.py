@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import ScaraOcpError
 from .plots import COLORS
-from ..results_io import atomic_write_bytes
+from ..results_io import atomic_write_bytes, read_csv_columns
 from ..model.robot import Robot, load_robot
 
 DEFAULT_METHODS = ("time_optimal", "poly4567")
@@ -84,7 +84,8 @@ def read_summary(result_dir: str | Path) -> dict[str, Any]:
 
 
 def read_track(result_dir: str | Path, method: str, joint_names: Sequence[str]) -> Track:
-    """Read ``<result_dir>/<method>.csv`` (columns t, q_<joint>, ..., tau_<joint>).
+    """Read ``<result_dir>/<method>.csv`` (columns ``t[s]``, ``q_<joint>[unit]``, ...,
+    ``tau_<joint>[unit]``; the units are not needed here).
 
     Raises
     ------
@@ -94,13 +95,11 @@ def read_track(result_dir: str | Path, method: str, joint_names: Sequence[str]) 
     path = Path(result_dir) / f"{method}.csv"
     if not path.is_file():
         raise ScaraOcpError(f"{path}: missing (method {method!r} did not run or failed)")
-    header = path.read_text().split("\n", 1)[0].split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    column, _ = read_csv_columns(path)
     wanted = ["t"] + [f"{kind}_{name}" for kind in ("q", "tau") for name in joint_names]
-    missing = [c for c in wanted if c not in header]
+    missing = [c for c in wanted if c not in column]
     if missing:
         raise ScaraOcpError(f"{path}: missing columns {', '.join(missing)}")
-    column = {name: data[:, header.index(name)] for name in wanted}
     n = len(joint_names)
     return Track(method, column["t"] - column["t"][0],
                  np.column_stack([column[c] for c in wanted[1:1 + n]]),

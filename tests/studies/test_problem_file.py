@@ -452,7 +452,7 @@ DOCUMENTED_DEFAULTS = {
     "lift": "`0.025`", "orientation": '`"free"`', "payload": "`0.0`", "branch": '`"auto"`',
     "N": "`100`", "transcription": '`"multiple_shooting"`', "solver": '`"ipopt"`',
     "tolerance": "`1e-8`", "max_iterations": "`500`", "jerk_limit": "`false`",
-    "compile": "`false`",
+    "compile": "`false`", "verbose": "`false`",
 }
 
 
@@ -474,7 +474,7 @@ def test_documented_defaults_match_the_code(field, default):
               "solver": study.settings.solver, "tolerance": study.settings.tolerance,
               "max_iterations": study.settings.max_iterations,
               "jerk_limit": study.settings.jerk_limit,
-              "compile": study.settings.compile}[field]
+              "compile": study.settings.compile, "verbose": study.settings.verbose}[field]
     assert actual == value
 
 
@@ -502,4 +502,14 @@ def test_ignore_and_yaw_tolerance_are_read():
     assert parse_problem(minimal()).task.yaw_tolerance == pytest.approx(math.radians(20))
     data["task"]["yaw_tolerance"] = 0.0
     with pytest.raises(ProblemFileError, match=r"task.yaw_tolerance: expected a number > 0"):
+        parse_problem(data)
+
+
+def test_solver_verbose_is_accepted_and_checked():
+    data = minimal()
+    data["solver"] = {"verbose": True}
+    assert parse_problem(data).settings.verbose is True
+    data["solver"] = {"verbose": "yes"}
+    with pytest.raises(ProblemFileError, match=r"solver\.verbose: expected true or false, "
+                                               r"got 'yes'$"):
         parse_problem(data)

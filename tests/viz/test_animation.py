@@ -14,6 +14,7 @@ pytest.importorskip("matplotlib")
 Image = pytest.importorskip("PIL.Image")
 
 import scara_ocp  # noqa: E402
+from scara_ocp.results_io import read_csv_columns  # noqa: E402
 from scara_ocp.viz.animation import (animate, effort_bars, frame_times, read_summary,  # noqa: E402
                                  read_track, sample_indices, side_by_side)
 
@@ -53,7 +54,7 @@ def test_the_bars_peak_is_the_csv_peak(study_dir, method):
     summary = read_summary(study_dir)
     names = summary["joint_names"]
     track = read_track(study_dir, method, names)
-    csv = np.genfromtxt(study_dir / f"{method}.csv", delimiter=",", names=True)
+    csv, _ = read_csv_columns(study_dir / f"{method}.csv")
     tau = np.column_stack([csv[f"tau_{name}"] for name in names])
     limit = np.asarray(summary["limits"]["effort"])[:, 1]      # the seed's are symmetric
     expected = np.max(np.abs(tau), axis=0) / limit

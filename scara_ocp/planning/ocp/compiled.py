@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import platform
 import shutil
@@ -57,6 +58,7 @@ NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_h
 COMPILE_TIMEOUT_S = 600.0
 
 _SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
+_log = logging.getLogger(__name__)
 
 
 def cache_directory() -> Path:
@@ -184,6 +186,9 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
         if _intact(library):
             return library, "disk", 0.0
         _discard(library)  # absent, or damaged: truncated, replaced, half-copied
+        # Measured 10-13 s for the seed's N = 100 NLP on a 2-core machine (benchmarks/).
+        _log.info("compiling the NLP to C (once per machine and problem structure, "
+                  "~10 s) into %s", directory)
         started = time.perf_counter()
         symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
                              {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})

@@ -247,6 +247,8 @@ class OcpSettings:
             if value and collocation:
                 raise InvalidSetting(name, 'expected false with transcription = "collocation" '
                                      f"({reason}), got true")
+        if not isinstance(self.verbose, bool):
+            raise InvalidSetting("verbose", f"expected true or false, got {self.verbose!r}")
         if self.solver == "fatrop" and not collocation:
             # Measured here: fatrop stalls for hundreds of iterations on the
             # multiple-shooting time-optimal NLP while it converges on collocation.
