@@ -59,6 +59,9 @@ def _floats(text: str) -> list[float]:
     return values
 
 
+MAX_SLOW = 100.0   # --slow: the largest slow-motion factor
+
+
 def _bounded(flag: str, value: float | None, upper: float, unit: str) -> None:
     """Refuse a command-line number outside (0, upper] (nan included), naming the flag."""
     if value is not None and not 0.0 < value <= upper:
@@ -123,13 +126,18 @@ def _command_export_c(args: argparse.Namespace) -> int:
 
 def _command_animate(args: argparse.Namespace) -> int:
     from .viz.animation import DEFAULT_METHODS, animate, side_by_side
+    from .model.robot import load_robot
 
     _bounded("--fps", args.fps, MAX_FPS, "frames per second")
+    # 100× slower at 240 fps is already 24 000 frames a second of motion: enough.
+    _bounded("--slow", args.slow, MAX_SLOW, "times slower than real time")
+    robot = load_robot(args.robot) if args.robot is not None else None
+    options = {"fps": args.fps, "robot": robot, "slow": args.slow, "video": args.format}
     if args.side_by_side:
         methods = args.methods or DEFAULT_METHODS
-        paths = [side_by_side(args.result_dir, methods=methods, out=args.out, fps=args.fps)]
+        paths = [side_by_side(args.result_dir, methods=methods, out=args.out, **options)]
     else:
-        paths = animate(args.result_dir, out=args.out, methods=args.methods, fps=args.fps)
+        paths = animate(args.result_dir, out=args.out, methods=args.methods, **options)
     _log.info("wrote %s", ", ".join(str(p) for p in paths))
     return 0
 
@@ -266,16 +274,25 @@ def build_parser() -> argparse.ArgumentParser:
 
     animation = commands.add_parser(
         "animate", parents=[talk],
-        help="GIFs of a study's results: the robot from above and the side, efforts")
+        help="animations of a study's results: the robot from above and the side, efforts")
     animation.add_argument("result_dir", help="a study's results folder (results/<study name>)")
+    animation.add_argument("--robot",
+                           help="robot file to draw, for a study of your own robot (default: "
+                                "the built-in robot named in summary.json)")
     animation.add_argument("--methods", nargs="+",
                            help="methods to draw (default: time_optimal and poly4567, if present)")
     animation.add_argument("--side-by-side", action="store_true",
-                           help="all methods in one GIF, in sync (default: one GIF per method)")
+                           help="all methods in one animation, in sync (default: one per method)")
     animation.add_argument("--fps", type=float, default=30.0,
-                           help="frames per second; plays in real time (default 30)")
-    animation.add_argument("--out", help="output folder, or with --side-by-side the GIF's path "
-                                         "(default: RESULT_DIR, side_by_side.gif)")
+                           help="frames per second (default 30)")
+    animation.add_argument("--slow", type=float, default=1.0, metavar="K",
+                           help="slow motion: K times slower than real time, with K times "
+                                "the frames (default 1, real time)")
+    animation.add_argument("--format", choices=("auto", "gif", "mp4"), default="auto",
+                           help="auto (default): MP4 when ffmpeg is found, GIF otherwise; "
+                                "with --side-by-side an --out suffix decides")
+    animation.add_argument("--out", help="output folder, or with --side-by-side the file's path "
+                                         "(default: RESULT_DIR, side_by_side.gif or .mp4)")
     animation.set_defaults(run=_command_animate)
 
     sweep = commands.add_parser(

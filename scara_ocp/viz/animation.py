@@ -1,16 +1,20 @@
-"""Animated GIFs of a study's results folder: the robot moving, with its efforts.
+"""Animations of a study's results folder: the robot moving, with its efforts.
 
-:func:`animate` writes one GIF per method, and :func:`side_by_side` writes several methods
-in one GIF, in sync. Each row of a GIF shows one method, in three panels:
+:func:`animate` writes one animation per method, and :func:`side_by_side` writes several
+methods in one, in sync. MP4 when ffmpeg is available, GIF otherwise (or as asked). Each
+row shows one method, in three panels:
 
-- the robot from above (x–y), drawn from ``Robot.frame_poses``, with the tool path;
+- the robot from above (x–y), drawn from ``Robot.frame_poses``, with the tool path and a
+  pointer along the tool's x axis (its yaw);
 - the robot from the side (y–z);
 - one horizontal bar per joint, the current |effort| / limit, with the peak so far.
 
 Everything is read from what :func:`scara_ocp.studies.study.run_study` wrote: ``summary.json``
 gives the robot, the joint names and the effort limits, and ``<method>.csv`` gives the
 1 kHz trajectory. The CSV's efforts are used as they are; nothing is recomputed or solved
-here. The robot is only needed for the drawing (kinematics). Needs matplotlib and Pillow.
+here. The robot is only needed for the drawing (kinematics): the built-in one named in
+``summary.json``, or the robot file given. The figure is rendered once; each frame
+redraws only what moves (blitting). Needs matplotlib and Pillow (and ffmpeg for MP4).
 """
 
 from __future__ import annotations
@@ -31,8 +35,9 @@ from ..model.robot import Robot, load_robot
 DEFAULT_METHODS = ("time_optimal", "poly4567")
 """The methods :func:`animate` draws when none are given (those present)."""
 
-HOLD_START_S = 0.2   # s of GIF time on the start pose, so that the loop's start is visible
-HOLD_END_S = 0.8     # s of GIF time on the final poses, to compare where each one finished
+HOLD_START_S = 0.2   # s of play time on the start pose, so that the loop's start is visible
+HOLD_END_S = 0.8     # s of play time on the final poses, to compare where each one finished
+YAW_COLOR = "darkorange"   # the tool-yaw pointer; no method uses it (plots.COLORS)
 DPI = 80             # with the small figures below, keeps a GIF well under 1.5 MB
 
 
@@ -106,11 +111,17 @@ def read_track(result_dir: str | Path, method: str, joint_names: Sequence[str]) 
                  np.column_stack([column[c] for c in wanted[1 + n:]]))
 
 
-def frame_times(duration: float, fps: float) -> np.ndarray:
-    """Motion times (s) of the GIF's frames: 0 held, 0 to ``duration``, then inf held."""
+def frame_times(duration: float, fps: float, slow: float = 1.0) -> np.ndarray:
+    """Motion times (s) of the frames: 0 held, 0 to ``duration``, then inf held.
+
+    ``slow`` stretches the motion: with ``slow = 4`` one second of motion takes four
+    seconds to play, with four times the frames. The holds stay in play time.
+    """
     if not (np.isfinite(fps) and fps > 0):
         raise ScaraOcpError(f"fps: expected a positive number of frames per second, got {fps}")
-    moving = np.append(np.arange(0.0, duration, 1.0 / fps), duration)
+    if not (np.isfinite(slow) and slow > 0):
+        raise ScaraOcpError(f"slow: expected a positive slow-motion factor, got {slow}")
+    moving = np.append(np.arange(0.0, duration, 1.0 / (fps * slow)), duration)
     # The end is held at t = inf: every method is then past its end, and shows it.
     return np.concatenate([np.zeros(round(HOLD_START_S * fps)), moving,
                            np.full(round(HOLD_END_S * fps), np.inf)])
@@ -150,42 +161,52 @@ def effort_bars(tau: np.ndarray, effort_limits: np.ndarray,
 
 def animate(result_dir: str | Path, out: str | Path | None = None,
             methods: Sequence[str] | None = None, fps: float = 30,
-            robot: Robot | None = None) -> list[Path]:
-    """Write one GIF per method of a study's results folder.
+            robot: Robot | None = None, slow: float = 1.0,
+            video: str = "auto") -> list[Path]:
+    """Write one animation per method of a study's results folder.
 
     Parameters
     ----------
     result_dir : str or Path
         A folder written by :func:`scara_ocp.run_study` (``summary.json``, ``<method>.csv``).
     out : str or Path, optional
-        Folder for the GIFs; ``result_dir`` by default. Each is ``<method>.gif``.
+        Folder for the animations; ``result_dir`` by default. Each is ``<method>.gif``
+        or ``<method>.mp4``.
     methods : sequence of str, optional
         Methods to draw; by default those of :data:`DEFAULT_METHODS` that have a CSV.
     fps : float
-        Frames per second of the GIF; it plays in real time.
+        Frames per second, Hz.
     robot : Robot, optional
-        The robot to draw; by default the built-in one named in ``summary.json``.
+        The robot to draw; by default the built-in one named in ``summary.json``. A study
+        of your own robot file needs it (``load_robot(path)``).
+    slow : float
+        Slow-motion factor (dimensionless): 1 plays in real time, 4 four times slower.
+    video : {"auto", "gif", "mp4"}
+        ``"auto"`` writes MP4 when ffmpeg is available and GIF otherwise.
 
     Returns
     -------
     list of Path
-        The GIFs written.
+        The files written.
 
     Raises
     ------
     ScaraOcpError
-        If the folder, ``summary.json`` or a method's CSV is missing.
+        If the folder, ``summary.json`` or a method's CSV is missing, the robot cannot
+        be loaded, or MP4 is asked for without ffmpeg.
     """
     summary, robot, methods = _prepare(result_dir, methods, robot)
     folder = Path(out) if out is not None else Path(result_dir)
-    return [_write_gif(robot, summary, [read_track(result_dir, m, summary["joint_names"])],
-                       folder / f"{m}.gif", fps) for m in methods]
+    suffix = "." + video_format(video)
+    return [_write(robot, summary, [read_track(result_dir, m, summary["joint_names"])],
+                   folder / f"{m}{suffix}", fps, slow) for m in methods]
 
 
 def side_by_side(result_dir: str | Path, methods: Sequence[str] = DEFAULT_METHODS,
                  out: str | Path | None = None, fps: float = 30,
-                 robot: Robot | None = None) -> Path:
-    """Write several methods into one GIF, one row each, on one clock.
+                 robot: Robot | None = None, slow: float = 1.0,
+                 video: str = "auto") -> Path:
+    """Write several methods into one animation, one row each, on one clock.
 
     A method that finishes first holds its final pose until the slowest one ends.
 
@@ -196,26 +217,55 @@ def side_by_side(result_dir: str | Path, methods: Sequence[str] = DEFAULT_METHOD
     methods : sequence of str
         Methods to draw, one row each, top to bottom.
     out : str or Path, optional
-        The GIF's path; ``<result_dir>/side_by_side.gif`` by default.
+        The file's path, whose suffix (``.gif`` or ``.mp4``) sets the format;
+        ``<result_dir>/side_by_side.gif`` (or ``.mp4``, see ``video``) by default.
     fps : float
-        Frames per second of the GIF; it plays in real time.
+        Frames per second, Hz.
     robot : Robot, optional
         The robot to draw; by default the built-in one named in ``summary.json``.
+    slow : float
+        Slow-motion factor: 1 plays in real time, 4 four times slower.
+    video : {"auto", "gif", "mp4"}
+        The format when ``out`` has no suffix: ``"auto"`` is MP4 when ffmpeg is
+        available, GIF otherwise.
 
     Returns
     -------
     Path
-        The GIF written.
+        The file written.
 
     Raises
     ------
     ScaraOcpError
-        If the folder, ``summary.json`` or a method's CSV is missing.
+        If the folder, ``summary.json`` or a method's CSV is missing, the robot cannot
+        be loaded, or MP4 is asked for without ffmpeg.
     """
     summary, robot, methods = _prepare(result_dir, methods, robot)
-    tracks = [read_track(result_dir, m, summary["joint_names"]) for m in methods]
-    path = Path(out) if out is not None else Path(result_dir) / "side_by_side.gif"
-    return _write_gif(robot, summary, tracks, path, fps)
+    tracks = [read_track(result_dir, m, summary["joint_names"])
+              for m in methods]
+    path = Path(out) if out is not None else Path(result_dir) / "side_by_side"
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        path = path.with_name(path.name + "." + video_format(video))
+    return _write(robot, summary, tracks, path, fps, slow)
+
+
+def video_format(video: str = "auto") -> str:
+    """``"gif"`` or ``"mp4"``: ``"auto"`` is MP4 when matplotlib finds ffmpeg.
+
+    Raises
+    ------
+    ScaraOcpError
+        If ``video`` is unknown, or ``"mp4"`` without ffmpeg.
+    """
+    from matplotlib import animation as mpl_animation
+
+    if video not in ("auto", "gif", "mp4"):
+        raise ScaraOcpError(f"video: expected auto, gif or mp4, got {video!r}")
+    available = mpl_animation.writers.is_available("ffmpeg")
+    if video == "mp4" and not available:
+        raise ScaraOcpError("mp4: needs ffmpeg on PATH (or matplotlib's "
+                            "animation.ffmpeg_path); write a GIF instead")
+    return "mp4" if video == "mp4" or (video == "auto" and available) else "gif"
 
 
 def _prepare(result_dir, methods, robot):
@@ -225,7 +275,8 @@ def _prepare(result_dir, methods, robot):
             robot = load_robot(summary["robot"])
         except (ScaraOcpError, ValueError, OSError) as exc:
             raise ScaraOcpError(f"{result_dir}: cannot load robot {summary.get('robot')!r} "
-                                f"to draw it ({exc}); pass robot=") from None
+                                f"to draw it ({exc}); give its file with --robot FILE "
+                                f"(robot= in Python)") from None
     if list(robot.joint_names) != list(summary["joint_names"]):
         raise ScaraOcpError(f"{result_dir}: joints {summary['joint_names']} do not match "
                             f"the robot's {list(robot.joint_names)}")
@@ -236,58 +287,107 @@ def _prepare(result_dir, methods, robot):
     return summary, robot, list(methods)
 
 
-def _write_gif(robot: Robot, summary: dict, tracks: list[Track], path: Path,
-               fps: float) -> Path:
-    from matplotlib.animation import FuncAnimation, PillowWriter
+def _write(robot: Robot, summary: dict, tracks: list[Track], path: Path,
+           fps: float, slow: float) -> Path:
+    """Draw the figure once, then only the moving artists of each frame (blitting), and
+    write the frames as a GIF (Pillow) or an MP4 (ffmpeg)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    times = frame_times(max(track.duration for track in tracks), fps)
+    times = frame_times(max(track.duration for track in tracks), fps, slow)
     limits = np.asarray(summary["limits"]["effort"], dtype=float)
     names = summary["joint_names"]
     geometry = [_geometry(robot, track, times) for track in tracks]
-    points = np.concatenate([np.concatenate([o.reshape(-1, 3), tool]) for _, o, tool in geometry])
-    low, high = points.min(axis=0) - 0.03, points.max(axis=0) + 0.03   # m, every row alike
+    points = np.concatenate([np.concatenate([g[1].reshape(-1, 3), g[2]]) for g in geometry])
+    # m, every row alike; the margin leaves room for the yaw pointer.
+    low, high = points.min(axis=0) - 0.05, points.max(axis=0) + 0.05
     span = high - low
     # Widths in proportion to the equal-aspect views, so that neither leaves white space.
     widths = (span[0] / span[1], span[1] / span[2], 1.6)
     figure = Figure(figsize=(2.3 * sum(widths) + 1.6, 2.5 * len(tracks) + 0.4), dpi=DPI,
                     layout="constrained")
+    canvas = FigureCanvasAgg(figure)
     axes = figure.subplots(len(tracks), 3, squeeze=False, width_ratios=widths)
-    updates = [_draw_row(track, parts, row, limits, names, times, (low, high))
+    updates = [_draw_row(track, parts, row, limits, names, times, (low, high), span)
                for track, parts, row in zip(tracks, geometry, axes)]
+    pace = "" if slow == 1 else f", {slow:g}× slow motion"
     figure.suptitle(f"{summary['study']} ({summary['robot']}): "
-                    + " vs ".join(f"{t.method} {t.duration:.3f} s" for t in tracks),
+                    + " vs ".join(f"{t.method} {t.duration:.3f} s" for t in tracks) + pace,
                     fontsize=10)
-
-    def update(frame: int):
-        return [artist for row in updates for artist in row(frame)]
-
-    # Lay the figure out once, then freeze it: a layout on every frame takes 1.5× the
-    # time and makes the panels jitter as the clock's text changes.
+    # Lay the figure out once and freeze it (a layout per frame makes the panels jitter),
+    # render everything that does not move once, then per frame only the moving artists.
     figure.draw_without_rendering()
     figure.set_layout_engine("none")
-    animation = FuncAnimation(figure, update, frames=len(times), blit=False)
-    # PillowWriter needs a file name: write into a temporary folder, then atomically in place.
+    moving = [artist for row in updates for artist in row(0)]
+    for artist in moving:
+        artist.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(figure.bbox)
+    frames = []
+    for frame in range(len(times)):
+        canvas.restore_region(background)
+        for row in updates:
+            for artist in row(frame):
+                figure.draw_artist(artist)
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+    data = _encode_mp4(frames, fps) if path.suffix.lower() == ".mp4" \
+        else _encode_gif(frames, fps)
+    return atomic_write_bytes(path, data)
+
+
+def _encode_gif(frames: list[np.ndarray], fps: float) -> bytes:
+    import io
+
+    from PIL import Image
+
+    # One palette for every frame, from the one showing most (the end), so that colours
+    # do not flicker and the file stays small.
+    palette = Image.fromarray(frames[-1]).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+    images = [Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE)
+              for frame in frames]
+    buffer = io.BytesIO()
+    images[0].save(buffer, format="GIF", save_all=True, append_images=images[1:],
+                   duration=round(1000.0 / fps), loop=0, optimize=False)
+    return buffer.getvalue()
+
+
+def _encode_mp4(frames: list[np.ndarray], fps: float) -> bytes:
+    import subprocess
+
+    import matplotlib
+
+    height, width = frames[0].shape[:2]
     with tempfile.TemporaryDirectory() as folder:
-        temporary = Path(folder) / path.name
-        animation.save(temporary, writer=PillowWriter(fps=fps), dpi=DPI)
-        atomic_write_bytes(path, temporary.read_bytes())
-    return path
+        target = Path(folder) / "out.mp4"
+        # H.264 needs even sizes: pad by one pixel where odd.
+        command = [matplotlib.rcParams["animation.ffmpeg_path"], "-loglevel", "error",
+                   "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
+                   "-r", f"{fps:g}", "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                   "-pix_fmt", "yuv420p", "-movflags", "+faststart", str(target)]
+        run = subprocess.run(command, input=b"".join(f.tobytes() for f in frames),
+                             capture_output=True, timeout=600)
+        if run.returncode != 0:
+            reason = run.stderr.decode(errors="replace").strip().splitlines()
+            raise ScaraOcpError(f"ffmpeg failed: {reason[-1] if reason else run.returncode}")
+        return target.read_bytes()
 
 
 def _geometry(robot: Robot, track: Track, times: np.ndarray):
-    """The CSV sample of each frame, the frames' joint origins (F, n+1, 3) and the tool path
-    (N, 3), in m."""
+    """The CSV sample of each frame, the frames' joint origins (F, n+1, 3) in m, the tool
+    path (N, 3) in m and the tool yaw of each frame (F,) in rad."""
     indices = sample_indices(track.t, times)
     origins = robot.frame_poses(track.q[indices])[:, :, :3, 3]
-    return indices, origins, robot.frame_poses(track.q)[:, -1, :3, 3]
+    yaw = np.atleast_1d(robot.yaw(track.q[indices])).ravel()
+    return indices, origins, robot.frame_poses(track.q)[:, -1, :3, 3], yaw
 
 
 def _draw_row(track: Track, geometry, axes, limits: np.ndarray, names: list[str],
-              times: np.ndarray, bounds):
-    """Draw one method's row; return the function that moves it to a frame."""
+              times: np.ndarray, bounds, span):
+    """Draw one method's row; return the function that moves it to a frame and returns
+    the artists it moved."""
     top, side, bars = axes
-    (indices, origins, tool), (low, high) = geometry, bounds
+    (indices, origins, tool, yaw), (low, high) = geometry, bounds
+    pointer = 0.12 * min(span[0], span[1])   # m: the yaw pointer's length in the top view
     color = COLORS.get(track.method, "tab:blue")
     current, peak = effort_bars(track.tau, limits, indices)
     moving = times <= track.duration                             # (F,) False once done
@@ -303,6 +403,9 @@ def _draw_row(track: Track, geometry, axes, limits: np.ndarray, names: list[str]
         axis.set(xlim=(low[a], high[a]), ylim=(low[b], high[b]), aspect="equal",
                  xlabel=xlabel, ylabel=ylabel)
         axis.tick_params(labelsize=7)
+    # The tool's yaw: a pointer from the tool point along the tool's x axis, from above.
+    heading = top.plot([], [], "-", color=YAW_COLOR, lw=2.2, solid_capstyle="round")[0]
+    top.text(0.02, 0.02, "— tool yaw", color=YAW_COLOR, transform=top.transAxes, fontsize=7)
     clock = side.set_title("", fontsize=10, color=color, weight="bold")
     rows = np.arange(len(names))[::-1]
     bar_artists = bars.barh(rows, current[0], color=color, height=0.6)
@@ -320,10 +423,13 @@ def _draw_row(track: Track, geometry, axes, limits: np.ndarray, names: list[str]
             tip.set_data([origins[frame, -1, a]], [origins[frame, -1, b]])
         for bar, value in zip(bar_artists, current[frame]):
             bar.set_width(value)
+        tip = origins[frame, -1]
+        heading.set_data([tip[0], tip[0] + pointer * np.cos(yaw[frame])],
+                         [tip[1], tip[1] + pointer * np.sin(yaw[frame])])
         peaks.set_xdata(peak[frame])
         clock.set_text(f"{track.method}  t = {times[frame]:.3f} s" if moving[frame] else
                        f"{track.method}  done in {track.duration:.3f} s")
-        return [*arms, *traces, *tips, *bar_artists, peaks, clock]
+        return [*arms, *traces, *tips, heading, *bar_artists, peaks, clock]
 
     update(0)
     return update
