@@ -2,6 +2,9 @@
 
 Uses matplotlib's object API (no pyplot state, no display needed). Every figure is drawn
 from the methods' own trajectories resampled at 1 kHz; nothing here computes results.
+Each method has its own colour *and* line style, and a method whose curve coincides with
+another's says so in the legend, so that no curve hides behind another unnoticed. The
+legends sit below the axes, outside the data.
 """
 
 from __future__ import annotations
@@ -18,28 +21,123 @@ from ..planning.trajectory import MethodResult
 COLORS = {"poly4567": "tab:gray", "toppra": "tab:green", "ruckig": "tab:olive",
           "ruckig_torque_feasible": "tab:cyan", "time_optimal": "tab:red",
           "torque_minimal": "tab:blue", "energy_minimal": "tab:purple"}
+# Dashes and dots let a curve show through one drawn on top of it.
+STYLES = {"poly4567": "-", "toppra": "--", "ruckig": "-.", "ruckig_torque_feasible": ":",
+          "time_optimal": "-", "torque_minimal": "--", "energy_minimal": "-."}
+WIDTHS = {"ruckig_torque_feasible": 2.4}   # dotted on top of ruckig: drawn wider
+SAME_TRAJECTORY = 1e-9   # SI: samples this close are the same trajectory
+SAME_PATH_M = 1e-4       # m: tool paths this close (both ways) are the same path
 
 
 def _successful(results: dict[str, MethodResult]) -> dict[str, MethodResult]:
     return {m: r for m, r in results.items() if r.trajectory is not None}
 
 
-def joints_figure(robot: Robot, results: dict[str, MethodResult], limits: Limits):
+def _style(method: str) -> dict:
+    return {"color": COLORS.get(method), "ls": STYLES.get(method, "-"),
+            "lw": WIDTHS.get(method, 1.4)}
+
+
+def identical_trajectories(samples: dict[str, dict]) -> dict[str, str]:
+    """``{method: earlier method}`` for each method whose 1 kHz samples (q, qd and τ)
+    equal an earlier one's to :data:`SAME_TRAJECTORY`."""
+    same: dict[str, str] = {}
+    methods = list(samples)
+    for k, method in enumerate(methods):
+        for other in methods[:k]:
+            a, b = samples[method], samples[other]
+            if other not in same and a["t"].shape == b["t"].shape and all(
+                    np.allclose(a[key], b[key], rtol=0.0, atol=SAME_TRAJECTORY)
+                    for key in ("t", "q", "qd", "tau")):
+                same[method] = other
+                break
+    return same
+
+
+def same_paths(tools: dict[str, np.ndarray], axes=(0, 1, 2)) -> dict[str, str]:
+    """``{method: earlier method}`` for each method whose tool path (N, 3) lies within
+    :data:`SAME_PATH_M` of an earlier one's and the other way round, whatever the timing;
+    ``axes`` picks the coordinates compared (``(1, 2)``: as seen from the side)."""
+    same: dict[str, str] = {}
+    methods = list(tools)
+    for k, method in enumerate(methods):
+        for other in methods[:k]:
+            a, b = tools[method][:, axes], tools[other][:, axes]
+            if other in same:
+                continue
+            # A few points first: most pairs differ by far more than the tolerance.
+            if all(_to_polyline(u, v, count) < SAME_PATH_M
+                   for count in (12, 300) for u, v in ((a, b), (b, a))):
+                same[method] = other
+                break
+    return same
+
+
+def _to_polyline(points: np.ndarray, line: np.ndarray, count: int = 300) -> float:
+    """Largest distance (m) from ``count`` of ``points`` to the polyline ``line``."""
+    points = points[np.linspace(0, len(points) - 1, min(count, len(points))).astype(int)]
+    start, step = line[:-1], np.diff(line, axis=0)
+    if len(step) == 0:
+        return float(np.linalg.norm(points - line[0], axis=1).max())
+    length = np.maximum(np.einsum("ij,ij->i", step, step), 1e-300)
+    offset = points[:, None, :] - start[None, :, :]
+    along = np.clip(np.einsum("pij,ij->pi", offset, step) / length, 0.0, 1.0)
+    nearest = start[None] + along[..., None] * step[None]
+    return float(np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1).max())
+
+
+def _coincidence_note(tools: dict[str, np.ndarray], axes, already: dict[str, str]) -> str:
+    """A note naming curves that fall on each other in this view only."""
+    seen = same_paths(tools, axes)
+    groups: dict[str, list[str]] = {}
+    for method, other in seen.items():
+        if already.get(method) != other:
+            root = other
+            while root in seen:
+                root = seen[root]
+            groups.setdefault(root, [root]).append(method)
+    return "; ".join(" = ".join(group) for group in groups.values())
+
+
+def _label(method: str, same: dict[str, str], what: str) -> str:
+    return f"{method} ({what} {same[method]})" if method in same else method
+
+
+def _sampled(robot: Robot, results: dict[str, MethodResult]) -> dict[str, dict]:
+    samples = {}
+    for method, result in _successful(results).items():
+        s = result.trajectory.sample(1000.0)
+        s["tau"] = robot.inverse_dynamics(s["q"], s["qd"], s["qdd"])
+        s["tool"] = robot.fk(s["q"])[0]
+        samples[method] = s
+    return samples
+
+
+def _legend_below(figure, axis, count: int) -> None:
+    """The figure's legend below the axes, in as many columns as fit."""
+    handles, labels = axis.get_legend_handles_labels()
+    if handles:
+        figure.legend(handles, labels, loc="outside lower center",
+                      ncols=min(count, 4), fontsize=8, frameon=False)
+
+
+def joints_figure(robot: Robot, results: dict[str, MethodResult], limits: Limits,
+                  samples: dict[str, dict] | None = None):
     """Positions, velocities and efforts of every joint against their limits."""
     from matplotlib.figure import Figure
 
+    samples = samples if samples is not None else _sampled(robot, results)
+    same = identical_trajectories(samples)
     n = robot.n_joints
-    figure = Figure(figsize=(3.4 * n, 8.0), layout="constrained")
+    figure = Figure(figsize=(3.4 * n, 8.6), layout="constrained")
     axes = figure.subplots(3, n, sharex=True, squeeze=False)
     rows = (("q", "position", limits.position), ("qd", "velocity", limits.velocity),
             ("tau", "effort", limits.effort))
-    for method, result in _successful(results).items():
-        samples = result.trajectory.sample(1000.0)
-        samples["tau"] = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    for method, s in samples.items():
         for r, (key, _, _) in enumerate(rows):
             for j in range(n):
-                axes[r, j].plot(samples["t"], samples[key][:, j], lw=1.3,
-                                color=COLORS.get(method), label=method)
+                axes[r, j].plot(s["t"], s[key][:, j], **_style(method),
+                                label=_label(method, same, "identical to"))
     for r, (_, label, bounds) in enumerate(rows):
         for j, (name, kind) in enumerate(zip(robot.joint_names, robot.joint_types)):
             for bound in bounds[j]:
@@ -49,57 +147,120 @@ def joints_figure(robot: Robot, results: dict[str, MethodResult], limits: Limits
                     "effort": "N" if kind == "P" else "N·m"}[label]
             axes[r, j].set_ylabel(f"{label} {name} [{unit}]")
             axes[2, j].set_xlabel("t [s]")
-    if _successful(results):
-        axes[0, 0].legend(fontsize=7)
-    figure.suptitle(f"{robot.name}: joints against their limits (dashed)")
+    _legend_below(figure, axes[0, 0], len(samples))
+    figure.suptitle(f"{robot.name}: joints against their limits (black dashes)")
     return figure
 
 
-def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str | None = None):
-    """Tool paths from above and from the side, the robot drawn at a few instants."""
-    from matplotlib.figure import Figure
+def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str | None = None,
+                     samples: dict[str, dict] | None = None, reach=None):
+    """The tool paths with the robot's reach from above, the same zoomed, and from the
+    side; the robot drawn at a few instants, the pick and place labelled.
 
-    figure = Figure(figsize=(11.0, 4.8), layout="constrained")
-    top, side = figure.subplots(1, 2)
-    successful = _successful(results)
-    for method, result in successful.items():
-        samples = result.trajectory.sample(1000.0)
-        tool = robot.fk(samples["q"])[0]
-        top.plot(tool[:, 0], tool[:, 1], color=COLORS.get(method), lw=1.4, label=method)
-        side.plot(tool[:, 1], tool[:, 2], color=COLORS.get(method), lw=1.4, label=method)
-    show = show if show in successful else next(iter(successful), None)
+    Parameters
+    ----------
+    robot : Robot
+    results : dict of MethodResult
+    show : str, optional
+        The method along which the robot is drawn (default: the first that succeeded).
+    samples : dict, optional
+        The 1 kHz samples, if already computed.
+    reach : scara_ocp.workspace.Reach, optional
+        The sampled workspace; sampled here (about 0.5 s) when not given.
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from ..model.workspace import reach as sample_reach
+
+    samples = samples if samples is not None else _sampled(robot, results)
+    tools = {m: s["tool"] for m, s in samples.items()}
+    same = same_paths(tools)
+    reach = reach if reach is not None else sample_reach(robot)
+    figure = Figure(figsize=(15.0, 5.4), layout="constrained")
+    overview, top, side = figure.subplots(1, 3, width_ratios=(1.0, 1.0, 1.25))
+    # Closed contour: pad the map with an unreachable border.
+    cell = reach.cell
+    x = np.concatenate([[reach.x[0] - cell], reach.x, [reach.x[-1] + cell]])
+    y = np.concatenate([[reach.y[0] - cell], reach.y, [reach.y[-1] + cell]])
+    mask = np.pad(reach.reachable, 1).astype(float)
+    overview.contourf(x, y, mask, levels=[0.5, 1.5], colors=["0.92"], zorder=-2)
+    overview.contour(x, y, mask, levels=[0.5], colors=["0.45"], linewidths=1.0, zorder=-1)
+    overview.add_patch(Rectangle((np.nan, np.nan), 0, 0, fc="0.92", ec="0.45", lw=1.0,
+                                 label="reach of the tool point"))   # the legend's swatch
+    for method, tool in tools.items():
+        label = _label(method, same, "same path as")
+        for axis, (a, b) in ((overview, (0, 1)), (top, (0, 1)), (side, (1, 2))):
+            axis.plot(tool[:, a], tool[:, b], **_style(method),
+                      label=label if axis is overview else None)
+    show = show if show in samples else next(iter(samples), None)
     if show is not None:
-        trajectory = successful[show].trajectory
+        trajectory = results[show].trajectory
         for k, t in enumerate(np.linspace(0.0, trajectory.duration, 5)):
             q = trajectory.evaluate(np.array([t]))[0][0]
             origins = robot.frame_poses(q)[:, :3, 3]
             shade = 0.25 + 0.6 * k / 4
-            top.plot(origins[:, 0], origins[:, 1], "-o", color=(shade, shade, shade), lw=2.0,
-                     ms=3, zorder=0)
-        top.text(0.02, 0.02, f"robot drawn along {show}", transform=top.transAxes, fontsize=8)
-    top.set(xlabel="x [m]", ylabel="y [m]", title="top view", aspect="equal")
-    side.set(xlabel="y [m]", ylabel="z [m]", title="side view")
-    if successful:
-        top.legend(fontsize=7)
+            overview.plot(origins[:, 0], origins[:, 1], "-o", color=(shade, shade, shade),
+                          lw=2.0, ms=3, zorder=0)
+        overview.text(0.02, 0.02, f"robot along {show}, dark to light",
+                      transform=overview.transAxes, fontsize=8)
+        tool = tools[show]
+        for point, name, marker in ((tool[0], "pick", "kv"), (tool[-1], "place", "k^")):
+            for axis, (a, b) in ((overview, (0, 1)), (top, (0, 1)), (side, (1, 2))):
+                axis.plot(point[a], point[b], marker, ms=7, zorder=5)
+                axis.annotate(name, (point[a], point[b]), xytext=(6, -12),
+                              textcoords="offset points", fontsize=9, weight="bold")
+    pad = 0.05 * max(reach.high[0] - reach.low[0], reach.high[1] - reach.low[1])
+    overview.set(xlabel="x [m]", ylabel="y [m]", title="from above, with the reach",
+                 aspect="equal", xlim=(reach.low[0] - pad, reach.high[0] + pad),
+                 ylim=(reach.low[1] - pad, reach.high[1] + pad))
+    if tools:
+        points = np.concatenate(list(tools.values()))
+        low, high = points.min(axis=0), points.max(axis=0)
+        margin = 0.08 * max(high[0] - low[0], high[1] - low[1], 0.02)
+        box = (low[0] - margin, low[1] - margin, high[0] + margin, high[1] + margin)
+        top.set(xlim=(box[0], box[2]), ylim=(box[1], box[3]))
+        overview.add_patch(Rectangle(box[:2], box[2] - box[0], box[3] - box[1], fill=False,
+                                     ec="k", lw=0.6, ls="--"))
+    top.set(xlabel="x [m]", ylabel="y [m]", title="from above, zoomed (dashed box)",
+            aspect="equal")
+    side.set(xlabel="y [m]", ylabel="z [m]", title="from the side")
+    for axis, axes in ((top, (0, 1)), (side, (1, 2))):
+        note = _coincidence_note(tools, axes, same)
+        if note:
+            axis.text(0.02, 0.98, f"on one curve in this view: {note}", va="top",
+                      transform=axis.transAxes, fontsize=7.5, color="0.2")
+    _legend_below(figure, overview, len(tools) + 1)
     return figure
 
 
 def bars_figure(results: dict[str, MethodResult], summary: dict):
-    """Cycle time and RMS effort (relative to the limits) per method."""
+    """Cycle time, RMS effort relative to the limits, and energy, per method."""
     from matplotlib.figure import Figure
 
     methods = [m for m, r in results.items() if r.trajectory is not None]
-    durations = [results[m].duration for m in methods]
-    rms = [summary[m].get("rms_effort_ratio") or 0.0 for m in methods]
-    figure = Figure(figsize=(10.0, 4.0), layout="constrained")
-    left, right = figure.subplots(1, 2)
+
+    def values(key):
+        return [summary[m].get(key) if summary[m].get(key) is not None else np.nan
+                for m in methods]
+
+    panels = (([results[m].duration for m in methods], "cycle time [s]", "cycle time", ".3f"),
+              (values("rms_effort_ratio"), "RMS over joints of RMS |effort| / limit",
+               "RMS effort, all joints", ".3f"),
+              (values("energy_J"), "positive mechanical work [J]",
+               "energy (positive work)", ".3g"))
+    figure = Figure(figsize=(13.0, 4.4), layout="constrained")
+    axes = figure.subplots(1, 3)
     colors = [COLORS.get(m, "k") for m in methods]
-    left.bar(methods, durations, color=colors)
-    left.set(ylabel="cycle time [s]", title="cycle time")
-    right.bar(methods, rms, color=colors)
-    right.set(ylabel="RMS effort / limit", title="RMS effort")
-    for axis in (left, right):
-        axis.tick_params(axis="x", labelrotation=35, labelsize=8)
+    for axis, (data, ylabel, title, spec) in zip(axes, panels):
+        bars = axis.bar(range(len(methods)), data, color=colors)
+        axis.bar_label(bars, labels=[format(v, spec) for v in data], fontsize=7, padding=2)
+        axis.set_xticks(range(len(methods)), methods, rotation=35, ha="right",
+                        rotation_mode="anchor", fontsize=8)
+        axis.set(ylabel=ylabel, title=title)
+        axis.margins(y=0.12)
+    figure.suptitle("per method: RMS effort is sqrt(mean over joints of (RMS effort / "
+                    "effort limit)²); energy is ∫ Σ max(τ·q̇, 0) dt", fontsize=9)
     return figure
 
 
@@ -110,7 +271,9 @@ def write_figures(robot: Robot, study, results: dict[str, MethodResult], limits:
     ``summary`` is the per-method summary the study already built (``summary["methods"]``
     of :func:`scara_ocp.studies.study.run_study`); nothing is recomputed here.
     """
-    figures = {"joints.png": joints_figure(robot, results, limits),
-               "workspace.png": workspace_figure(robot, results, show="time_optimal"),
+    samples = _sampled(robot, results)
+    figures = {"joints.png": joints_figure(robot, results, limits, samples),
+               "workspace.png": workspace_figure(robot, results, show="time_optimal",
+                                                 samples=samples),
                "bars.png": bars_figure(results, summary)}
     return [save_figure(figure, Path(folder) / name) for name, figure in figures.items()]
