@@ -143,19 +143,43 @@ def _command_animate(args: argparse.Namespace) -> int:
 
 
 def _command_robot(args: argparse.Namespace) -> int:
+    from .model.description import ANGLE_UNITS, LENGTH_UNITS
     from .model.robot import load_robot
+    from .model.workspace import reach
 
     robot = load_robot(args.robot)
-    limits = robot.limits
+    description, limits = robot.description, robot.limits
+    length, angle = description.file_units
+    scale = {"P": 1.0 / LENGTH_UNITS[length], "R": 1.0 / ANGLE_UNITS[angle]}
     print(f"{robot.name}: {robot.n_joints} joints ({''.join(robot.joint_types)}), "
-          f"payload {robot.payload.mass:g} kg, source {robot.description.source}")
+          f"payload {robot.payload.mass:g} kg, source {description.source}")
+    print(f"  in the file's units: {length}, {angle}; efforts in N and N·m, masses in kg")
     for k, (name, kind) in enumerate(zip(robot.joint_names, robot.joint_types)):
-        unit, effort = ("m", "N") if kind == "P" else ("rad", "N·m")
-        print(f"  {name:8s} {kind}  position [{limits.position[k, 0]:.4g}, "
-              f"{limits.position[k, 1]:.4g}] {unit}  velocity {limits.velocity[k, 1]:.4g} "
-              f"{unit}/s  effort {limits.effort[k, 1]:.4g} {effort}  "
-              f"link mass {robot.description.links[k].mass:g} kg")
+        unit, effort = (length, "N") if kind == "P" else (angle, "N·m")
+        f = scale[kind]
+        low, high = limits.position[k] * f
+        print(f"  {name:8s} {kind}  position [{low:.6g}, {high:.6g}] {unit}"
+              f"  velocity {_bound(limits.velocity[k] * f)} {unit}/s"
+              f"  acceleration {_bound(limits.acceleration[k] * f)} {unit}/s²"
+              f"  jerk {_bound(limits.jerk[k] * f)} {unit}/s³"
+              f"  effort {_bound(limits.effort[k])} {effort}"
+              f"  link mass {description.links[k].mass:g} kg")
+    space = reach(robot)
+    f = scale["P"]
+    near, far = space.radius_range(description.base_position[:2])
+    print(f"  reach of the tool point from the base axis: {near * f:.4g} to {far * f:.4g} "
+          f"{length} (sampled, {len(space.points)} configurations in the position limits)")
+    print("  workspace bounding box: " + ", ".join(
+        f"{axis} [{lo * f:.4g}, {hi * f:.4g}]" for axis, lo, hi in
+        zip("xyz", space.low, space.high)) + f" {length}")
     return 0
+
+
+def _bound(pair) -> str:
+    """``±v`` for a symmetric limit, ``[lower, upper]`` otherwise."""
+    lower, upper = (float(v) for v in pair)
+    return f"±{upper:.6g}" if abs(lower + upper) <= 1e-12 * abs(upper) else \
+        f"[{lower:.6g}, {upper:.6g}]"
 
 
 def _command_study(args: argparse.Namespace) -> int:

@@ -596,3 +596,21 @@ def test_a_limit_too_tight_to_move_is_one_line(tmp_path):
                     r"solved: no baseline succeeded", one_error_line(run.stderr)), run.stderr
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["methods"]["poly4567"]["status"] == "too_long"
+# --------------------------------------------------------------------------- scara-ocp robot
+
+
+def test_robot_prints_in_the_files_units_with_reach_and_box(tmp_path, capsys):
+    assert main(["robot", "irb910sc"]) == 0
+    text = capsys.readouterr().out
+    # irb910sc.toml is written in mm and deg: its limits come back as written.
+    assert "in the file's units: mm, deg" in text
+    assert "axis1    R  position [-140, 140] deg  velocity ±415 deg/s" in text
+    assert "acceleration ±" in text and "jerk ±" in text and "payload 3 kg" in text
+    # Closed form for an R-R arm of 400 + 250 mm with |axis2| <= 150°: the tool's distance
+    # from the base axis runs from sqrt(l1² + l2² + 2 l1 l2 cos 150°) = 222.2 mm to
+    # l1 + l2 = 650 mm; the sampled reach may fall short by a sampling gap (2 mm).
+    match = re.search(r"base axis: ([\d.]+) to ([\d.]+) mm", text)
+    near, far = float(match.group(1)), float(match.group(2))
+    assert near == pytest.approx(222.2, abs=2.0) and far == pytest.approx(650.0, abs=2.0)
+    assert re.search(r"bounding box: x \[[-\d.]+, 650\], y \[-650, 650\], z \[20, 200\] mm",
+                     text), text

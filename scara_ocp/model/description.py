@@ -136,6 +136,9 @@ class RobotDescription:
     base_rotation: tuple[tuple[float, float, float], ...]
     source: str = "<dict>"
     notes: str = ""
+    # The file's own units (LENGTH_UNITS, ANGLE_UNITS keys), for reports in its terms;
+    # every number above is SI whatever these say.
+    file_units: tuple[str, str] = ("m", "rad")
     drives: tuple[Drive | None, ...] = ()
     """Per joint, its :class:`~scara_ocp.model.drives.Drive` or None; empty when no joint has a
     drive table."""
@@ -298,7 +301,8 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
         limits=tuple(limits), payload=payload, gravity=gravity,
         base_position=base_position, base_rotation=_tuple2(rpy_to_matrix(rpy)),
         source=source, notes=notes,
-        drives=tuple(drives) if any(d is not None for d in drives) else ())
+        drives=tuple(drives) if any(d is not None for d in drives) else (),
+        file_units=(data["units"]["length"], data["units"]["angle"]))
 
 
 def rpy_to_matrix(rpy: Any) -> np.ndarray:

@@ -165,7 +165,7 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         The method along which the robot is drawn (default: the first that succeeded).
     samples : dict, optional
         The 1 kHz samples, if already computed.
-    reach : scara_ocp.workspace.Reach, optional
+    reach : scara_ocp.model.workspace.Reach, optional
         The sampled workspace; sampled here (about 0.5 s) when not given.
     """
     from matplotlib.figure import Figure
