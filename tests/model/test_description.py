@@ -296,6 +296,9 @@ def test_units_convert_once():
                          "inertia": [400.0, 400.0, 300.0, 0.0, 0.0, 0.0]}
     from_mm = parse_robot(mm_deg)
     from_m = parse_robot(in_metres_and_radians(mm_deg))
+    # Only the record of the file's own units (for reports in its terms) differs.
+    assert (from_mm.file_units, from_m.file_units) == (("mm", "deg"), ("m", "rad"))
+    from_mm = dataclasses.replace(from_mm, file_units=from_m.file_units)
     numbers_mm, numbers_m = flatten(from_mm), flatten(from_m)
     assert len(numbers_mm) == len(numbers_m)
     for a, b in zip(numbers_mm, numbers_m):
