@@ -327,7 +327,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="where tasks run (default process: a local pool)")
     sweep.add_argument("--scheduler", help="Dask scheduler address (default: a local cluster)")
     sweep.add_argument("--workers", type=int,
-                       help="processes or local Dask workers (default: CPU count / 2)")
+                       help="worker processes: of the pool with --executor process "
+                            "(default: the CPU count), or of the local Dask cluster "
+                            "with --executor dask (default 2)")
     sweep.add_argument("--out", help="output folder (default results/<study name>); "
                        "tasks already stored there are reused")
     sweep.set_defaults(run=_command_sweep)
