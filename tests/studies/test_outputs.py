@@ -240,7 +240,11 @@ def _keys(value):
 
 def test_quickstart_leaves_the_clone_clean(tmp_path):
     """The first Quickstart command, run on a copy of the committed results, rewrites them
-    byte for byte; every other file it writes is one git ignores."""
+    byte for byte; every other file it writes is one git ignores.
+
+    Byte identity holds for the environment that wrote them (run twice here: identical);
+    another CasADi/IPOPT/BLAS or matplotlib build may change last digits or pixels, and
+    then this test names the files to regenerate."""
     tracked = subprocess.run(["git", "ls-files", "results/seed_standard_cycle"], cwd=ROOT,
                              capture_output=True, text=True, check=True).stdout.split()
     if not tracked:
