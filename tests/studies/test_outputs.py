@@ -109,8 +109,8 @@ def test_quiet_prints_nothing_and_verbose_shows_the_solver(tmp_path):
 
 
 def test_sweep_says_it_compiles_before_its_first_task(tmp_path, monkeypatch, caplog):
-    from scara_ocp.ocp.compiled import clear_process_cache
-    from scara_ocp.sweep import parse_sweep, run_sweep
+    from scara_ocp.planning.ocp.compiled import clear_process_cache
+    from scara_ocp.studies.sweep import parse_sweep, run_sweep
 
     monkeypatch.setenv("SCARA_OCP_CACHE", str(tmp_path / "cache"))
     clear_process_cache()
