@@ -201,6 +201,10 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 # --------------------------------------------------------------------------- bad problem files
 
 
+# Refused only once the time-optimal duration is known, after some methods have run.
+FOUND_WHILE_PLANNING = {"duration_too_short"}
+
+
 def test_bad_problem_corpus_matches_the_table():
     stems = {path.stem for path in BAD_PROBLEMS.glob("*.toml")}
     assert stems == set(BAD_FILES)
@@ -226,7 +230,12 @@ def test_bad_problem_file_is_refused(stem, tmp_path):
     line = one_error_line(run.stderr)
     named = ROBOT_FILE_DEFECTS.get(stem, path)
     assert re.match(re.escape(f"{PREFIX}{named}: ") + BAD_FILES[stem], line), line
-    assert run.stdout == ""
+    if stem in FOUND_WHILE_PLANNING:
+        # Progress is printed as methods finish (issue 15): only method lines came first.
+        assert all(re.match(r"(poly4567|toppra|ruckig|time_optimal)\b", out)
+                   for out in run.stdout.splitlines()), run.stdout
+    else:
+        assert run.stdout == ""
     # Nothing written: no output folder, no staging folder beside it, no results/ in cwd.
     assert not out.exists()
     assert sorted(tmp_path.iterdir()) == []
