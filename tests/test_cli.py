@@ -401,7 +401,11 @@ def test_robot_command(capsys):
     assert main(["robot", "seed"]) == 0
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith("seed: 4 joints (PRRP)")
-    assert [line.split()[0] for line in printed[1:]] == ["b1", "theta2", "theta3", "b4"]
+    # Then the file's units, one line per joint, the reach and the bounding box (issue 15).
+    assert printed[1].startswith("  in the file's units: mm, deg")
+    assert [line.split()[0] for line in printed[2:6]] == ["b1", "theta2", "theta3", "b4"]
+    assert printed[6].startswith("  reach") and printed[7].startswith("  workspace bounding")
+    assert len(printed) == 8
 
 
 def test_robot_command_in_a_subprocess(tmp_path):
