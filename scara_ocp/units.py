@@ -44,6 +44,7 @@ STUDY_FIELDS: dict[str, str | None] = {
     "study": None, "robot": None, "source": None,
     "task.pick": "m", "task.place": "m", "task.lift": "m", "task.pick_yaw": "rad",
     "task.place_yaw": "rad", "task.payload": "kg", "task.branch": "1",
+    "task.yaw_tolerance": "rad",
     "joint_names": None, "limits": "mixed", "ignored_limits": None,
 }
 
