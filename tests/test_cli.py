@@ -124,7 +124,8 @@ BAD_FILES = {
     "compile_collocation": r"solver\.compile: expected false with transcription = "
                            r"\"collocation\"",
     "unknown_solver_key": r"solver\.iterations: unknown field \(expected one of N, compile, "
-                          r"jerk_limit, max_iterations, solver, tolerance, transcription\)$",
+                          r"jerk_limit, max_iterations, solver, tolerance, transcription, "
+                          r"verbose\)$",
     # issue 12: extreme numbers and sizes, each bounded before use (docs/reliability.md)
     "payload_400_digits": r"task\.payload: expected a number of magnitude at most 1e\+09, "
                           r"got 10000000000000000000\.\.\.\(401 digits\)$",
