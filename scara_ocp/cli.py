@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -214,9 +215,9 @@ def _command_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _configure_logging(args: argparse.Namespace) -> None:
+def _configure_logging(args: argparse.Namespace) -> logging.Handler:
     """Progress on stdout through the ``scara_ocp`` logger: INFO by default, DEBUG with
-    --verbose, nothing below WARNING with --quiet."""
+    --verbose, nothing below WARNING with --quiet. Returns the handler it added."""
     level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
     logger = logging.getLogger("scara_ocp")
     for handler in list(logger.handlers):
@@ -228,6 +229,7 @@ def _configure_logging(args: argparse.Namespace) -> None:
     logger.addHandler(handler)
     logger.setLevel(level)
     logger.propagate = False
+    return handler
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -347,9 +349,15 @@ def main(argv: list[str] | None = None) -> int:
     args.verbose, args.quiet = getattr(args, "verbose", False), getattr(args, "quiet", False)
     if args.verbose and args.quiet:
         parser.error("--verbose and --quiet exclude each other")
-    _configure_logging(args)
+    handler = _configure_logging(args)
     try:
         return args.run(args)
+    except BrokenPipeError:
+        # The reader of stdout went away (``scara-ocp robot | head``): not an error of
+        # ours. Point stdout at /dev/null so that Python's flush at exit is silent too.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     except SolverFailed as exc:
         print(f"scara-ocp: solver failed: {_one_line(exc)}", file=sys.stderr)
         return 1
@@ -367,6 +375,10 @@ def main(argv: list[str] | None = None) -> int:
         # user's to fix: name it.
         print(f"scara-ocp: error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    finally:
+        # main() is also called in-process (tests, notebooks): leave no handler bound to
+        # a stdout that may be closed after it returns.
+        logging.getLogger("scara_ocp").removeHandler(handler)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -415,7 +415,7 @@ def seed_study(tmp_path_factory):
 def read_csv(path, names):
     header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1)
-    column = {name: data[:, k] for k, name in enumerate(header)}
+    column = {name.split("[")[0]: data[:, k] for k, name in enumerate(header)}
     return column["t"], {prefix: np.column_stack([column[f"{prefix}_{n}"] for n in names])
                          for prefix in ("q", "qd", "qdd", "tau")}
 
