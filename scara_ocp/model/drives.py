@@ -14,7 +14,16 @@ back, and the electrical energy. All numpy, SI units; a joint without a drive ta
 behaves as a direct drive (``r = 1``) with an unbounded envelope.
 
 This module only evaluates; the limit checks of :mod:`scara_ocp.verification` and the
-planners' constraints are to call it (they do not yet).
+planners' constraints call it, so that every method is judged and constrained by the same
+definitions.
+
+The drive limit kinds (:data:`DRIVE_KINDS`), beside the joint kinds of
+:data:`scara_ocp.model.description.LIMIT_KINDS`:
+
+* ``"envelope"``: ``|τ_m| ≤ τ_env(|ω_m|)`` at every instant;
+* ``"motor_speed"``: ``|ω_m| ≤ max_speed`` at every instant;
+* ``"thermal"``: the RMS motor torque over the cycle, repeated back to back, at most
+  ``rated_torque``.
 """
 
 from __future__ import annotations
@@ -35,6 +44,9 @@ At ``|q̇| = w`` the friction reaches 76 % of ``F_c``, at ``3 w`` 99.5 %. A driv
 set its own ``coulomb_width``: a narrower width is closer to dry friction but stiffer
 to integrate (the time constant near rest is ``M w / F_c``).
 """
+
+DRIVE_KINDS = ("envelope", "motor_speed", "thermal")
+"""The drive limit kinds, in the order they are reported (after the joint kinds)."""
 
 _DRIVE_KEYS = {"gear_ratio", "rotor_inertia", "viscous_friction", "coulomb_friction",
                "coulomb_width", "peak_torque", "rated_torque", "max_speed", "corner_speed",
@@ -140,6 +152,19 @@ def parse_drive(table: Any, where: str) -> Drive:
 def drives_of(description: RobotDescription) -> tuple[Drive, ...]:
     """Every joint's drive; a joint without a drive table gets the neutral :class:`Drive`."""
     return tuple(description.drive(i) or Drive() for i in range(description.n_joints))
+
+
+def drive_kinds(description: RobotDescription) -> tuple[str, ...]:
+    """The drive kinds some joint of ``description`` limits, in :data:`DRIVE_KINDS` order.
+
+    ``"envelope"`` when a drive gives ``peak_torque``, ``"motor_speed"`` when one gives
+    ``max_speed``, ``"thermal"`` when one gives ``rated_torque``; empty for a robot
+    without drives (it has no drive kinds, so none is checked or reported).
+    """
+    drives = drives_of(description) if description.has_drives else ()
+    fields = {"envelope": "peak_torque", "motor_speed": "max_speed", "thermal": "rated_torque"}
+    return tuple(kind for kind in DRIVE_KINDS
+                 if any(math.isfinite(getattr(d, fields[kind])) for d in drives))
 
 
 def _gear_ratios(description: RobotDescription) -> np.ndarray:

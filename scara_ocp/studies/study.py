@@ -28,6 +28,7 @@ from ..results_io import atomic_folder, atomic_write_text, check_destination, cs
 from ..model.robot import Robot, load_robot
 from ..planning.trajectory import MethodResult
 from ..units import column, trajectory_columns, units_table
+from ..model.drives import DRIVE_KINDS
 from ..verification.verification import KIND_LETTERS
 
 SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_ratio",
@@ -370,15 +371,24 @@ def method_line(entry: dict[str, Any], method: str) -> str:
     if "max_limit_violation" in entry:
         # The violation is over the honoured kinds only; the others are shown beside it.
         end_error = entry.get("end_error_m")
-        extra = (f"  honours {honours_letters(entry['honours'])}  violation "
+        extra = (f"  honours {honours_letters(entry['honours'], entry.get('violations'))}"
+                 f"  violation "
                  f"{violation_text(entry)}  other {worst_other_violation(entry)}  end error "
                  + (f"{end_error:.1e} m" if end_error is not None else "–"))
     return f"{method:24s} {entry['status']:16s} {text}{extra}"
 
 
-def honours_letters(kinds: Any) -> str:
-    """``"PVAJE"`` with a ``·`` for each kind not in ``kinds`` (e.g. ``"PVA·E"``)."""
-    return "".join(letter if kind in kinds else "·" for kind, letter in KIND_LETTERS.items())
+def honours_letters(kinds: Any, measured: Any = None) -> str:
+    """``"PVAJE"`` with a ``·`` for each kind not in ``kinds`` (e.g. ``"PVA·E"``), then,
+    after a space, the drive kinds among ``measured`` (e.g. ``"PVA·E TS·"``; the keys of
+    an entry's ``violations``); none when ``measured`` has no drive kind."""
+    measured = () if measured is None else tuple(measured)
+
+    def letters(group):
+        return "".join(KIND_LETTERS[k] if k in kinds else "·" for k in group)
+
+    drive = [k for k in DRIVE_KINDS if k in measured]
+    return letters(LIMIT_KINDS) + (" " + letters(drive) if drive else "")
 
 
 def worst_other_violation(entry: dict[str, Any]) -> str:
@@ -438,7 +448,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         peak_text = " / ".join(f"{peaks[n]:.2f}" for n in names) if peaks else "–"
         lines.append(
             f"| {method} | {entry['status']} | {fmt('duration_s')} | "
-            f"{honours_letters(entry.get('honours', ()))} | {peak_text} | "
+            f"{honours_letters(entry.get('honours', ()), entry.get('violations'))} | "
+            f"{peak_text} | "
             f"{fmt('rms_effort_ratio', '.3f')} | {fmt('energy_J', '.3g')} | "
             f"{violation_text(entry)} | {worst_other_violation(entry)} | "
             f"{fmt('yaw_travel_rad', '.3f')} | {fmt('end_error_m', '.1e')} | "
@@ -453,6 +464,11 @@ def summary_markdown(summary: dict[str, Any]) -> str:
               "worst over the rest, measured all the same (∞: the acceleration jumps, so the "
               "jerk is unbounded). Set-up and solve times depend on the machine: they are in "
               "`timings.json`.", ""]
+    if any(k in (e.get("violations") or {}) for e in summary["methods"].values()
+           for k in DRIVE_KINDS):
+        lines += ["Drive limits, motor side, after the space in *honours*: T the "
+                  "torque–speed envelope, S the motor speed, R the RMS (thermal) torque over "
+                  "the cycle repeated back to back against the rated torque.", ""]
     if ignored:
         lines += [f"Ignored limits (`[limits] ignore`): {', '.join(ignored)}. The planners "
                   "were not given them; the verification still measures them against the "

@@ -6,9 +6,12 @@ outside:
 1. resample the trajectory at ``rate_hz`` (1 kHz) through its *own* interpolation,
    the jerk included;
 2. recompute the efforts with our inverse dynamics (RNEA) and measure how far each of
-   the five limit kinds (position, velocity, acceleration, jerk, effort) goes beyond its
-   limits; ``max_limit_violation`` is the worst over the kinds the method *honours*, and
-   the others are reported beside it, never dropped;
+   the five joint limit kinds (position, velocity, acceleration, jerk, effort) goes
+   beyond its limits, and, for a robot with drives, each drive kind its drives limit
+   (the torque–speed envelope, the motor speed, the thermal RMS torque;
+   :mod:`scara_ocp.verification.drive_checks`); ``max_limit_violation`` is the worst
+   over the kinds the method *honours*, and the others are reported beside it, never
+   dropped;
 3. effort figures for the study summary: peak effort ratio, RMS effort, positive
    mechanical work and the integral of τᵀτ; the tool's yaw travel and each joint's travel;
 4. replay the recomputed efforts open loop, through our forward dynamics with a CasADi
@@ -35,10 +38,12 @@ from typing import Any
 import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits
+from ..model.drives import DRIVE_KINDS
 from ..planning.trajectory import MethodResult, Trajectory
+from .drive_checks import drive_violations
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
 
-__all__ = ["CHECKED_KINDS", "CVODES_TOLERANCE", "PLUGINS", "RK_SUBSTEPS", "casadi_simulate",
+__all__ = ["CHECKED_KINDS", "KINDS", "CVODES_TOLERANCE", "PLUGINS", "RK_SUBSTEPS", "casadi_simulate",
            "verify", "verify_result", "summarize_violations", "acceleration_jumps",
            "travel_figures", "limit_excess", "effort_figures"]
 
@@ -46,12 +51,18 @@ RATE_HZ = 1000.0
 """Hz, the default resampling rate."""
 
 CHECKED_KINDS = LIMIT_KINDS
-"""The limit kinds measured, in the order they are reported: position, velocity,
-acceleration, jerk, effort (``"torque"`` is accepted as another name for effort)."""
+"""The joint limit kinds, measured for every robot, in the order they are reported:
+position, velocity, acceleration, jerk, effort (``"torque"`` is accepted as another name
+for effort)."""
+
+KINDS = LIMIT_KINDS + DRIVE_KINDS
+"""Every kind that can be measured: the joint kinds, then the drive kinds (envelope,
+motor_speed, thermal), which only a robot whose drives limit them has."""
 
 KIND_LETTERS = {"position": "P", "velocity": "V", "acceleration": "A", "jerk": "J",
-                "effort": "E"}
-"""One letter per kind, for compact tables (``honours`` as ``PVAJE``)."""
+                "effort": "E", "envelope": "T", "motor_speed": "S", "thermal": "R"}
+"""One letter per kind, for compact tables (``honours`` as ``PVAJE``; the drive kinds as
+T torque–speed envelope, S motor speed, R RMS (thermal) torque)."""
 
 JUMP_RELATIVE = 1e-6
 """An acceleration change across a knot counts as a jump above this fraction of the
@@ -91,8 +102,9 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     mujoco : bool
         Also replay in MuJoCo; skipped with a note when MuJoCo is not installed.
     honours : iterable of str, optional
-        The kinds the method is built to respect (``MethodResult.honours``); all five
-        when None. Only these enter ``max_limit_violation``.
+        The kinds the method is built to respect (``MethodResult.honours``, some of
+        :data:`KINDS`); all of them when None. Only these enter
+        ``max_limit_violation``; a drive kind the robot does not limit is dropped.
 
     Returns
     -------
@@ -105,7 +117,7 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
             (q − upper)/(upper − lower) above and (lower − q)/(upper − lower) below the
             range: a position bound may be 0, so the range sets the scale.
         ``honours`` : list of str
-            The honoured kinds, in :data:`CHECKED_KINDS` order.
+            The honoured kinds among those measured, in :data:`KINDS` order.
         ``unhonoured_violations`` : dict
             ``{kind: violation}`` for every measured kind *not* honoured (inf when the
             jerk is unbounded); empty when all are honoured.
@@ -118,6 +130,10 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
             adds ``unbounded``, ``acceleration_jump`` (SI, the largest jump of q̈ at a
             knot or an end, 0 without one), ``sampled_ratio`` and ``source``
             (``"exact"``: the method's own jerk; ``"finite differences"`` of its q̈).
+            A robot with drives adds its drive kinds (``"envelope"``, ``"motor_speed"``,
+            ``"thermal"``), motor side, as defined in
+            :func:`scara_ocp.verification.drive_checks.drive_violations`; a robot
+            without drives has none of them.
         ``yaw_travel_rad`` : float
             rad, the total variation of the unwrapped tool yaw over the samples.
         ``net_yaw_change_rad`` : float
@@ -206,6 +222,7 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
                   for kind in CHECKED_KINDS}
     violations["jerk"].update(_jerk_jumps(jumps, limits.jerk, rate_hz, names))
     violations["jerk"]["source"] = source
+    violations.update(drive_violations(robot.description, t, qd, tau))
     report.update(summarize_violations(violations, honoured))
     report["violations"] = violations
     report.update(effort_figures(t, qd, tau, limits.effort))
@@ -256,12 +273,13 @@ def summarize_violations(violations: dict[str, dict[str, Any]],
     Returns
     -------
     dict
-        ``honours`` (list, :data:`CHECKED_KINDS` order), ``max_limit_violation`` (NaN
-        when no measured kind is honoured) and ``unhonoured_violations``.
+        ``honours`` (list, the honoured kinds that were measured, :data:`KINDS` order),
+        ``max_limit_violation`` (NaN when no measured kind is honoured) and
+        ``unhonoured_violations``.
     """
-    honoured = _honoured(honours)
-    kept = [violations[k]["violation"] for k in honoured if k in violations]
-    return {"honours": list(honoured),
+    honoured = [k for k in _honoured(honours) if k in violations]
+    kept = [violations[k]["violation"] for k in honoured]
+    return {"honours": honoured,
             "max_limit_violation": max(kept) if kept else _NAN,
             "unhonoured_violations": {k: v["violation"] for k, v in violations.items()
                                       if k not in honoured}}
@@ -414,17 +432,17 @@ def _check_limits(limits: Limits, n: int) -> None:
 
 
 def _honoured(honours: Any) -> tuple[str, ...]:
-    """The honoured kinds in :data:`CHECKED_KINDS` order; all of them for None."""
+    """The honoured kinds in :data:`KINDS` order; all of them for None."""
     if honours is None:
-        return CHECKED_KINDS
+        return KINDS
     if isinstance(honours, str):
         honours = (honours,)
     honours = tuple(honours)
-    unknown = [k for k in honours if k not in CHECKED_KINDS]
+    unknown = [k for k in honours if k not in KINDS]
     if unknown:
-        raise ValueError(f"honours: expected some of {', '.join(CHECKED_KINDS)}, "
+        raise ValueError(f"honours: expected some of {', '.join(KINDS)}, "
                          f"got {unknown!r}")
-    return tuple(k for k in CHECKED_KINDS if k in honours)
+    return tuple(k for k in KINDS if k in honours)
 
 
 def _worst(t: np.ndarray, values: np.ndarray, bounds: np.ndarray, kind: str,
