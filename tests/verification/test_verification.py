@@ -413,10 +413,7 @@ def seed_study(tmp_path_factory):
 
 
 def read_csv(path, names):
-    from scara_ocp.units import split_column
-    # Headers carry their unit, name[unit]: the name is the key.
-    header = [split_column(cell)[0]
-              for cell in path.read_text(encoding="utf-8").splitlines()[0].split(",")]
+    header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     column = {name.split("[")[0]: data[:, k] for k, name in enumerate(header)}
     return column["t"], {prefix: np.column_stack([column[f"{prefix}_{n}"] for n in names])
