@@ -52,8 +52,9 @@ class PickAndPlace:
         IK elbow branch used for the waypoints. ``"auto"`` (the default) takes +1 if it
         reaches all four via points within every joint range, else -1.
     yaw_tolerance : float
-        rad, > 0: how far the tool yaw may leave its short-way path between the end yaws
-        (default :data:`YAW_TOLERANCE`, 20°).
+        rad, > 0: how far the tool yaw may leave its short-way path between the end
+        yaws, and by how much its travel may exceed its net change (default
+        :data:`YAW_TOLERANCE`, 20°).
     """
 
     pick: tuple[float, float, float]

@@ -10,7 +10,6 @@ import pytest
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
-from scara_ocp.planning.ocp.path_constraints import yaw_values
 from scara_ocp.planning.task import PickAndPlace, standard_cycle
 from scara_ocp.verification.verification import verify
 
@@ -254,29 +253,63 @@ def test_an_ignored_limit_is_no_bound(seed_case):
                   <= robot.limits.magnitude("acceleration") * (1 + 1e-6))
 
 
-@pytest.fixture(scope="module", params=["seed", "irb910sc"])
-def standard_optimum(request):
-    payload = {"seed": 0.5, "irb910sc": 3.0}[request.param]
-    robot = scara_ocp.load_robot(request.param, payload_mass=payload)
-    task = standard_cycle(robot, payload=payload)
-    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    return robot, task, solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                                  OcpSettings(intervals=N_TEST))
+YAW_TRAVEL_CASES = {               # robot, payload kg, end yaws (None: free at both ends)
+    "seed-free": ("seed", 0.5, None), "irb910sc-free": ("irb910sc", 3.0, None),
+    "irb910sc-yaw0": ("irb910sc", 3.0, (0.0, 0.0)),
+}
 
 
-def test_tool_yaw_does_not_spin(standard_optimum):
-    # The yaw travel (on a 1 kHz resampling, unwrapped) is at most its net change plus
-    # the task's yaw tolerance, and no revolute joint turns by more than that plus the
-    # travel of the arm joints that carry the wrist: no 2π spins.
-    robot, task, result = standard_optimum
-    assert result.ok, result.message
-    q = result.trajectory.sample(1000.0)["q"]
-    yaw = yaw_values(robot, q)
-    travel = np.abs(np.diff(yaw)).sum()
-    assert travel <= abs(yaw[-1] - yaw[0]) + task.yaw_tolerance
-    joint_travel = np.abs(np.diff(q, axis=0)).sum(axis=0)
+@pytest.fixture(scope="module", params=list(YAW_TRAVEL_CASES), ids=list(YAW_TRAVEL_CASES))
+def standard_methods(request):
+    """Every method on a standard cycle: the three baselines and the three OCPs (the
+    fixed-time ones at poly4567's duration, as the shipped studies run them)."""
+    from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
+    from scara_ocp.planning.baselines.toppra_path import plan_toppra
+    name, payload, yaws = YAW_TRAVEL_CASES[request.param]
+    robot = scara_ocp.load_robot(name, payload_mass=payload)
+    changes = {} if yaws is None else {"pick_yaw": yaws[0], "place_yaw": yaws[1]}
+    task = standard_cycle(robot, payload=payload, **changes)
+    waypoints = task.waypoints(robot)
+    base = plan_poly4567(robot, waypoints, robot.limits)
+    results = {"poly4567": base, "toppra": plan_toppra(robot, waypoints, robot.limits),
+               "ruckig": plan_ruckig(robot, waypoints, robot.limits)}
+    for objective in (TimeOptimal(), TorqueMinimal(base.duration), EnergyMinimal(base.duration)):
+        results[objective.name] = solve_ocp(robot, task, robot.limits, objective, base,
+                                            OcpSettings(intervals=N_TEST))
+    return robot, task, results
+
+
+def test_yaw_travel_is_bounded_for_every_method(standard_methods):
+    # Issue 11: the yaw travel (total variation of the unwrapped yaw on the 1 kHz
+    # resampling, as summary.json reports it) is at most the net change plus the
+    # task's yaw tolerance, for every method. The OCPs bound the travel of the yaw's
+    # control polygon, which bounds the travel at every instant, so no slack is needed
+    # beyond rounding (1e-6 rad); the baselines move on straight joint-space lines.
+    # Without the bound, torque_minimal swung 1.4 rad on the irb910sc for a net of 0.
+    # No revolute joint turns half a revolution either: no 2π spins.
+    from scara_ocp.verification.verification import travel_figures
+    robot, task, results = standard_methods
     revolute = [j for j, kind in enumerate(robot.joint_types) if kind == "R"]
-    assert max(joint_travel[revolute]) <= np.pi
+    for method, result in results.items():
+        assert result.ok, (method, result.message)
+        figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])
+        excess = figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"])
+        assert excess <= task.yaw_tolerance + 1e-6, (method, figures)
+        assert max(figures["joint_travel"][revolute]) <= np.pi, method
+
+
+def test_yaw_travel_bound_is_what_limits_the_fixed_time_swing(standard_methods):
+    # The bound is not idle: a fixed-time optimum uses the wrist to shed the arm's
+    # efforts, and at least one of torque_minimal and energy_minimal ends on the bound
+    # on each cycle. The bound is on the control polygon, which may exceed the travel
+    # where the yaw turns back (by O(h²) per turn), so "on the bound" is within 10 %.
+    from scara_ocp.verification.verification import travel_figures
+    robot, task, results = standard_methods
+    excess = {}
+    for method in ("torque_minimal", "energy_minimal"):
+        figures = travel_figures(robot, results[method].trajectory.sample(1000.0)["q"])
+        excess[method] = figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"])
+    assert max(excess.values()) >= 0.9 * task.yaw_tolerance, excess
 
 
 def test_path_constraints_hold(seed_case):

@@ -4,9 +4,9 @@ Formulation (docs/ocp.md has the equations):
 
 * three phases — rise, transfer, descent — with free durations ``T_1, T_2, T_3`` and
   ``N_1, N_2, N_3`` intervals of length ``h_p = T_p / N_p``;
-* stage state ``x_k = (q_k, q̇_k, q̈_k, T_1, T_2, T_3, φ_A, φ_B)``, control the jerk
-  ``u_k = q⃛_k`` held on the interval (plus power slacks for the energy objective), so
-  the cubic segments are integrated exactly;
+* stage state ``x_k = (q_k, q̇_k, q̈_k, T_1, T_2, T_3, φ_A, φ_B, c_k)``, control the jerk
+  ``u_k = q⃛_k`` held on the interval and three yaw-step slacks (plus power slacks for
+  the energy objective), so the cubic segments are integrated exactly;
 * limits that hold at every instant, not only on the nodes: the jerk is bounded as the
   control; the acceleration, linear on an interval, at the nodes; the velocity and the
   position through the Bernstein coefficients of their quadratic and cubic pieces (a
@@ -14,7 +14,9 @@ Formulation (docs/ocp.md has the equations):
   middle of every interval and at the final node;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
   rise and at the place during the descent, ``z ≥`` the clearance during the transfer;
-  the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path.
+  the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path at the
+  nodes, and its travel (the control polygon's, a bound at every instant) at most the
+  net change plus ``task.yaw_tolerance``.
 
 An infinite limit (a kind a study ignores, or a robot file without it) is no bound:
 its rows or variable bounds are infinite and its scale falls back to a finite one.
@@ -38,7 +40,8 @@ from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
-from .path_constraints import horizontal_joints, tool_rows, yaw_band, yaw_values
+from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
+                               yaw_values)
 from .problem import OcpSettings, objective_kind
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
@@ -82,7 +85,8 @@ class Transcription(StageLayout):
         """Physical node values from a (scaled) solution vector.
 
         Returns ``t`` (N+1,) s; ``q``, ``qd``, ``qdd`` (N+1, n) on the nodes; ``jerk``
-        (N, n) per interval; ``phase_durations`` (3,) s; ``end_yaws`` (2,) rad.
+        (N, n) per interval; ``phase_durations`` (3,) s; ``end_yaws`` (2,) rad;
+        ``yaw_travel`` (N+1,) rad, the bound on the yaw's travel up to each node.
         """
         n, s, w = self.n, self.scales, np.asarray(w, dtype=float).ravel()
         states = np.array([w[self._state_slice(k)] for k in range(self.intervals + 1)])
@@ -92,7 +96,8 @@ class Transcription(StageLayout):
                 "qd": states[:, n:2 * n] * s["velocity"],
                 "qdd": states[:, 2 * n:3 * n] * s["acceleration"],
                 "jerk": controls[:, :n] * s["jerk"],
-                "phase_durations": phase_durations, "end_yaws": states[0, 3 * n + 3:]}
+                "phase_durations": phase_durations, "end_yaws": states[0, 3 * n + 3:3 * n + 5],
+                "yaw_travel": states[:, 3 * n + 5]}
 
     def initial_guess(self, trajectory: Trajectory, segment_durations: np.ndarray) -> np.ndarray:
         """A scaled variable vector sampled from a baseline trajectory.
@@ -122,16 +127,25 @@ class Transcription(StageLayout):
 
     def pack(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
              phase_durations: np.ndarray, end_yaws: np.ndarray) -> np.ndarray:
-        """A scaled variable vector from physical values (the inverse of :meth:`unpack`)."""
+        """A scaled variable vector from physical values (the inverse of :meth:`unpack`).
+
+        The yaw-step slacks are the steps' magnitudes and the travel their running sum.
+        """
         w = np.zeros(self.lbx.size)
         n, s = self.n, self.scales
         carried = np.concatenate([np.asarray(phase_durations) / s["time"], end_yaws])
+        lengths = np.diff(node_times(np.asarray(phase_durations), self.phases))
+        travel = 0.0
         for k in range(self.intervals + 1):
             w[self._state_slice(k)] = np.concatenate(
-                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried])
+                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried, [travel]])
             if k < self.intervals:
+                steps = np.abs(np.array(yaw_steps(self.robot, q[k], qd[k], qdd[k], jerk[k],
+                                                  lengths[k])).ravel())
+                travel += steps.sum()
                 control = np.zeros(self.control_size)
                 control[:n] = jerk[k] / s["jerk"]
+                control[n:n + YAW_STEPS] = steps
                 w[self._control_slice(k)] = control
         return np.clip(w, self.lbx, self.ubx)
 
@@ -236,6 +250,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                 bounds.add(name, k, lower, upper)
             elif role == "yaw band":
                 bounds.add("yaw band", k, -tolerance, tolerance)
+            elif role == "yaw steps":
+                bounds.add("yaw steps", k, np.zeros(size), np.full(size, INF))
             elif role == "position":
                 bounds.add("position", k, np.tile(limits.position[:, 0], 2),
                            np.tile(limits.position[:, 1], 2))
@@ -255,6 +271,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
             bounds.add("place position", total, np.array(task.place))
         elif role == "place yaw":
             bounds.add("place yaw", total, np.zeros(1))
+        elif role == "yaw travel":
+            bounds.add("yaw travel", total, np.array([-INF]), np.array([task.yaw_tolerance]))
         elif structure.kind == "smooth_time_optimal":
             bounds.add("duration", total, np.zeros(1), np.array([objective.duration / time_scale]))
         else:
@@ -302,6 +320,7 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
             resting |= still
         node_lower[2 * n:3 * n][resting] = node_upper[2 * n:3 * n][resting] = 0.0
         if k == 0:
+            node_lower[3 * n + 5] = node_upper[3 * n + 5] = 0.0  # no yaw travel yet
             # Given end yaws are fixed on the first stage only: the gap rows carry them
             # on (fixing every copy would leave constant rows 0 = 0, which stall IPOPT).
             for index, yaw in enumerate(end_yaws):
@@ -313,7 +332,7 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
     control_upper = np.full(structure.control_size, INF)
     control_lower[:n] = limits.jerk[:, 0] / scales["jerk"]
     control_upper[:n] = limits.jerk[:, 1] / scales["jerk"]
-    control_lower[n:] = 0.0  # power slacks (energy objective) are non-negative
+    control_lower[n + YAW_STEPS:] = 0.0  # power slacks (energy objective) are non-negative
     lower_parts = [np.concatenate([state_lower[k], control_lower]) for k in range(total)]
     upper_parts = [np.concatenate([state_upper[k], control_upper]) for k in range(total)]
     return (np.concatenate(lower_parts + [state_lower[total]]),

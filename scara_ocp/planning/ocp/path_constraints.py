@@ -178,10 +178,64 @@ def yaw_band(robot: Robot, task: PickAndPlace) -> float:
 
     Radians on a planar layout, whose yaw rows are linear in q; the sine of the angle
     where the yaw is an angle error. The band keeps the yaw near its short-way path at
-    the nodes; it does not bound the yaw's travel (a fixed-time optimum may swing to
-    both edges), which the verification measures (``yaw_travel_rad``).
+    the nodes; on its own it does not bound the yaw's travel (a fixed-time optimum
+    could swing to both edges): :func:`yaw_steps` and the travel row do, and the
+    verification measures it (``yaw_travel_rad``).
     """
     return task.yaw_tolerance if linear_yaw(robot) else math.sin(task.yaw_tolerance)
+
+
+YAW_STEPS = 3
+"""Steps of the yaw's control polygon on one interval (the yaw of a cubic q is cubic)."""
+NET_YAW_SMOOTHING = 1e-3
+"""rad, ε of the smooth net rotation ``sqrt(D² + ε²) − ε`` in the yaw-travel bound: at
+most ε below |D|, so the bound is at most ε stricter than ``|D| + task.yaw_tolerance``."""
+
+
+def yaw_steps(robot: Robot, q, qd, qdd, jerk, h, payload_mass=None):
+    """(3,) steps of the tool yaw over one interval of a piecewise-cubic motion, rad.
+
+    Parameters
+    ----------
+    robot : Robot
+    q, qd, qdd : (n,) SX or array_like
+        Position (m or rad), velocity and acceleration at the interval's start, SI.
+    jerk : (n,) SX or array_like
+        The jerk held on the interval, SI.
+    h : SX or float
+        The interval's length, s.
+    payload_mass : SX, optional
+        The symbolic payload of the parametric functions (None: the robot's own).
+
+    Notes
+    -----
+    On a planar SCARA the yaw is affine in q (:func:`linear_yaw`), so on the interval it
+    is the cubic whose Bernstein (Bézier) coefficients are the yaws of q's: ψ(q_k),
+    ψ(q_k + h q̇_k/3), ψ(q_{k+1} − h q̇_{k+1}/3), ψ(q_{k+1}). The steps are their
+    differences, and the total variation of a Bézier curve is at most its control
+    polygon's (∫|ψ̇| ≤ Σ|Δb|, the derivative being the Bézier curve of 3Δb): bounding
+    Σ|Δb| bounds the travel at every instant, exactly where the yaw is monotone. Other
+    chains use ``sin`` of the differences of the wrapped yaw at t = 0, h/3, 2h/3 and h,
+    which measures the travel at those instants only.
+    """
+    def at(t):
+        return q + t * qd + t**2 / 2 * qdd + t**3 / 6 * jerk
+
+    def velocity_at(t):
+        return qd + t * qdd + t**2 / 2 * jerk
+
+    if linear_yaw(robot) is not None:
+        points = [q, q + h / 3 * qd, at(h) - h / 3 * velocity_at(h), at(h)]
+        yaws = [yaw_expression(robot, point, payload_mass) for point in points]
+        return ca.vertcat(*[yaws[j + 1] - yaws[j] for j in range(YAW_STEPS)])
+    yaws = [yaw_expression(robot, at(h * j / YAW_STEPS), payload_mass)
+            for j in range(YAW_STEPS + 1)]
+    return ca.vertcat(*[ca.sin(yaws[j + 1] - yaws[j]) for j in range(YAW_STEPS)])
+
+
+def smooth_net_yaw(net):
+    """``sqrt(net² + ε²) − ε`` (ε = :data:`NET_YAW_SMOOTHING`): a smooth |net| from below, rad."""
+    return ca.sqrt(net**2 + NET_YAW_SMOOTHING**2) - NET_YAW_SMOOTHING
 
 
 def tool_rows(task: PickAndPlace, phases: tuple[int, int, int],

@@ -5,25 +5,27 @@ parameter vector, so one NLP (and one compiled solver) serves every task of a sw
 What it does depend on is a :class:`ShootingStructure`: the robot's kinematic and
 inertial model, the phase grid and the objective's kind.
 
-The stage state is ``x = (q, q̇/v_s, q̈/a_s, T_1/t_s, T_2/t_s, T_3/t_s, φ_A, φ_B)``
-(3n + 5) and the control ``u = (q⃛/j_s[, power slacks (2n)])``: the jerk is held on each
-interval, so q is cubic, q̇ quadratic and q̈ linear in time, and the integration is
-exact. The phase durations and the end yaws φ_A, φ_B are carried from stage to stage
-(their bounds fix them when they are given).
+The stage state is ``x = (q, q̇/v_s, q̈/a_s, T_1/t_s, T_2/t_s, T_3/t_s, φ_A, φ_B, c)``
+(3n + 6) and the control ``u = (q⃛/j_s, σ (3)[, power slacks (2n)])``: the jerk is held
+on each interval, so q is cubic, q̇ quadratic and q̈ linear in time, and the integration
+is exact. The phase durations and the end yaws φ_A, φ_B are carried from stage to stage
+(their bounds fix them when they are given); ``c`` is the yaw travel so far, rad,
+``c_{k+1} = c_k + Σ σ``, where the slacks σ ≥ |Δb| bound the steps of the yaw's
+control polygon on the interval (:func:`scara_ocp.planning.ocp.path_constraints.yaw_steps`).
 
 Each interval's rows are built once, as an SX function of the interval's state,
 control and next state, and applied to all intervals with ``casadi.Function.map``; the
 first interval and the final node have their own small functions. The rows of one
 interval, in order (see :func:`stage_blocks`)::
 
-    gap (state), tool x–y (2), tool z (1), yaw band (1),
+    gap (state), tool x–y (2), tool z (1), yaw band (1), yaw steps (6),
     position control points (2n), velocity control point (n),
     efforts at start and middle (2n), [positive power (2n)],
     first interval only: pick yaw (1)
 
 and of the final node::
 
-    efforts (n), tool position (3), place yaw (1), [duration (1)]
+    efforts (n), tool position (3), place yaw (1), yaw travel (1), [duration (1)]
 
 This module builds expressions only; the bounds, the parameter values and reading a
 solution are in :mod:`scara_ocp.planning.ocp.multiple_shooting`.
@@ -46,7 +48,7 @@ from ...model import robot as robot_module
 from ...model.ik import scara_layout
 from ...model.robot import Robot
 from . import path_constraints
-from .path_constraints import linear_yaw, yaw_expression
+from .path_constraints import YAW_STEPS, linear_yaw, smooth_net_yaw, yaw_expression, yaw_steps
 
 # The modules whose code shapes the NLP's expressions (their source is hashed into the
 # cache key). Modules, not file paths, so that moving a file cannot break the key.
@@ -81,11 +83,11 @@ class ShootingStructure:
 
     @property
     def state_size(self) -> int:
-        return 3 * self.n + 5
+        return 3 * self.n + 6
 
     @property
     def control_size(self) -> int:
-        return self.n + (2 * self.n if self.kind == "energy_minimal" else 0)
+        return self.n + YAW_STEPS + (2 * self.n if self.kind == "energy_minimal" else 0)
 
     def fingerprint(self) -> str:
         """A short hash of the structure, the CasADi version and the source of the code
@@ -134,7 +136,7 @@ def stage_blocks(structure: ShootingStructure, first: bool) -> list[tuple[str, i
     """(role, rows) of one interval's constraint rows, in order."""
     n = structure.n
     blocks = [("gap", structure.state_size), ("xy", 2), ("z", 1), ("yaw band", 1),
-              ("position", 2 * n), ("velocity", n), ("effort", 2 * n)]
+              ("yaw steps", 2 * YAW_STEPS), ("position", 2 * n), ("velocity", n), ("effort", 2 * n)]
     if structure.kind == "energy_minimal":
         blocks.append(("positive power", 2 * n))
     if first:
@@ -144,7 +146,8 @@ def stage_blocks(structure: ShootingStructure, first: bool) -> list[tuple[str, i
 
 def terminal_blocks(structure: ShootingStructure) -> list[tuple[str, int]]:
     """(role, rows) of the final node's constraint rows, in order."""
-    blocks = [("effort", structure.n), ("place position", 3), ("place yaw", 1)]
+    blocks = [("effort", structure.n), ("place position", 3), ("place yaw", 1),
+              ("yaw travel", 1)]
     if structure.kind != "time_optimal":
         blocks.append(("duration", 1))
     return blocks
@@ -214,9 +217,10 @@ def _split_parameters(p: ca.SX, n: int) -> dict[str, ca.SX]:
 
 
 def _physical(x, n: int, par: dict):
-    """q, q̇, q̈ (SI), the phase durations (s) and the end yaws (rad) of a stage state."""
+    """q, q̇, q̈ (SI), the phase durations (s), the end yaws (rad) and the yaw travel so
+    far (rad) of a stage state."""
     return (x[:n], x[n:2 * n] * par["velocity_scale"], x[2 * n:3 * n] * par["acceleration_scale"],
-            x[3 * n:3 * n + 3] * par["time_scale"], x[3 * n + 3:3 * n + 5])
+            x[3 * n:3 * n + 3] * par["time_scale"], x[3 * n + 3:3 * n + 5], x[3 * n + 5])
 
 
 def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x, u, x_next,
@@ -225,9 +229,10 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     mass = par["payload_mass"]
     inverse_dynamics = robot.parametric_functions["inverse_dynamics"]
     fk = robot.parametric_functions["fk"]
-    q, qd, qdd, durations, yaws = _physical(x, n, par)
+    q, qd, qdd, durations, yaws, travel = _physical(x, n, par)
     h = ca.dot(selector[:3], durations)
     jerk = u[:n] * par["jerk_scale"]
+    step_slacks = u[n:n + YAW_STEPS]
     # Exact for a jerk held on the interval.
     q_end = q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk
     qd_end = qd + h * qdd + h**2 / 2 * jerk
@@ -236,7 +241,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     qd_mid = qd + h / 2 * qdd + h**2 / 8 * jerk
     qdd_mid = qdd + h / 2 * jerk
     predicted = ca.vertcat(q_end, qd_end / par["velocity_scale"],
-                           qdd_end / par["acceleration_scale"], x[3 * n:])
+                           qdd_end / par["acceleration_scale"], x[3 * n:3 * n + 5],
+                           travel + ca.sum1(step_slacks))
     # Bernstein (Bézier) coefficients of the cubic q and the quadratic q̇ on the
     # interval: the polynomial lies in their convex hull, so bounding them (with the
     # node values, which are variables) bounds q and q̇ at every instant.
@@ -250,7 +256,10 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     reference = yaws[0] + selector[3] * (yaws[1] - yaws[0])
     scale = par["effort_scale"]
     yaw_deviation = _yaw_gap(robot, yaw, reference)
+    # σ_j ≥ |Δb_j|: two rows each, both ≥ 0.
+    steps = yaw_steps(robot, q, qd, qdd, jerk, h, mass)
     rows = [x_next - predicted, position[:2], position[2], yaw_deviation,
+            step_slacks - steps, step_slacks + steps,
             position_points, velocity_point, tau_start / scale, tau_mid / scale]
     weights = par["effort_weights"]
     if structure.kind == "smooth_time_optimal":
@@ -270,8 +279,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
         cost = h / 6 * (ca.dot(weights, tau_start**2) + 4 * ca.dot(weights, tau_mid**2)
                         + ca.dot(weights, tau_end**2))
     if structure.kind == "energy_minimal":
-        power_start = u[n:2 * n] * par["power_scale"]
-        power_end = u[2 * n:] * par["power_scale"]
+        power_start = u[n + YAW_STEPS:2 * n + YAW_STEPS] * par["power_scale"]
+        power_end = u[2 * n + YAW_STEPS:] * par["power_scale"]
         rows += [(power_start - tau_start * qd) / par["power_scale"],
                  (power_end - tau_end * qd_end) / par["power_scale"]]
         cost += 0.5 * h * (ca.sum1(power_start) + ca.sum1(power_end))
@@ -295,10 +304,12 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
                        x) -> ca.Function:
     n = structure.n
     mass = par["payload_mass"]
-    q, qd, qdd, durations, yaws = _physical(x, n, par)
+    q, qd, qdd, durations, yaws, travel = _physical(x, n, par)
     tau = robot.parametric_functions["inverse_dynamics"](q, qd, qdd, mass)
+    # The travel beyond the net change, bounded by the yaw tolerance (the row's bound).
     rows = [tau / par["effort_scale"], robot.parametric_functions["fk"](q, mass)[0],
-            _yaw_gap(robot, yaw_expression(robot, q, mass), yaws[1])]
+            _yaw_gap(robot, yaw_expression(robot, q, mass), yaws[1]),
+            travel - smooth_net_yaw(yaws[1] - yaws[0])]
     if structure.kind != "time_optimal":
         rows.append(ca.sum1(durations) / par["time_scale"])
     # The free end yaws' net rotation, lightly penalised: among end yaws that are as
