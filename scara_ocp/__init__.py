@@ -13,7 +13,8 @@ from .errors import (InvalidArgument, InvalidSetting, MissingDependency, NotPlan
                      OutputError, OutputExists, ProblemFileError, RobotFileError,
                      ScaraOcpError, SolverFailed, UnreachableError, UntrustedCache)
 from .export.export_c import CExport, export_c
-from .model.description import Limits, RobotDescription, parse_robot, read_robot_file
+from .model.description import Limits, RobotDescription, parse_robot
+from .model.robot_files import read_robot_file
 from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
 from .planning.baselines.poly4567 import plan_poly4567
 from .planning.baselines.ruckig_segments import plan_ruckig

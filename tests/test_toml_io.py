@@ -5,7 +5,7 @@ import re
 import pytest
 
 from scara_ocp.errors import ProblemFileError, RobotFileError
-from scara_ocp.model.description import read_robot_file
+from scara_ocp.model.robot_files import read_robot_file
 from scara_ocp.studies.problem_file import read_problem_file
 from scara_ocp.studies.sweep import read_sweep_file
 

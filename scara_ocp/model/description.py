@@ -10,19 +10,16 @@ The file format is documented in ``docs/robot-format.md``.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, replace
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ..errors import RobotFileError
-from ..input_bounds import MAX_JOINTS, magnitude_problem
-from ..toml_io import read_toml
-
-if TYPE_CHECKING:
-    from .drives import Drive
+from ..input_bounds import MAX_JOINTS
+from .drives import Drive, parse_drive
+from .fields import (check_keys, inertia_tensor, is_number, limit_pair, number,
+                     rows_tuple, vector)
 
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
@@ -171,34 +168,13 @@ class RobotDescription:
     def with_payload(self, mass: float, com: Any = None) -> "RobotDescription":
         """Return a copy carrying another payload (mass in kg, CoM in the tool frame, m)."""
         where = f"{self.source}: payload"
-        mass = _number(mass, where + ".mass", minimum=0.0)
-        com_v = self.payload.com if com is None else _vector(com, 3, where + ".com", 1.0)
+        mass = number(mass, where + ".mass", minimum=0.0)
+        com_v = self.payload.com if com is None else vector(com, 3, where + ".com", 1.0)
         payload = Inertial(mass, tuple(com_v), self.payload.inertia)
         return replace(self, payload=payload)
 
 
 # --------------------------------------------------------------------------- parsing
-
-
-def read_robot_file(path: str | Path) -> RobotDescription:
-    """Read and validate a robot file.
-
-    Parameters
-    ----------
-    path : str or Path
-        A TOML robot file (see ``docs/robot-format.md``), or a URDF (a name ending in
-        ``.urdf``), read by :func:`scara_ocp.model.urdf.read_urdf` with its side file if any.
-
-    Raises
-    ------
-    RobotFileError
-        If the file cannot be read or parsed, or any field is missing, unknown or invalid.
-    """
-    path = Path(path)
-    if path.suffix.lower() == ".urdf":
-        from .urdf import read_urdf   # urdf builds on this module's validators
-        return read_urdf(path)
-    return parse_robot(read_toml(path, RobotFileError, "robot file"), source=str(path))
 
 
 _TOP_KEYS = {"name", "notes", "units", "gravity", "base", "dh", "joints", "payload"}
@@ -220,7 +196,7 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     """
     if not isinstance(data, dict):
         raise RobotFileError(f"{source}: expected a table of fields, got {type(data).__name__}")
-    _check_keys(data, _TOP_KEYS, source, "", required={"name", "units", "dh", "joints"})
+    check_keys(data, _TOP_KEYS, source, "", required={"name", "units", "dh", "joints"})
     name = data["name"]
     if not isinstance(name, str) or not name:
         raise RobotFileError(f"{source}: name: expected a non-empty string, got {name!r}")
@@ -245,14 +221,14 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     rows, names, links, limits, drives = [], [], [], [], []
     for i, (row_raw, joint_raw) in enumerate(zip(rows_raw, joints_raw)):
         where = f"{source}: joints[{i}]"
-        _check_keys(joint_raw, _JOINT_KEYS, source, f"joints[{i}]",
+        check_keys(joint_raw, _JOINT_KEYS, source, f"joints[{i}]",
                     required={"name", "position", "velocity", "effort", "link"})
         jtype, row = _dh_row(row_raw, f"{source}: dh[{i}]", length, angle)
         joint_scale = length if jtype == "P" else angle
-        sign = _number(joint_raw.get("sign", 1.0), where + ".sign")
+        sign = number(joint_raw.get("sign", 1.0), where + ".sign")
         if sign not in (1.0, -1.0):
             raise RobotFileError(f"{where}.sign: expected 1 or -1, got {sign!r}")
-        offset = _number(joint_raw.get("offset", 0.0), where + ".offset") * joint_scale
+        offset = number(joint_raw.get("offset", 0.0), where + ".offset") * joint_scale
         rows.append(replace(row, sign=sign, offset=offset))
         jname = joint_raw["name"]
         if not isinstance(jname, str) or not jname.isidentifier():
@@ -265,14 +241,13 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
         link_raw = joint_raw["link"]
         if not isinstance(link_raw, dict):
             raise RobotFileError(f"{where}.link: expected a table, got {link_raw!r}")
-        _check_keys(link_raw, _LINK_KEYS, source, f"joints[{i}].link",
+        check_keys(link_raw, _LINK_KEYS, source, f"joints[{i}].link",
                     required={"mass", "com", "inertia"})
         if not isinstance(link_raw.get("source", ""), str):
             raise RobotFileError(
                 f"{where}.link.source: expected a string, got {link_raw['source']!r}")
         links.append(_inertial(link_raw, where + ".link", length, allow_zero_mass=False))
         if "drive" in joint_raw:
-            from .drives import parse_drive   # drives builds on this module's validators
             drives.append(parse_drive(joint_raw["drive"], where + ".drive"))
         else:
             drives.append(None)
@@ -280,26 +255,26 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     payload_raw = data.get("payload", {"mass": 0.0, "com": [0.0, 0.0, 0.0]})
     if not isinstance(payload_raw, dict):
         raise RobotFileError(f"{source}: payload: expected a table, got {payload_raw!r}")
-    _check_keys(payload_raw, _PAYLOAD_KEYS, source, "payload", required={"mass"})
+    check_keys(payload_raw, _PAYLOAD_KEYS, source, "payload", required={"mass"})
     payload = _inertial(
         {"com": [0.0, 0.0, 0.0], "inertia": [[0.0] * 3] * 3, **payload_raw},
         f"{source}: payload", length, allow_zero_mass=True)
 
-    gravity = tuple(_vector(data.get("gravity", [0.0, 0.0, -9.81]), 3, f"{source}: gravity"))
+    gravity = tuple(vector(data.get("gravity", [0.0, 0.0, -9.81]), 3, f"{source}: gravity"))
     base = data.get("base", {})
     if not isinstance(base, dict):
         raise RobotFileError(f"{source}: base: expected a table, got {base!r}")
-    _check_keys(base, {"position", "rpy"}, source, "base")
-    base_position = tuple(_vector(base.get("position", [0, 0, 0]), 3,
+    check_keys(base, {"position", "rpy"}, source, "base")
+    base_position = tuple(vector(base.get("position", [0, 0, 0]), 3,
                                   f"{source}: base.position", length))
-    rpy = _vector(base.get("rpy", [0, 0, 0]), 3, f"{source}: base.rpy", angle)
+    rpy = vector(base.get("rpy", [0, 0, 0]), 3, f"{source}: base.rpy", angle)
     notes = data.get("notes", "")
     if not isinstance(notes, str):
         raise RobotFileError(f"{source}: notes: expected a string, got {notes!r}")
     return RobotDescription(
         name=name, dh=tuple(rows), joint_names=tuple(names), links=tuple(links),
         limits=tuple(limits), payload=payload, gravity=gravity,
-        base_position=base_position, base_rotation=_tuple2(rpy_to_matrix(rpy)),
+        base_position=base_position, base_rotation=rows_tuple(rpy_to_matrix(rpy)),
         source=source, notes=notes,
         drives=tuple(drives) if any(d is not None for d in drives) else (),
         file_units=(data["units"]["length"], data["units"]["angle"]))
@@ -323,24 +298,12 @@ def rpy_to_matrix(rpy: Any) -> np.ndarray:
 # --------------------------------------------------------------------------- helpers
 
 
-def _check_keys(table: dict, allowed: set, source: str, where: str, required=frozenset()):
-    prefix = f"{where}." if where else ""
-    for key in table:
-        if key not in allowed:
-            raise RobotFileError(
-                f"{source}: {prefix}{key}: unknown field (expected one of "
-                f"{', '.join(sorted(allowed))})")
-    for key in sorted(required):
-        if key not in table:
-            raise RobotFileError(f"{source}: {prefix}{key}: missing required field")
-
-
 def _units(units: Any, source: str) -> tuple[float, float]:
     if not isinstance(units, dict):
         raise RobotFileError(
             f'{source}: units: expected a table like {{ length = "mm", angle = "deg" }}, '
             f"got {units!r}")
-    _check_keys(units, {"length", "angle"}, source, "units", required={"length", "angle"})
+    check_keys(units, {"length", "angle"}, source, "units", required={"length", "angle"})
     # A list or table here is unhashable: compare as strings so it is reported, not raised.
     if not isinstance(units["length"], str) or units["length"] not in LENGTH_UNITS:
         raise RobotFileError(
@@ -349,42 +312,6 @@ def _units(units: Any, source: str) -> tuple[float, float]:
         raise RobotFileError(
             f'{source}: units.angle: expected "rad" or "deg", got {units["angle"]!r}')
     return LENGTH_UNITS[units["length"]], ANGLE_UNITS[units["angle"]]
-
-
-def _number(value: Any, where: str, minimum: float | None = None,
-            strict: bool = False) -> float:
-    if not _is_number(value):
-        raise RobotFileError(f"{where}: expected a number, got {value!r}")
-    problem = magnitude_problem(value)
-    if problem is not None:  # nan, inf, 1e308 or a 400-digit integer
-        raise RobotFileError(f"{where}: expected {problem}, got {_short(value)}")
-    value = float(value)
-    if minimum is not None and (value < minimum or (strict and value == minimum)):
-        relation = ">" if strict else ">="
-        raise RobotFileError(f"{where}: expected a number {relation} {minimum:g}, got {value!r}")
-    return value
-
-
-def _short(value: Any) -> str:
-    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
-
-
-def _is_number(value: Any) -> bool:
-    # numbers.Real admits numpy scalars (np.int64, np.float32) from callers such as
-    # with_payload; bool is an int to Python but never a quantity here.
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def _vector(value: Any, size: int, where: str, scale: float = 1.0) -> np.ndarray:
-    if not isinstance(value, (list, tuple)) or len(value) != size:
-        raise RobotFileError(f"{where}: expected a list of {size} numbers, got {value!r}")
-    return np.array([_number(v, f"{where}[{k}]") for k, v in enumerate(value)]) * scale
-
-
-def _tuple2(matrix: np.ndarray) -> tuple:
-    return tuple(tuple(float(v) for v in row) for row in matrix)
 
 
 def _dh_row(row: Any, where: str, length: float, angle: float) -> tuple[str, DHRow]:
@@ -411,74 +338,27 @@ def _dh_row(row: Any, where: str, length: float, angle: float) -> tuple[str, DHR
                     f"{where}[{k}] ({column}): expected a number (a {jtype} joint moves "
                     f"{DH_COLUMNS[moving]}), got {cell!r}")
             scale = length if column in ("a", "b") else angle
-            values.append(_number(cell, f"{where}[{k}] ({column})") * scale)
+            values.append(number(cell, f"{where}[{k}] ({column})") * scale)
     a, b, alpha, theta = values
     return jtype, DHRow(a, b, alpha, theta, jtype, row[moving])
 
 
-def _pair(value: Any, where: str, scale: float, symmetric: bool) -> tuple[float, float]:
-    if _is_number(value) and symmetric:
-        magnitude = _number(value, where, minimum=0.0, strict=True) * scale
-        return (-magnitude, magnitude)
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        shape = "a positive number or [lower, upper]" if symmetric else "[lower, upper]"
-        raise RobotFileError(f"{where}: expected {shape}, got {value!r}")
-    lower, upper = (_number(v, f"{where}[{k}]") * scale for k, v in enumerate(value))
-    if lower >= upper:
-        raise RobotFileError(f"{where}: expected lower < upper, got [{value[0]}, {value[1]}]")
-    if symmetric and not lower < 0.0 < upper:
-        raise RobotFileError(f"{where}: expected lower < 0 < upper, got [{value[0]}, {value[1]}]")
-    return (lower, upper)
-
-
 def _joint_limits(joint: dict, where: str, scale: float) -> JointLimits:
     inf = (-math.inf, math.inf)
-    position = _pair(joint["position"], where + ".position", scale, symmetric=False)
-    velocity = _pair(joint["velocity"], where + ".velocity", scale, symmetric=True)
-    accel = (_pair(joint["acceleration"], where + ".acceleration", scale, symmetric=True)
+    position = limit_pair(joint["position"], where + ".position", scale, symmetric=False)
+    velocity = limit_pair(joint["velocity"], where + ".velocity", scale, symmetric=True)
+    accel = (limit_pair(joint["acceleration"], where + ".acceleration", scale, symmetric=True)
              if "acceleration" in joint else inf)
-    jerk = _pair(joint["jerk"], where + ".jerk", scale, symmetric=True) if "jerk" in joint else inf
-    effort = _pair(joint["effort"], where + ".effort", 1.0, symmetric=True)
+    jerk = limit_pair(joint["jerk"], where + ".jerk", scale, symmetric=True) if "jerk" in joint else inf
+    effort = limit_pair(joint["effort"], where + ".effort", 1.0, symmetric=True)
     return JointLimits(position, velocity, accel, jerk, effort)
 
 
 def _inertial(table: dict, where: str, length: float, allow_zero_mass: bool) -> Inertial:
-    mass = _number(table["mass"], where + ".mass", minimum=0.0, strict=not allow_zero_mass)
-    com = _vector(table["com"], 3, where + ".com", length)
-    inertia = _inertia(table["inertia"], where + ".inertia", length, allow_zero=allow_zero_mass)
-    return Inertial(mass, tuple(float(c) for c in com), _tuple2(inertia))
-
-
-def _inertia(value: Any, where: str, length: float, allow_zero: bool) -> np.ndarray:
-    expected = "[[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]"
-    if isinstance(value, list) and len(value) == 6 and not any(isinstance(v, list) for v in value):
-        xx, yy, zz, xy, xz, yz = (_number(v, f"{where}[{k}]") for k, v in enumerate(value))
-        matrix = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    elif (isinstance(value, list) and len(value) == 3
-          and all(isinstance(r, list) and len(r) == 3 for r in value)):
-        matrix = np.array([[_number(v, f"{where}[{i}][{j}]") for j, v in enumerate(r)]
-                           for i, r in enumerate(value)])
-    else:
-        raise RobotFileError(f"{where}: expected {expected}, got {value!r}")
-    matrix = matrix * length**2
-    scale = max(np.abs(matrix).max(), 1e-300)
-    if not np.allclose(matrix, matrix.T, rtol=0.0, atol=1e-9 * scale):
-        raise RobotFileError(f"{where}: expected a symmetric tensor, got {value!r}")
-    matrix = 0.5 * (matrix + matrix.T)
-    if allow_zero and not matrix.any():
-        return matrix
-    moments = np.linalg.eigvalsh(matrix)
-    # Quote the moments in the file's own units, so they compare with what was written.
-    quoted = "[" + ", ".join(f"{m / length**2:.4g}" for m in moments) + "]"
-    if moments[0] <= 0.0:
-        raise RobotFileError(
-            f"{where}: expected a positive-definite tensor, got principal moments {quoted}")
-    # A physical body's principal moments obey I1 + I2 >= I3 (the triangle inequality).
-    if moments[0] + moments[1] < moments[2] * (1.0 - 1e-9):
-        raise RobotFileError(
-            f"{where}: principal moments {quoted} break the triangle inequality "
-            f"I1 + I2 >= I3, so no physical body has them")
-    return matrix
+    mass = number(table["mass"], where + ".mass", minimum=0.0, strict=not allow_zero_mass)
+    com = vector(table["com"], 3, where + ".com", length)
+    inertia = inertia_tensor(table["inertia"], where + ".inertia", length, allow_zero=allow_zero_mass)
+    return Inertial(mass, tuple(float(c) for c in com), rows_tuple(inertia))
 
 
 @dataclass(frozen=True)

@@ -30,12 +30,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .description import RobotDescription, _check_keys, _number
 from ..errors import RobotFileError
+from .fields import check_keys, number
+
+if TYPE_CHECKING:   # annotations only: description builds on this module
+    from .description import RobotDescription
 
 COULOMB_WIDTH = 0.01
 """Default width ``w`` of the smoothed Coulomb friction ``F_c tanh(q̇ / w)``, rad/s or m/s.
@@ -48,7 +51,7 @@ to integrate (the time constant near rest is ``M w / F_c``).
 DRIVE_KINDS = ("envelope", "motor_speed", "thermal")
 """The drive limit kinds, in the order they are reported (after the joint kinds)."""
 
-_DRIVE_KEYS = {"gear_ratio", "rotor_inertia", "viscous_friction", "coulomb_friction",
+DRIVE_KEYS = {"gear_ratio", "rotor_inertia", "viscous_friction", "coulomb_friction",
                "coulomb_width", "peak_torque", "rated_torque", "max_speed", "corner_speed",
                "torque_constant", "resistance"}
 
@@ -115,18 +118,18 @@ def parse_drive(table: Any, where: str) -> Drive:
     if not isinstance(table, dict):
         raise RobotFileError(f"{where}: expected a table, got {table!r}")
     source, _, field = where.partition(": ")
-    _check_keys(table, _DRIVE_KEYS, source, field)
+    check_keys(table, DRIVE_KEYS, source, field)
     values: dict[str, float] = {}
     for key in sorted(table):
         at = f"{where}.{key}"
         if key == "gear_ratio":
-            values[key] = _number(table[key], at)
+            values[key] = number(table[key], at)
             if values[key] == 0.0:
                 raise RobotFileError(f"{at}: expected a nonzero number, got {table[key]!r}")
         elif key in ("viscous_friction", "coulomb_friction"):
-            values[key] = _number(table[key], at, minimum=0.0)
+            values[key] = number(table[key], at, minimum=0.0)
         else:
-            values[key] = _number(table[key], at, minimum=0.0, strict=True)
+            values[key] = number(table[key], at, minimum=0.0, strict=True)
     if "corner_speed" in values:
         if "max_speed" not in values:
             raise RobotFileError(

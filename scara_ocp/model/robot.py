@@ -14,7 +14,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .description import Inertial, Limits, RobotDescription, read_robot_file
+from .description import Inertial, Limits, RobotDescription
+from .robot_files import read_robot_file
 from .dynamics import (coriolis_matrix, friction_efforts, lagrange_inverse_dynamics,
                        mass_matrix_and_potential, rnea_inverse_dynamics)
 from ..errors import InvalidArgument, RobotFileError

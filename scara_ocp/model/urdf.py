@@ -29,10 +29,10 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-from .description import (ChainJoint, Inertial, JointLimits, RobotDescription, _check_keys,
-                          _inertia, _number, _pair, _tuple2, _vector, rpy_to_matrix)
-from .drives import _DRIVE_KEYS, Drive, parse_drive
 from ..errors import RobotFileError
+from .description import ChainJoint, Inertial, JointLimits, RobotDescription, rpy_to_matrix
+from .drives import DRIVE_KEYS, Drive, parse_drive
+from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
 
 MOVABLE = {"revolute": "R", "continuous": "R", "prismatic": "P"}
 SIDE_SUFFIX = ".toml"
@@ -140,7 +140,7 @@ def parse_urdf(text: str, source: str = "<urdf>", side: dict | None = None,
     tool_pose = placement[tool_name][1]
 
     bodies = [_Body() for _ in range(n)]
-    payload = Inertial(0.0, (0.0, 0.0, 0.0), _tuple2(np.zeros((3, 3))))
+    payload = Inertial(0.0, (0.0, 0.0, 0.0), rows_tuple(np.zeros((3, 3))))
     for name, (body, pose) in placement.items():
         if body < 0:
             continue   # fixed to the world: it never moves, so it adds no effort
@@ -158,7 +158,7 @@ def parse_urdf(text: str, source: str = "<urdf>", side: dict | None = None,
         where = f"{source}: joint {joint['name']!r}"
         names.append(joint["name"])
         chain_joints.append(ChainJoint(axis=tuple(joint["axis"]), joint_type=joint["type"],
-                                       link_frame=_tuple2(frame), symbol=joint["name"]))
+                                       link_frame=rows_tuple(frame), symbol=joint["name"]))
         link_list.append(_body_in_frame(bodies[k], frame, joint, where))
         extra = side.get("joints", {}).get(joint["name"], {})
         limit_list.append(_limits(joint, extra, where, side_source, acceleration, jerk))
@@ -172,13 +172,13 @@ def parse_urdf(text: str, source: str = "<urdf>", side: dict | None = None,
                              f"in {source} (joints: {', '.join(names)})")
 
     base = chain[0]["base"] @ chain[0]["origin"]
-    gravity = tuple(_vector(side.get("gravity", [0.0, 0.0, -9.81]), 3,
+    gravity = tuple(vector(side.get("gravity", [0.0, 0.0, -9.81]), 3,
                             f"{side_source}: gravity"))
     robot_name = root.get("name") or Path(source).stem
     return RobotDescription(
         name=robot_name, dh=(), joint_names=tuple(names), links=tuple(link_list),
         limits=tuple(limit_list), payload=payload, gravity=gravity,
-        base_position=tuple(float(v) for v in base[:3, 3]), base_rotation=_tuple2(base[:3, :3]),
+        base_position=tuple(float(v) for v in base[:3, 3]), base_rotation=rows_tuple(base[:3, :3]),
         source=source, notes=f"URDF robot {robot_name!r} (a general chain, not DH)",
         drives=tuple(drive_list) if any(d is not None for d in drive_list) else (),
         chain=tuple(chain_joints))
@@ -323,7 +323,7 @@ def _link_inertial(element: ElementTree.Element, name: str,
     if inertial is None:
         return 0.0, np.zeros(3), np.zeros((3, 3))
     mass_tag = inertial.find("mass")
-    mass = _number(_float(None if mass_tag is None else mass_tag.get("value"),
+    mass = number(_float(None if mass_tag is None else mass_tag.get("value"),
                           where + " mass value"), where + " mass value", minimum=0.0)
     origin = _origin(inertial.find("origin"), where)
     tag = inertial.find("inertia")
@@ -333,7 +333,7 @@ def _link_inertial(element: ElementTree.Element, name: str,
     local = [[values["ixx"], values["ixy"], values["ixz"]],
              [values["ixy"], values["iyy"], values["iyz"]],
              [values["ixz"], values["iyz"], values["izz"]]]
-    inertia = _inertia(local, where + " inertia", 1.0, allow_zero=True)
+    inertia = inertia_tensor(local, where + " inertia", 1.0, allow_zero=True)
     rotation = origin[:3, :3]
     return mass, origin[:3, 3], rotation @ inertia @ rotation.T
 
@@ -343,7 +343,7 @@ def _float(text: str | None, where: str) -> float:
         value = float(text)
     except (TypeError, ValueError):
         raise RobotFileError(f"{where}: expected a number, got {text!r}") from None
-    return _number(value, where)
+    return number(value, where)
 
 
 def _body_in_frame(body: _Body, frame: np.ndarray, joint: dict, where: str) -> Inertial:
@@ -355,9 +355,9 @@ def _body_in_frame(body: _Body, frame: np.ndarray, joint: dict, where: str) -> I
     about_com = body.inertia - body.mass * (com @ com * np.eye(3) - np.outer(com, com))
     rotation, origin = frame[:3, :3], frame[:3, 3]
     com_frame = rotation.T @ (com - origin)
-    inertia = _inertia((rotation.T @ about_com @ rotation).tolist(),
+    inertia = inertia_tensor((rotation.T @ about_com @ rotation).tolist(),
                        f"{where}: inertia of the links it moves", 1.0, allow_zero=False)
-    return Inertial(body.mass, tuple(float(c) for c in com_frame), _tuple2(inertia))
+    return Inertial(body.mass, tuple(float(c) for c in com_frame), rows_tuple(inertia))
 
 
 def _payload(mass, com, inertia, pose, tool_pose, source) -> Inertial:
@@ -365,7 +365,7 @@ def _payload(mass, com, inertia, pose, tool_pose, source) -> Inertial:
     rotation = in_tool[:3, :3]
     com_tool = rotation @ com + in_tool[:3, 3]
     return Inertial(mass, tuple(float(c) for c in com_tool),
-                    _tuple2(rotation @ inertia @ rotation.T))
+                    rows_tuple(rotation @ inertia @ rotation.T))
 
 
 # --------------------------------------------------------------------------- limits, drives
@@ -376,23 +376,23 @@ def _limits(joint: dict, extra: dict, where: str, side_source: str, acceleration
     tag = joint["element"].find("limit")
     if tag is None:
         raise RobotFileError(f"{where} limit: missing required <limit effort velocity>")
-    effort = _pair(_float(tag.get("effort"), where + " limit effort"), where + " limit effort",
+    effort = limit_pair(_float(tag.get("effort"), where + " limit effort"), where + " limit effort",
                    1.0, symmetric=True)
-    velocity = _pair(_float(tag.get("velocity"), where + " limit velocity"),
+    velocity = limit_pair(_float(tag.get("velocity"), where + " limit velocity"),
                      where + " limit velocity", 1.0, symmetric=True)
     side_where = f"{side_source}: joints.{joint['name']}"
     if joint["kind"] == "continuous":
         if "position" not in extra:
             raise RobotFileError(f"{side_where}.position: a continuous joint needs position "
                                  f"limits [lower, upper] from the side file")
-        position = _pair(extra["position"], side_where + ".position", 1.0, symmetric=False)
+        position = limit_pair(extra["position"], side_where + ".position", 1.0, symmetric=False)
     else:
         if "position" in extra:
             raise RobotFileError(f"{side_where}.position: the URDF's <limit lower upper> "
                                  f"gives it already (only a continuous joint takes it here)")
         lower = _float(tag.get("lower", "0"), where + " limit lower")
         upper = _float(tag.get("upper", "0"), where + " limit upper")
-        position = _pair([lower, upper], where + " limit lower/upper", 1.0, symmetric=False)
+        position = limit_pair([lower, upper], where + " limit lower/upper", 1.0, symmetric=False)
     rates = []
     for kind, table in (("acceleration", acceleration), ("jerk", jerk)):
         given = (table or {}).get(joint["name"])
@@ -400,9 +400,9 @@ def _limits(joint: dict, extra: dict, where: str, side_source: str, acceleration
             raise RobotFileError(f"{side_where}.{kind}: also given as a keyword argument; "
                                  f"give it once")
         if given is not None:
-            rates.append(_pair(given, f"{kind}[{joint['name']!r}]", 1.0, symmetric=True))
+            rates.append(limit_pair(given, f"{kind}[{joint['name']!r}]", 1.0, symmetric=True))
         elif kind in extra:
-            rates.append(_pair(extra[kind], f"{side_where}.{kind}", 1.0, symmetric=True))
+            rates.append(limit_pair(extra[kind], f"{side_where}.{kind}", 1.0, symmetric=True))
         else:
             rates.append((-math.inf, math.inf))
     return JointLimits(position, velocity, rates[0], rates[1], effort)
@@ -440,7 +440,7 @@ def _read_side_file(path: Path) -> dict:
 
 
 def _check_side(side: dict, source: str) -> dict:
-    _check_keys(side, _SIDE_KEYS, source, "")
+    check_keys(side, _SIDE_KEYS, source, "")
     if "tool_link" in side and not isinstance(side["tool_link"], str):
         raise RobotFileError(f"{source}: tool_link: expected a link name, "
                              f"got {side['tool_link']!r}")
@@ -448,7 +448,7 @@ def _check_side(side: dict, source: str) -> dict:
     if not isinstance(joints, dict) or not all(isinstance(v, dict) for v in joints.values()):
         raise RobotFileError(f"{source}: joints: expected tables [joints.<name>], got {joints!r}")
     for name, table in joints.items():
-        _check_keys(table, _SIDE_JOINT_KEYS, source, f"joints.{name}")
+        check_keys(table, _SIDE_JOINT_KEYS, source, f"joints.{name}")
     return side
 
 
@@ -469,7 +469,7 @@ def side_file_text(description: RobotDescription) -> str:
                 lines.append(f"{kind} = [{lower!r}, {upper!r}]")
         drive = description.drive(i)
         if drive is not None:
-            fields = [(key, getattr(drive, key)) for key in sorted(_DRIVE_KEYS)
+            fields = [(key, getattr(drive, key)) for key in sorted(DRIVE_KEYS)
                       if key not in ("viscous_friction", "coulomb_friction")
                       and getattr(drive, key) != getattr(Drive(), key)
                       and not (key == "corner_speed" and drive.corner_speed == drive.max_speed)]

@@ -26,7 +26,7 @@ except ModuleNotFoundError:  # Python 3.10
 from scara_ocp import Limits, RobotFileError, load_robot, parse_robot, read_robot_file
 from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS, _TOP_KEYS,
                                          rpy_to_matrix)
-from scara_ocp.model.drives import _DRIVE_KEYS, COULOMB_WIDTH, Drive
+from scara_ocp.model.drives import DRIVE_KEYS, COULOMB_WIDTH, Drive
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
 BAD_ROBOTS = Path(__file__).parents[1] / "data" / "bad_robots"
@@ -466,12 +466,12 @@ def test_documented_example_uses_every_field():
     assert set().union(*data["joints"]) == _JOINT_KEYS
     assert set().union(*(joint["link"] for joint in data["joints"])) == _LINK_KEYS
     assert set(data["payload"]) == _PAYLOAD_KEYS
-    assert set().union(*(joint.get("drive", {}) for joint in data["joints"])) == _DRIVE_KEYS
+    assert set().union(*(joint.get("drive", {}) for joint in data["joints"])) == DRIVE_KEYS
 
 
 def test_every_field_is_documented():
     text = ROBOT_FORMAT.read_text(encoding="utf-8")
-    fields = (_TOP_KEYS | _JOINT_KEYS | _LINK_KEYS | _PAYLOAD_KEYS | _DRIVE_KEYS
+    fields = (_TOP_KEYS | _JOINT_KEYS | _LINK_KEYS | _PAYLOAD_KEYS | DRIVE_KEYS
               | {"position", "rpy", "length", "angle"})
     # A table may be written as `[base]`, `[[joints]]` or `[joints.link]`.
     missing = sorted(field for field in fields
