@@ -22,7 +22,7 @@ import sys
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 GRIDS = (25, 50, 100, 200)

@@ -39,7 +39,7 @@ from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from scara_ocp.planning.ocp.compiled import clear_process_cache
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 COMBINATIONS = (("ipopt", "multiple_shooting", False), ("ipopt", "multiple_shooting", True),

@@ -25,7 +25,7 @@ from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from scara_ocp.planning.ocp.path_constraints import yaw_values
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 KINDS = ("position", "velocity", "acceleration", "jerk", "effort")

@@ -20,7 +20,8 @@ from .planning.baselines.poly4567 import plan_poly4567
 from .planning.baselines.ruckig_segments import plan_ruckig
 from .planning.baselines.toppra_path import plan_toppra
 from .planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
-from .planning.task import PickAndPlace, standard_cycle
+from .planning.standard_cycle import standard_cycle
+from .planning.task import PickAndPlace, Stop, StopSequence
 from .planning.trajectory import MethodResult, Trajectory
 from .studies.study import run_study
 from .studies.sweep import run_sweep
@@ -32,7 +33,8 @@ __all__ = [
     "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "InvalidSetting", "Limits",
     "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
     "OutputExists", "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
-    "RobotFileError", "ScaraOcpError", "SolverFailed", "TimeOptimal", "TorqueMinimal",
+    "RobotFileError", "ScaraOcpError", "SolverFailed", "Stop", "StopSequence", "TimeOptimal",
+    "TorqueMinimal",
     "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
     "parse_robot", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
     "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",

@@ -32,7 +32,7 @@ METHOD_FIELDS: dict[str, str | None] = {
     "violations": "mixed", "end_error_m": "m", "end_error_mujoco_m": "m",
     "iterations": "1", "details": "mixed", "honours": None,
     "unhonoured_violations": "mixed", "yaw_travel_rad": "rad", "net_yaw_change_rad": "rad",
-    "joint_travel": "m or rad",
+    "joint_travel": "m or rad", "stop_times_s": "s", "leg_durations_s": "s",
 }
 # timings.json, per method: machine-specific, so kept out of summary.json.
 TIMING_FIELDS: dict[str, str | None] = {
@@ -44,7 +44,7 @@ STUDY_FIELDS: dict[str, str | None] = {
     "study": None, "robot": None, "source": None,
     "task.pick": "m", "task.place": "m", "task.lift": "m", "task.pick_yaw": "rad",
     "task.place_yaw": "rad", "task.payload": "kg", "task.branch": "1",
-    "task.yaw_tolerance": "rad",
+    "task.yaw_tolerance": "rad", "task.stops": "position m, yaw rad, dwell s, payload kg", "task.periodic": None,
     "joint_names": None, "limits": "mixed", "ignored_limits": None,
 }
 

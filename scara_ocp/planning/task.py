@@ -6,14 +6,16 @@ vertically by the lift at the pick, transfer at or above that clearance, descend
 vertically at the place, at rest at both ends. :meth:`PickAndPlace.waypoints` turns it
 into the four joint configurations every planner starts from.
 
-The **standard cycle** (25 mm up, 300 mm across, 25 mm down) sits in a documented
-region of each built-in robot's workspace, and is placed in any other robot's by a
-search of its workspace, see :func:`standard_cycle`.
+A :class:`StopSequence` is a whole cycle: a list of :class:`Stop` (position, yaw,
+dwell, payload), each consecutive pair a leg that is a :class:`PickAndPlace` with the
+first stop's payload, so that the task is the one source of the payload of every leg.
+Both answer ``legs()``, ``dwells``, ``stop_payloads`` and ``waypoints(robot)``.
+
+The standard cycle is in :mod:`scara_ocp.planning.standard_cycle`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -22,16 +24,11 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..model.robot import Robot
+from .short_way import short_way
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
 YAW_TOLERANCE = math.radians(20.0)
 """rad, the default of :attr:`PickAndPlace.yaw_tolerance`."""
-
-# Standard cycles: 300 mm across along world y, centred in front of the arm.
-STANDARD_CYCLES = {
-    "seed": {"pick": (0.40, -0.15, 0.10), "place": (0.40, 0.15, 0.10)},
-    "irb910sc": {"pick": (0.35, -0.15, 0.05), "place": (0.35, 0.15, 0.05)},
-}
 
 
 @dataclass(frozen=True)
@@ -116,6 +113,32 @@ class PickAndPlace:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
 
+    def as_dict(self) -> dict[str, Any]:
+        """The task's fields as plain values (a study's ``summary.json``), SI units."""
+        return {"pick": list(self.pick), "place": list(self.place), "lift": self.lift,
+                "pick_yaw": self.pick_yaw, "place_yaw": self.place_yaw,
+                "payload": self.payload, "branch": self.branch,
+                "yaw_tolerance": self.yaw_tolerance}
+
+    def legs(self) -> tuple["PickAndPlace", ...]:
+        """The moves between stops: this task itself (see :meth:`StopSequence.legs`)."""
+        return (self,)
+
+    @property
+    def dwells(self) -> tuple[float, float]:
+        """s at rest at the pick and at the place: none."""
+        return (0.0, 0.0)
+
+    @property
+    def stop_payloads(self) -> tuple[float, float]:
+        """kg carried from each stop on: the payload throughout."""
+        return (self.payload, self.payload)
+
+    def payload_schedule(self, stop_times: Any = (0.0, 0.0)) -> tuple[tuple[float, float], ...]:
+        """``((0, payload),)``: one payload throughout (see
+        :meth:`StopSequence.payload_schedule`)."""
+        return ((0.0, self.payload),)
+
     def carried_by(self, robot: Robot) -> Robot:
         """``robot`` carrying this task's payload (itself when it already does).
 
@@ -160,7 +183,11 @@ class PickAndPlace:
             raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
         raise UnreachableError(failures[0])
 
-    def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
+    def _waypoints(self, robot: Robot, branch: int,
+                   start: np.ndarray | None = None) -> np.ndarray:
+        """The four configurations on one branch; ``start`` (n,), if given, is the pick's
+        (where the previous leg of a :class:`StopSequence` arrived), and a free pick yaw
+        is then the yaw it arrived with."""
         points = self.via_points()
         labels = ("pick", "above the pick (lift)", "above the place (lift)", "place")
 
@@ -172,16 +199,246 @@ class PickAndPlace:
                                        f"m: {exc}") from None
 
         pick_yaw, place_yaw = self.pick_yaw, self.place_yaw
-        if pick_yaw is None:
+        if pick_yaw is None and start is not None:
+            pick_yaw = _reachable_yaw(solve, (0, 1), float(robot.yaw(start)))
+        elif pick_yaw is None:
             pick_yaw = place_yaw if place_yaw is not None else float(robot.yaw(solve(0, None)))
             pick_yaw = _reachable_yaw(solve, (0, 1), pick_yaw)
         if place_yaw is None:
             place_yaw = _reachable_yaw(solve, (3, 2), pick_yaw)
         yaws = (pick_yaw, pick_yaw, place_yaw, place_yaw)
-        configurations = [solve(0, yaws[0])]
+        configurations = [solve(0, yaws[0]) if start is None
+                          else np.asarray(start, dtype=float)]
         for k in range(1, 4):
-            configurations.append(_short_way(robot, configurations[-1], solve(k, yaws[k])))
+            configurations.append(short_way(robot, configurations[-1], solve(k, yaws[k])))
         return np.array(configurations)
+
+
+@dataclass(frozen=True)
+class Stop:
+    """One stop of a :class:`StopSequence`: where the robot comes to rest.
+
+    Parameters
+    ----------
+    position : (3,) array_like
+        Tool position in the world frame, m.
+    yaw : float or None
+        Tool yaw here, rad; None (``"free"`` in a study file) leaves it free.
+    dwell : float
+        s at rest here (the gripper), >= 0.
+    payload : float
+        kg carried from this stop to the next (from the arrival here, through the dwell,
+        until the arrival at the next stop), >= 0; the last stop's only during its dwell.
+    """
+
+    position: tuple[float, float, float]
+    yaw: float | None = None
+    dwell: float = 0.0
+    payload: float = 0.0
+
+    def __post_init__(self):
+        value = np.asarray(self.position, dtype=float)
+        if value.shape != (3,) or not np.all(np.isfinite(value)):
+            raise ValueError(f"position: expected 3 finite coordinates (m), "
+                             f"got {self.position!r}")
+        object.__setattr__(self, "position", tuple(float(v) for v in value))
+        if self.yaw is not None and not (isinstance(self.yaw, (int, float))
+                                         and not isinstance(self.yaw, bool)
+                                         and math.isfinite(self.yaw)):
+            raise ValueError(f'yaw: expected an angle (rad) or None ("free"), got {self.yaw!r}')
+        for label, unit in (("dwell", "a time >= 0 s"), ("payload", "a mass >= 0 kg")):
+            value = getattr(self, label)
+            if isinstance(value, bool) or not (isinstance(value, (int, float))
+                                               and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{label}: expected {unit}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class StopSequence:
+    """A whole cycle: the robot rests at each stop, rises by the lift, moves across and
+    descends to the next.
+
+    Leg ``i`` (stop ``i`` to stop ``i + 1``) is the :class:`PickAndPlace` of
+    :meth:`legs`, carrying stop ``i``'s payload. The robot is at rest at each stop for
+    its dwell: the cycle starts at the first stop (t = 0, then its dwell) and ends after
+    the last stop's dwell.
+
+    Parameters
+    ----------
+    stops : sequence of Stop
+        At least two; consecutive stops at different horizontal positions.
+    lift : float
+        m, > 0: every leg's clearance above the higher of its two stops (default 0.025).
+    periodic : bool
+        The cycle repeats: the last stop must equal the first (position and yaw), and the
+        planned motion ends in the configuration it started from.
+    branch : {"auto", +1, -1}
+        IK elbow branch, one for the whole cycle (``"auto"``: +1 if every via point is
+        reached on it, else -1).
+    yaw_tolerance : float
+        rad, > 0, each leg's (:attr:`PickAndPlace.yaw_tolerance`).
+    """
+
+    stops: tuple[Stop, ...]
+    lift: float = 0.025
+    periodic: bool = False
+    branch: int | str = "auto"
+    yaw_tolerance: float = YAW_TOLERANCE
+    name: str = field(default="cycle", compare=False)
+
+    def __post_init__(self):
+        stops = tuple(self.stops)
+        if len(stops) < 2:
+            raise ValueError(f"stops: expected at least two stops, got {len(stops)}")
+        for k, stop in enumerate(stops):
+            if not isinstance(stop, Stop):
+                raise ValueError(f"stops[{k}]: expected a Stop, got {stop!r}")
+        object.__setattr__(self, "stops", stops)
+        if not isinstance(self.periodic, bool):
+            raise ValueError(f"periodic: expected true or false, got {self.periodic!r}")
+        first, last = stops[0], stops[-1]
+        if self.periodic and (not np.allclose(first.position, last.position, atol=1e-9)
+                              or first.yaw != last.yaw):
+            raise ValueError(f"periodic: expected the last stop to equal the first, got "
+                             f"{list(last.position)} (yaw {last.yaw}) and "
+                             f"{list(first.position)} (yaw {first.yaw})")
+        self.legs()  # validates lift, branch, yaw_tolerance and each leg's two stops
+
+    def legs(self) -> tuple[PickAndPlace, ...]:
+        """The moves between consecutive stops, each with its stop's payload.
+
+        Raises
+        ------
+        ValueError
+            Naming the two stops, if a leg is not a valid :class:`PickAndPlace`.
+        """
+        legs = []
+        for k, (start, end) in enumerate(zip(self.stops[:-1], self.stops[1:])):
+            try:
+                legs.append(PickAndPlace(start.position, end.position, self.lift, start.yaw,
+                                         end.yaw, start.payload, self.branch,
+                                         self.yaw_tolerance, name=f"{self.name} leg {k}"))
+            except ValueError as exc:
+                message = str(exc)
+                if message.startswith(("pick, place", "pick:", "place:")):
+                    message = f"stops[{k}], stops[{k + 1}]: {message.split(': ', 1)[1]}"
+                raise type(exc)(message) from None
+        return tuple(legs)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The task's fields as plain values (a study's ``summary.json``), SI units."""
+        return {"stops": [{"position": list(stop.position), "yaw": stop.yaw,
+                           "dwell": stop.dwell, "payload": stop.payload}
+                          for stop in self.stops],
+                "lift": self.lift, "periodic": self.periodic, "branch": self.branch,
+                "yaw_tolerance": self.yaw_tolerance}
+
+    @property
+    def dwells(self) -> tuple[float, ...]:
+        """s at rest at each stop."""
+        return tuple(stop.dwell for stop in self.stops)
+
+    @property
+    def stop_payloads(self) -> tuple[float, ...]:
+        """kg carried from each stop on (the last stop's during its dwell)."""
+        return tuple(stop.payload for stop in self.stops)
+
+    def payload_schedule(self, stop_times: Any) -> tuple[tuple[float, float], ...]:
+        """``((t, kg), ...)``: from time t on (s) the robot carries kg, one entry per stop
+        at its arrival time ``stop_times`` (L + 1,), s, the first being 0.
+
+        Stops that carry what the previous one did add no entry.
+        """
+        times = [float(t) for t in stop_times]
+        if len(times) != len(self.stops):
+            raise ValueError(f"stop_times: expected {len(self.stops)} arrival times, one "
+                             f"per stop, got {len(times)}")
+        schedule = [(0.0, self.stops[0].payload)]
+        last = len(self.stops) - 1
+        for k, (time, stop) in enumerate(zip(times[1:], self.stops[1:]), start=1):
+            # The last stop's payload is carried only if the robot waits there.
+            if stop.payload != schedule[-1][1] and (k < last or stop.dwell > 0):
+                schedule.append((time, stop.payload))
+        return tuple(schedule)
+
+    def carried_by(self, robot: Robot) -> Robot:
+        """``robot`` carrying the first leg's payload; each leg's is
+        ``legs()[k].carried_by(robot)``, and :meth:`payload_schedule` says when each
+        applies."""
+        return self.legs()[0].carried_by(robot)
+
+    def with_(self, **changes: Any) -> "StopSequence":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def waypoints(self, robot: Robot) -> np.ndarray:
+        """(3 L + 1, n) joint configurations at the via points of the L legs, by IK.
+
+        Leg ``i`` runs through rows ``3 i`` to ``3 i + 3``; a leg starts in the
+        configuration the previous one arrived in, and a free stop yaw is the yaw the
+        robot arrived with, so the tool does not turn where the task does not ask it to.
+        All share one branch (:meth:`PickAndPlace.waypoints` says how each leg's are
+        chosen). A periodic cycle ends in its first configuration.
+
+        Raises
+        ------
+        UnreachableError
+            Naming the stop (``stops[k]``) or the leg whose via point is out of reach.
+        """
+        for k, stop in enumerate(self.stops):
+            if stop.position[2] < FLOOR_Z:
+                raise UnreachableError(f"stops[{k}]: z = {stop.position[2]:.4g} m is below "
+                                       f"the floor (z = {FLOOR_Z:g} m)")
+        branches = (1, -1) if self.branch == "auto" else (self.branch,)
+        failures = []
+        for branch in branches:
+            try:
+                return self._waypoints(robot, branch)
+            except UnreachableError as exc:
+                failures.append(str(exc))
+        if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
+            raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
+        raise UnreachableError(failures[0])
+
+    def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
+        for k, stop in enumerate(self.stops):  # the stops first: a clearer message
+            try:
+                robot.ik(stop.position, phi=stop.yaw, branch=branch)
+            except UnreachableError as exc:
+                raise UnreachableError(f"stops[{k}] at {list(stop.position)} m: "
+                                       f"{exc}") from None
+        rows, start = [], None
+        for k, leg in enumerate(self.legs()):
+            try:
+                configurations = leg._waypoints(robot, branch, start)
+            except UnreachableError as exc:
+                message = str(exc)
+                for label, stop in (("above the pick", f"above stops[{k}]"),
+                                    ("above the place", f"above stops[{k + 1}]"),
+                                    ("pick", f"stops[{k}]"), ("place", f"stops[{k + 1}]")):
+                    if message.startswith(label):
+                        message = stop + message[len(label):]
+                        break
+                raise UnreachableError(message) from None
+            rows.extend(configurations if start is None else configurations[1:])
+            start = configurations[-1]
+        rows = np.array(rows)
+        if self.periodic:
+            if not np.allclose(rows[-1], rows[0], atol=1e-9):
+                raise UnreachableError(
+                    f"periodic: the cycle arrives back at stops[0] in another configuration "
+                    f"({np.round(rows[-1], 4).tolist()} instead of "
+                    f"{np.round(rows[0], 4).tolist()})")
+            rows[-1] = rows[0]
+        return rows
+
+
+def is_cycle(task: PickAndPlace | StopSequence) -> bool:
+    """Whether ``task`` is more than one rest-to-rest move: several legs, or a dwell.
+
+    A task that is not plans exactly as its one leg, a :class:`PickAndPlace`.
+    """
+    return len(task.legs()) > 1 or any(task.dwells)
 
 
 def _reachable_yaw(solve: Any, indices: tuple[int, int], yaw: float) -> float | None:
@@ -192,139 +449,3 @@ def _reachable_yaw(solve: Any, indices: tuple[int, int], yaw: float) -> float | 
     except UnreachableError:
         return None
     return yaw
-
-
-def _short_way(robot: Robot, previous: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``q`` with its revolute joints moved by 2π so that the tool yaw turns the short way
-    from ``previous`` and, among such choices, the joints travel least.
-
-    Candidates per revolute joint: the two 2π-equivalents within its range nearest the
-    previous value. The yaw change along the joint-space line is its rate times Δq, exact
-    on a planar SCARA, where the yaw is affine in the joints.
-    """
-    lower, upper = robot.limits.position[:, 0], robot.limits.position[:, 1]
-    revolute = [i for i, kind in enumerate(robot.joint_types) if kind == "R"]
-    options = []
-    for i in revolute:
-        turns = np.arange(-3, 4) * 2.0 * math.pi + q[i]
-        inside = turns[(turns >= lower[i] - 1e-9) & (turns <= upper[i] + 1e-9)]
-        inside = inside if inside.size else np.array([q[i]])
-        options.append(inside[np.argsort(np.abs(inside - previous[i]))[:2]])
-    rate = np.asarray(robot.reduced_jacobian(0.5 * (previous + q)))[0]
-    change = float(robot.yaw(q) - robot.yaw(previous))
-    short = change - 2.0 * math.pi * math.floor((change + math.pi) / (2.0 * math.pi))
-    best, best_score = q, None
-    for choice in itertools.product(*options):
-        candidate = q.copy()
-        candidate[revolute] = choice
-        step = candidate - previous
-        score = (abs(float(rate @ step) - short) > 1e-6, float(np.abs(step[revolute]).sum()))
-        if best_score is None or score < best_score:
-            best, best_score = candidate, score
-    return best
-
-
-CYCLE_ACROSS_M = 0.30    # m: the standard cycle's transfer
-SEARCH_STEP_M = 0.005    # m: the grid the standard cycle of another robot is placed on
-
-
-def standard_cycle(robot: Robot | str, payload: float | None = None,
-                   **changes: Any) -> PickAndPlace:
-    """The standard cycle: 25 mm up, 300 mm across, 25 mm down, yaw free at both ends.
-
-    seed: pick (0.40, −0.15, 0.10) m, place (0.40, 0.15, 0.10) m; irb910sc: pick
-    (0.35, −0.15, 0.05) m, place (0.35, 0.15, 0.05) m. Any other robot (given as a
-    :class:`Robot`) gets the same cycle placed where it can reach it: across world y in
-    front of its base, at the middle of the distances and a quarter of the heights that
-    fit (:func:`place_standard_cycle`). The payload (kg) defaults to the robot's (0 when
-    given by name).
-
-    Raises
-    ------
-    UnreachableError
-        If the robot can reach no such cycle.
-    ValueError
-        If ``robot`` is the name of a robot without a documented cycle.
-    """
-    name = robot if isinstance(robot, str) else robot.name
-    if payload is None:
-        payload = 0.0 if isinstance(robot, str) else robot.payload.mass
-    if name in STANDARD_CYCLES:
-        cycle = STANDARD_CYCLES[name]
-        pick, place = cycle["pick"], cycle["place"]
-    elif isinstance(robot, str):
-        raise ValueError(f"standard_cycle: no standard cycle for robot {name!r} "
-                         f"(known: {', '.join(STANDARD_CYCLES)}; pass the Robot itself to "
-                         f"place one in its workspace)")
-    else:
-        pick, place = place_standard_cycle(robot, lift=changes.get("lift", 0.025),
-                                           branch=changes.get("branch", 1))
-    return PickAndPlace(pick, place, payload=payload, name=f"{name}_standard_cycle",
-                        **changes)
-
-
-def place_standard_cycle(robot: Robot, lift: float = 0.025, branch: int = 1,
-                         across: float = CYCLE_ACROSS_M) -> tuple[tuple, tuple]:
-    """Pick and place (m) of a transfer ``across`` m long that ``robot`` can reach.
-
-    The search runs over a 5 mm grid: first across world y, centred on a line in front
-    of the base (+x), then across world x, centred on a line beside it (+y). For each
-    height, from a quarter of the workspace's height range up and then down, the
-    centres at which all four via points pass the IK and the joint limits are collected
-    and the middle one is taken, for the largest margin to the reach. The motion between
-    the via points is the planners' to check, as for any task.
-
-    Raises
-    ------
-    UnreachableError
-        If no height and centre fit, naming what was searched.
-    """
-    from ..model.workspace import reach
-
-    space = reach(robot)
-    base = np.asarray(robot.description.base_position, dtype=float)
-    z_low, z_high = max(space.low[2], FLOOR_Z), space.high[2] - lift
-    if z_high < z_low:
-        raise UnreachableError(
-            f"standard_cycle: {robot.name}: the tool's height range [{space.low[2]:.3g}, "
-            f"{space.high[2]:.3g}] m leaves no room for a {lift * 1e3:g} mm lift above "
-            f"the floor")
-    heights = _grid_from(z_low + 0.25 * (z_high - z_low), z_low, z_high, count=9)
-    _, far = space.radius_range(base[:2])
-    distances = np.arange(0.0, far + SEARCH_STEP_M, SEARCH_STEP_M)
-    half = across / 2
-    for along_y in (True, False):
-        for z in heights:
-            fits = []
-            for d in distances:
-                centre = base[:2] + ([d, 0.0] if along_y else [0.0, d])
-                offset = np.array([0.0, half]) if along_y else np.array([half, 0.0])
-                pick, place = (*(centre - offset), z), (*(centre + offset), z)
-                if not all(space.contains(*xy) for xy in (pick[:2], place[:2])):
-                    continue
-                try:
-                    PickAndPlace(pick, place, lift=lift, branch=branch).waypoints(robot)
-                except UnreachableError:
-                    continue
-                fits.append((pick, place))
-            if fits:
-                pick, place = fits[len(fits) // 2]
-                return (tuple(round(float(v), 3) for v in pick),
-                        tuple(round(float(v), 3) for v in place))
-    raise UnreachableError(
-        f"standard_cycle: {robot.name}: no {across * 1e3:g} mm transfer with a "
-        f"{lift * 1e3:g} mm lift fits its workspace (searched centres up to {far:.3g} m "
-        f"in front of and beside the base, heights {z_low:.3g} to {z_high:.3g} m)")
-
-
-def _grid_from(start: float, low: float, high: float, count: int) -> list[float]:
-    """``count`` heights on the 5 mm grid, from ``start`` outwards, within [low, high]."""
-    step = SEARCH_STEP_M
-    first = round(start / step) * step
-    heights, k = [], 0
-    while len(heights) < count and k < 1000:
-        for value in (first + k * step * 4, first - k * step * 4) if k else (first,):
-            if low - 1e-12 <= value <= high + 1e-12 and value not in heights:
-                heights.append(round(value, 6))
-        k += 1
-    return heights[:count]

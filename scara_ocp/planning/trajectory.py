@@ -256,3 +256,48 @@ class MethodResult:
             raise ValueError(f"{self.method}: no trajectory (status {self.status}: "
                              f"{self.message})")
         return self.trajectory
+
+
+def at_rest(q: np.ndarray, duration: float) -> Trajectory:
+    """The robot held still at ``q`` (n,), m or rad, for ``duration`` s (> 0): a dwell."""
+    q = np.asarray(q, dtype=float)
+
+    def evaluate(t: np.ndarray):
+        count = np.atleast_1d(t).size
+        return np.tile(q, (count, 1)), np.zeros((count, q.size)), np.zeros((count, q.size))
+
+    def jerk(t: np.ndarray) -> np.ndarray:
+        return np.zeros((np.atleast_1d(t).size, q.size))
+
+    return Trajectory(float(duration), PiecewiseEvaluator(evaluate, jerk),
+                      np.array([0.0, float(duration)]))
+
+
+def window(trajectory: Trajectory, start: float, end: float) -> Trajectory:
+    """The part of ``trajectory`` on [start, end] (s), on its own clock from 0."""
+    duration = end - start
+
+    def evaluate(t):
+        return trajectory.evaluate(np.clip(np.asarray(t, dtype=float), 0.0, duration) + start)
+
+    jerk = None
+    if trajectory.jerk is not None:
+        def jerk(t):
+            return trajectory.jerk(np.clip(np.asarray(t, dtype=float), 0.0, duration) + start)
+
+    knots = np.asarray(trajectory.knots, dtype=float)
+    inside = knots[(knots > start) & (knots < end)] - start
+    return Trajectory(duration, evaluate, np.concatenate([[0.0], inside, [duration]]),
+                      jerk=jerk)
+
+
+def time_scaled(trajectory: Trajectory, stretch: float) -> Trajectory:
+    """The same path traversed ``stretch`` times slower (stretch > 1) or faster."""
+    if math.isclose(stretch, 1.0):
+        return trajectory
+
+    def evaluate(t):
+        q, qd, qdd = trajectory.evaluate(np.asarray(t) / stretch)
+        return q, qd / stretch, qdd / stretch**2
+
+    return Trajectory(trajectory.duration * stretch, evaluate, trajectory.knots * stretch)

@@ -19,14 +19,17 @@ from ..input_bounds import MAX_DURATION_S, magnitude_problem, short_repr
 from ..toml_io import read_toml
 from ..planning.ocp.problem import OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
-from ..planning.task import YAW_TOLERANCE, PickAndPlace
+from ..planning.task import YAW_TOLERANCE, PickAndPlace, Stop, StopSequence
 
 
 METHODS = ("poly4567", "toppra", "ruckig", "time_optimal", "torque_minimal", "energy_minimal")
 FIXED_DURATION_METHODS = ("torque_minimal", "energy_minimal")
 _SECTIONS = {"study", "task", "limits", "methods", "solver"}
 _STUDY_KEYS = {"name", "robot", "description"}
-_TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch", "yaw_tolerance"}
+_TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch", "yaw_tolerance",
+              "stops", "periodic"}
+_PICK_AND_PLACE_KEYS = ("pick", "place", "orientation", "payload")  # not with [[task.stops]]
+_STOP_KEYS = {"position", "yaw", "dwell", "payload"}
 _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
 # Each fixed-duration method takes its own cost diagonal: W for torque, R for energy.
 _FIXED_KEYS = {"torque_minimal": {"duration", "weights"},
@@ -46,7 +49,8 @@ class Study:
         Also the default output folder, ``results/<name>``.
     robot : str
         A built-in robot name or a robot file path (resolved against the problem file).
-    task : PickAndPlace
+    task : PickAndPlace or StopSequence
+        ``pick``/``place`` give a PickAndPlace, ``[[task.stops]]`` a StopSequence.
     limit_overrides : dict
         ``{kind: {joint: (lower, upper)}}`` in SI units.
     ignored_limits : tuple of str
@@ -63,7 +67,7 @@ class Study:
 
     name: str
     robot: str
-    task: PickAndPlace
+    task: PickAndPlace | StopSequence
     limit_overrides: dict
     methods: tuple[str, ...]
     durations: dict = field(default_factory=dict)
@@ -248,16 +252,20 @@ class _Checker:
 _short = short_repr
 
 
-def _task(check: _Checker, table: dict) -> PickAndPlace:
-    check.keys(table, _TASK_KEYS, "task", required={"pick", "place"})
+def _task(check: _Checker, table: dict) -> PickAndPlace | StopSequence:
+    check.keys(table, _TASK_KEYS, "task")
+    if "stops" in table:
+        return _stop_sequence(check, table)
+    if "periodic" in table:
+        check.fail("task.periodic", "expected only with [[task.stops]] (a pick and a place "
+                   "do not repeat)")
+    for key in ("pick", "place"):
+        if key not in table:
+            check.fail(f"task.{key}", "missing required field (or give [[task.stops]])")
     pick = check.numbers(table["pick"], "task.pick", size=3)
     place = check.numbers(table["place"], "task.place", size=3)
-    lift = check.number(table.get("lift", 0.025), "task.lift", positive=True)
+    common = _common_task_fields(check, table)
     payload = check.number(table.get("payload", 0.0), "task.payload", nonnegative=True)
-    branch = table.get("branch", "auto")
-    # 1.0 == 1 in Python, so the type is checked too: the branch is an integer or "auto".
-    if not (branch == "auto" or (type(branch) is int and branch in (1, -1))):
-        check.fail("task.branch", f'expected 1, -1 or "auto", got {branch!r}')
     orientation = table.get("orientation", "free")
     if orientation == "free":
         yaws = (None, None)
@@ -273,13 +281,57 @@ def _task(check: _Checker, table: dict) -> PickAndPlace:
     else:
         check.fail("task.orientation", f'expected "free", an angle (rad) or '
                    f'{{ pick = ..., place = ... }}, got {orientation!r}')
-    yaw_tolerance = check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
-                                 "task.yaw_tolerance", positive=True)
     try:
-        return PickAndPlace(tuple(pick), tuple(place), lift, yaws[0], yaws[1], payload,
-                            branch, yaw_tolerance=yaw_tolerance)
+        return PickAndPlace(tuple(pick), tuple(place), common["lift"], yaws[0], yaws[1],
+                            payload, common["branch"], yaw_tolerance=common["yaw_tolerance"])
     except ValueError as exc:
         check.fail("task", str(exc))
+
+
+def _common_task_fields(check: _Checker, table: dict) -> dict[str, Any]:
+    """``lift``, ``branch`` and ``yaw_tolerance``, shared by both kinds of task."""
+    branch = table.get("branch", "auto")
+    # 1.0 == 1 in Python, so the type is checked too: the branch is an integer or "auto".
+    if not (branch == "auto" or (type(branch) is int and branch in (1, -1))):
+        check.fail("task.branch", f'expected 1, -1 or "auto", got {branch!r}')
+    return {"lift": check.number(table.get("lift", 0.025), "task.lift", positive=True),
+            "branch": branch,
+            "yaw_tolerance": check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
+                                          "task.yaw_tolerance", positive=True)}
+
+
+def _stop_sequence(check: _Checker, table: dict) -> StopSequence:
+    """``[[task.stops]]``: the stops, each checked by name (``task.stops[k].dwell``)."""
+    for key in _PICK_AND_PLACE_KEYS:
+        if key in table:
+            check.fail(f"task.{key}", "expected either [[task.stops]] or pick and place, "
+                       "got both" if key in ("pick", "place") else
+                       f"expected it per stop with [[task.stops]] (task.stops[k]."
+                       f"{'yaw' if key == 'orientation' else key})")
+    entries = table["stops"]
+    if not isinstance(entries, list) or len(entries) < 2:
+        count = len(entries) if isinstance(entries, list) else entries
+        check.fail("task.stops", f"expected at least two stops ([[task.stops]] tables), "
+                   f"got {count!r}")
+    stops = []
+    for k, entry in enumerate(entries):
+        where = f"task.stops[{k}]"
+        entry = check.table(entry, where)
+        check.keys(entry, _STOP_KEYS, where, required={"position"})
+        yaw = entry.get("yaw", "free")
+        stops.append(Stop(
+            tuple(check.numbers(entry["position"], f"{where}.position", size=3)),
+            None if yaw == "free" else check.number(yaw, f"{where}.yaw"),
+            check.number(entry.get("dwell", 0.0), f"{where}.dwell", nonnegative=True),
+            check.number(entry.get("payload", 0.0), f"{where}.payload", nonnegative=True)))
+    periodic = table.get("periodic", False)
+    if not isinstance(periodic, bool):
+        check.fail("task.periodic", f"expected true or false, got {periodic!r}")
+    try:
+        return StopSequence(tuple(stops), periodic=periodic, **_common_task_fields(check, table))
+    except ValueError as exc:  # "stops[1], stops[2]: ..." or "periodic: ..."
+        field_name, reason = str(exc).split(": ", 1)
+        check.fail(f"task.{field_name}", reason)
 
 
 def _limits(check: _Checker, table: dict) -> tuple[dict, tuple[str, ...]]:

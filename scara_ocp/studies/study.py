@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import functools
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -18,6 +19,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..planning.baselines.legs import plan_legs
 from ..planning.baselines.poly4567 import plan_poly4567
 from ..model.description import LIMIT_KINDS
 from ..errors import ProblemFileError, UnreachableError
@@ -26,9 +28,11 @@ from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
 from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
+from ..planning.task import is_cycle
 from ..planning.trajectory import MethodResult
 from ..units import column, trajectory_columns, units_table
 from ..model.drives import DRIVE_KINDS
+from ..verification.payloads import efforts_along, payload_pieces
 from ..verification.verification import KIND_LETTERS
 
 SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_ratio",
@@ -77,15 +81,21 @@ def plan_all(study: Study, robot: Robot,
         if finished is not None:
             finished(result)
 
-    add(plan_poly4567(robot, waypoints, limits))
+    def baseline(plan, **options) -> MethodResult:
+        """A pick and place as one move; a cycle leg by leg, each with its payload."""
+        if not is_cycle(task):
+            return plan(robot, waypoints, limits, **options)
+        return plan_legs(functools.partial(plan, **options), robot, task, limits, waypoints)
+
+    add(baseline(plan_poly4567))
     wanted = set(study.methods)
     if "toppra" in wanted:
         from ..planning.baselines.toppra_path import plan_toppra
-        add(plan_toppra(robot, waypoints, limits))
+        add(baseline(plan_toppra))
     if "ruckig" in wanted:
         from ..planning.baselines.ruckig_segments import plan_ruckig
-        add(plan_ruckig(robot, waypoints, limits))
-        add(plan_ruckig(robot, waypoints, limits, torque_feasible=True))
+        add(baseline(plan_ruckig))
+        add(baseline(plan_ruckig, torque_feasible=True))
     warm = _best_baseline(results)
     # The time-optimal duration is also the lower bound a fixed duration is checked against.
     if wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
@@ -125,7 +135,7 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     for result in results.values():
         segments = tuple(np.round(result.details.get("segment_durations_s", ()), 9))
         # Ruckig's torque-feasible plan is often the raw one: solve from it only once.
-        if result.ok and len(segments) == 3 and segments not in seen:
+        if result.ok and len(segments) == 3 * len(task.legs()) and segments not in seen:
             seen.add(segments)
             starts.append(result)
     log.info("time_optimal: solving (N = %d) from each of %s ...", study.settings.intervals,
@@ -180,7 +190,7 @@ def _no_warm_start(method: str, results: dict[str, MethodResult]) -> MethodResul
 def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:
     """The fastest successful baseline with three segments, to warm-start the OCPs."""
     candidates = [r for r in results.values() if r.ok
-                  and len(r.details.get("segment_durations_s", ())) == 3]
+                  and len(r.details.get("segment_durations_s", ())) % 3 == 0]
     return min(candidates, key=lambda r: r.duration) if candidates else None
 
 
@@ -229,6 +239,9 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                 "joint_travel": dict(zip(robot.joint_names,
                                          np.asarray(v["joint_travel"]).tolist())),
             })
+        for key in ("stop_times_s", "leg_durations_s"):  # a cycle's (StopSequence)
+            if key in result.details:
+                entry[key] = result.details[key]
         entry["details"] = _split_timings(result.details)[0]
         summary[method] = entry
     return _jsonable(summary)
@@ -318,13 +331,13 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
 
     def finished(result: MethodResult) -> None:
         # Measured against the real limits, ignored kinds included.
-        verify_result(robot, result, limits, ignored=study.ignored_limits)
+        verify_result(robot, result, limits, ignored=study.ignored_limits, task=study.task)
         log.info("%s", method_line(summarize(robot, {result.method: result},
                                              limits)[result.method], result.method))
 
     results = plan_all(study, robot, finished)
     summary = {"study": study.name, "robot": robot.name, "source": study.source,
-               "task": _task_dict(study), "joint_names": list(robot.joint_names),
+               "task": study.task.as_dict(), "joint_names": list(robot.joint_names),
                "limits": {k: np.asarray(getattr(limits, k)).tolist() for k in LIMIT_KINDS},
                "ignored_limits": list(study.ignored_limits),
                "methods": summarize(robot, results, limits),
@@ -337,23 +350,31 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
             indent=2) + "\n")
         for method, result in results.items():
             if result.trajectory is not None:
-                atomic_write_text(folder / f"{method}.csv", trajectory_csv(robot, result))
+                atomic_write_text(folder / f"{method}.csv",
+                                  trajectory_csv(robot, result, task=study.task))
         if figures:
             from ..viz.plots import write_figures
             write_figures(robot, study, results, limits, folder, summary["methods"])
     return summary
 
 
-def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0) -> str:
-    """CSV of a trajectory resampled at ``rate_hz``.
+def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0,
+                   task: Any = None) -> str:
+    """CSV of a trajectory resampled at ``rate_hz``, over the whole cycle.
 
     Columns ``t``, ``q_<joint>``, ``qd_<joint>``, ``qdd_<joint>``, ``tau_<joint>``, then
     the tool point ``tool_x``, ``tool_y``, ``tool_z`` (m, world frame) and ``tool_yaw``
     (rad, unwrapped along the motion); each header cell carries its unit, ``q_b1[m]``
-    (:mod:`scara_ocp.units`).
+    (:mod:`scara_ocp.units`). The efforts are the inverse dynamics with the payload of
+    each leg of ``task`` (its ``payload_schedule``), else with ``robot``'s.
     """
     samples = result.trajectory.sample(rate_hz)
-    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    schedule = None
+    if task is not None:
+        schedule = task.payload_schedule(result.details.get("stop_times_s",
+                                                            [0.0] * len(task.dwells)))
+    pieces = payload_pieces(robot, schedule, result.duration)
+    tau = efforts_along(pieces, samples["t"], samples["q"], samples["qd"], samples["qdd"])
     tool = robot.fk(samples["q"])[0]
     yaw = np.unwrap(np.atleast_1d(robot.yaw(samples["q"])).ravel())
     units = trajectory_columns(robot.joint_names, robot.joint_types)
@@ -476,14 +497,6 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     failed = [(m, e["message"]) for m, e in summary["methods"].items() if e["status"] != "ok"]
     lines += [f"- **{m}**: {msg}" for m, msg in failed]
     return "\n".join(lines) + "\n"
-
-
-def _task_dict(study: Study) -> dict[str, Any]:
-    task = study.task
-    return {"pick": list(task.pick), "place": list(task.place), "lift": task.lift,
-            "pick_yaw": task.pick_yaw, "place_yaw": task.place_yaw,
-            "payload": task.payload, "branch": task.branch,
-            "yaw_tolerance": task.yaw_tolerance}
 
 
 def _jsonable(value: Any) -> Any:

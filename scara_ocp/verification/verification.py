@@ -41,6 +41,7 @@ from ..model.description import LIMIT_KINDS, Limits
 from ..model.drives import DRIVE_KINDS
 from ..planning.trajectory import MethodResult, Trajectory
 from .drive_checks import drive_violations
+from .payloads import efforts_along, payload_pieces, piecewise_replay
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
 
 __all__ = ["CHECKED_KINDS", "KINDS", "CVODES_TOLERANCE", "PLUGINS", "RK_SUBSTEPS", "casadi_simulate",
@@ -81,7 +82,7 @@ _NAN = math.nan
 
 def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = RATE_HZ,
            simulate: bool = True, mujoco: bool = True,
-           honours: Any = None) -> dict[str, Any]:
+           honours: Any = None, payloads: Any = None) -> dict[str, Any]:
     """Verify a trajectory against limits and by open-loop simulation.
 
     Parameters
@@ -105,6 +106,10 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
         The kinds the method is built to respect (``MethodResult.honours``, some of
         :data:`KINDS`); all of them when None. Only these enter
         ``max_limit_violation``; a drive kind the robot does not limit is dropped.
+    payloads : sequence of (float, float), optional
+        ``((t, kg), ...)``: from t on (s) the robot carries kg (a cycle's
+        ``task.payload_schedule``): efforts and replays follow it
+        (:mod:`scara_ocp.verification.payloads`). None: ``robot``'s payload throughout.
 
     Returns
     -------
@@ -205,7 +210,8 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
             raise ValueError(f"trajectory: {name} is not finite at "
                              f"t = {t[~np.isfinite(array).all(axis=1)][0]:g} s")
     honoured = _honoured(honours)
-    tau = robot.inverse_dynamics(q, qd, qdd)
+    pieces = payload_pieces(robot, payloads, trajectory.duration)
+    tau = efforts_along(pieces, t, q, qd, qdd)
     names = tuple(robot.joint_names)
     report: dict[str, Any] = {
         "duration_s": float(trajectory.duration),
@@ -236,24 +242,30 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     if source != "exact":
         notes.append("the trajectory gives no jerk: it is the forward difference of its "
                      "own acceleration")
-    report.update(replay_figures(robot, trajectory, t, q, qd, tau, simulate, mujoco, notes))
+    report.update(piecewise_replay(pieces, trajectory, (t, q, qd, tau), rate_hz, simulate,
+                                   mujoco, notes, replay_figures))
     report["notes"] = notes
     return report
 
 
 def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any = (),
-                  **options: Any) -> dict[str, Any]:
+                  task: Any = None, **options: Any) -> dict[str, Any]:
     """Fill ``result.verification`` in place with :func:`verify` of its trajectory.
 
     The honoured kinds are ``result.honours`` less ``ignored``: the kinds a study relaxed
     for its planners (``[limits] ignore``), which no method was asked to respect, so
     their violations are reported beside ``max_limit_violation``, not in it. ``limits``
     are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
-    ``mujoco``). A result without a trajectory is left as it is. Returns
-    ``result.verification``.
+    ``mujoco``). ``task``, if given, is the one source of the payload: each part of the
+    motion is checked with the payload its leg carries (``task.payload_schedule`` at the
+    result's ``details["stop_times_s"]``). A result without a trajectory is left as it
+    is. Returns ``result.verification``.
     """
     if result.trajectory is not None:
         honours = [k for k in result.honours if k not in tuple(ignored)]
+        if task is not None:
+            stop_times = result.details.get("stop_times_s", [0.0] * len(task.dwells))
+            options["payloads"] = task.payload_schedule(stop_times)
         result.verification = verify(robot, result.trajectory, limits, honours=honours,
                                      **options)
     return result.verification

@@ -14,7 +14,8 @@ from scara_ocp.planning.ocp import (OcpSettings, TimeOptimal, TorqueMinimal, pro
                                     solve_ocp)
 from scara_ocp.planning.ocp.collocation import (DEGREE, HORIZONTAL_TOLERANCE, build_collocation,
                                        collocation_roots, lagrange_basis)
-from scara_ocp.planning.task import PickAndPlace, standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.planning.task import PickAndPlace
 from scara_ocp.verification.verification import limit_excess, verify
 
 N_COMPARE = 60  # intervals of both transcriptions in the cross-check

@@ -18,7 +18,8 @@ from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from scara_ocp.planning.ocp.compiled import (cache_directory, clear_process_cache,
                                              shooting_solver)
-from scara_ocp.planning.task import PickAndPlace, standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.planning.task import PickAndPlace
 from scara_ocp.verification.verification import verify
 
 N_SMALL = 16  # intervals: the smallest grid that still has three real phases; compiles fast
@@ -27,7 +28,7 @@ SOLVE_IN_A_NEW_PROCESS = """
 import json, scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 robot = scara_ocp.load_robot("seed", payload_mass=0.5)
 task = standard_cycle(robot, payload=0.5)
 base = plan_poly4567(robot, task.waypoints(robot), robot.limits)

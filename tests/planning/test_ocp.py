@@ -10,7 +10,8 @@ import pytest
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
-from scara_ocp.planning.task import PickAndPlace, standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.planning.task import PickAndPlace
 from scara_ocp.verification.verification import verify
 
 N_TEST = 40  # intervals: enough to resolve the structure, fast enough for CI

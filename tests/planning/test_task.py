@@ -9,8 +9,9 @@ import pytest
 
 import scara_ocp
 from scara_ocp.errors import UnreachableError
-from scara_ocp.planning.task import (STANDARD_CYCLES, PickAndPlace, place_standard_cycle,
-                                     standard_cycle)
+from scara_ocp.planning.standard_cycle import (STANDARD_CYCLES, place_standard_cycle,
+                                               standard_cycle)
+from scara_ocp.planning.task import PickAndPlace, is_cycle
 
 
 def test_carried_by_puts_the_task_payload_on_the_robot():
@@ -78,3 +79,96 @@ def test_a_robot_too_small_for_the_cycle_is_told_so(tmp_path):
 def test_an_unknown_name_asks_for_the_robot():
     with pytest.raises(ValueError, match="pass the Robot itself"):
         standard_cycle("my_robot")
+
+
+# --------------------------------------------------------------------------- stop sequences
+
+PICK, PLACE = (0.35, -0.15, 0.05), (0.35, 0.15, 0.05)   # irb910sc's standard cycle, m
+
+
+def round_trip(**stop_changes):
+    return scara_ocp.StopSequence((scara_ocp.Stop(PICK, payload=1.0, **stop_changes),
+                                   scara_ocp.Stop(PLACE, **stop_changes),
+                                   scara_ocp.Stop(PICK)), periodic=True)
+
+
+@pytest.mark.parametrize("make, exception, message", [
+    (lambda: scara_ocp.StopSequence((scara_ocp.Stop(PICK),)), ValueError,
+     r"^stops: expected at least two stops, got 1$"),
+    (lambda: scara_ocp.Stop(PICK, dwell=-0.1), ValueError,
+     r"^dwell: expected a time >= 0 s, got -0\.1$"),
+    (lambda: scara_ocp.Stop(PICK, payload=-1.0), ValueError,
+     r"^payload: expected a mass >= 0 kg, got -1\.0$"),
+    (lambda: scara_ocp.Stop(PICK, yaw="free"), ValueError, r"^yaw: expected an angle"),
+    (lambda: scara_ocp.StopSequence((scara_ocp.Stop(PICK), scara_ocp.Stop(PLACE)),
+                                    periodic=True), ValueError,
+     r"^periodic: expected the last stop to equal the first"),
+    (lambda: scara_ocp.StopSequence((scara_ocp.Stop(PICK), scara_ocp.Stop(PLACE, yaw=0.5),
+                                     scara_ocp.Stop(PICK, yaw=0.2)), periodic=True),
+     ValueError, r"^periodic: expected the last stop to equal the first"),
+    (lambda: scara_ocp.StopSequence((scara_ocp.Stop(PICK), scara_ocp.Stop(PLACE),
+                                     scara_ocp.Stop((0.35, 0.15, 0.08)))), ValueError,
+     r"^stops\[1\], stops\[2\]: expected different horizontal positions"),
+    (lambda: scara_ocp.StopSequence((scara_ocp.Stop(PICK), scara_ocp.Stop(PLACE)),
+                                    lift=0.0), ValueError, r"^lift: expected a positive"),
+], ids=["one-stop", "negative-dwell", "negative-payload", "yaw-string", "periodic-ends",
+        "periodic-yaws", "same-xy", "lift"])
+def test_bad_stop_sequences_get_one_line_errors(make, exception, message):
+    with pytest.raises(exception, match=message) as info:
+        make()
+    assert "\n" not in str(info.value)
+
+
+def test_a_stop_out_of_reach_is_named():
+    robot = scara_ocp.load_robot("irb910sc")
+    task = scara_ocp.StopSequence((scara_ocp.Stop(PICK), scara_ocp.Stop(PLACE),
+                                   scara_ocp.Stop((0.9, 0.0, 0.05))))
+    with pytest.raises(UnreachableError, match=r"^stops\[2\] at \[0\.9, 0\.0, 0\.05\] m: "
+                                               r"target is 0\.900 m from the shoulder"):
+        task.waypoints(robot)
+
+
+def test_each_leg_carries_its_stops_payload():
+    task = round_trip()
+    legs = task.legs()
+    assert [(leg.pick, leg.place, leg.payload) for leg in legs] == [(PICK, PLACE, 1.0),
+                                                                     (PLACE, PICK, 0.0)]
+    assert task.stop_payloads == (1.0, 0.0, 0.0)
+    # From t = 0 the part, from the arrival at the place nothing (the last stop has no
+    # dwell, so its payload is never carried).
+    assert task.payload_schedule([0.0, 0.5, 1.0]) == ((0.0, 1.0), (0.5, 0.0))
+    bare = scara_ocp.load_robot("irb910sc", payload_mass=0.0)
+    assert legs[0].carried_by(bare).payload.mass == 1.0
+    assert legs[1].carried_by(bare) is bare
+
+
+@pytest.mark.parametrize("name", ["seed", "irb910sc", "desk_scara"])
+def test_a_round_trip_is_continuous_and_ends_where_it_starts(name):
+    robot = scara_ocp.load_robot(DESK_SCARA if name == "desk_scara" else name)
+    task = standard_cycle(robot, round_trip=True, payload=1.0)
+    assert task.periodic and [s.payload for s in task.stops] == [1.0, 0.0, 0.0]
+    q = task.waypoints(robot)
+    assert q.shape == (7, robot.n_joints)
+    # Each leg's via points (FK of the chained configurations; closed-form IK, 1e-9 m).
+    for k, leg in enumerate(task.legs()):
+        np.testing.assert_allclose(robot.fk(q[3 * k:3 * k + 4])[0], leg.via_points(),
+                                   atol=1e-9)
+    np.testing.assert_array_equal(q[-1], q[0])
+    # The way out is exactly the one-way standard cycle's.
+    np.testing.assert_array_equal(q[:4], standard_cycle(robot, payload=1.0).waypoints(robot))
+
+
+def test_a_two_stop_sequence_is_its_pick_and_place():
+    robot = scara_ocp.load_robot("seed")
+    one_way = PickAndPlace((0.40, -0.15, 0.10), (0.40, 0.15, 0.10), pick_yaw=0.3, payload=0.5)
+    sequence = scara_ocp.StopSequence((scara_ocp.Stop(one_way.pick, yaw=0.3, payload=0.5),
+                                       scara_ocp.Stop(one_way.place)))
+    assert sequence.legs()[0] == one_way
+    assert not is_cycle(sequence) and not is_cycle(one_way)
+    np.testing.assert_array_equal(sequence.waypoints(robot), one_way.waypoints(robot))
+    assert sequence.payload_schedule([0.0, 1.0]) == one_way.payload_schedule()
+
+
+def test_a_one_way_cycle_has_no_dwell():
+    with pytest.raises(ValueError, match=r"^dwell: a one-way cycle has no stops"):
+        standard_cycle("seed", dwell=0.1)

@@ -428,7 +428,9 @@ def test_documented_example_uses_every_field():
     data = tomllib.loads(documented_example())
     assert set(data) == _SECTIONS
     assert set(data["study"]) == _STUDY_KEYS
-    assert set(data["task"]) == _TASK_KEYS
+    # The example is a pick and place: [[task.stops]] (and periodic) replace pick and
+    # place, so they are documented in their own section (test_stops_are_documented).
+    assert set(data["task"]) == _TASK_KEYS - {"stops", "periodic"}
     assert isinstance(data["task"]["orientation"], dict)
     assert set(data["limits"]) == {"position", "velocity", "acceleration", "jerk", "effort",
                                    "ignore"}

@@ -106,6 +106,11 @@ class CollocationTranscription(StageLayout):
     def has_power(self) -> bool:
         return self.control_size > self.n + 2 * self.n * DEGREE
 
+    def phase_durations_of(self, w):
+        """(3,) phase durations (s) of a solution vector ``w``, numeric or symbolic."""
+        n = self.n
+        return w[self._state_slice(0)][2 * n:2 * n + 3] * float(self.scales["time"])
+
     def collocation_times(self, phase_durations: np.ndarray) -> np.ndarray:
         """(N, DEGREE) times of the collocation points, s."""
         times = node_times(phase_durations, self.phases)

@@ -99,6 +99,11 @@ class Transcription(StageLayout):
                 "phase_durations": phase_durations, "end_yaws": states[0, 3 * n + 3:3 * n + 5],
                 "yaw_travel": states[:, 3 * n + 5]}
 
+    def phase_durations_of(self, w):
+        """(3,) phase durations (s) of a solution vector ``w``, numeric or symbolic."""
+        n = self.n
+        return w[self._state_slice(0)][3 * n:3 * n + 3] * float(self.scales["time"])
+
     def initial_guess(self, trajectory: Trajectory, segment_durations: np.ndarray) -> np.ndarray:
         """A scaled variable vector sampled from a baseline trajectory.
 

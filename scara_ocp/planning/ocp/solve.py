@@ -8,7 +8,6 @@ wrong trajectory.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -17,10 +16,12 @@ import numpy as np
 
 from ...model.description import Limits
 from ...model.robot import Robot
-from ..task import PickAndPlace
-from ..trajectory import MethodResult, Trajectory
+from ..task import PickAndPlace, StopSequence, is_cycle
+from ..trajectory import MethodResult, time_scaled
 from .collocation import build_collocation
 from .compiled import shooting_solver, solver_options
+from ..baselines.legs import cycle_times
+from .cycle import build_cycle, smoothing_end_yaws
 from .multiple_shooting import build_multiple_shooting
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
@@ -39,7 +40,7 @@ TRANSCRIBERS = {"multiple_shooting": build_multiple_shooting,
                 "collocation": build_collocation}
 
 
-def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
+def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, objective,
               warm_start: MethodResult, settings: OcpSettings | None = None,
               minimum_duration: float | None = None) -> MethodResult:
     """Solve one OCP.
@@ -47,19 +48,35 @@ def solve_ocp(robot: Robot, task: PickAndPlace, limits: Limits, objective,
     Parameters
     ----------
     robot : Robot
-        The robot; the task's payload replaces its own (:meth:`PickAndPlace.carried_by`).
-    task : PickAndPlace
+        The robot; the task's payload replaces its own (:meth:`PickAndPlace.carried_by`),
+        each leg's for a cycle.
+    task : PickAndPlace or StopSequence
+        A stop sequence of several legs, or with a dwell, is solved as one multi-phase
+        problem over the whole cycle (:mod:`scara_ocp.planning.ocp.cycle`); one of two
+        stops without a dwell exactly as its one leg.
     limits : Limits
     objective : TimeOptimal, TorqueMinimal or EnergyMinimal
+        A fixed duration is the whole cycle's, dwells included, s.
     warm_start : MethodResult
         A successful baseline with ``details["segment_durations_s"]`` (rise, transfer,
-        descent); its trajectory is time-scaled to a fixed duration when needed.
+        descent; three per leg for a cycle, planned by
+        :func:`scara_ocp.planning.baselines.legs.plan_legs`); its trajectory is
+        time-scaled to a fixed duration when needed.
     settings : OcpSettings, optional
     minimum_duration : float, optional
         The time-optimal duration, s, if known: quoted in the diagnosis of a fixed-duration
         problem that fails.
     """
     settings = settings or OcpSettings()
+    if is_cycle(task):
+        result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
+                              minimum_duration)
+        if isinstance(objective, TimeOptimal) and result.ok:
+            result.details["minimum_time_s"] = result.duration
+            if objective.time_slack > 0 and settings.transcription == "multiple_shooting":
+                result = _smooth(robot, task, limits, objective, result, settings)
+        return result
+    task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
     robot = task.carried_by(robot)
     result = _solve_stage(robot, task, limits, objective, warm_start, settings,
                           minimum_duration)
@@ -88,11 +105,17 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
     the stage-1 optimum is returned, and ``details["smoothing"]`` says why.
     """
     minimum = fastest.duration
-    q = fastest.q
-    end_yaws = tuple(float(v) for v in yaw_values(robot, q[[0, -1]]))
-    smooth = _solve_once(robot, task, limits,
-                         SmoothTimeOptimal((1.0 + objective.time_slack) * minimum), fastest,
-                         settings, None, end_yaws)
+    if is_cycle(task):
+        # The slack is on the motion; the dwells are fixed rests.
+        bound = minimum + objective.time_slack * (minimum - sum(task.dwells))
+        smooth = _solve_cycle(robot, task, limits, SmoothTimeOptimal(bound), fastest,
+                              settings, None,
+                              smoothing_end_yaws(robot, fastest, len(task.legs())))
+    else:
+        end_yaws = tuple(float(v) for v in yaw_values(robot, fastest.q[[0, -1]]))
+        smooth = _solve_once(robot, task, limits,
+                             SmoothTimeOptimal((1.0 + objective.time_slack) * minimum),
+                             fastest, settings, None, end_yaws)
     stage = {"time_slack": objective.time_slack, "status": smooth.status,
              "iterations": smooth.iterations}
     if not smooth.ok:
@@ -174,7 +197,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     transcription = build(robot, task, limits, objective, settings, time_scale=target,
                           end_yaws=end_yaws)
     stretch = target / baseline_duration
-    w0 = transcription.initial_guess(_time_scaled(warm_start.trajectory, stretch),
+    w0 = transcription.initial_guess(time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
     solver, solver_info = _make_solver(transcription, settings)
     setup_time = time.perf_counter() - started
@@ -216,6 +239,58 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, honours=transcription.honours)
+
+
+def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_duration,
+                 end_yaws=None) -> MethodResult:
+    """One solve of a whole cycle's NLP (:func:`scara_ocp.planning.ocp.cycle.build_cycle`)."""
+    started = time.perf_counter()
+    cycle = build_cycle(robot, task, limits, objective, warm_start, settings, TRANSCRIBERS,
+                        end_yaws)
+    solver = ca.nlpsol("cycle", "ipopt", cycle.nlp, solver_options(settings))
+    setup_time = time.perf_counter() - started
+    started = time.perf_counter()
+    solution = solver(x0=cycle.initial_guess, **cycle.bounds)
+    solve_time = time.perf_counter() - started
+    stats = solver.stats()
+    w, g = np.array(solution["x"]).ravel(), np.array(solution["g"]).ravel()
+    violation, active, honours = cycle.coupling_violations(g), set(), ()
+    for transcription, carrier, w_leg, g_leg in cycle.leg_values(w, g):
+        for name, value in _violations(transcription, g_leg).items():
+            violation[name] = max(violation.get(name, 0.0), value)
+        active.update(_active_limits(carrier, transcription, g_leg, w_leg))
+        honours = transcription.honours
+    worst = max(violation.values(), default=0.0)
+    status = _status("ipopt", stats, worst)
+    trajectory, phase_durations = cycle.trajectory(w)
+    legs = task.legs()
+    motions = [float(d.sum()) for d in phase_durations]
+    details = {
+        "segment_durations_s": np.concatenate(phase_durations).tolist(),
+        "leg_durations_s": motions, "dwells_s": cycle.dwells.tolist(),
+        "stop_times_s": cycle_times(motions, cycle.dwells)["stop_times_s"],
+        "leg_payloads_kg": [leg.payload for leg in legs],
+        "intervals": [list(t.phases) for t, _ in cycle.legs],
+        "solver": "ipopt", "transcription": settings.transcription,
+        "return_status": str(stats.get("return_status")),
+        "max_constraint_violation": worst,
+        "variables": int(cycle.bounds["lbx"].size),
+        "constraints": int(cycle.bounds["lbg"].size),
+        "compiled": False, "source": "symbolic", "compile_time_s": 0.0,
+        "warm_start": warm_start.method, "active_limits": sorted(active),
+    }
+    cost = float(solution["f"])
+    iterations = int(stats.get("iter_count", -1))
+    if status == "ok":
+        message = (f"ipopt converged in {iterations} iterations over {len(legs)} legs ("
+                   + ", ".join(f"{m:.4f} s" for m in motions) + ")"
+                   + (f", dwells {sum(task.dwells):.4g} s" if any(task.dwells) else "")
+                   + "; binding: " + (", ".join(details["active_limits"]) or "none"))
+        return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
+                            setup_time, solve_time, details, honours=honours)
+    message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
+    return MethodResult(objective.name, status, message, None, cost, iterations,
+                        setup_time, solve_time, details, honours=honours)
 
 
 def _make_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
@@ -296,15 +371,3 @@ def _diagnosis(objective, status: str, details: dict, violation: dict[str, float
         parts.append("a numerical failure, not a proof of infeasibility: try the other "
                      "transcription or another N")
     return "; ".join(parts)
-
-
-def _time_scaled(trajectory: Trajectory, stretch: float) -> Trajectory:
-    """The same path traversed ``stretch`` times slower (stretch > 1) or faster."""
-    if math.isclose(stretch, 1.0):
-        return trajectory
-
-    def evaluate(t):
-        q, qd, qdd = trajectory.evaluate(np.asarray(t) / stretch)
-        return q, qd / stretch, qdd / stretch**2
-
-    return Trajectory(trajectory.duration * stretch, evaluate, trajectory.knots * stretch)

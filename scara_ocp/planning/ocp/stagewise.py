@@ -103,6 +103,11 @@ class StageLayout:
     def intervals(self) -> int:
         return sum(self.phases)
 
+    def positions_at(self, w, k: int):
+        """(n,) joint positions (m, rad) at node ``k`` of a solution vector ``w``, numeric
+        or symbolic: every transcription's state starts with the unscaled q."""
+        return w[self._state_slice(k)][:self.n]
+
     def _state_slice(self, k: int) -> slice:
         start = k * (self.state_size + self.control_size)
         return slice(start, start + self.state_size)
