@@ -131,7 +131,7 @@ def main() -> None:
           f"{'iter':>5s} {'T_s':>8s}")
     for name in PAYLOADS:  # the seed study's robots (irb910sc_drives is for drive studies)
         robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
-        task = scara_ocp.planning.task.standard_cycle(robot, payload=PAYLOADS[name])
+        task = scara_ocp.standard_cycle(robot, payload=PAYLOADS[name])
         slow = False
         for intervals in sorted(args.intervals):
             if slow:

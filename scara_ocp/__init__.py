@@ -16,6 +16,7 @@ from .export.export_c import CExport, export_c
 from .model.description import Limits, RobotDescription, parse_robot
 from .model.robot_files import read_robot_file
 from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
+from .planning.baselines.legs import plan_legs
 from .planning.baselines.poly4567 import plan_poly4567
 from .planning.baselines.ruckig_segments import plan_ruckig
 from .planning.baselines.toppra_path import plan_toppra
@@ -36,6 +37,6 @@ __all__ = [
     "RobotFileError", "ScaraOcpError", "SolverFailed", "Stop", "StopSequence", "TimeOptimal",
     "TorqueMinimal",
     "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
-    "parse_robot", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
+    "parse_robot", "plan_legs", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
     "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",
 ]

@@ -3,7 +3,7 @@
 The tool point's workspace is the image of the joint-limit box under the forward
 kinematics, with the tool yaw left free. :func:`reach` samples it (a fixed random seed,
 so every run draws the same figure) and bins it into a top-view map that the figures
-draw, ``scara-ocp robot`` summarises and :func:`scara_ocp.task.standard_cycle` searches.
+draw, ``scara-ocp robot`` summarises and :func:`scara_ocp.planning.standard_cycle.standard_cycle` searches.
 It is an approximation at the map's resolution, not an exact boundary; it does not say
 whether a whole motion fits (the planners do), only which points the tool can reach.
 """

@@ -410,7 +410,7 @@ def test_toppra_acceleration_limit_binds_the_quill():
     # effort and velocity limits are far), up to the grid's ~3e-4 (DEFAULT_GRIDPOINTS).
     from scara_ocp.planning.baselines.toppra_path import plan_toppra
     robot = scara_ocp.load_robot("seed", payload_mass=0.5)
-    waypoints = scara_ocp.planning.task.standard_cycle(robot).waypoints(robot)
+    waypoints = scara_ocp.standard_cycle(robot).waypoints(robot)
     result = plan_toppra(robot, waypoints, robot.limits)
     assert result.ok, result.message
     samples = result.trajectory.sample(1000.0)
@@ -456,7 +456,7 @@ def yaw_case(request):
     name, yaws = YAW_CASES[request.param]
     robot = scara_ocp.load_robot(name)
     changes = {} if yaws is None else {"pick_yaw": yaws[0], "place_yaw": yaws[1]}
-    task = scara_ocp.planning.task.standard_cycle(robot, **changes)
+    task = scara_ocp.standard_cycle(robot, **changes)
     waypoints = task.waypoints(robot)
     plans = {"poly4567": plan_poly4567(robot, waypoints, robot.limits)}
     if importlib.util.find_spec("toppra"):
@@ -488,7 +488,7 @@ def test_free_yaw_keeps_the_tool_orientation_with_a_wrist():
     # The IRB 910SC has a wrist roll: with both yaws free the place takes the pick's yaw,
     # and axis 4 counter-turns by the arm's rotation (0.81 rad on its standard cycle).
     robot = scara_ocp.load_robot("irb910sc")
-    waypoints = scara_ocp.planning.task.standard_cycle(robot).waypoints(robot)
+    waypoints = scara_ocp.standard_cycle(robot).waypoints(robot)
     yaws = [float(robot.yaw(q)) for q in waypoints]
     np.testing.assert_allclose(yaws, yaws[0], atol=1e-12)
     arm = waypoints[2, :2].sum() - waypoints[1, :2].sum()

@@ -27,7 +27,9 @@ from scara_ocp.planning.ocp.problem import SOLVERS, TRANSCRIPTIONS
 from scara_ocp.studies.problem_file import (_FIXED_KEYS, _SECTIONS, _SOLVER_KEYS, _STUDY_KEYS,
                                     _TASK_KEYS, METHODS, parse_problem, read_problem_file)
 from scara_ocp.model.robot import builtin_robot_path
-from scara_ocp.planning.task import PickAndPlace
+from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.planning.task import PickAndPlace, Stop, StopSequence
+from scara_ocp.studies.study import plan_all
 
 ROOT = Path(__file__).parents[2]
 # Sweep files (a [sweep] table on top of a study) are tested in tests/studies/test_sweep.py.
@@ -186,9 +188,10 @@ def test_shipped_problems_parse(path):
     assert study.source == str(path)
     assert study.robot in ("seed", "irb910sc")
     assert set(study.methods) == set(METHODS)
-    robot = load_robot(study.robot, payload_mass=study.task.payload)
+    robot = study.task.carried_by(load_robot(study.robot))
     study.limits_for(robot.limits, robot.joint_names)
-    assert study.task.waypoints(robot).shape == (4, robot.n_joints)
+    assert study.task.waypoints(robot).shape == (3 * len(study.task.legs()) + 1,
+                                                 robot.n_joints)
 
 
 def test_robot_path_is_relative_to_the_problem_file(tmp_path):
@@ -515,3 +518,81 @@ def test_solver_verbose_is_accepted_and_checked():
     with pytest.raises(ProblemFileError, match=r"solver\.verbose: expected true or false, "
                                                r"got 'yes'$"):
         parse_problem(data)
+
+
+# --------------------------------------------------------------------------- [[task.stops]]
+
+
+def with_stops(*stops, **task) -> dict:
+    data = minimal()
+    data["task"] = {"stops": list(stops), **task}
+    return data
+
+
+OUT, BACK = [0.40, -0.15, 0.10], [0.40, 0.15, 0.10]
+
+
+def test_stops_are_read():
+    study = parse_problem(with_stops({"position": OUT, "dwell": 0.05, "payload": 1.0},
+                                     {"position": BACK, "yaw": 0.5},
+                                     {"position": OUT}, lift=0.03, periodic=True))
+    task = study.task
+    assert isinstance(task, StopSequence) and task.periodic and task.lift == 0.03
+    assert task.stops == (Stop(tuple(OUT), None, 0.05, 1.0), Stop(tuple(BACK), 0.5, 0.0, 0.0),
+                          Stop(tuple(OUT)))
+
+
+def test_the_shipped_round_trip_is_the_standard_cycle():
+    study = read_problem_file(ROOT / "problems" / "irb910sc_round_trip.toml")
+    expected = standard_cycle(load_robot("irb910sc"), round_trip=True, payload=1.0)
+    assert study.task == expected   # the name is not compared
+
+
+STOP_ERRORS = {
+    "one_stop": (with_stops({"position": OUT}),
+                 r"task\.stops: expected at least two stops \(\[\[task\.stops\]\] tables\), "
+                 r"got 1$"),
+    "negative_dwell": (with_stops({"position": OUT, "dwell": -0.1}, {"position": BACK}),
+                       r"task\.stops\[0\]\.dwell: expected a number >= 0, got -0\.1$"),
+    "negative_payload": (with_stops({"position": OUT}, {"position": BACK, "payload": -1}),
+                         r"task\.stops\[1\]\.payload: expected a number >= 0, got -1\.0$"),
+    "periodic_ends": (with_stops({"position": OUT}, {"position": BACK}, periodic=True),
+                      r"task\.periodic: expected the last stop to equal the first"),
+    "periodic_not_bool": (with_stops({"position": OUT}, {"position": BACK}, periodic=1),
+                          r"task\.periodic: expected true or false, got 1$"),
+    "periodic_without_stops": (changed("task.periodic", True),
+                               r"task\.periodic: expected only with \[\[task\.stops\]\]"),
+    "same_xy": (with_stops({"position": OUT}, {"position": [0.40, -0.15, 0.12]}),
+                r"task\.stops\[0\], stops\[1\]: expected different horizontal positions"),
+    "missing_position": (with_stops({"position": OUT}, {"dwell": 0.1}),
+                         r"task\.stops\[1\]\.position: missing required field$"),
+    "unknown_stop_field": (with_stops({"position": OUT}, {"position": BACK, "lift": 0.1}),
+                           r"task\.stops\[1\]\.lift: unknown field \(expected one of dwell, "
+                           r"payload, position, yaw\)$"),
+    "bad_yaw": (with_stops({"position": OUT, "yaw": "fixed"}, {"position": BACK}),
+                r"task\.stops\[0\]\.yaw: expected a number, got 'fixed'$"),
+    "stops_and_pick": (with_stops({"position": OUT}, {"position": BACK}, pick=OUT),
+                       r"task\.pick: expected either \[\[task\.stops\]\] or pick and place, "
+                       r"got both$"),
+    "task_payload_with_stops": (with_stops({"position": OUT}, {"position": BACK}, payload=1.0),
+                                r"task\.payload: expected it per stop with \[\[task\.stops\]\] "
+                                r"\(task\.stops\[k\]\.payload\)$"),
+    "missing_pick": (changed("task.pick", ...), r"task\.pick: missing required field"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STOP_ERRORS), ids=sorted(STOP_ERRORS))
+def test_bad_stops_name_their_field(case):
+    data, pattern = STOP_ERRORS[case]
+    with pytest.raises(ProblemFileError, match=r"^<dict>: " + pattern) as info:
+        parse_problem(data)
+    assert "\n" not in str(info.value)
+
+
+def test_a_stop_out_of_reach_is_refused_before_planning(tmp_path):
+    data = with_stops({"position": OUT}, {"position": BACK}, {"position": [0.9, 0.0, 0.10]})
+    study = parse_problem(data, source="cycle.toml")
+    robot = load_robot("seed")
+    with pytest.raises(ProblemFileError, match=r"^cycle\.toml: task: stops\[2\] at "
+                                               r"\[0\.9, 0\.0, 0\.1\] m: target is"):
+        plan_all(study, robot)
