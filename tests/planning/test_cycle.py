@@ -51,13 +51,15 @@ def test_a_round_trip_returns_to_its_start_at_rest(fastest, torque):
         q, qd, qdd = result.trajectory.evaluate(np.array([0.0, result.duration]))
         # The periodicity rows hold to the solver's tolerance (1e-8, scaled rows ~ 1).
         np.testing.assert_allclose(q[1], q[0], atol=1e-7)
-        np.testing.assert_allclose(qd, 0.0, atol=1e-12)   # at rest (bounds; cubic rounding)
+        # At rest: the end nodes' bounds, reached by the last interval's cubic to the
+        # tolerance of the gap rows (1e-9 m/s or rad/s, far below any motion's).
+        np.testing.assert_allclose(qd, 0.0, atol=1e-9)
         # Continuous through the place: the legs meet in one configuration, at rest.
         place = result.details["stop_times_s"][1]
         before, after = result.trajectory.evaluate(np.array([place - 1e-12, place]))[0]
         np.testing.assert_allclose(before, after, atol=1e-7)
         np.testing.assert_allclose(result.trajectory.evaluate(np.array([place]))[1], 0.0,
-                                   atol=1e-12)
+                                   atol=1e-9)
 
 
 def test_time_optimal_minimises_the_whole_cycle(fastest, warm):
