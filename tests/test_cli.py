@@ -52,7 +52,7 @@ BAD_FILES = {
     # [task]
     "missing_place": r"task\.place: missing required field$",
     "unknown_task_key": r"task\.lfit: unknown field \(expected one of branch, lift, "
-                        r"orientation, payload, pick, place, "
+                        r"orientation, payload, periodic, pick, place, stops, "
                         r"yaw_tolerance\)$",
     "pick_two_coordinates": r"task\.pick: expected a list of 3 numbers, got \[0\.4, -0\.15\]$",
     "pick_nan": r"task\.pick\[1\]: expected a finite number, got nan$",

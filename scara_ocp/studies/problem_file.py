@@ -261,7 +261,7 @@ def _task(check: _Checker, table: dict) -> PickAndPlace | StopSequence:
                    "do not repeat)")
     for key in ("pick", "place"):
         if key not in table:
-            check.fail(f"task.{key}", "missing required field (or give [[task.stops]])")
+            check.fail(f"task.{key}", "missing required field")
     pick = check.numbers(table["pick"], "task.pick", size=3)
     place = check.numbers(table["place"], "task.place", size=3)
     common = _common_task_fields(check, table)
