@@ -16,8 +16,10 @@ Yaw is free at both ends; payload 0.5 kg on the seed, 3 kg on the irb910sc. Each
 is solved time-optimally with the default settings (N = 100, IPOPT, multiple shooting),
 warm-started from poly4567; ``--compile`` uses the compiled NLP instead
 (``OcpSettings(compile=True)``, the same problem, compiled once per robot before the
-timed solves). Prints the convergence rate, median and worst solve time, and every
-failure with its status and message.
+timed solves). Prints the convergence rate, median and worst solve time, every
+failure with its status and message, the tasks whose smoothing stage (stage 2 of
+time_optimal) failed, so that the stage-1 optimum was kept, and the worst yaw travel
+beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``).
 
 Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
 """
@@ -34,6 +36,7 @@ import scara_ocp
 from scara_ocp import PickAndPlace, UnreachableError
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
+from scara_ocp.verification.verification import travel_figures
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 SEED = 2026
@@ -90,7 +93,7 @@ def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
     robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
     rng = np.random.default_rng(SEED)
     tasks, rejected = random_tasks(robot, count, rng)
-    times, iterations, failures = [], [], []
+    times, iterations, failures, unsmoothed, yaw_excess = [], [], [], [], []
     for k, (task, waypoints) in enumerate(tasks):
         base = plan_poly4567(robot, waypoints, robot.limits)
         if not base.ok:
@@ -101,6 +104,12 @@ def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
         iterations.append(result.iterations)
         if not result.ok:
             failures.append((k, task, result.status, result.message))
+        else:
+            smoothing = result.details.get("smoothing", {}).get("status")
+            if smoothing != "ok":
+                unsmoothed.append((k, smoothing))
+            figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])
+            yaw_excess.append(figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"]))
         print(f"  {name} task {k:2d}: {result.status:15s} iter {result.iterations:4d} "
               f"solve {result.solve_time_s:7.3f} s  T {result.duration if result.ok else float('nan'):.4f}",
               file=sys.stderr, flush=True)
@@ -115,6 +124,11 @@ def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
     print(f"{name:9s} {count:5d} {converged:9d} {converged / count:6.0%} "
           f"{statistics.median(times):14.3f} {max(times):13.3f} "
           f"{statistics.median(iterations):11.0f} {max(iterations):10d}")
+    print(f"smoothing stage failed (stage-1 optimum kept): {len(unsmoothed)}"
+          + "".join(f", task {k} ({status})" for k, status in unsmoothed))
+    if yaw_excess:
+        print(f"yaw travel beyond the net change: worst {max(yaw_excess):.4f} rad "
+              f"(tolerance {tasks[0][0].yaw_tolerance:.4f} rad)")
     if failures:
         print("failures:")
     for k, task, status, message in failures:

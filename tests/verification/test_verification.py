@@ -496,10 +496,15 @@ def test_summary_splits_honoured_and_other_kinds(seed_study):
     toppra = summary["methods"]["toppra"]
     assert toppra["violations"]["jerk"]["unbounded"]
     assert toppra["unhonoured_violations"]["jerk"] is None
-    # Every baseline moves on straight joint-space lines: no yaw swing.
+    # Every baseline moves on straight joint-space lines: no yaw swing. The OCP's
+    # travel, as summary.json reports it, is within the task's tolerance of its net
+    # change (1e-6 rad: rounding; the NLP bounds it at every instant).
     for method in expected:
         entry = summary["methods"][method]
         assert entry["yaw_travel_rad"] <= abs(entry["net_yaw_change_rad"]) + 1e-9
+    optimum = summary["methods"]["time_optimal"]
+    assert optimum["yaw_travel_rad"] <= (abs(optimum["net_yaw_change_rad"])
+                                         + summary["task"]["yaw_tolerance"] + 1e-6)
 
 
 def test_summary_markdown_shows_honours_and_other_violations(seed_study):
