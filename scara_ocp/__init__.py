@@ -23,7 +23,7 @@ from .planning.baselines.toppra_path import plan_toppra
 from .planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from .planning.standard_cycle import standard_cycle
 from .planning.task import PickAndPlace, Stop, StopSequence
-from .planning.trajectory import MethodResult, Trajectory
+from .planning.trajectory import MethodResult, Status, Trajectory
 from .studies.study import run_study
 from .studies.sweep import run_sweep
 from .verification.verification import verify, verify_result
@@ -34,8 +34,8 @@ __all__ = [
     "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "InvalidSetting", "Limits",
     "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
     "OutputExists", "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
-    "RobotFileError", "ScaraOcpError", "SolverFailed", "Stop", "StopSequence", "TimeOptimal",
-    "TorqueMinimal",
+    "RobotFileError", "ScaraOcpError", "SolverFailed", "Status", "Stop", "StopSequence",
+    "TimeOptimal", "TorqueMinimal",
     "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
     "parse_robot", "plan_legs", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
     "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",

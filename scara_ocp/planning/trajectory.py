@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, Callable
 
 import numpy as np
@@ -173,6 +174,38 @@ def concatenate(segments: list[Trajectory]) -> Trajectory:
     return Trajectory(float(starts[-1]), evaluate, knots, jerk=jerk)
 
 
+class Status(str, Enum):
+    """How a planning method ended: :attr:`MethodResult.status`.
+
+    A ``str`` subclass, so ``result.status == "ok"`` holds, ``f"{status}"`` is the bare
+    code and ``summary.json`` stores it as a string.
+    """
+
+    OK = "ok"
+    """A trajectory that the method stands behind (the verification may still flag it)."""
+    INFEASIBLE = "infeasible"
+    """No motion meets the limits: the solver's verdict, or a baseline that cannot fit."""
+    MAX_ITERATIONS = "max_iterations"
+    """The solver stopped at its iteration cap (``[solver] max_iterations``)."""
+    RESTORATION_FAILED = "restoration_failed"
+    """IPOPT's feasibility restoration failed: usually a task at the edge of the limits."""
+    TIME_LIMIT = "time_limit"
+    """The solver stopped at its CPU-time cap."""
+    SOLVER_ERROR = "solver_error"
+    """The solver or library raised, or reported a failure with no finer code."""
+    POSITION_LIMIT = "position_limit"
+    """A Ruckig profile leaves a joint's position range between its waypoints."""
+    NOT_VERIFIED = "not_verified"
+    """TOPP-RA returned a parametrisation that fails its own 1 kHz re-check."""
+    TOO_LONG = "too_long"
+    """A fixed-duration OCP asked for a duration the study refuses (see the message)."""
+    NO_WARM_START = "no_warm_start"
+    """An OCP that no baseline could start: every baseline failed."""
+
+    __str__ = str.__str__
+    __format__ = str.__format__
+
+
 @dataclass
 class MethodResult:
     """What a planning method returns (baseline or OCP).
@@ -181,9 +214,9 @@ class MethodResult:
     ----------
     method : str
         ``"poly4567"``, ``"toppra"``, ``"ruckig"``, ``"time_optimal"``, ...
-    status : str
-        ``"ok"`` on success, otherwise a short failure code (``"infeasible"``,
-        ``"max_iterations"``, ``"solver_error"``, ``"torque_infeasible"``, ...).
+    status : Status
+        :attr:`Status.OK` on success, otherwise the failure's code; a string is
+        converted, and one that is not a :class:`Status` value is refused.
     message : str
         A readable account of what happened; for failures, a diagnosis.
     trajectory : Trajectory or None
@@ -206,7 +239,7 @@ class MethodResult:
     """
 
     method: str
-    status: str
+    status: Status
     message: str
     trajectory: Trajectory | None = None
     cost: float = math.nan
@@ -217,9 +250,17 @@ class MethodResult:
     honours: tuple[str, ...] = ()
     verification: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        try:
+            self.status = Status(self.status)
+        except ValueError:
+            raise ValueError(f"{self.method}: status {self.status!r}: expected one of "
+                             f"{', '.join(s.value for s in Status)}") from None
+
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """True when :attr:`status` is :attr:`Status.OK`."""
+        return self.status is Status.OK
 
     @property
     def duration(self) -> float:

@@ -147,7 +147,7 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
                   solved[-1].status, solved[-1].duration, solved[-1].iterations,
                   solved[-1].solve_time_s)
     best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
-    best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status)
+    best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status.value)
                                    for start, r in zip(starts, solved)}
     # The returned solve keeps its own times; the others' go to timings.json.
     best.details["timings"] = {
@@ -218,7 +218,7 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
     for method, result in results.items():
         v = result.verification
         entry = {
-            "status": result.status, "message": result.message,
+            "status": result.status.value, "message": result.message,
             "duration_s": result.duration if result.trajectory is not None else None,
             "honours": list(v["honours"]) if v else list(result.honours),
             "iterations": result.iterations,

@@ -116,7 +116,7 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         smooth = _solve_once(robot, task, limits,
                              SmoothTimeOptimal((1.0 + objective.time_slack) * minimum),
                              fastest, settings, None, end_yaws)
-    stage = {"time_slack": objective.time_slack, "status": smooth.status,
+    stage = {"time_slack": objective.time_slack, "status": smooth.status.value,
              "iterations": smooth.iterations}
     if not smooth.ok:
         fastest.details["smoothing"] = {**stage, "message": smooth.message}
@@ -154,21 +154,21 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
                           minimum_duration, end_yaws)
     stages = list(coarse.details.get("continuation") or [
         {"intervals": settings.intervals // 2, "start": warm_start.method,
-         "status": coarse.status, "iterations": coarse.iterations}])
+         "status": coarse.status.value, "iterations": coarse.iterations}])
     attempts = [coarse]
     fine = None
     if coarse.ok:
         fine = _solve_once(robot, task, limits, objective, coarse, settings,
                            minimum_duration, end_yaws)
         stages.append({"intervals": settings.intervals, "start": "the coarse optimum",
-                       "status": fine.status, "iterations": fine.iterations})
+                       "status": fine.status.value, "iterations": fine.iterations})
     if fine is None or not fine.ok:
         if fine is not None:
             attempts.append(fine)
         fine = _solve_once(robot, task, limits, objective, warm_start, settings,
                            minimum_duration, end_yaws)
         stages.append({"intervals": settings.intervals, "start": warm_start.method,
-                       "status": fine.status, "iterations": fine.iterations})
+                       "status": fine.status.value, "iterations": fine.iterations})
     fine.details["continuation"] = stages
     # Report the whole effort, not only the last solve.
     for attempt in attempts:
