@@ -6,10 +6,22 @@ import pytest
 
 from scara_ocp.errors import ProblemFileError, RobotFileError
 from scara_ocp.model.robot_files import read_robot_file
+from scara_ocp.model.urdf import read_urdf
 from scara_ocp.studies.problem_file import read_problem_file
 from scara_ocp.studies.sweep import read_sweep_file
 
+URDF = """<robot name="one"><link name="base"/></robot>"""
+
+
+def read_urdf_side_file(path):
+    """read_urdf with ``path`` as the side file of a valid one-link URDF beside it."""
+    urdf = path.with_name("arm.urdf")
+    urdf.write_text(URDF, encoding="utf-8")
+    return read_urdf(urdf, side_file=path)
+
+
 READERS = {"robot": (read_robot_file, RobotFileError, "robot file"),
+           "urdf side": (read_urdf_side_file, RobotFileError, "URDF side file"),
            "problem": (read_problem_file, ProblemFileError, "problem file"),
            "sweep": (read_sweep_file, ProblemFileError, "sweep file")}
 

@@ -24,12 +24,8 @@ from typing import Any
 
 import numpy as np
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from ..errors import RobotFileError
+from ..toml_io import read_toml
 from .description import ChainJoint, Inertial, JointLimits, RobotDescription, rpy_to_matrix
 from .drives import DRIVE_KEYS, Drive, parse_drive
 from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
@@ -88,7 +84,7 @@ def read_urdf(path: str | Path, side_file: str | Path | None = None,
     side_path = Path(side_file) if side_file is not None else Path(str(path) + SIDE_SUFFIX)
     side: dict = {}
     if side_file is not None or side_path.is_file():
-        side = _read_side_file(side_path)
+        side = read_toml(side_path, RobotFileError, "URDF side file")
     return parse_urdf(text, str(path), side=side, side_source=str(side_path),
                       acceleration=acceleration, jerk=jerk)
 
@@ -426,17 +422,6 @@ def _drive(joint: dict, extra: dict, where: str, side_source: str) -> Drive | No
 
 
 # --------------------------------------------------------------------------- side file
-
-
-def _read_side_file(path: Path) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(f"{path}: cannot read URDF side file ({exc.strerror})") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{path}: malformed TOML ({exc})") from None
 
 
 def _check_side(side: dict, source: str) -> dict:
