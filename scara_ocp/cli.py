@@ -125,6 +125,31 @@ def _command_export_c(args: argparse.Namespace) -> int:
     return 0
 
 
+def _command_export_planner(args: argparse.Namespace) -> int:
+    from .export.planner import export_planner
+    from .input_bounds import MAX_INTERVALS
+    from .planning.task import standard_cycle
+    from .results_io import safe_name
+    from .model.robot import load_robot
+
+    if not 12 <= args.N <= MAX_INTERVALS:
+        raise InvalidArgument(f"--N: expected an integer from 12 to {MAX_INTERVALS}, "
+                              f"got {args.N}")
+    robot = load_robot(args.robot)
+    out = (Path(args.out) if args.out
+           else Path("results") / "export-planner" / safe_name(robot.name))
+    export = export_planner(robot, out, intervals=args.N, prefix=args.prefix, force=args.force)
+    print(f"{export.prefix}_plan: time-optimal pick and place for {robot.name}, N = "
+          f"{export.intervals}, {export.variables} variables, {export.rows} rows, IPOPT from "
+          f"{export.casadi_dir}")
+    _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
+    cycle = standard_cycle(robot)
+    task = " ".join(f"{v:g}" for v in (*cycle.pick, *cycle.place, cycle.lift, cycle.payload))
+    _log.info("build with: make -C %s (about 10-20 s), then, for the standard cycle: "
+              "%s/plan %s", out, out, task)
+    return 0
+
+
 def _command_animate(args: argparse.Namespace) -> int:
     from .viz.animation import DEFAULT_METHODS, animate, side_by_side
     from .model.robot import load_robot
@@ -297,6 +322,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help="keep the payload mass as an input of the dynamics functions")
     export.add_argument("--force", action="store_true", help="replace an existing output folder")
     export.set_defaults(run=_command_export_c)
+
+    planner = commands.add_parser(
+        "export-planner", parents=[talk],
+        help="write the time-optimal planner as standalone C (IPOPT, header, Makefile, plan)")
+    _robot_argument(planner)
+    planner.add_argument("--out", help="output folder (default results/export-planner/<robot>)")
+    planner.add_argument("--N", type=int, default=100,
+                         help="intervals of the NLP (default 100); the plan has N + 1 samples")
+    planner.add_argument("--prefix",
+                         help="prefix of every C symbol and file name (default: the robot's name)")
+    planner.add_argument("--force", action="store_true", help="replace an existing output folder")
+    planner.set_defaults(run=_command_export_planner)
 
     animation = commands.add_parser(
         "animate", parents=[talk],

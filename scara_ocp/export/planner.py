@@ -1,0 +1,322 @@
+"""Export the time-optimal pick-and-place planner as standalone C (CasADi + IPOPT).
+
+:func:`export_planner` writes one folder that ``make`` turns into an example program
+``plan`` and a shared library ``lib<prefix>_planner.so``, linked against the IPOPT inside
+the CasADi wheel (its path found now, set as the rpath), so that neither needs Python:
+
+``<prefix>_planner.h``
+    The API: ``int <prefix>_plan(const double pick[3], const double place[3], double lift,
+    double payload, <prefix>_plan_result *out)``, the result struct and the status codes.
+``<prefix>_planner.c``
+    The closed-form IK, the poly4567 initial guess, the bounds, the solver call and the
+    unpacking (hand-written, ``scara_ocp/export/planner_c/planner.c``).
+``<prefix>_planner_data.h``
+    The numbers: limits, the IK layout, the NLP's sizes and layout, and its bounds and
+    parameters as affine maps of the task (:mod:`scara_ocp.export.task_dependence`).
+``<prefix>_nlp.c``, ``<prefix>_nlp.h``
+    CasADi's C of the library's own multiple-shooting NLP (its mapped stage functions,
+    derivatives and IPOPT call) and of the inverse dynamics.
+``plan.c``, ``Makefile``
+
+The NLP is the library's, built by
+:func:`~scara_ocp.planning.ocp.multiple_shooting.build_multiple_shooting` with the solver
+options of :func:`~scara_ocp.planning.ocp.compiled.solver_options`: a change to the
+formulation flows into the next export. The planner solves stage 1 of ``time_optimal``
+(the minimum time T*), not the smoothing stage after it, and leaves the tool yaw free at
+both ends. This module writes text and runs no compiler.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ScaraOcpError
+from ..model.ik.scara_layout import _GEOMETRY_TOL, _LIMIT_TOL, _REACH_TOL, detect_planar_scara
+from ..model.robot import Robot
+from ..planning.baselines.poly4567 import PROFILE_SAMPLES
+from ..planning.ocp.compiled import solver_options
+from ..planning.ocp.problem import OcpSettings
+from ..planning.ocp.shooting_stages import parameter_layout
+from ..planning.ocp.solve import FEASIBILITY_TOLERANCE
+from ..planning.polynomials import PEAKS, PROFILES
+from ..planning.task import FLOOR_Z, standard_cycle
+from ..results_io import atomic_folder, atomic_write_text
+from .export_c import _check_prefix
+from .task_dependence import FEATURES, VECTORS, AffineVector, planner_transcription, task_dependence
+
+PROFILE = "4567"  # the initial guess's polynomial family (plan_poly4567's default)
+_UNITS = {"position": ("m", "rad"), "velocity": ("m/s", "rad/s"),
+          "acceleration": ("m/s^2", "rad/s^2"), "effort": ("N", "N*m")}
+
+
+@dataclass(frozen=True)
+class PlannerExport:
+    """What :func:`export_planner` wrote.
+
+    Attributes
+    ----------
+    directory : Path
+    prefix : str
+        The C prefix of every symbol and file.
+    intervals : int
+        N, the NLP's intervals; the result has N + 1 samples.
+    casadi_dir : Path
+        The CasADi wheel's folder: IPOPT's headers (``include/``) and library.
+    files : tuple of Path
+    variables, rows : int
+        The NLP's sizes.
+    """
+
+    directory: Path
+    prefix: str
+    intervals: int
+    casadi_dir: Path
+    files: tuple[Path, ...]
+    variables: int
+    rows: int
+
+    @property
+    def program(self) -> Path:
+        """Where ``make`` builds the example program ``plan``."""
+        return self.directory / "plan"
+
+    @property
+    def shared_library(self) -> Path:
+        """Where ``make`` builds ``lib<prefix>_planner.so``."""
+        return self.directory / f"lib{self.prefix}_planner.so"
+
+
+def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
+                   prefix: str | None = None, force: bool = False) -> PlannerExport:
+    """Write the robot's time-optimal planner as C: NLP, solver call, IK, guess, Makefile.
+
+    Parameters
+    ----------
+    robot : Robot
+        A planar SCARA (the C planner uses its closed-form IK); its payload's CoM and
+        inertia are baked in, the payload mass is an argument of ``<prefix>_plan``.
+    out_dir : str or Path
+        The folder to write; built in a temporary sibling and renamed into place.
+    intervals : int
+        N, the NLP's intervals (12 to the library's maximum; 100 by default).
+    prefix : str, optional
+        C prefix of every symbol and file name (default: the robot's name).
+    force : bool
+        Replace an existing ``out_dir``.
+
+    Raises
+    ------
+    NotPlanarScara
+        If the robot has no closed-form IK.
+    InvalidSetting
+        If ``intervals`` is out of range.
+    ScaraOcpError
+        If the prefix is not a C identifier, ``out_dir`` exists without ``force``, the
+        CasADi wheel has no IPOPT headers and library, or the NLP's bounds depend on the
+        task in a way the C planner cannot compute (the message names the rows).
+    """
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
+    prefix = _check_prefix(robot.name if prefix is None else prefix, prefix is None)
+    settings = OcpSettings(intervals=intervals)
+    layout = detect_planar_scara(robot)
+    casadi_dir = _casadi_dir()
+    dependence = task_dependence(robot, settings)
+    transcription = planner_transcription(robot, standard_cycle(robot, payload=0.0), settings,
+                                          time_scale=1.0)
+    destination = Path(out_dir)
+    fields = _fields(robot, prefix, settings, transcription, casadi_dir)
+    with atomic_folder(destination, force=force) as staging:
+        _write_nlp(robot, prefix, settings, transcription, staging)
+        texts = {f"{prefix}_planner_data.h": _data_header(robot, layout, transcription,
+                                                         dependence, prefix),
+                 f"{prefix}_planner.h": _template("planner.h", fields),
+                 f"{prefix}_planner.c": _template("planner.c", fields),
+                 "plan.c": _template("plan.c", fields),
+                 "Makefile": _template("Makefile", fields)}
+        for name, text in texts.items():
+            atomic_write_text(staging / name, text)
+        names = sorted(p.name for p in staging.iterdir())
+    return PlannerExport(destination, prefix, intervals, casadi_dir,
+                         tuple(destination / n for n in names), int(transcription.lbx.size),
+                         int(transcription.lbg.size))
+
+
+def _casadi_dir() -> Path:
+    folder = Path(ca.__file__).resolve().parent
+    header = folder / "include" / "coin-or" / "IpStdCInterface.h"
+    if not header.is_file() or not any(folder.glob("libipopt.*")):
+        raise ScaraOcpError(f"export-planner: the CasADi wheel at {folder} has no IPOPT "
+                            f"headers and library (expected {header} and libipopt)")
+    return folder
+
+
+def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
+               folder: Path) -> None:
+    """CasADi's C of the NLP's solver and of the inverse dynamics, with a status accessor."""
+    solver = ca.nlpsol(f"{prefix}_plan_solver", "ipopt", transcription.symbolic(),
+                       solver_options(settings))
+    source = robot.parametric_functions["inverse_dynamics"]
+    inputs = source.sx_in()
+    dynamics = ca.Function(f"{prefix}_plan_inverse_dynamics", inputs,
+                           [ca.densify(o) for o in source.call(inputs)], source.name_in(),
+                           source.name_out(), {"cse": True})
+    generator = ca.CodeGenerator(f"{prefix}_nlp.c", {"with_header": True,
+                                                     "casadi_real": "double"})
+    generator.add(solver)
+    generator.add(dynamics)
+    generator.generate(str(folder) + "/")
+    path = folder / f"{prefix}_nlp.c"
+    text = path.read_text()
+    memories = re.findall(r"static struct casadi_ipopt_data (\w+)\[CASADI_MAX_NUM_THREADS\];",
+                          text)
+    if len(memories) != 1:
+        raise ScaraOcpError(f"export-planner: CasADi {ca.__version__}'s generated solver "
+                            f"does not keep one IPOPT memory array as expected (found "
+                            f"{len(memories)}); the planner cannot read IPOPT's status")
+    preamble = ("/* CasADi's generated code. Its IPOPT callbacks must take every argument of\n"
+                " * IPOPT's signatures, used or not: the one warning silenced here. */\n"
+                "#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n")
+    accessor = (f"\n/* Added by scara_ocp's export-planner: IPOPT's ApplicationReturnStatus "
+                f"of the last solve\n * in a memory slot of {prefix}_plan_solver. */\n"
+                f"int {prefix}_plan_solver_return_status(int memory);\n"
+                f"int {prefix}_plan_solver_return_status(int memory) {{\n"
+                f"  return (int) {memories[0]}[memory].status;\n}}\n")
+    atomic_write_text(path, preamble + text + accessor)
+
+
+def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
+            casadi_dir: Path) -> dict[str, str]:
+    def units(kind):
+        return ", ".join(f'"{_UNITS[kind][t == "R"]}"' for t in robot.joint_types)
+
+    return {"prefix": prefix, "PREFIX": prefix.upper(), "robot": robot.name,
+            "N": str(settings.intervals), "n": str(robot.n_joints),
+            "nx": str(transcription.lbx.size), "casadi_version": ca.__version__,
+            "casadi_dir": str(casadi_dir),
+            "joints": ", ".join(f"{name} [{_UNITS['position'][t == 'R']}]"
+                                for name, t in zip(robot.joint_names, robot.joint_types)),
+            "joint_names": ", ".join(f'"{name}"' for name in robot.joint_names),
+            "position_units": units("position"), "velocity_units": units("velocity"),
+            "acceleration_units": units("acceleration"), "effort_units": units("effort")}
+
+
+def _template(name: str, fields: dict[str, str]) -> str:
+    text = resources.files("scara_ocp.export").joinpath("planner_c", name).read_text()
+    text = re.sub(r"@(\w+)@", lambda match: fields[match.group(1)], text)
+    return text
+
+
+# --------------------------------------------------------------------------- the data header
+
+
+def _c_number(value: float) -> str:
+    if np.isposinf(value):
+        return "INFINITY"
+    if np.isneginf(value):
+        return "-INFINITY"
+    return repr(float(value))  # the shortest text that reads back as the same double
+
+
+def _array(values: Any, per_line: int = 6) -> str:
+    items = [_c_number(v) for v in np.ravel(values)]
+    lines = [", ".join(items[k:k + per_line]) for k in range(0, len(items), per_line)]
+    return "{\n  " + ",\n  ".join(lines) + "\n}"
+
+
+def _matrix(values: np.ndarray) -> str:
+    return "{" + ", ".join("{" + ", ".join(_c_number(v) for v in row) + "}"
+                           for row in np.atleast_2d(values)) + "}"
+
+
+def _data_header(robot: Robot, layout, transcription, dependence: dict[str, AffineVector],
+                 prefix: str) -> str:
+    n, limits = robot.n_joints, robot.limits
+    offsets, start = {}, 0
+    for block, size in parameter_layout(n):
+        offsets[block] = start
+        start += size
+
+    def index(value):
+        return -1 if value is None else int(value)
+
+    lines = [
+        f"/* {prefix}_planner_data.h: the numbers of the {robot.name} planner, written by",
+        " * scara_ocp's export-planner from the library's own transcription and robot. */",
+        f"#ifndef {prefix.upper()}_PLANNER_DATA_H", f"#define {prefix.upper()}_PLANNER_DATA_H",
+        "", "#include <math.h>", "",
+        f"/* The NLP (multiple_shooting.Transcription): sizes and each stage's layout. */",
+        f"#define N_VARIABLES {transcription.lbx.size}",
+        f"#define N_ROWS {transcription.lbg.size}",
+        f"#define N_PARAMETERS {transcription.parameters.size}",
+        f"#define STATE_SIZE {transcription.state_size}",
+        f"#define CONTROL_SIZE {transcription.control_size}",
+        "/* state: q, qd / velocity_scale, qdd / acceleration_scale, phase durations /",
+        " * time_scale (3), end yaws (2); control: jerk / jerk_scale */",
+        f"#define STATE_Q 0", f"#define STATE_QD {n}", f"#define STATE_QDD {2 * n}",
+        f"#define STATE_DURATIONS {3 * n}", f"#define STATE_YAWS {3 * n + 3}",
+        "#define CONTROL_JERK 0",
+        f"#define P_VELOCITY_SCALE {offsets['velocity_scale']}",
+        f"#define P_ACCELERATION_SCALE {offsets['acceleration_scale']}",
+        f"#define P_JERK_SCALE {offsets['jerk_scale']}",
+        f"static const int PHASES[3] = {{{', '.join(str(p) for p in transcription.phases)}}};",
+        f"#define FEASIBILITY_TOLERANCE {_c_number(FEASIBILITY_TOLERANCE)}",
+        f"#define FLOOR_Z {_c_number(FLOOR_Z)}", "",
+        f"/* The poly4567 baseline (planning/polynomials.py, baselines/poly4567.py). */",
+        f"#define PROFILE_SAMPLES {PROFILE_SAMPLES}",
+        f"#define PROFILE_TERMS {len(PROFILES[PROFILE])}",
+        f"static const double PROFILE_COEFFICIENT[PROFILE_TERMS] = "
+        f"{_array(PROFILES[PROFILE])};",
+        "static const double PROFILE_PEAK[3] = "
+        + _array([PEAKS[PROFILE][k] for k in ("velocity", "acceleration", "jerk")]) + ";", "",
+        "/* The robot's limits, SI. */",
+        f"static const double POSITION_LIMIT[{n}][2] = {_matrix(limits.position)};",
+        f"static const double EFFORT_LIMIT[{n}][2] = {_matrix(limits.effort)};",
+        *(f"static const double {kind.upper()}_MAGNITUDE[{n}] = "
+          f"{_array(limits.magnitude(kind))};" for kind in ("velocity", "acceleration", "jerk")),
+        f"static const int JOINT_REVOLUTE[{n}] = "
+        f"{{{', '.join('1' if t == 'R' else '0' for t in robot.joint_types)}}};", "",
+        f"/* The planar-SCARA layout (model/ik/scara_layout.py): {layout} */",
+        f"#define IK_SHOULDER {layout.shoulder}", f"#define IK_ELBOW {layout.elbow}",
+        f"#define IK_WRIST {index(layout.wrist)}", f"#define IK_QUILL {layout.quill}",
+        f"#define IK_RAIL {index(layout.rail)}",
+        f"#define IK_L1 {_c_number(layout.link_lengths[0])}",
+        f"#define IK_L2 {_c_number(layout.link_lengths[1])}",
+        f"static const double IK_ORIGIN[2] = {_array(layout.shoulder_origin)};",
+        f"static const double IK_RAIL_DIRECTION[2] = {_array(layout.rail_direction)};",
+        f"static const double IK_ANGLE_OFFSET[3] = {_array(layout.angle_offsets)};",
+        f"static const double IK_ANGLE_SIGN[3][{n}] = "
+        f"{_matrix(np.array(layout.angle_signs, dtype=float))};",
+        f"#define IK_Z_OFFSET {_c_number(layout.z_offset)}",
+        f"#define IK_Z_SIGN {_c_number(layout.z_sign)}",
+        f"#define IK_LIMIT_TOL {_c_number(_LIMIT_TOL)}",
+        f"#define IK_REACH_TOL {_c_number(_REACH_TOL)}",
+        f"#define IK_GEOMETRY_TOL {_c_number(_GEOMETRY_TOL)}", "",
+        f"/* The NLP's bounds and parameters: constant + sum of coefficient * feature, the",
+        f" * features being {', '.join(FEATURES)}. */",
+        f"#define N_FEATURES {len(FEATURES)}",
+        f"struct {prefix}_term {{ int entry; int feature; double coefficient; }};",
+    ]
+    sizes = {"lbx": "N_VARIABLES", "ubx": "N_VARIABLES", "lbg": "N_ROWS", "ubg": "N_ROWS",
+             "p": "N_PARAMETERS"}
+    for name in VECTORS:
+        vector, label = dependence[name], name.upper()
+        terms = vector.terms or ((0, 0, 0.0),)
+        lines.append(f"static const double {label}_CONSTANT[{sizes[name]}] = "
+                     f"{_array(vector.constant)};")
+        lines.append(f"#define {label}_TERM_COUNT {len(vector.terms)}")
+        lines.append(f"static const struct {prefix}_term {label}_TERMS[] = {{\n  "
+                     + ",\n  ".join(f"{{{e}, {f}, {_c_number(c)}}}" for e, f, c in terms)
+                     + "\n};")
+    lines += ["", "#endif", ""]
+    return "\n".join(lines)
+
+
+__all__ = ["PlannerExport", "export_planner"]

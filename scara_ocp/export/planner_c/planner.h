@@ -1,0 +1,85 @@
+/* @prefix@_planner.h: time-optimal pick-and-place planning for @robot@, in plain C.
+ *
+ * Written by scara_ocp's export-planner (@N@ intervals, CasADi @casadi_version@, IPOPT).
+ * Link @prefix@_planner.o, @prefix@_nlp.o and IPOPT (see the Makefile); no Python.
+ *
+ *   @prefix@_plan_result result;
+ *   int status = @prefix@_plan(pick, place, lift, payload, &result);
+ *
+ * plans a rest-to-rest pick and place: rise vertically by `lift` at `pick`, transfer at
+ * or above max(pick z, place z) + lift, descend vertically to `place`, in the least time
+ * the joint limits allow (position, velocity, acceleration and jerk at every instant,
+ * effort at the start and middle of every interval and the final node, as the Python
+ * library). The tool yaw is free at both ends. This is stage 1 of scara_ocp's
+ * time_optimal: the minimum time T*, without the smoothing stage that follows it there.
+ *
+ * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
+ * Joints, in this order: @joints@.
+ * Reentrancy: one plan at a time per process (CasADi's solver memory); build with
+ * -DCASADI_MAX_NUM_THREADS=k to allow k concurrent calls.
+ */
+#ifndef @PREFIX@_PLANNER_H
+#define @PREFIX@_PLANNER_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define @PREFIX@_N_JOINTS @n@
+#define @PREFIX@_N_INTERVALS @N@
+#define @PREFIX@_N_SAMPLES (@PREFIX@_N_INTERVALS + 1)
+#define @PREFIX@_N_VARIABLES @nx@
+
+/* What @prefix@_plan returns (and stores in result->status). */
+enum @prefix@_plan_status {
+  @PREFIX@_PLAN_OK = 0,             /* a minimum-time motion within every limit */
+  @PREFIX@_PLAN_INVALID_INPUT = 1,  /* NaN, a non-positive lift, a negative payload, ... */
+  @PREFIX@_PLAN_UNREACHABLE = 2,    /* a via point out of reach or beyond a joint range */
+  @PREFIX@_PLAN_NO_GUESS = 3,       /* no poly4567 start (gravity exceeds an effort limit) */
+  @PREFIX@_PLAN_SOLVER_FAILED = 4,  /* IPOPT failed (result->solver_return_status says how) */
+  @PREFIX@_PLAN_INFEASIBLE = 5,     /* no motion within the limits was found */
+  @PREFIX@_PLAN_MAX_ITERATIONS = 6, /* IPOPT stopped at its iteration limit */
+  @PREFIX@_PLAN_OUT_OF_MEMORY = 7,
+  @PREFIX@_PLAN_BUSY = 8            /* every solver memory slot is in use */
+};
+
+typedef struct {
+  int status;                    /* enum @prefix@_plan_status */
+  char message[200];             /* one line: what happened, naming the bad field */
+  double duration_s;             /* s, the motion's duration T* */
+  double phase_durations_s[3];   /* s, the rise, the transfer and the descent */
+  double guess_duration_s;       /* s, the poly4567 start's duration */
+  double solve_time_s;           /* s, wall-clock time inside IPOPT */
+  int solver_return_status;      /* IPOPT's ApplicationReturnStatus */
+  double max_constraint_violation;  /* largest row violation, scaled units */
+  double cost;                   /* the NLP's objective: T plus a tiny effort term, s */
+  /* The samples: the NLP's nodes. Between nodes the jerk is constant, so q is the cubic
+   * through (q, qd, qdd) at t[k] with jerk[k]: exact, not an interpolation. */
+  double t[@PREFIX@_N_SAMPLES];                         /* s */
+  double q[@PREFIX@_N_SAMPLES][@PREFIX@_N_JOINTS];      /* m or rad */
+  double qd[@PREFIX@_N_SAMPLES][@PREFIX@_N_JOINTS];     /* m/s or rad/s */
+  double qdd[@PREFIX@_N_SAMPLES][@PREFIX@_N_JOINTS];    /* m/s^2 or rad/s^2 */
+  double tau[@PREFIX@_N_SAMPLES][@PREFIX@_N_JOINTS];    /* N or N m, inverse dynamics */
+  double jerk[@PREFIX@_N_INTERVALS][@PREFIX@_N_JOINTS]; /* m/s^3 or rad/s^3, per interval */
+} @prefix@_plan_result;
+
+/* Plan one pick and place. pick, place: (3,) m, world frame; lift: m, > 0; payload: kg,
+ * >= 0 (its CoM and inertia are the robot file's). Returns result->status: 0 when the
+ * motion is planned, otherwise nonzero with result->message saying why. */
+int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
+                  @prefix@_plan_result *result);
+
+/* The NLP's initial guess (scaled variables, @PREFIX@_N_VARIABLES) and time scale (s, the
+ * poly4567 duration) for a task, without solving; returns a status as @prefix@_plan. */
+int @prefix@_initial_guess(const double pick[3], const double place[3], double lift,
+                           double payload, double w[@PREFIX@_N_VARIABLES], double *time_scale,
+                           @prefix@_plan_result *result);
+
+/* "ok", "invalid_input", ...: the status's name. */
+const char *@prefix@_plan_status_name(int status);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
