@@ -34,6 +34,7 @@ VECTORS = ("lbx", "ubx", "lbg", "ubg", "p")
 """The numbers the C planner computes: the variable and row bounds and the parameters."""
 FIT_PROBES = 24  # random tasks fitted on (twice the features: an overdetermined fit)
 CHECK_PROBES = 6  # further random tasks the fit must reproduce
+PAYLOADS = 4  # distinct payloads among the probes
 RELATIVE_TOLERANCE = 1e-10  # of max(1, |entry|): far above rounding, far below any real term
 
 
@@ -95,7 +96,11 @@ def task_dependence(robot: Robot, settings: OcpSettings,
         variable), or an infinite entry is not infinite for every task.
     """
     rng = np.random.default_rng(seed)
-    probes = [_probe(robot, settings, rng) for _ in range(FIT_PROBES + CHECK_PROBES)]
+    # A few payloads, each robot built once (building one takes ~0.1 s): with the other
+    # features random, four values keep the payload's column independent.
+    carriers = [robot.with_payload(float(m)) for m in rng.uniform(0.0, 5.0, PAYLOADS)]
+    probes = [_probe(carriers[k % PAYLOADS], settings, rng)
+              for k in range(FIT_PROBES + CHECK_PROBES)]
     features = np.array([f for f, _ in probes])
     reference = probes[0][1]
     values = {name: np.array([_vector(t, name) for _, t in probes]) for name in VECTORS}
@@ -127,15 +132,16 @@ def _same_where(vector: AffineVector, source: AffineVector, mask: np.ndarray) ->
     return AffineVector(constant, tuple(sorted(terms)))
 
 
-def _probe(robot: Robot, settings: OcpSettings,
+def _probe(carrier: Robot, settings: OcpSettings,
            rng: np.random.Generator) -> tuple[np.ndarray, Transcription]:
-    """A random task (need not be reachable: the bounds are built without IK)."""
+    """A random task carried by ``carrier`` (need not be reachable: the bounds are built
+    without IK)."""
     pick = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     place = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     task = PickAndPlace(tuple(pick), tuple(place), lift=float(rng.uniform(0.005, 0.2)),
-                        payload=float(rng.uniform(0.0, 5.0)))
+                        payload=carrier.payload.mass)
     time_scale = float(rng.uniform(0.1, 5.0))
-    return task_features(task, time_scale), planner_transcription(robot, task, settings,
+    return task_features(task, time_scale), planner_transcription(carrier, task, settings,
                                                                   time_scale)
 
 

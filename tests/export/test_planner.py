@@ -1,0 +1,244 @@
+"""Tests of scara_ocp.export.planner: the C time-optimal planner against the Python library.
+
+Each built-in robot's planner is exported at N = 20 and built once (a few seconds: the
+CasADi-generated NLP is compiled at -O0, with warnings as errors), in a module-scoped
+fixture. The example program ``plan`` then runs in an empty environment (no PATH, no
+PYTHONPATH: no Python), and its durations are compared with the library's
+``time_optimal`` minimum time from the same poly4567 guess, on the standard cycle and on
+random reachable tasks with random payloads; its samples are verified by the Python
+verification; bad input must give a non-zero status and a one-line message.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import scara_ocp
+from conftest import make_robot
+from scara_ocp.errors import NotPlanarScara, ScaraOcpError
+from scara_ocp.export.planner import export_planner
+from scara_ocp.export.task_dependence import (FEATURES, _fit, planner_transcription,
+                                              task_features)
+from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
+from scara_ocp.results_io import read_csv_columns
+
+N_TEST = 20
+RANDOM_TASKS = 10  # per robot, besides the standard cycle (the issue's number)
+COMPILER = os.environ.get("CC", "cc")
+MISSING = [tool for tool in (COMPILER, "make") if shutil.which(tool) is None]
+needs_compiler = pytest.mark.skipif(
+    bool(MISSING), reason=f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
+# The same NLP (CasADi's C of the library's own expressions), the same guess to rounding
+# and the same IPOPT options: the optima agree to ~1e-12 here. 0.1 % is the issue's bound.
+DURATION_RTOL = 1e-3
+# The guess is the library's arithmetic redone in C (IK, polynomials, the affine bounds):
+# equal to rounding, amplified by the scaling of the variables (up to ~100).
+GUESS_TOLERANCE = 1e-10
+# The nodes hold the limits exactly; between them the efforts are checked by the NLP at
+# the middle of each interval only, as in Python (tests/planning/test_ocp.py: below 1 %).
+VIOLATION_TOLERANCE = 0.01
+
+
+@pytest.fixture(scope="module", params=["seed", "irb910sc"])
+def planner(request, tmp_path_factory):
+    robot = scara_ocp.load_robot(request.param)
+    if MISSING:
+        pytest.skip(f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
+    folder = tmp_path_factory.mktemp("planner") / request.param
+    export = export_planner(robot, folder, intervals=N_TEST)
+    # -O0: the NLP compiles in ~3 s instead of ~13 s at the Makefile's -O1 (same results;
+    # benchmarks/solvers.py builds at -O1 with -Werror and times it).
+    build = subprocess.run(["make", "-C", str(folder), f"CC={COMPILER}", "CFLAGS=-O0",
+                            "WARNINGS=-Wall -Wextra -Werror"],
+                           capture_output=True, text=True, timeout=600)
+    assert build.returncode == 0, build.stderr[-2000:]
+    assert "warning" not in build.stderr.lower(), build.stderr[-2000:]
+    return robot, export
+
+
+def run_plan(export, task: scara_ocp.PickAndPlace, *extra: str) -> subprocess.CompletedProcess:
+    arguments = [repr(v) for v in (*task.pick, *task.place, task.lift, task.payload)]
+    return run_raw(export, *arguments, *extra)
+
+
+def run_raw(export, *arguments: str) -> subprocess.CompletedProcess:
+    # env={}: no PATH, no PYTHONPATH, no LD_LIBRARY_PATH: the rpath finds IPOPT.
+    return subprocess.run([str(export.program), *arguments], capture_output=True, text=True,
+                          env={}, timeout=120)
+
+
+def python_minimum_time(robot, task) -> float:
+    """The library's time_optimal stage 1 from poly4567, at the planner's N."""
+    warm = scara_ocp.plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
+    result = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(time_slack=0.0),
+                                 warm, scara_ocp.OcpSettings(intervals=N_TEST))
+    assert result.ok, result.message
+    return result.details["minimum_time_s"]
+
+
+def random_tasks(robot, count: int, seed: int = 3) -> list[scara_ocp.PickAndPlace]:
+    """Reachable tasks near the standard cycle: picks and places within ±0.1 m of its ends
+    (z within ±0.04 m), lifts of 10-60 mm, payloads of 0-2 kg."""
+    rng = np.random.default_rng(seed)
+    cycle = scara_ocp.standard_cycle(robot)
+    tasks = []
+    while len(tasks) < count:
+        pick = np.array(cycle.pick) + rng.uniform([-0.1, -0.1, -0.04], [0.1, 0.1, 0.04])
+        place = np.array(cycle.place) + rng.uniform([-0.1, -0.1, -0.04], [0.1, 0.1, 0.04])
+        task = scara_ocp.PickAndPlace(tuple(pick), tuple(place),
+                                      lift=float(rng.uniform(0.01, 0.06)),
+                                      payload=float(rng.uniform(0.0, 2.0)))
+        try:
+            task.waypoints(robot)
+        except scara_ocp.UnreachableError:
+            continue
+        tasks.append(task)
+    return tasks
+
+
+def parse(run: subprocess.CompletedProcess, tmp_path) -> tuple[float, int, dict]:
+    lines = run.stdout.strip().splitlines()
+    duration, status, _ = lines[-1].split()
+    path = tmp_path / "samples.csv"
+    path.write_text("\n".join(lines[:-1]) + "\n")
+    columns, _ = read_csv_columns(path) if len(lines) > 1 else ({}, {})
+    return float(duration), int(status), columns
+
+
+@needs_compiler
+def test_duration_equals_python_minimum_time(planner, tmp_path):
+    robot, export = planner
+    tasks = [scara_ocp.standard_cycle(robot)] + random_tasks(robot, RANDOM_TASKS)
+    for k, task in enumerate(tasks):
+        run = run_plan(export, task)
+        assert run.returncode == 0, f"task {k}: {run.stderr}"
+        duration, status, _ = parse(run, tmp_path)
+        assert status == 0
+        assert duration == pytest.approx(python_minimum_time(robot, task), rel=DURATION_RTOL), \
+            f"task {k}: {task}"
+
+
+@needs_compiler
+def test_samples_pass_the_python_verification(planner, tmp_path):
+    robot, export = planner
+    task = random_tasks(robot, 1, seed=11)[0]
+    run = run_plan(export, task, "--csv")
+    assert run.returncode == 0, run.stderr
+    duration, _, columns = parse(run, tmp_path)
+    names = robot.joint_names
+    t = columns["t"]
+    q, qd, qdd, tau = (np.column_stack([columns[f"{kind}_{name}"] for name in names])
+                       for kind in ("q", "qd", "qdd", "tau"))
+    assert t.size == N_TEST + 1 and t[-1] == pytest.approx(duration, rel=1e-15)
+    carried = task.carried_by(robot)
+    # The printed efforts are the C inverse dynamics at the nodes: the library's.
+    np.testing.assert_allclose(tau, carried.inverse_dynamics(q, qd, qdd), rtol=1e-9, atol=1e-9)
+    # The jerk is held on each interval: the node accelerations give it, and the cubic
+    # pieces are then the planner's motion between the nodes.
+    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    trajectory = Trajectory(float(t[-1]), piecewise_constant_jerk(t, q, qd, qdd, jerk), t, tau)
+    report = scara_ocp.verify(carried, trajectory, robot.limits, simulate=False, mujoco=False)
+    assert report["max_limit_violation"] <= VIOLATION_TOLERANCE, report["violations"]
+    position = carried.fk(q[[0, -1]])[0]
+    np.testing.assert_allclose(position, [task.pick, task.place], atol=1e-6)
+
+
+@needs_compiler
+def test_initial_guess_equals_the_library_guess(planner):
+    robot, export = planner
+    library = ctypes.CDLL(str(export.shared_library))
+    task = random_tasks(robot, 1, seed=5)[0]
+    w = np.zeros(export.variables)
+    time_scale = ctypes.c_double()
+    result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct
+    vector = ctypes.c_double * 3
+    status = library[f"{export.prefix}_initial_guess"](
+        vector(*task.pick), vector(*task.place), ctypes.c_double(task.lift),
+        ctypes.c_double(task.payload), w.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+        ctypes.byref(time_scale), result)
+    assert status == 0
+    carried = task.carried_by(robot)
+    warm = scara_ocp.plan_poly4567(carried, task.waypoints(robot), robot.limits)
+    segments = np.array(warm.details["segment_durations_s"])
+    assert time_scale.value == pytest.approx(segments.sum(), rel=1e-14)
+    transcription = planner_transcription(robot, task, scara_ocp.OcpSettings(intervals=N_TEST),
+                                          segments.sum())
+    expected = transcription.initial_guess(warm.trajectory, segments)
+    np.testing.assert_allclose(w, expected, rtol=0, atol=GUESS_TOLERANCE)
+
+
+BAD_INPUTS = {
+    "nan pick": (["nan", "0", "0.1", "0.4", "0.1", "0.1", "0.025", "0"], 1, "pick"),
+    "negative lift": (None, 1, "lift"),
+    "zero lift": (None, 1, "lift"),
+    "negative payload": (None, 1, "payload"),
+    "same horizontal position": (None, 1, "pick, place"),
+    "unreachable pick": (None, 2, "pick at"),
+    "below the floor": (None, 2, "place"),
+    "not a number": (["0.4", "x", "0.1", "0.4", "0.1", "0.1", "0.025", "0"], 1, "pick_y"),
+    "too few numbers": (["0.4", "0.1"], 1, "usage"),
+}
+
+
+def bad_arguments(case: str, robot) -> list[str]:
+    arguments, _, _ = BAD_INPUTS[case]
+    if arguments is not None:
+        return arguments
+    cycle = scara_ocp.standard_cycle(robot)
+    values = [*cycle.pick, *cycle.place, cycle.lift, 0.0]
+    if case == "negative lift":
+        values[6] = -0.01
+    elif case == "zero lift":
+        values[6] = 0.0
+    elif case == "negative payload":
+        values[7] = -1.0
+    elif case == "same horizontal position":
+        values[3:5] = values[0:2]
+    elif case == "unreachable pick":
+        values[0] = 5.0
+    elif case == "below the floor":
+        values[5] = -0.01
+    return [repr(v) for v in values]
+
+
+@needs_compiler
+@pytest.mark.parametrize("case", list(BAD_INPUTS), ids=list(BAD_INPUTS))
+def test_bad_input_returns_a_status_and_one_line(planner, case):
+    robot, export = planner
+    run = run_raw(export, *bad_arguments(case, robot))
+    _, status, needle = BAD_INPUTS[case]
+    assert run.returncode == status  # a status, not a signal (negative) or a crash
+    assert len(run.stderr.strip().splitlines()) == 1 and needle in run.stderr, run.stderr
+    if needle not in ("pick_y", "usage"):  # refused by the planner, not by plan's parser
+        assert run.stdout.strip().split()[1] == str(status)
+
+
+def test_affine_fit_refuses_a_term_it_cannot_compute():
+    # A bound that depends on the task other than affinely (here pick_x²) must stop the
+    # export, naming where it is, rather than be computed wrongly in C.
+    robot = scara_ocp.load_robot("seed")
+    task = scara_ocp.standard_cycle(robot)
+    reference = planner_transcription(robot, task, scara_ocp.OcpSettings(intervals=12), 1.0)
+    rng = np.random.default_rng(0)
+    features = np.column_stack([np.ones(30), rng.uniform(0.1, 1.0, (30, len(FEATURES) - 1))])
+    values = np.tile(reference.lbg, (30, 1))
+    values[:, 0] = features[:, 1] ** 2
+    with pytest.raises(ScaraOcpError, match=r"lbg\[0\] \(row group 'dynamics' at node 0\) "
+                                            r"is not an affine function"):
+        _fit("lbg", features, values, reference)
+    values[:, 0] = 2.0 * features[:, 1] - 0.5 * features[:, 11]   # affine: fitted exactly
+    fitted = _fit("lbg", features, values, reference)
+    assert fitted.evaluate(task_features(task, 0.8))[0] == pytest.approx(
+        2.0 * task.pick[0] - 0.5 / 0.8, rel=1e-12)
+
+
+def test_refuses_a_robot_without_closed_form_ik(tmp_path):
+    with pytest.raises(NotPlanarScara, match="joint"):
+        export_planner(make_robot("twisted"), tmp_path / "twisted", intervals=12)
+
