@@ -472,6 +472,16 @@ BAD_FLAGS = {
     "workers_huge": (["sweep", "problems/seed_sweep.toml", "--workers", "100000"],
                      r"--workers: expected an integer from 1 to 256, got 100000$"),
     "unknown_command": (["bogus"], r"scara-ocp: argument command: invalid choice: 'bogus'"),
+    "planner_intervals_small": (["export-planner", "--N", "5"],
+                                r"--N: expected an integer from 12 to 1000, got 5$"),
+    "planner_intervals_text": (["export-planner", "--N", "ten"],
+                               r"scara-ocp export-planner: argument --N: invalid int value"),
+    "planner_prefix": (["export-planner", "--N", "12", "--prefix", "9lives"],
+                       r"prefix: expected a C identifier"),
+    "planner_robot_name": (["export-planner", "--robot",
+                            str(ROBOTS / "name_with_dotdot.toml"), "--N", "12"],
+                           r"robot name '\.\./\.\./escape' \(give a prefix\): expected a C "
+                           r"identifier"),
 }
 
 
@@ -498,6 +508,19 @@ def test_a_robot_name_never_leaves_the_output_folder(robot_file, folder, tmp_pat
     assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()
                   and "results" not in p.parts) == []
     assert not Path("/tmp/absolute_escape").exists()
+
+
+def test_export_planner_writes_the_c_planner(tmp_path):
+    # The folder only (tests/export/test_planner.py builds and runs it).
+    run = run_cli("export-planner", "--robot", "irb910sc", "--N", "12", "--out", "planner",
+                  cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("irb910sc_plan: time-optimal pick and place for irb910sc, "
+                                 "N = 12, ")
+    assert "build with: make -C planner" in run.stdout
+    assert sorted(p.name for p in (tmp_path / "planner").iterdir() if p.name[0] != ".") == [
+        "Makefile", "irb910sc_nlp.c", "irb910sc_nlp.h", "irb910sc_planner.c",
+        "irb910sc_planner.h", "irb910sc_planner_data.h", "plan.c"]
 
 
 def test_forces_does_not_overwrite_without_force(tmp_path):
