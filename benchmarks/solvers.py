@@ -1,6 +1,11 @@
 """Solver and transcription timings on the standard cycles, printed as a table.
 
     python benchmarks/solvers.py [--repeats K]
+    python benchmarks/solvers.py --variants [--repeats K]
+
+With ``--variants``: IPOPT option variants (MUMPS scaling, refinement) and the exported C
+planner on the same compiled N = 100 NLP, one table (benchmarks/solver_variants.py).
+Without:
 
 For time_optimal and torque_minimal (at the poly4567 duration), at N = 50, 100 and 200,
 on each built-in robot's standard cycle (0.5 kg on the seed, 3 kg on the irb910sc):
@@ -124,5 +129,9 @@ def stage_compile(result) -> float:
 if __name__ == "__main__":
     os.environ["SCARA_OCP_CACHE"] = tempfile.mkdtemp(prefix="scara_ocp_bench_cache_")
     repeats = int(sys.argv[sys.argv.index("--repeats") + 1]) if "--repeats" in sys.argv else 3
+    if "--variants" in sys.argv:
+        from solver_variants import variants_table
+        variants_table(repeats)
+        sys.exit(0)
     for robot_name in PAYLOADS:
         robot_table(robot_name, repeats)

@@ -6,13 +6,14 @@ The data flow, one subpackage per role (docs/architecture.md)::
         -> planning (PickAndPlace task -> baselines or OCP transcription + solver -> Trajectory)
         -> verification (limits on a fine resampling, metrics, replays)
         -> studies (problem and sweep files; summary.json, CSV) -> viz (figures)
-    export: the model's functions as C sources.
+    export: the model's functions as C sources, and the time-optimal planner as standalone C.
 """
 
 from .errors import (InvalidArgument, InvalidSetting, MissingDependency, NotPlanarScara,
                      OutputError, OutputExists, ProblemFileError, RobotFileError,
                      ScaraOcpError, SolverFailed, UnreachableError, UntrustedCache)
 from .export.export_c import CExport, export_c
+from .export.planner import PlannerExport, export_planner
 from .model.description import Limits, RobotDescription, parse_robot
 from .model.robot_files import read_robot_file
 from .model.robot import BUILTIN_ROBOTS, Robot, load_robot
@@ -33,10 +34,10 @@ __version__ = "0.1.0"
 __all__ = [
     "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "InvalidSetting", "Limits",
     "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
-    "OutputExists", "PickAndPlace", "ProblemFileError", "Robot", "RobotDescription",
-    "RobotFileError", "ScaraOcpError", "SolverFailed", "Status", "Stop", "StopSequence",
-    "TimeOptimal", "TorqueMinimal",
-    "Trajectory", "UnreachableError", "UntrustedCache", "export_c", "load_robot",
-    "parse_robot", "plan_legs", "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
+    "OutputExists", "PickAndPlace", "PlannerExport", "ProblemFileError", "Robot",
+    "RobotDescription", "RobotFileError", "ScaraOcpError", "SolverFailed", "Status", "Stop",
+    "StopSequence", "TimeOptimal", "TorqueMinimal", "Trajectory", "UnreachableError",
+    "UntrustedCache", "export_c", "export_planner", "load_robot", "parse_robot", "plan_legs",
+    "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
     "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",
 ]

@@ -1,0 +1,147 @@
+"""IPOPT option variants and the exported C planner on the same NLP, in one table.
+
+    python benchmarks/solvers.py --variants [--repeats K]
+
+(solvers.py calls :func:`variants_table`.) For each built-in robot's standard cycle
+(payloads as in solvers.py) at N = 100: the library's time-optimal stage-1 NLP, compiled
+to C as ``OcpSettings(compile=True)`` does, solved from the poly4567 guess with IPOPT
+under each option variant (the library's options plus the variant's), K times each,
+then the exported C planner (``scara-ocp export-planner``, built at -O1 with -Werror)
+run K times on the same task, without Python. The rows take turns, so that a change of
+the (shared) machine's load hits them all. Printed per row: the median wall-clock and CPU
+time of a solve, iterations, status, the minimum time T* and its relative difference from the first row's
+(an option may change the path to the optimum, never the optimum), and the largest row
+violation.
+
+The variants change only how IPOPT solves its linear systems and how often:
+``mumps_scaling`` (MUMPS' own scaling of the KKT matrix, 77 = automatic, 0 = none),
+``mumps_permuting_scaling`` (7 = automatic, 0 = none), ``min_refinement_steps`` (iterative
+refinement steps always taken, 1 by default) and ``fast_step_computation`` (skip the
+residual check of each step).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import scara_ocp
+from scara_ocp.export.planner import export_planner
+from scara_ocp.export.task_dependence import planner_transcription
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.ocp.compiled import compiled_library, solver_options
+from scara_ocp.planning.ocp.problem import OcpSettings
+from scara_ocp.planning.task import standard_cycle
+
+INTERVALS = 100
+VARIANTS = {
+    "library default": {},
+    "mumps_scaling 0": {"mumps_scaling": 0},
+    "mumps_permuting_scaling 0": {"mumps_permuting_scaling": 0},
+    "both scalings 0": {"mumps_scaling": 0, "mumps_permuting_scaling": 0},
+    "min_refinement_steps 0": {"min_refinement_steps": 0},
+    "fast_step_computation": {"fast_step_computation": "yes"},
+    "scaling 0 + refinement 0": {"mumps_scaling": 0, "min_refinement_steps": 0},
+}
+HEADER = (f"{'robot':9s} {'variant':28s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
+          f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s}")
+
+
+class PythonVariant:
+    """IPOPT with the library's options plus ``options`` on the compiled NLP."""
+
+    def __init__(self, transcription, library: Path, w0: np.ndarray, options: dict):
+        base = solver_options(OcpSettings(intervals=INTERVALS))
+        self.solver = ca.nlpsol("ocp", "ipopt", str(library),
+                                {**base, "ipopt": {**base["ipopt"], **options}})
+        self.transcription, self.w0 = transcription, w0
+        self.wall, self.cpu, self.solution = [], [], None
+
+    def run_once(self) -> None:
+        t = self.transcription
+        wall, cpu = time.perf_counter(), time.process_time()
+        self.solution = self.solver(x0=self.w0, p=t.parameters, lbx=t.lbx, ubx=t.ubx,
+                                    lbg=t.lbg, ubg=t.ubg)
+        self.wall.append(time.perf_counter() - wall)
+        self.cpu.append(time.process_time() - cpu)
+
+    def row(self):
+        t, stats = self.transcription, self.solver.stats()
+        g = np.array(self.solution["g"]).ravel()
+        excess = np.maximum(t.lbg - g, g - t.ubg)
+        violation = float(np.max(np.where(np.isfinite(excess), excess, 0.0)))
+        duration = float(t.unpack(np.array(self.solution["x"]).ravel())["t"][-1])
+        return (stats["return_status"], statistics.median(self.wall),
+                statistics.median(self.cpu), stats["iter_count"], duration,
+                format(violation, ".1e"))
+
+
+class CPlanner:
+    """The exported planner's ``plan`` program, run without Python. Its wall time is the
+    one it prints (inside IPOPT); its CPU time is the whole process's (start, IK, guess
+    and solve), from the kernel's account of the child."""
+
+    def __init__(self, robot, task, folder: Path):
+        self.export = export_planner(robot, folder, intervals=INTERVALS)
+        build = subprocess.run(["make", "-C", str(folder), "WARNINGS=-Wall -Wextra -Werror"],
+                               capture_output=True, text=True)
+        if build.returncode != 0 or "warning" in build.stderr.lower():
+            raise RuntimeError(build.stderr[-2000:])
+        self.arguments = [repr(v) for v in (*task.pick, *task.place, task.lift, task.payload)]
+        self.wall, self.cpu, self.output = [], [], None
+
+    def run_once(self) -> None:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        run = subprocess.run([str(self.export.program), *self.arguments], capture_output=True,
+                             text=True, env={})
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        self.output = run.stdout.split()
+        self.wall.append(float(self.output[2]) / 1e3)
+        self.cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+
+    def row(self):
+        duration, status, _ = self.output
+        return ("ok" if status == "0" else f"status {status}", statistics.median(self.wall),
+                statistics.median(self.cpu), "–", float(duration), "–")
+
+
+def variants_table(repeats: int) -> None:
+    os.environ.setdefault("SCARA_OCP_CACHE", tempfile.mkdtemp(prefix="scara_ocp_bench_"))
+    payloads = {"seed": 0.5, "irb910sc": 3.0}
+    print(f"N = {INTERVALS}, standard cycles, time-optimal stage 1 from poly4567, compiled "
+          f"NLP (-O1); median of {repeats} solves, the variants taking turns")
+    print(HEADER)
+    for name, payload in payloads.items():
+        robot = scara_ocp.load_robot(name)
+        task = standard_cycle(robot, payload=payload)
+        carried = task.carried_by(robot)
+        base = plan_poly4567(carried, task.waypoints(robot), robot.limits)
+        segments = np.array(base.details["segment_durations_s"])
+        transcription = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
+                                              float(segments.sum()))
+        w0 = transcription.initial_guess(base.trajectory, segments)
+        library, _, _ = compiled_library(transcription)
+        rows = {label: PythonVariant(transcription, library, w0, options)
+                for label, options in VARIANTS.items()}
+        if shutil.which("make") and shutil.which(os.environ.get("CC", "cc")):
+            rows["C planner (export-planner)"] = CPlanner(robot, task,
+                                                          Path(tempfile.mkdtemp()) / name)
+        for _ in range(repeats):  # in turns: a change of the machine's load hits them all
+            for variant in rows.values():
+                variant.run_once()
+        reference = None
+        for label, variant in rows.items():
+            status, wall, cpu, iterations, duration, violation = variant.row()
+            reference = duration if reference is None else reference
+            print(f"{name:9s} {label:28s} {status:16s} {1e3 * wall:8.1f} {1e3 * cpu:7.1f} "
+                  f"{iterations!s:>5s} {duration:10.6f} {(duration - reference) / reference:9.1e} "
+                  f"{violation:>9s}", flush=True)
