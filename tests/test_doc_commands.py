@@ -10,14 +10,15 @@ benchmarks/README.md. Each one is then:
   for real when cheap (``robot`` and ``equations``, once each; ``--version``; ``--help``
   of every subcommand). The expensive ones run elsewhere on small inputs: the Quickstart
   ``study`` exactly as written in tests/studies/test_outputs.py, ``study``, ``forces`` and
-  ``export-c`` in tests/test_cli.py, ``animate`` in tests/viz/test_animation.py, ``sweep``
+  ``export-c`` and ``export-planner`` in tests/test_cli.py, ``animate`` in tests/viz/test_animation.py, ``sweep``
   in tests/studies/test_sweep.py;
 - ``python examples/...`` (or the loop over them): tests/test_examples.py runs them all;
 - ``python tools/readme_table.py``: run here with ``--check``;
 - ``python benchmarks/*.py``: the script exists and compiles (a benchmark measures the
   machine for minutes; benchmarks/README.md holds its output);
 - ``pip install`` and ``pytest``: what .ci/run does; ``make -C DIR``:
-  tests/export/test_export_c.py builds an exported library with make.
+  tests/export/test_export_c.py builds an exported library with make; ``DIR/plan``:
+  tests/export/test_planner.py builds and runs the exported planner.
 
 A documented command that fits none of these fails the test.
 """
@@ -151,6 +152,9 @@ def test_documented_command(document, command, tmp_path, monkeypatch, capsys):
         assert "pip install" in ci and "pytest" in ci
     elif words[0] == "make":
         assert "make" in (ROOT / "tests" / "export" / "test_export_c.py").read_text()
+    elif words[0].endswith("/plan"):
+        # The exported planner's program: built and run in tests/export/test_planner.py.
+        assert "export.program" in (ROOT / "tests" / "export" / "test_planner.py").read_text()
     elif words[0] == "python" and words[1].startswith("examples/"):
         assert (ROOT / words[1]).is_file(), command
     elif words[0] == "python" and words[1] == "tools/readme_table.py":
