@@ -42,6 +42,7 @@ from ..model.ik.scara_layout import _GEOMETRY_TOL, _LIMIT_TOL, _REACH_TOL, detec
 from ..model.robot import Robot
 from ..planning.baselines.poly4567 import PROFILE_SAMPLES
 from ..planning.ocp.compiled import solver_options
+from ..planning.ocp.path_constraints import YAW_STEPS, yaw_steps
 from ..planning.ocp.problem import OcpSettings
 from ..planning.ocp.shooting_stages import parameter_layout
 from ..planning.ocp.solve import FEASIBILITY_TOLERANCE
@@ -131,6 +132,7 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     dependence = task_dependence(robot, settings)
     transcription = planner_transcription(robot, standard_cycle(robot, payload=0.0), settings,
                                           time_scale=1.0)
+    check_layout(transcription)
     destination = Path(out_dir)
     fields = _fields(robot, prefix, settings, transcription, casadi_dir)
     with atomic_folder(destination, force=force) as staging:
@@ -147,6 +149,58 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     return PlannerExport(destination, prefix, intervals, casadi_dir,
                          tuple(destination / n for n in names), int(transcription.lbx.size),
                          int(transcription.lbg.size))
+
+
+def LAYOUT(n: int) -> dict[str, int]:  # noqa: N802 (a table, named like its C macros)
+    """Where the C planner puts each quantity in a stage's state and control."""
+    return {"STATE_Q": 0, "STATE_QD": n, "STATE_QDD": 2 * n, "STATE_DURATIONS": 3 * n,
+            "STATE_YAWS": 3 * n + 3, "STATE_TRAVEL": 3 * n + 5, "CONTROL_JERK": 0,
+            "CONTROL_YAW_STEPS": n}
+
+
+def check_layout(transcription) -> None:
+    """Refuse an NLP whose stage layout is not the one the C planner fills.
+
+    The C initial guess mirrors :meth:`Transcription.pack`; here the library's own
+    :meth:`Transcription.unpack` reads a vector of distinct numbers and must find each
+    quantity where :func:`LAYOUT` says, and the stages must hold nothing else.
+
+    Raises
+    ------
+    ScaraOcpError
+        Naming the quantity that moved.
+    """
+    n, layout = transcription.n, LAYOUT(transcription.n)
+    w = np.arange(1.0, transcription.lbx.size + 1.0)
+    nodes = transcription.unpack(w)
+    stride = transcription.state_size + transcription.control_size
+    scales = transcription.scales
+    expected = {
+        "q": (nodes["q"], "STATE_Q", 1.0), "qd": (nodes["qd"], "STATE_QD", scales["velocity"]),
+        "qdd": (nodes["qdd"], "STATE_QDD", scales["acceleration"]),
+        "yaw_travel": (nodes["yaw_travel"][:, None], "STATE_TRAVEL", 1.0)}
+    problems = []
+    for label, (values, key, scale) in expected.items():
+        size = values.shape[1]
+        where = np.array([w[k * stride + layout[key]:k * stride + layout[key] + size]
+                          for k in range(transcription.intervals + 1)]) * scale
+        if not np.allclose(values, where, rtol=1e-12):
+            problems.append(label)
+    if not np.allclose(nodes["end_yaws"], w[layout["STATE_YAWS"]:layout["STATE_YAWS"] + 2]):
+        problems.append("end_yaws")
+    jerk = np.array([w[k * stride + transcription.state_size + layout["CONTROL_JERK"]:][:n]
+                     for k in range(transcription.intervals)]) * scales["jerk"]
+    if not np.allclose(nodes["jerk"], jerk, rtol=1e-12):
+        problems.append("jerk")
+    if transcription.state_size != 3 * n + 6:
+        problems.append(f"state size {transcription.state_size} (expected {3 * n + 6})")
+    if transcription.control_size != n + YAW_STEPS:
+        problems.append(f"control size {transcription.control_size} (expected "
+                        f"{n + YAW_STEPS})")
+    if problems:
+        raise ScaraOcpError(f"export-planner: the NLP's stage layout is not the one the C "
+                            f"initial guess fills ({', '.join(problems)}); update "
+                            f"scara_ocp/export/planner_c/planner.c and LAYOUT together")
 
 
 def _casadi_dir() -> Path:
@@ -168,10 +222,17 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
     dynamics = ca.Function(f"{prefix}_plan_inverse_dynamics", inputs,
                            [ca.densify(o) for o in source.call(inputs)], source.name_in(),
                            source.name_out(), {"cse": True})
+    # The initial guess's yaw-step slacks (Transcription.pack), from the library's formula.
+    q, qd, qdd, jerk = (ca.SX.sym(name, robot.n_joints) for name in ("q", "qd", "qdd", "jerk"))
+    h = ca.SX.sym("h")
+    steps = ca.Function(f"{prefix}_plan_yaw_steps", [q, qd, qdd, jerk, h],
+                        [ca.densify(yaw_steps(robot, q, qd, qdd, jerk, h))],
+                        ["q", "qd", "qdd", "jerk", "h"], ["steps"], {"cse": True})
     generator = ca.CodeGenerator(f"{prefix}_nlp.c", {"with_header": True,
                                                      "casadi_real": "double"})
     generator.add(solver)
     generator.add(dynamics)
+    generator.add(steps)
     generator.generate(str(folder) + "/")
     path = folder / f"{prefix}_nlp.c"
     text = path.read_text()
@@ -259,10 +320,10 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
         f"#define STATE_SIZE {transcription.state_size}",
         f"#define CONTROL_SIZE {transcription.control_size}",
         "/* state: q, qd / velocity_scale, qdd / acceleration_scale, phase durations /",
-        " * time_scale (3), end yaws (2); control: jerk / jerk_scale */",
-        f"#define STATE_Q 0", f"#define STATE_QD {n}", f"#define STATE_QDD {2 * n}",
-        f"#define STATE_DURATIONS {3 * n}", f"#define STATE_YAWS {3 * n + 3}",
-        "#define CONTROL_JERK 0",
+        " * time_scale (3), end yaws (2), yaw travel so far; control: jerk / jerk_scale,",
+        " * yaw-step slacks (checked against Transcription.unpack at export time) */",
+        *(f"#define {name} {value}" for name, value in LAYOUT(n).items()),
+        f"#define YAW_STEP_COUNT {YAW_STEPS}",
         f"#define P_VELOCITY_SCALE {offsets['velocity_scale']}",
         f"#define P_ACCELERATION_SCALE {offsets['acceleration_scale']}",
         f"#define P_JERK_SCALE {offsets['jerk_scale']}",
@@ -319,4 +380,4 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
     return "\n".join(lines)
 
 
-__all__ = ["PlannerExport", "export_planner"]
+__all__ = ["LAYOUT", "PlannerExport", "check_layout", "export_planner"]

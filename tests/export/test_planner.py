@@ -22,7 +22,7 @@ import pytest
 import scara_ocp
 from conftest import make_robot
 from scara_ocp.errors import NotPlanarScara, ScaraOcpError
-from scara_ocp.export.planner import export_planner
+from scara_ocp.export.planner import check_layout, export_planner
 from scara_ocp.export.task_dependence import (FEATURES, _fit, planner_transcription,
                                               task_features)
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
@@ -242,3 +242,23 @@ def test_refuses_a_robot_without_closed_form_ik(tmp_path):
     with pytest.raises(NotPlanarScara, match="joint"):
         export_planner(make_robot("twisted"), tmp_path / "twisted", intervals=12)
 
+
+
+def test_layout_check_refuses_a_moved_quantity():
+    # The C guess fills the stages as Transcription.pack does; a layout it does not know
+    # stops the export instead of building a wrong guess.
+    robot = scara_ocp.load_robot("irb910sc")
+    transcription = planner_transcription(robot, scara_ocp.standard_cycle(robot),
+                                          scara_ocp.OcpSettings(intervals=12), 1.0)
+    check_layout(transcription)
+    original = transcription.unpack
+
+    def swapped(w):
+        nodes = original(w)
+        nodes["qd"], nodes["qdd"] = nodes["qdd"], nodes["qd"]
+        return nodes
+
+    transcription.unpack = swapped
+    with pytest.raises(ScaraOcpError, match=r"stage layout is not the one the C initial "
+                                            r"guess fills \(qd, qdd\)"):
+        check_layout(transcription)

@@ -394,6 +394,11 @@ static int work_alloc(struct work *work)
   if (r > sz_res) sz_res = r;
   if (i > sz_iw) sz_iw = i;
   if (ww > sz_w) sz_w = ww;
+  @prefix@_plan_yaw_steps_work(&a, &r, &i, &ww);
+  if (a > sz_arg) sz_arg = a;
+  if (r > sz_res) sz_res = r;
+  if (i > sz_iw) sz_iw = i;
+  if (ww > sz_w) sz_w = ww;
   work->arg = malloc(sizeof(double *) * (size_t) sz_arg);
   work->res = malloc(sizeof(double *) * (size_t) sz_res);
   work->iw = malloc(sizeof(casadi_int) * (size_t) (sz_iw > 0 ? sz_iw : 1));
@@ -489,7 +494,9 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
     }
   }
   {
-    double yaw_pick = tool_yaw(q[0]), yaw_place = tool_yaw(q[NI]);
+    /* Transcription.pack: the yaw-step slacks are the steps' magnitudes, the travel
+     * their running sum. */
+    double yaw_pick = tool_yaw(q[0]), yaw_place = tool_yaw(q[NI]), travel = 0.0;
     for (k = 0; k <= NI; ++k) {
       double *state = problem->w0 + k * (STATE_SIZE + CONTROL_SIZE);
       for (j = 0; j < NJ; ++j) {
@@ -500,11 +507,25 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
       for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = segments[j] / time_scale;
       state[STATE_YAWS] = yaw_pick;
       state[STATE_YAWS + 1] = yaw_place;
+      state[STATE_TRAVEL] = travel;
       if (k < NI) {
-        double *control = state + STATE_SIZE;
+        double *control = state + STATE_SIZE, jerk[NJ], steps[YAW_STEP_COUNT], h = t[k + 1] - t[k],
+               interval_travel;
         for (j = 0; j < CONTROL_SIZE; ++j) control[j] = 0.0;
-        for (j = 0; j < NJ; ++j)
-          control[CONTROL_JERK + j] = (qdd[k + 1][j] - qdd[k][j]) / (t[k + 1] - t[k]) / jerk_scale[j];
+        for (j = 0; j < NJ; ++j) {
+          jerk[j] = (qdd[k + 1][j] - qdd[k][j]) / h;
+          control[CONTROL_JERK + j] = jerk[j] / jerk_scale[j];
+        }
+        work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
+        work->arg[3] = jerk; work->arg[4] = &h;
+        work->res[0] = steps;
+        @prefix@_plan_yaw_steps(work->arg, work->res, work->iw, work->w, 0);
+        interval_travel = 0.0;
+        for (j = 0; j < YAW_STEP_COUNT; ++j) {
+          control[CONTROL_YAW_STEPS + j] = fabs(steps[j]);
+          interval_travel += fabs(steps[j]);
+        }
+        travel += interval_travel;
       }
     }
     for (k = 0; k < N_VARIABLES; ++k) problem->w0[k] = clip(problem->w0[k], problem->lbx[k], problem->ubx[k]);
