@@ -40,7 +40,7 @@ from scara_ocp.export.task_dependence import planner_transcription
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp.compiled import compiled_library, solver_options
 from scara_ocp.planning.ocp.problem import OcpSettings
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 
 INTERVALS = 100
 VARIANTS = {

@@ -128,7 +128,7 @@ def _command_export_c(args: argparse.Namespace) -> int:
 def _command_export_planner(args: argparse.Namespace) -> int:
     from .export.planner import export_planner
     from .input_bounds import MAX_INTERVALS
-    from .planning.task import standard_cycle
+    from .planning.standard_cycle import standard_cycle
     from .results_io import safe_name
     from .model.robot import load_robot
 

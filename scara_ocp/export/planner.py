@@ -47,7 +47,8 @@ from ..planning.ocp.problem import OcpSettings
 from ..planning.ocp.shooting_stages import parameter_layout
 from ..planning.ocp.solve import FEASIBILITY_TOLERANCE
 from ..planning.polynomials import PEAKS, PROFILES
-from ..planning.task import FLOOR_Z, standard_cycle
+from ..planning.standard_cycle import standard_cycle
+from ..planning.task import FLOOR_Z
 from ..results_io import atomic_folder, atomic_write_text
 from .export_c import _check_prefix
 from .task_dependence import FEATURES, VECTORS, AffineVector, planner_transcription, task_dependence
