@@ -1,11 +1,13 @@
 """03 — Time-optimal motion against the baselines on the seed's standard cycle.
 
 The seed robot (0.5 kg payload) rises 25 mm, moves 300 mm across and descends 25 mm.
-Four planners on the same limits: the seed's 4-5-6-7 polynomials, TOPP-RA (time-optimal
-along the polynomials' joint-space path), Ruckig (jerk-limited, kinematic only) and the
-time-optimal OCP (multiple shooting, 40 intervals, warm-started from poly4567). Every
-trajectory is resampled at 1 kHz and its efforts recomputed (``verify``); the figure
-draws each joint's effort against its limits.
+Four planners on the same limits (position, velocity, acceleration, jerk, effort): the
+seed's 4-5-6-7 polynomials, TOPP-RA (time-optimal along the polynomials' joint-space
+path; it cannot bound jerk), Ruckig (jerk-limited, kinematic only: no effort limits) and
+the time-optimal OCP (multiple shooting, 40 intervals, warm-started from poly4567, all
+five kinds). Every trajectory is resampled at 1 kHz and checked (``verify_result``): the
+worst violation over the kinds the method honours, and apart from it, any kind it does
+not. The figure draws each joint's effort against its limits.
 
 Run:  python examples/03_time_optimal_vs_baselines.py
       (writes results/gallery/03_time_optimal_vs_baselines.png; SCARA_OCP_GALLERY overrides)
@@ -21,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import scara_ocp  # noqa: E402
 from scara_ocp import (OcpSettings, TimeOptimal, plan_poly4567, plan_ruckig,  # noqa: E402
-                       plan_toppra, solve_ocp, verify)
+                       plan_toppra, solve_ocp, verify_result)
 
 OUT = Path(os.environ.get("SCARA_OCP_GALLERY",
                           Path(__file__).resolve().parents[1] / "results" / "gallery"))
@@ -47,12 +49,19 @@ for method, result in results.items():
     if not result.ok:
         print(f"{method:13s} {result.status}: {result.message}")
         continue
-    check = verify(robot, result.trajectory, limits, simulate=False)
+    check = verify_result(robot, result, limits, simulate=False)
     peaks = " / ".join(f"{p:.2f}" for p in check["peak_effort_ratio"])
+    # A kind the method does not honour is reported beside, not hidden: TOPP-RA's
+    # acceleration jumps at its grid points (unbounded jerk), Ruckig ignores the efforts.
+    beside = "; ".join(f"{kind} (not honoured) "
+                       + (f"{value:.1e}" if value < float("inf") else "unbounded: the "
+                          "acceleration jumps")
+                       for kind, value in check["unhonoured_violations"].items())
     print(f"{method:13s} cycle time {result.duration:.4f} s "
           f"({result.duration / poly.duration:.2f}× poly4567), peak effort/limit {peaks}, "
           f"positive work {check['energy_J']:.2f} J, "
-          f"max limit violation {check['max_limit_violation']:.1e}")
+          f"max violation of its {len(check['honours'])} honoured kinds "
+          f"{check['max_limit_violation']:.1e}" + (f"; {beside}" if beside else ""))
     samples = result.trajectory.sample(1000.0)  # t (s), q, qd, qdd at 1 kHz
     tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
     for j, axis in enumerate(axes):
