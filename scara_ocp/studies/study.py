@@ -40,8 +40,14 @@ SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_rat
                   "unhonoured_violations", "yaw_travel_rad", "joint_travel", "end_error_m",
                   "end_error_mujoco_m", "iterations")
 # How a solver was obtained depends on the machine and its cache, not on the task: these
-# details go to timings.json with every "*time_s", so that summary.json is reproducible.
+# details go to timings.json with every wall-clock time, so that summary.json is
+# reproducible.
 MACHINE_DETAILS = ("compiled", "compile_error", "source", "timings")
+WALL_CLOCK_DETAILS = frozenset({
+    "setup_time_s", "solve_time_s", "compile_time_s", "toppra_setup_time_s", "toppra_time_s",
+    "wall_time_s", "total_setup_time_s", "total_solve_time_s"})
+"""Detail keys that hold wall-clock times (s), at any depth. Named one by one: a motion's
+own times (``minimum_time_s``, ``cycle_time_s``) are results and stay in summary.json."""
 
 log = logging.getLogger(__name__)
 
@@ -275,7 +281,7 @@ def _split_timings(details: Any, path: str = "") -> tuple[Any, dict[str, Any]]:
         kept = {}
         for key, value in details.items():
             where = f"{path}.{key}" if path else str(key)
-            if str(key).endswith("time_s") or (not path and key in MACHINE_DETAILS):
+            if key in WALL_CLOCK_DETAILS or (not path and key in MACHINE_DETAILS):
                 machine[where] = value
             else:
                 kept[key], inner = _split_timings(value, where)

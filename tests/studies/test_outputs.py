@@ -21,6 +21,7 @@ import pytest
 
 import scara_ocp
 from scara_ocp.results_io import read_csv_columns
+from scara_ocp.studies.study import WALL_CLOCK_DETAILS
 from scara_ocp.units import split_column, units_table
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -211,10 +212,14 @@ def test_timings_say_what_they_are(small_study):
     out, _ = small_study
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     timings = json.loads((out / "timings.json").read_text(encoding="utf-8"))["methods"]
-    # No wall-clock time anywhere in summary.json's methods ("time_s" alone is the instant
-    # of a limit's worst excess, a property of the trajectory).
+    # No wall-clock time anywhere in summary.json's methods. The times that remain are
+    # the motion's own: the instant of a limit's worst excess, the minimum time T*.
+    motion_times = {"time_s", "per_joint_time_s", "minimum_time_s", "cycle_time_s"}
     assert not [key for key in _keys(summary["methods"])
-                if key.endswith("time_s") and key != "time_s"]
+                if key.endswith("time_s") and key not in motion_times]
+    assert not WALL_CLOCK_DETAILS & set(_keys(summary["methods"]))
+    fastest = summary["methods"]["time_optimal"]
+    assert 0 < fastest["details"]["minimum_time_s"] <= fastest["duration_s"]
     optimal = timings["time_optimal"]
     starts = summary["methods"]["time_optimal"]["details"]["warm_starts"]
     assert set(optimal["warm_starts"]) == set(starts)
