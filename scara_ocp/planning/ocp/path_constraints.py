@@ -214,7 +214,7 @@ def yaw_steps(robot: Robot, q, qd, qdd, jerk, h, payload_mass=None):
     ψ(q_k + h q̇_k/3), ψ(q_{k+1} − h q̇_{k+1}/3), ψ(q_{k+1}). The steps are their
     differences, and the total variation of a Bézier curve is at most its control
     polygon's (∫|ψ̇| ≤ Σ|Δb|, the derivative being the Bézier curve of 3Δb): bounding
-    Σ|Δb| bounds the travel at every instant, exactly where the yaw is monotone. Other
+    Σ|Δb| bounds the travel at every instant, tightly where the polygon is monotone. Other
     chains use ``sin`` of the differences of the wrapped yaw at t = 0, h/3, 2h/3 and h,
     which measures the travel at those instants only.
     """
