@@ -29,7 +29,7 @@ The drive limit kinds (:data:`DRIVE_KINDS`), beside the joint kinds of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -38,7 +38,7 @@ from ..errors import RobotFileError
 from .fields import check_keys, number
 
 if TYPE_CHECKING:   # annotations only: description builds on this module
-    from .description import RobotDescription
+    from .description import Limits, RobotDescription
 
 COULOMB_WIDTH = 0.01
 """Default width ``w`` of the smoothed Coulomb friction ``F_c tanh(q̇ / w)``, rad/s or m/s.
@@ -170,6 +170,97 @@ def drive_kinds(description: RobotDescription) -> tuple[str, ...]:
                  if any(math.isfinite(getattr(d, fields[kind])) for d in drives))
 
 
+def limited_kinds(description: RobotDescription, kinds: Any) -> tuple[str, ...]:
+    """``kinds`` less the drive kinds that ``description``'s drives do not limit.
+
+    What a planner declares it honours: its joint kinds, and of its drive kinds only
+    those the robot has (a robot without drives gets no drive kind).
+    """
+    present = drive_kinds(description)
+    return tuple(k for k in kinds if k not in DRIVE_KINDS or k in present)
+
+
+def drive_limits(description: RobotDescription, limits: Limits) -> Limits:
+    """Joint limits with the constant parts of the drive limits folded in.
+
+    The effort of each joint within ``±|r| peak_torque`` (the envelope's flat part, the
+    joint's own ``effort`` still capping it) and its velocity within ``±max_speed / |r|``
+    (the motor speed). What remains of the envelope, its falling part above
+    ``corner_speed``, is :func:`envelope_rows`. A robot without drives gets ``limits``
+    back unchanged.
+
+    Parameters
+    ----------
+    description : RobotDescription
+        The robot and its drives.
+    limits : Limits
+        The joint limits to tighten, SI.
+
+    Returns
+    -------
+    Limits
+        A copy with the effort and velocity bounds tightened where a drive is stricter.
+    """
+    if not description.has_drives:
+        return limits
+    drives = drives_of(description)
+    ratio = np.abs(_gear_ratios(description))
+    tightened = {}
+    for kind, motor_bound in (("effort", ratio * np.array([d.peak_torque for d in drives])),
+                              ("velocity", np.array([d.max_speed for d in drives]) / ratio)):
+        array = np.array(getattr(limits, kind), dtype=float)
+        array[:, 0] = np.maximum(array[:, 0], -motor_bound)
+        array[:, 1] = np.minimum(array[:, 1], motor_bound)
+        array.setflags(write=False)
+        tightened[kind] = array
+    return replace(limits, **tightened)
+
+
+def _falls(drive: Drive) -> bool:
+    return (math.isfinite(drive.peak_torque) and math.isfinite(drive.max_speed)
+            and drive.corner_speed < drive.max_speed)
+
+
+def envelope_joints(description: RobotDescription) -> tuple[int, ...]:
+    """The joints whose envelope falls above a corner speed (those of :func:`envelope_rows`)."""
+    if not description.has_drives:
+        return ()
+    return tuple(i for i, d in enumerate(drives_of(description)) if _falls(d))
+
+
+def envelope_rows(description: RobotDescription, qd: Any, tau: Any) -> list[Any]:
+    """The falling part of the envelope as linear rows, each to lie in ``[-1, 1]``.
+
+    Above the corner speed, ``|τ_m| ≤ peak (max − |ω_m|) / (max − corner)`` is
+    ``|τ_m| + k |ω_m| ≤ c`` with ``k = peak / (max − corner)`` and ``c = k max``, which
+    holds exactly when both ``(τ_m + k ω_m) / c`` and ``(τ_m − k ω_m) / c`` lie in
+    ``[-1, 1]``. Together with ``|τ_m| ≤ peak`` and ``|ω_m| ≤ max`` (the bounds of
+    :func:`drive_limits`) they are the envelope of :func:`torque_envelope`.
+
+    Parameters
+    ----------
+    description : RobotDescription
+        The robot and its drives.
+    qd, tau : (n,) indexable
+        Joint velocities (rad/s, m/s) and efforts of the full model (N·m, N): numbers or
+        CasADi expressions.
+
+    Returns
+    -------
+    list
+        Two rows per joint of :func:`envelope_joints`, in joint order; dimensionless.
+    """
+    rows = []
+    for i in envelope_joints(description):
+        drive = description.drive(i)
+        slope = drive.peak_torque / (drive.max_speed - drive.corner_speed)
+        reach = slope * drive.max_speed
+        torque = tau[i] / drive.gear_ratio
+        speed = qd[i] * drive.gear_ratio
+        rows += [(torque + slope * speed) / reach, (torque - slope * speed) / reach]
+    return rows
+
+
 def _gear_ratios(description: RobotDescription) -> np.ndarray:
     return np.array([drive.gear_ratio for drive in drives_of(description)])
 
@@ -268,6 +359,34 @@ def effort_envelope(description: RobotDescription, qd: Any) -> tuple[np.ndarray,
                             for i, d in enumerate(drives)], axis=-1)
     effort = np.array([limits.effort for limits in description.limits])
     return np.maximum(-drive_bound, effort[:, 0]), np.minimum(drive_bound, effort[:, 1])
+
+
+def envelope_excess(description: RobotDescription, qd: Any, tau: Any) -> np.ndarray:
+    """How far each sample's motor torque is beyond the envelope, in units of the peak.
+
+    ``(|τ_m| − τ_env(|ω_m|)) / peak_torque``: ≤ 0 within the envelope, 0 on it, −inf for
+    a joint whose drive gives no ``peak_torque`` (no envelope). Below the corner speed it
+    is ``|τ_m| / peak_torque − 1``; above it the envelope falls to zero at ``max_speed``,
+    where a ratio to the envelope would be infinite, so the peak is the scale.
+
+    Parameters
+    ----------
+    qd, tau : (n,) or (N, n) array_like
+        Joint velocities (rad/s, m/s) and efforts of the full model (N·m, N).
+
+    Returns
+    -------
+    (n,) or (N, n) ndarray
+        Dimensionless.
+    """
+    torque = motor_torque(description, tau)
+    speed = motor_speed(description, qd)
+    drives = drives_of(description)
+    peak = np.array([d.peak_torque for d in drives])
+    envelope = np.stack([torque_envelope(d, speed[..., i]) for i, d in enumerate(drives)],
+                        axis=-1)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(peak), (np.abs(torque) - envelope) / peak, -math.inf)
 
 
 def _check_times(t: Any, rows: int) -> np.ndarray:

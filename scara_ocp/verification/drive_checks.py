@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from ..model.description import RobotDescription
-from ..model.drives import (drive_kinds, drives_of, motor_speed, motor_torque,
-                            rms_motor_torque, torque_envelope)
+from ..model.drives import (drive_kinds, drives_of, envelope_excess, motor_speed,
+                            motor_torque, rms_motor_torque, torque_envelope)
 
 __all__ = ["drive_violations"]
 
@@ -77,16 +77,13 @@ def drive_violations(description: RobotDescription, t: Any, qd: Any,
     speed = motor_speed(description, qd)
     report: dict[str, dict[str, Any]] = {}
     if "envelope" in kinds:
-        peak = np.array([d.peak_torque for d in drives])
-        envelope = np.stack([torque_envelope(d, speed[:, i]) for i, d in enumerate(drives)],
-                            axis=-1)
-        with np.errstate(invalid="ignore"):
-            excess = np.where(np.isfinite(peak), (np.abs(torque) - envelope) / peak, -math.inf)
+        excess = envelope_excess(description, qd, tau)
         k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        envelope = float(torque_envelope(drives[j], speed[k, j]))
         report["envelope"] = {
             "violation": max(float(excess[k, j]), 0.0), "joint": names[j],
             "time_s": float(t[k]), "value": float(torque[k, j]),
-            "bound": math.copysign(float(envelope[k, j]), torque[k, j]),
+            "bound": math.copysign(envelope, torque[k, j]),
             "motor_torque": float(torque[k, j]), "motor_speed": float(speed[k, j]),
             "limited": True}
     if "motor_speed" in kinds:

@@ -14,6 +14,14 @@ effort through the duration, and position because each segment moves along the s
 joint-space line between two waypoints that are within the ranges, with a monotone
 profile (s(σ) rises from 0 to 1), so it never leaves the box the ranges span; the
 waypoints are checked.
+
+For a robot with drives, the joint limits are first tightened by the drives
+(:func:`scara_ocp.model.drives.drive_limits`): the velocity by the motor's ``max_speed``
+(so the motor speed is honoured) and the effort by ``|r| peak_torque``, the envelope's
+flat part. The envelope's falling part above the corner speed and the thermal RMS limit
+are not planned for (not in :data:`HONOURS`); the verification measures them. Nor is the
+drive's friction of the ``A(σ)/T² + g`` form: its share of the effort bound is taken at
+the speeds of a 1 s move.
 """
 
 from __future__ import annotations
@@ -23,12 +31,13 @@ import time
 import numpy as np
 
 from ...model.description import Limits
+from ...model.drives import drive_limits, limited_kinds
 from ..polynomials import PEAKS, JointPolynomial, profile
 from ...model.robot import Robot
 from ..trajectory import MethodResult, PiecewiseEvaluator, Trajectory, concatenate
 
 PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
-HONOURS = ("position", "velocity", "acceleration", "jerk", "effort")
+HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "motor_speed")
 """The limit kinds a poly4567 plan is built to respect (see the module docstring)."""
 
 
@@ -100,6 +109,8 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
     """
     started = time.perf_counter()
     waypoints = np.asarray(waypoints, dtype=float)
+    limits = drive_limits(robot.description, limits)
+    honours = limited_kinds(robot.description, HONOURS)
     segments, durations, bindings = [], [], []
     lower, upper = limits.position[:, 0], limits.position[:, 1]
     outside = np.argwhere((waypoints < lower) | (waypoints > upper))
@@ -108,7 +119,7 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
         return MethodResult(f"poly{kind}", "infeasible",
                             f"waypoint {k}: {robot.joint_names[j]} = {waypoints[k, j]:.4g} is "
                             f"outside its range [{lower[j]:.4g}, {upper[j]:.4g}]",
-                            solve_time_s=time.perf_counter() - started, honours=HONOURS)
+                            solve_time_s=time.perf_counter() - started, honours=honours)
     try:
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             duration, binding = shortest_duration(robot, limits, a, b, kind)
@@ -120,12 +131,12 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
             bindings.append(binding)
     except ValueError as exc:
         return MethodResult(f"poly{kind}", "infeasible", str(exc),
-                            solve_time_s=time.perf_counter() - started, honours=HONOURS)
+                            solve_time_s=time.perf_counter() - started, honours=honours)
     trajectory = concatenate(segments)
     elapsed = time.perf_counter() - started
     message = "segments " + ", ".join(f"{d:.4f} s ({b})" for d, b in zip(durations, bindings))
     return MethodResult(f"poly{kind}", "ok", message, trajectory, cost=trajectory.duration,
-                        solve_time_s=elapsed, honours=HONOURS,
+                        solve_time_s=elapsed, honours=honours,
                         details={"segment_durations_s": durations, "binding_limits": bindings})
 
 

@@ -11,10 +11,18 @@ dynamics) exceed the effort limits; the torque-feasible variant scales the accel
 and jerk limits of each segment by the largest common factor whose motion keeps every
 effort within its limits. This module is not a verifier: it checks only what it made.
 
+For a robot with drives (:mod:`scara_ocp.model.drives`) the joint limits are first
+tightened by the drives (:func:`~scara_ocp.model.drives.drive_limits`: the velocity by the
+motor's ``max_speed``, the effort by ``|r| peak_torque``). The torque-feasible variant
+then also slows each segment until its motor torques are within the torque–speed
+envelope, and, when the RMS motor torque of the whole cycle (repeated back to back) is
+above a ``rated_torque``, slows every segment by one more common factor until it is not.
+
 What each honours (:data:`HONOURS`): ``ruckig`` the velocity, acceleration and jerk
-limits (Ruckig's own constraints) and the position ranges (checked on the final
-resampling: each joint's rest-to-rest profile between two in-range waypoints); not the
-efforts. ``ruckig_torque_feasible`` the efforts as well.
+limits (Ruckig's own constraints), so the motor speed too, and the position ranges
+(checked on the final resampling: each joint's rest-to-rest profile between two in-range
+waypoints); not the efforts. ``ruckig_torque_feasible`` the efforts, the envelope and
+the thermal limit as well.
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ...model.description import Limits
+from ...model.drives import drive_kinds, drive_limits, limited_kinds
 from ...errors import SolverFailed
 from ...model.robot import Robot
 from ..trajectory import MethodResult, Trajectory, concatenate
@@ -32,9 +41,9 @@ from .toppra_path import check_limits, checked_waypoints
 
 FACTOR_TOLERANCE = 1e-3      # relative width of the bisection bracket on the factor
 POSITION_TOLERANCE = 1e-9    # of the range: rounding, not a motion beyond it
-HONOURS = {"ruckig": ("position", "velocity", "acceleration", "jerk"),
+HONOURS = {"ruckig": ("position", "velocity", "acceleration", "jerk", "motor_speed"),
            "ruckig_torque_feasible": ("position", "velocity", "acceleration", "jerk",
-                                      "effort")}
+                                      "effort", "envelope", "motor_speed", "thermal")}
 """The limit kinds each variant is built to respect (see the module docstring)."""
 MAX_HALVINGS = 10            # factor 2**-10 ≈ 1e-3: ~30x longer moves; then give up
 
@@ -80,7 +89,11 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     started = time.perf_counter()
     method = "ruckig_torque_feasible" if torque_feasible else "ruckig"
     waypoints = checked_waypoints(waypoints, robot.n_joints)
-    honours = HONOURS[method]
+    honours = limited_kinds(robot.description, HONOURS[method])
+    limits = drive_limits(robot.description, limits)
+    # The effort, and the drive envelope where a drive has one: what a factor must fit.
+    fitted = ("effort",) + tuple(k for k in ("envelope",)
+                                 if k in drive_kinds(robot.description))
     # Ruckig takes infinite limits: an infinite jerk gives acceleration-limited profiles,
     # an infinite acceleration velocity-limited ones (a relaxed study, or a robot file
     # without them).
@@ -102,12 +115,12 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
         except SolverFailed as exc:
             return MethodResult(method, "solver_error", f"{where}: {exc}",
                                 solve_time_s=time.perf_counter() - started, honours=honours)
-        check = check_limits(robot, raw, limits, ("effort",))
+        check = check_limits(robot, raw, limits, fitted)
         raw_durations.append(raw.duration)
         raw_ratios.append(check.peak_ratio["effort"].tolist())
         segment, factor = raw, 1.0
-        if torque_feasible and check.peak_ratio["effort"].max() > 1.0:
-            search = _largest_feasible_factor(robot, start, end, bounds, limits)
+        if torque_feasible and max(check.peak_ratio[k].max() for k in fitted) > 1.0:
+            search = _largest_feasible_factor(robot, start, end, bounds, limits, fitted)
             calculations += search["calculations"]
             if search["trajectory"] is None:
                 return MethodResult(method, "infeasible", f"{where}: {search['message']}",
@@ -119,6 +132,17 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
         factors.append(factor)
 
     trajectory = concatenate(segments)
+    thermal_factor = 1.0
+    if torque_feasible and "thermal" in drive_kinds(robot.description):
+        fit = _thermal_fit(robot, waypoints, bounds, limits, factors, fitted)
+        calculations += fit["calculations"]
+        if fit["trajectory"] is None:
+            return MethodResult(method, "infeasible", fit["message"],
+                                solve_time_s=time.perf_counter() - started, honours=honours)
+        thermal_factor = fit["factor"]
+        if thermal_factor < 1.0:
+            trajectory, durations = fit["trajectory"], fit["durations"]
+            factors = [f * thermal_factor for f in factors]
     final = check_limits(robot, trajectory, limits,
                          ("position", "velocity", "acceleration", "effort"), min_samples=2)
     elapsed = time.perf_counter() - started
@@ -148,6 +172,8 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
     }
     if torque_feasible:
         details["scaling_factors"] = factors
+        if "thermal" in drive_kinds(robot.description):
+            details["thermal_factor"] = thermal_factor
     return MethodResult(method, "ok", message, trajectory, cost=trajectory.duration,
                         iterations=calculations, solve_time_s=elapsed, details=details,
                         honours=honours)
@@ -202,9 +228,64 @@ def _calculate(start: np.ndarray, end: np.ndarray,
     return Trajectory(duration, evaluate, knots, jerk=jerk)
 
 
+def _thermal_fit(robot: Robot, waypoints: np.ndarray, bounds: dict[str, np.ndarray],
+                 limits: Limits, factors: list[float],
+                 fitted: tuple[str, ...]) -> dict[str, Any]:
+    """The largest common factor λ ≤ 1 on every segment's acceleration-and-jerk factor
+    whose whole cycle keeps the RMS motor torques within ``rated_torque`` (and the
+    ``fitted`` kinds within their limits), to :data:`FACTOR_TOLERANCE` relative."""
+    calculations = 0
+
+    def attempt(scale: float):
+        nonlocal calculations
+        pieces, durations = [], []
+        for start, end, factor in zip(waypoints[:-1], waypoints[1:], factors):
+            if np.array_equal(start, end):
+                durations.append(0.0)
+                continue
+            calculations += 1
+            scaled = dict(bounds, acceleration=factor * scale * bounds["acceleration"],
+                          jerk=factor * scale * bounds["jerk"])
+            try:
+                pieces.append(_calculate(start, end, scaled))
+            except SolverFailed:
+                return None
+            durations.append(pieces[-1].duration)
+        motion = concatenate(pieces)
+        check = check_limits(robot, motion, limits, ("thermal",) + fitted)
+        fits = max(ratio.max() for ratio in check.peak_ratio.values()) <= 1.0
+        return (motion, durations) if fits else None
+
+    found = attempt(1.0)
+    if found is not None:
+        return {"trajectory": found[0], "durations": found[1], "factor": 1.0,
+                "calculations": calculations}
+    high, low = 1.0, 1.0
+    for _ in range(MAX_HALVINGS):
+        high, low = low, low / 2
+        found = attempt(low)
+        if found is not None:
+            break
+    if found is None:
+        return {"trajectory": None, "calculations": calculations,
+                "message": f"no common factor down to {low:.1e} keeps the cycle's RMS motor "
+                           f"torques within their rated torques"}
+    while high - low > FACTOR_TOLERANCE * low:
+        middle = 0.5 * (low + high)
+        motion = attempt(middle)
+        if motion is None:
+            high = middle
+        else:
+            low, found = middle, motion
+    return {"trajectory": found[0], "durations": found[1], "factor": low,
+            "calculations": calculations}
+
+
 def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,
-                             bounds: dict[str, np.ndarray], limits: Limits) -> dict[str, Any]:
-    """Bisect the common acceleration-and-jerk factor on one segment (1 is infeasible)."""
+                             bounds: dict[str, np.ndarray], limits: Limits,
+                             fitted: tuple[str, ...] = ("effort",)) -> dict[str, Any]:
+    """Bisect the common acceleration-and-jerk factor on one segment (1 is infeasible)
+    until the ``fitted`` kinds of :func:`check_limits` hold."""
     ends = np.array([start, end])
     gravity = robot.inverse_dynamics(ends, np.zeros_like(ends), np.zeros_like(ends))
     lower, upper = limits.effort[:, 0], limits.effort[:, 1]
@@ -227,7 +308,8 @@ def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,
             motion = _calculate(start, end, scaled)
         except SolverFailed:
             return None
-        fits = check_limits(robot, motion, limits, ("effort",)).peak_ratio["effort"].max() <= 1.0
+        check = check_limits(robot, motion, limits, fitted)
+        fits = max(check.peak_ratio[kind].max() for kind in fitted) <= 1.0
         return motion if fits else None
 
     high, low, feasible = 1.0, 1.0, None
@@ -239,7 +321,7 @@ def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,
     if feasible is None:
         return {"trajectory": None, "calculations": calculations,
                 "message": f"no acceleration-and-jerk factor down to {low:.1e} keeps the "
-                           f"efforts within their limits"}
+                           f"{' and the '.join(fitted)} within their limits"}
     while high - low > FACTOR_TOLERANCE * low:
         middle = 0.5 * (low + high)
         motion = attempt(middle)

@@ -18,6 +18,14 @@ TOPP-RA enforces its constraints only at grid points. Each segment is therefore
 resampled and re-checked, and refined until it is within :data:`VERIFY_TOLERANCE` of
 every limit it was given. :func:`check_limits` does that check for any trajectory.
 
+For a robot with drives, the joint limits are first tightened by the drives
+(:func:`scara_ocp.model.drives.drive_limits`): the velocity by the motor's ``max_speed``,
+so the motor speed is honoured, and the effort by ``|r| peak_torque``, the envelope's
+flat part. Its falling part above the corner speed, ``|τ_m| + k |ω_m| ≤ c``, is not of
+TOPP-RA's form (linear in the path acceleration and the squared path speed: |ω_m| is
+the path speed itself), and the thermal RMS couples the whole cycle: neither is
+honoured, and the verification reports both.
+
 This module does not choose the path, and it is not a general verifier (that is the
 verification stage's job); it checks what it produced.
 """
@@ -31,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ...model import drives
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..trajectory import MethodResult, Trajectory, concatenate
@@ -47,9 +56,12 @@ VERIFY_RATE_HZ = 1000.0
 UNBOUNDED = 1e9                  # stands for an infinite bound of a partly limited kind
 MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a dense check
 
-CHECKED_KINDS = ("position", "velocity", "acceleration", "effort")
-HONOURS = ("position", "velocity", "acceleration", "effort")
-"""The limit kinds TOPP-RA is built to respect; not the jerk (see the module docstring)."""
+CHECKED_KINDS = ("position", "velocity", "acceleration", "effort", "envelope", "thermal")
+"""What :func:`check_limits` can check: the joint kinds TOPP-RA constrains, and the drive
+envelope and thermal RMS torque of :mod:`scara_ocp.model.drives` (motor side)."""
+HONOURS = ("position", "velocity", "acceleration", "effort", "motor_speed")
+"""The limit kinds TOPP-RA is built to respect; not the jerk (see the module docstring),
+nor the drive envelope's falling part or the thermal limit."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +109,10 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
         effort (N, N·m) limits; the rates and effort with lower < 0 < upper (infinite
         bounds allowed).
     kinds : tuple of str
-        Any of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"effort"``.
+        Any of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"effort"``, and the
+        drive kinds ``"envelope"`` (ratio ``1 +`` :func:`scara_ocp.model.drives.envelope_excess`)
+        and ``"thermal"`` (the RMS motor torque over the whole trajectory, repeated, over
+        ``rated_torque``); a joint without that drive limit has ratio 0.
     rate_hz : float
         Resampling rate, Hz; endpoints included.
     min_samples : int
@@ -113,6 +128,8 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
         raise ValueError(f"kinds: expected some of {', '.join(CHECKED_KINDS)}, "
                          f"got {sorted(unknown)}")
     for kind in kinds:
+        if kind in ("envelope", "thermal"):
+            continue
         bounds = getattr(limits, kind)
         if kind != "position" and (np.any(bounds[:, 0] >= 0) or np.any(bounds[:, 1] <= 0)):
             raise ValueError(f"limits.{kind}: expected lower < 0 < upper, "
@@ -123,10 +140,19 @@ def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
                    np.clip(trajectory.knots, 0.0, trajectory.duration))
     q, qd, qdd = trajectory.evaluate(t)
     values = {"position": q, "velocity": qd, "acceleration": qdd}
-    if "effort" in kinds:
+    if {"effort", "envelope", "thermal"} & set(kinds):
         values["effort"] = robot.inverse_dynamics(q, qd, qdd)
     peak_ratio = {}
     for kind in kinds:
+        if kind == "envelope":
+            excess = drives.envelope_excess(robot.description, qd, values["effort"])
+            peak_ratio[kind] = np.where(np.isfinite(excess), 1.0 + excess, 0.0).max(axis=0)
+            continue
+        if kind == "thermal":
+            rated = np.array([d.rated_torque for d in drives.drives_of(robot.description)])
+            rms = drives.rms_motor_torque(robot.description, t, values["effort"])
+            peak_ratio[kind] = np.where(np.isfinite(rated), rms / rated, 0.0)
+            continue
         bounds = getattr(limits, kind)
         v = values[kind]
         if kind == "position":
@@ -187,12 +213,14 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
 
     started = time.perf_counter()
     waypoints = checked_waypoints(waypoints, robot.n_joints)
+    limits = drives.drive_limits(robot.description, limits)
     count = DEFAULT_GRIDPOINTS if gridpoints is None else gridpoints
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 3:
         raise ValueError(f"gridpoints: expected an integer >= 3 or None, got {gridpoints!r}")
     kinds = ("velocity", "acceleration", "effort") if include_acceleration \
         else ("velocity", "effort")
-    honours = tuple(k for k in HONOURS if k in kinds or k == "position")
+    honours = drives.limited_kinds(robot.description, tuple(
+        k for k in HONOURS if k in kinds or k in ("position", "motor_speed")))
 
     segments, reports = [], []
     setup_time = 0.0

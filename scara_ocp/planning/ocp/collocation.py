@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from ...model.description import Limits
+from ...model.drives import drive_limits, envelope_rows, limited_kinds
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory
@@ -56,9 +57,12 @@ DEGREE = 3
 """Collocation points per interval."""
 SCHEME = "radau"
 """Legendre–Gauss–Radau points (Radau IIA): stiffly accurate, the last point at the end."""
-HONOURS = ("position", "velocity", "effort")
+HONOURS = ("position", "velocity", "effort", "envelope", "motor_speed")
 """The limit kinds collocation is built to respect: efforts everywhere (they are the
-controls), positions and velocities at the nodes and the collocation points. The
+controls), positions and velocities at the nodes and the collocation points, and, for a
+robot with drives, the motor speed where the velocities are bounded and the torque–speed
+envelope at each interval's start and its collocation points (the interval's effort with
+the velocity there; the envelope's flat part everywhere, as an effort bound). The
 acceleration is bounded at each interval's start and inner collocation points only
 and exceeds its limit in between (by 2.6 % on the seed's standard cycle at N = 50), so
 it is not listed; nor is the jerk, which is unbounded (the efforts jump)."""
@@ -228,7 +232,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         With the task's payload.
     task : PickAndPlace
     limits : Limits
-        Position, velocity and effort limits.
+        Position, velocity and effort limits. A robot's drives tighten them
+        (:func:`scara_ocp.model.drives.drive_limits`) and add the envelope's falling part
+        as rows.
     objective : TimeOptimal, TorqueMinimal or EnergyMinimal
     settings : OcpSettings
         ``intervals`` and ``rise_fraction`` set the grid; ``jerk_limit`` must be False.
@@ -247,6 +253,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
                          "per interval, so accelerations jump; use transcription "
                          "'multiple_shooting' for jerk-limited motions")
     n, d = robot.n_joints, DEGREE
+    limits = drive_limits(robot.description, limits)
     phases = settings.phase_intervals()
     total = sum(phases)
     roots = collocation_roots()
@@ -338,6 +345,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         # The acceleration at the interval's start and its inner collocation points
         # (at its end, the row would sit beside the gap to x_{k+1} and stall fatrop).
         qdd_start = forward_dynamics(x[:n], velocity_scale * x[n:2 * n], tau)
+        envelope = envelope_rows(robot.description, velocity_scale * x[n:2 * n], tau)
+        if envelope:
+            constrain(ca.vertcat(*envelope), -1.0, 1.0, "envelope", k)
         constrain(qdd_start / acceleration_scale, limits.acceleration[:, 0] / acceleration_scale,
                   limits.acceleration[:, 1] / acceleration_scale, "acceleration", k)
         for j in range(1, d + 1):
@@ -347,6 +357,9 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
             qdd_j = forward_dynamics(q_j, qd_j, tau)
             rate = ca.vertcat(qd_j, qdd_j / velocity_scale)
             constrain(slope - h * rate, 0.0, 0.0, "collocation", k)
+            envelope = envelope_rows(robot.description, qd_j, tau)
+            if envelope:
+                constrain(ca.vertcat(*envelope), -1.0, 1.0, "envelope", k)
             if j in inside:
                 constrain(qdd_j / acceleration_scale, limits.acceleration[:, 0] / acceleration_scale,
                           limits.acceleration[:, 1] / acceleration_scale, "acceleration", k)
@@ -380,5 +393,6 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     return CollocationTranscription(
         phases=phases, n=n, state_size=state_size, control_size=control_size, scales=scales,
         effort_limits=np.array(limits.effort),
+        honours=limited_kinds(robot.description, HONOURS),
         inverse_dynamics=robot.functions["inverse_dynamics"], **layout_fields(parts, cost))
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...model.description import Limits
+from ...model.drives import drive_limits, envelope_joints, limited_kinds
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
@@ -55,8 +56,11 @@ LIFT_WEIGHT = 100.0
 """Weight of the lift above the clearance in the smoothing stage of ``time_optimal``."""
 YAW_WEIGHT = 10.0
 """Weight of the yaw's deviation from its short-way path in the smoothing stage."""
-HONOURS = ("position", "velocity", "acceleration", "jerk", "effort")
-"""The limit kinds this transcription bounds at every instant."""
+HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
+           "motor_speed")
+"""The limit kinds this transcription bounds: at every instant, and the efforts and the
+drive envelope where the efforts are checked (each interval's start and middle, the
+final node). The drive kinds count only for a robot whose drives limit them."""
 
 
 @dataclass
@@ -202,7 +206,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     task : PickAndPlace
     limits : Limits
         Position, velocity, acceleration, jerk and effort limits; an infinite one is
-        no bound.
+        no bound. A robot's drives tighten them (:func:`scara_ocp.model.drives.drive_limits`)
+        and add the envelope's falling part as rows.
     objective : TimeOptimal, SmoothTimeOptimal, TorqueMinimal or EnergyMinimal
     settings : OcpSettings
     time_scale : float
@@ -220,7 +225,9 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     n = robot.n_joints
     phases = settings.phase_intervals()
     total = sum(phases)
-    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective))
+    limits = drive_limits(robot.description, limits)
+    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
+                                  envelope_joints(robot.description))
     scales = limit_scales(robot, limits, time_scale, total)
     tau_scale = scales["effort"]
     power_scale = float(np.max(tau_scale * scales["velocity"]))
@@ -265,6 +272,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                            limits.velocity[:, 1] / scales["velocity"])
             elif role == "effort":
                 bounds.add("effort", k, np.tile(tau_lower, 2), np.tile(tau_upper, 2))
+            elif role == "envelope":
+                bounds.add("envelope", k, -np.ones(size), np.ones(size))
             elif role == "positive power":
                 bounds.add("positive power", k, np.zeros(size), np.full(size, INF))
             else:
@@ -286,7 +295,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
         nlp=None, lbx=lbx, ubx=ubx, **bounds.fields(), phases=phases, n=n,
         state_size=structure.state_size, control_size=structure.control_size,
         scales={**scales, "time": np.array(time_scale)}, structure=structure,
-        parameters=parameters, robot=robot, end_yaws=tuple(end_yaws), limits=limits)
+        parameters=parameters, robot=robot, end_yaws=tuple(end_yaws), limits=limits,
+        honours=limited_kinds(robot.description, HONOURS))
 
 
 def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,

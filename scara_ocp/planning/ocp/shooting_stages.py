@@ -20,8 +20,12 @@ interval, in order (see :func:`stage_blocks`)::
 
     gap (state), tool x–y (2), tool z (1), yaw band (1), yaw steps (6),
     position control points (2n), velocity control point (n),
-    efforts at start and middle (2n), [positive power (2n)],
-    first interval only: pick yaw (1)
+    efforts at start and middle (2n), [drive envelope at start and middle (4m)],
+    [positive power (2n)], first interval only: pick yaw (1)
+
+where m is the number of joints whose drive's torque–speed envelope falls above a corner
+speed (:func:`scara_ocp.model.drives.envelope_rows`; the envelope's flat part and the motor
+speed are bounds on the effort and velocity rows, :func:`scara_ocp.model.drives.drive_limits`)
 
 and of the final node::
 
@@ -43,7 +47,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ...model import dynamics, kinematics
+from ...model import drives, dynamics, kinematics
 from ...model import robot as robot_module
 from ...model.ik import scara_layout
 from ...model.robot import Robot
@@ -53,7 +57,7 @@ from .path_constraints import YAW_STEPS, linear_yaw, smooth_net_yaw, yaw_express
 # The modules whose code shapes the NLP's expressions (their source is hashed into the
 # cache key). Modules, not file paths, so that moving a file cannot break the key.
 FORMULATION_MODULES = (sys.modules[__name__], path_constraints, robot_module, kinematics,
-                       dynamics, scara_layout)
+                       dynamics, drives, scara_layout)
 KINDS = ("time_optimal", "smooth_time_optimal", "torque_minimal", "energy_minimal")
 SELECTOR_SIZE = 5  # three phase weights, the yaw reference's fraction, the lift weight
 
@@ -74,12 +78,15 @@ class ShootingStructure:
     kind : str
         One of :data:`KINDS`; ``"smooth_time_optimal"`` is the second stage of
         ``time_optimal`` (a bounded duration, the effort rate and the lift as the cost).
+    envelope_joints : tuple of int
+        The joints with envelope rows (:func:`scara_ocp.model.drives.envelope_joints`).
     """
 
     robot_model: str
     n: int
     phases: tuple[int, int, int]
     kind: str
+    envelope_joints: tuple[int, ...] = ()
 
     @property
     def state_size(self) -> int:
@@ -137,6 +144,8 @@ def stage_blocks(structure: ShootingStructure, first: bool) -> list[tuple[str, i
     n = structure.n
     blocks = [("gap", structure.state_size), ("xy", 2), ("z", 1), ("yaw band", 1),
               ("yaw steps", 2 * YAW_STEPS), ("position", 2 * n), ("velocity", n), ("effort", 2 * n)]
+    if structure.envelope_joints:
+        blocks.append(("envelope", 4 * len(structure.envelope_joints)))
     if structure.kind == "energy_minimal":
         blocks.append(("positive power", 2 * n))
     if first:
@@ -261,6 +270,10 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     rows = [x_next - predicted, position[:2], position[2], yaw_deviation,
             step_slacks - steps, step_slacks + steps,
             position_points, velocity_point, tau_start / scale, tau_mid / scale]
+    if structure.envelope_joints:
+        description = robot.description
+        rows += drives.envelope_rows(description, qd, tau_start)
+        rows += drives.envelope_rows(description, qd_mid, tau_mid)
     weights = par["effort_weights"]
     if structure.kind == "smooth_time_optimal":
         # ∫ Σ (τ̇_i/τ_max,i)² dt · t_s (differences over half intervals), plus the lift

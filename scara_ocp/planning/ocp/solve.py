@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ...model.description import Limits
+from ...model.drives import drives_of, envelope_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
 from ..trajectory import MethodResult, time_scaled
@@ -328,15 +329,26 @@ def _violations(transcription, g: np.ndarray) -> dict[str, float]:
 
 
 def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) -> list[str]:
-    """Limits reached to 99.9 % somewhere: efforts (rows), and the node accelerations
-    and interval jerks of multiple shooting (variables)."""
+    """Limits reached to 99.9 % somewhere: efforts (rows; ``peak torque`` where the bound
+    is the drive's ``|r| peak_torque``), the drive envelope's falling part (rows), and the
+    node accelerations and interval jerks of multiple shooting (variables)."""
     n, active = robot.n_joints, set()
+    names = robot.joint_names
+    peak = np.abs([d.gear_ratio * d.peak_torque for d in drives_of(robot.description)])
+    falling = envelope_joints(robot.description)
     for name, _, rows in transcription.constraint_groups:
-        if name != "effort":
+        if name not in ("effort", "envelope"):
             continue
         values, lower, upper = g[rows], transcription.lbg[rows], transcription.ubg[rows]
         for j in np.flatnonzero((values >= 0.999 * upper) | (values <= 0.999 * lower)):
-            active.add(f"effort {robot.joint_names[j % n]}")
+            if name == "envelope":   # two rows per joint of envelope_joints, per point
+                active.add(f"envelope {names[falling[(j % (2 * len(falling))) // 2]]}")
+                continue
+            joint = j % n
+            side = upper[j] if values[j] >= 0.999 * upper[j] else lower[j]
+            bound = abs(side) * transcription.scales["effort"][joint]
+            drive_bound = math.isclose(bound, peak[joint], rel_tol=1e-9)
+            active.add(f"{'peak torque' if drive_bound else 'effort'} {names[joint]}")
     if "jerk" in transcription.honours:
         nodes = transcription.unpack(w)
         limits = getattr(transcription, "limits", None)

@@ -1,0 +1,167 @@
+"""Drive limits in the planners: a rail driven by a ball screw whose torque–speed envelope
+binds, against the closed-form time-optimal move, and the verification's re-check.
+
+The gantry of test_ocp.py (a rail along world y carrying 2.9 + 0.1 kg, a strong light
+quill) gets a drive on its rail: gear ratio r (motor rad per m), rotor inertia J, and an
+envelope of peak torque τ_p up to the corner speed ω_c, falling linearly to zero at
+ω_m. In joint units the rail then sees the mass M = 3.0 + r² J and the force bound
+F(v) = r τ_p for v ≤ v_c = ω_c / r and F(v) = r τ_p (v_m − v) / (v_m − v_c) above it,
+v_m = ω_m / r. The time-optimal rest-to-rest transfer over d accelerates at this bound
+to d/2 and brakes symmetrically (the envelope is symmetric in torque and speed):
+
+    t_1 = v_c / a_0,   x_1 = v_c² / (2 a_0),   a_0 = r τ_p / M,
+    then v(t) = v_m − (v_m − v_c) e^(−λ t),   λ = a_0 / (v_m − v_c),
+    x(t) = v_m t − (v_m − v_c) (1 − e^(−λ t)) / λ,   x_1 + x(t_2) = d / 2,
+
+and T = 2 (t_1 + t_2).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import scara_ocp
+from scara_ocp.model.drives import Drive, envelope_excess
+from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
+from scara_ocp.planning.task import PickAndPlace
+from scara_ocp.verification.verification import verify
+
+LEAD_RATIO = 2 * math.pi / 0.020      # motor rad per m
+RAIL_DRIVE = Drive(gear_ratio=LEAD_RATIO, rotor_inertia=1.0e-5, peak_torque=0.20,
+                   max_speed=400.0, corner_speed=150.0)
+MASS = 3.0 + LEAD_RATIO**2 * RAIL_DRIVE.rotor_inertia     # kg, rail plus r² J
+DISTANCE = 0.3                        # m, the transfer
+TASK = PickAndPlace((0.3, -0.15, 0.1), (0.3, 0.15, 0.1))
+N_TEST = 24
+
+
+def closed_form_transfer() -> float:
+    """T = 2 (t_1 + t_2) of the module docstring; t_2 by bisection (x is increasing)."""
+    a0 = LEAD_RATIO * RAIL_DRIVE.peak_torque / MASS
+    vc, vm = RAIL_DRIVE.corner_speed / LEAD_RATIO, RAIL_DRIVE.max_speed / LEAD_RATIO
+    t1, x1 = vc / a0, vc**2 / (2 * a0)
+    rate = a0 / (vm - vc)
+
+    def distance(t):
+        return x1 + vm * t - (vm - vc) * (1 - math.exp(-rate * t)) / rate
+
+    low, high = 0.0, DISTANCE / vc
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if distance(middle) < DISTANCE / 2 else (low, middle)
+    return 2 * (t1 + 0.5 * (low + high))
+
+
+def geared_gantry(acceleration=None, jerk=None):
+    """The gantry with efforts and speeds far from binding, so that the drive alone does;
+    optionally acceleration and jerk limits on both joints (for Ruckig)."""
+    def link(mass):
+        return {"mass": mass, "com": [0.0, 0.0, 0.0], "inertia": [1e-3, 1e-3, 1e-3, 0, 0, 0]}
+    rail = {"name": "rail", "position": [-0.5, 0.5], "velocity": 100.0, "effort": 1e3,
+            "link": link(2.9)}
+    quill = {"name": "quill", "position": [0.0, 0.5], "velocity": 100.0, "effort": 1e4,
+             "link": link(0.1)}
+    data = {"name": "gantry", "units": {"length": "m", "angle": "rad"},
+            "base": {"rpy": [-np.pi / 2, 0.0, 0.0]},
+            "dh": [[0.0, "y", np.pi / 2, 0.0, "P"], [0.3, "z", 0.0, 0.0, "P"]],
+            "joints": [rail, quill]}
+    for joint in (rail, quill):
+        if acceleration is not None:
+            joint.update(acceleration=acceleration, jerk=jerk)
+    description = scara_ocp.parse_robot(data)
+    return scara_ocp.Robot(dataclasses.replace(description, drives=(RAIL_DRIVE, None)))
+
+
+@pytest.fixture(scope="module")
+def gantry():
+    return geared_gantry()
+
+
+@pytest.fixture(scope="module")
+def base(gantry):
+    return plan_poly4567(gantry, TASK.waypoints(gantry), gantry.limits)
+
+
+def test_closed_form_matches_an_integration_of_the_bound():
+    # M v' = F(v) integrated by RK4 from rest until x = d/2 (h = 10 µs: error ~h⁴,
+    # plus the last step's crossing, interpolated linearly: O(h²) ~ 1e-10 s).
+    def force(v):
+        vc, vm = RAIL_DRIVE.corner_speed / LEAD_RATIO, RAIL_DRIVE.max_speed / LEAD_RATIO
+        peak = LEAD_RATIO * RAIL_DRIVE.peak_torque
+        return peak if v <= vc else peak * (vm - v) / (vm - vc)
+
+    def rate(state):
+        return np.array([state[1], force(state[1]) / MASS])
+
+    h, t, state = 1e-5, 0.0, np.zeros(2)
+    while True:
+        k1 = rate(state)
+        k2 = rate(state + h / 2 * k1)
+        k3 = rate(state + h / 2 * k2)
+        k4 = rate(state + h * k3)
+        step = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if step[0] >= DISTANCE / 2:
+            t += h * (DISTANCE / 2 - state[0]) / (step[0] - state[0])
+            break
+        t, state = t + h, step
+    transfer = closed_form_transfer()
+    # The kink of F at v_c costs RK4 its order on one step: ~h² relative.
+    assert transfer == pytest.approx(2 * t, abs=1e-7)
+    # Without the falling part (peak force up to v_m), bang-bang with a cruise at v_m
+    # would be faster: the falling part costs time.
+    a0, vm = LEAD_RATIO * RAIL_DRIVE.peak_torque / MASS, RAIL_DRIVE.max_speed / LEAD_RATIO
+    assert DISTANCE / vm + vm / a0 < transfer
+
+
+@pytest.mark.parametrize("transcription", ["multiple_shooting", "collocation"])
+def test_time_optimal_follows_the_envelope(gantry, base, transcription):
+    result = solve_ocp(gantry, TASK, gantry.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_TEST, transcription=transcription))
+    assert result.ok, result.message
+    assert {"envelope", "motor_speed"} <= set(result.honours)
+    closed_form = closed_form_transfer()
+    transfer = result.details["segment_durations_s"][1]
+    intervals = result.details["intervals"][1]
+    # The envelope is imposed at points (multiple shooting: each interval's start and
+    # middle; collocation: its start and collocation points), so the transfer may be a
+    # little faster than the closed form. It is slower by the force's ramps at the ends
+    # of the transfer (half an interval each, as in test_ocp's bang-bang case) and by
+    # following F(v) with a piecewise-polynomial force: measured at N = 24 (16 transfer
+    # intervals), 1.05 intervals (multiple shooting) and 0.5 (collocation).
+    assert closed_form * (1 - 0.02) <= transfer <= closed_form + 1.5 * transfer / intervals
+    assert any(limit.startswith(("envelope rail", "peak torque rail"))
+               for limit in result.details["active_limits"]), result.details["active_limits"]
+    # On the 1 kHz resampling: the envelope binds, exceeded only between its points.
+    report = verify(gantry, result.trajectory, gantry.limits, simulate=False,
+                    honours=result.honours)
+    envelope = report["violations"]["envelope"]
+    assert envelope["joint"] == "rail"
+    assert envelope["violation"] <= 0.01           # measured 1.1e-3 and 0
+    assert report["violations"]["motor_speed"]["violation"] == 0.0
+
+
+def test_ruckig_torque_feasible_fits_the_envelope():
+    # Ruckig needs acceleration and jerk limits: 50 m/s² (200 N on the rail, beyond the
+    # drive's 63 N) and 5000 m/s³.
+    gantry = geared_gantry(acceleration=50.0, jerk=5000.0)
+    waypoints = TASK.waypoints(gantry)
+    raw = plan_ruckig(gantry, waypoints, gantry.limits)
+    fitted = plan_ruckig(gantry, waypoints, gantry.limits, torque_feasible=True)
+    assert fitted.ok, fitted.message
+    assert fitted.honours[-2:] == ("envelope", "motor_speed")
+    # Raw ruckig runs at the motor's top speed (the velocity bound drive_limits folds in)
+    # and knows no torque: it is beyond the envelope; the fitted one is not.
+    samples = raw.trajectory.sample(1000.0)
+    tau = gantry.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    assert envelope_excess(gantry.description, samples["qd"], tau).max() > 1.0
+    report = verify(gantry, fitted.trajectory, gantry.limits, simulate=False,
+                    honours=fitted.honours)
+    assert report["violations"]["envelope"]["violation"] == 0.0
+    assert report["violations"]["motor_speed"]["violation"] == 0.0
+    # Any motion within the envelope is at best the time-optimal one.
+    assert fitted.details["segment_durations_s"][1] >= closed_form_transfer() * (1 - 1e-9)
+    assert np.abs(samples["qd"][:, 0]).max() <= RAIL_DRIVE.max_speed / LEAD_RATIO * (1 + 1e-9)
