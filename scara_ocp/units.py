@@ -27,7 +27,7 @@ TOOL_COLUMNS = {"tool_x": "m", "tool_y": "m", "tool_z": "m", "tool_yaw": "rad"}
 # (tests/test_outputs.py checks it), and a field missing here fails that test.
 METHOD_FIELDS: dict[str, str | None] = {
     "status": None, "message": None, "duration_s": "s", "peak_effort_ratio": "1",
-    "rms_effort": "N or N*m", "rms_effort_ratio": "1", "energy_J": "J",
+    "rms_effort": "N or N*m", "rms_effort_ratio": "1", "energy_J": "J", "electrical_energy_J": "J",
     "effort_squared_integral": "N^2*s + (N*m)^2*s", "max_limit_violation": "1",
     "violations": "mixed", "end_error_m": "m", "end_error_mujoco_m": "m",
     "iterations": "1", "details": "mixed", "honours": None,

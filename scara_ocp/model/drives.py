@@ -430,6 +430,30 @@ def has_electrical_model(description: RobotDescription) -> bool:
                for d in (description.drive(i) for i in range(description.n_joints)))
 
 
+def copper_loss_weights(description: RobotDescription) -> np.ndarray:
+    """(n,) ``R / (r k_t)²``: the copper loss per squared joint effort, W/(N·m)² or W/N².
+
+    ``R (τ_m / k_t)² = R τ² / (r k_t)²`` with ``τ_m = τ / r``; the weights of the copper
+    losses in :func:`electrical_power`, and of the electrical-energy objective.
+
+    Raises
+    ------
+    ValueError
+        If a joint lacks ``torque_constant`` or ``resistance``.
+    """
+    _require_electrical_model(description)
+    drives = drives_of(description)
+    return np.array([d.resistance / (d.gear_ratio * d.torque_constant) ** 2 for d in drives])
+
+
+def _require_electrical_model(description: RobotDescription) -> None:
+    if not has_electrical_model(description):
+        missing = [name for i, name in enumerate(description.joint_names)
+                   if description.drive(i) is None or description.drive(i).resistance is None]
+        raise ValueError(f"{description.source}: electrical power needs torque_constant and "
+                         f"resistance in every joint's drive; missing for {', '.join(missing)}")
+
+
 def electrical_power(description: RobotDescription, qd: Any, tau: Any) -> np.ndarray:
     """Electrical power drawn by each motor, ``τ_m ω_m + R (τ_m / k_t)²``.
 
@@ -451,17 +475,10 @@ def electrical_power(description: RobotDescription, qd: Any, tau: Any) -> np.nda
     ValueError
         If a joint lacks ``torque_constant`` or ``resistance``.
     """
-    if not has_electrical_model(description):
-        missing = [name for i, name in enumerate(description.joint_names)
-                   if description.drive(i) is None or description.drive(i).resistance is None]
-        raise ValueError(f"{description.source}: electrical power needs torque_constant and "
-                         f"resistance in every joint's drive; missing for {', '.join(missing)}")
-    torque = motor_torque(description, tau)
-    speed = motor_speed(description, qd)
-    drives = drives_of(description)
-    resistance = np.array([d.resistance for d in drives])
-    torque_constant = np.array([d.torque_constant for d in drives])
-    return torque * speed + resistance * (torque / torque_constant) ** 2
+    weights = copper_loss_weights(description)
+    tau = _joint_array(tau, description.n_joints, "tau")
+    qd = _joint_array(qd, description.n_joints, "qd")
+    return tau * qd + weights * tau**2
 
 
 def electrical_energy(description: RobotDescription, t: Any, qd: Any, tau: Any,

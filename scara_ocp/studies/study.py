@@ -36,7 +36,8 @@ from ..verification.payloads import efforts_along, payload_pieces
 from ..verification.verification import KIND_LETTERS
 
 SUMMARY_FIELDS = ("status", "message", "duration_s", "honours", "peak_effort_ratio",
-                  "rms_effort", "rms_effort_ratio", "energy_J", "max_limit_violation",
+                  "rms_effort", "rms_effort_ratio", "energy_J", "electrical_energy_J",
+                  "max_limit_violation",
                   "unhonoured_violations", "yaw_travel_rad", "joint_travel", "end_error_m",
                   "end_error_mujoco_m", "iterations")
 # How a solver was obtained depends on the machine and its cache, not on the task: these
@@ -235,7 +236,8 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                                               np.asarray(v["peak_effort_ratio"]).tolist())),
                 "rms_effort": dict(zip(robot.joint_names, np.asarray(v["rms_effort"]).tolist())),
                 "rms_effort_ratio": v["rms_effort_ratio"],
-                "energy_J": v["energy_J"], "effort_squared_integral": v["effort_squared_integral"],
+                "energy_J": v["energy_J"], "electrical_energy_J": v["electrical_energy_J"],
+                "effort_squared_integral": v["effort_squared_integral"],
                 "max_limit_violation": v["max_limit_violation"],
                 "unhonoured_violations": v["unhonoured_violations"],
                 "end_error_m": v["end_error_m"], "end_error_mujoco_m": v["end_error_mujoco_m"],
@@ -491,6 +493,14 @@ def summary_markdown(summary: dict[str, Any]) -> str:
               "worst over the rest, measured all the same (∞: the acceleration jumps, so the "
               "jerk is unbounded). Set-up and solve times depend on the machine: they are in "
               "`timings.json`.", ""]
+    electrical = {m: e["electrical_energy_J"] for m, e in summary["methods"].items()
+                  if e.get("electrical_energy_J") is not None}
+    if electrical:
+        lines += ["*energy* is the positive mechanical work. Electrical energy the motors "
+                  "draw (mechanical power plus copper losses, no regeneration; what "
+                  "energy_minimal minimises for this robot): "
+                  + ", ".join(f"{m} {value:.3g} J" for m, value in electrical.items()) + ".",
+                  ""]
     if any(k in (e.get("violations") or {}) for e in summary["methods"].values()
            for k in DRIVE_KINDS):
         lines += ["Drive limits, motor side, after the space in *honours*: T the "

@@ -39,7 +39,7 @@ TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("plac
              "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
              "lift": ("lift", None), "payload": ("payload", None)}
 CSV_FIELDS = ("task_id", "method", "status", "duration_s", "energy_J", "loss_J",
-              "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
+              "electrical_energy_J", "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
 log = logging.getLogger(__name__)
 
 
@@ -221,7 +221,7 @@ def run_task(sweep: Sweep, values: dict) -> dict:
             verify_result(robot, result, limits, ignored=study.ignored_limits,
                           simulate=False, mujoco=False)
             record["rows"].append(_row(record["task_id"], method, result, limits,
-                                       study.weights.get("energy_minimal")))
+                                       study.weights.get("energy_minimal"), robot.description))
     except UntrustedCache:  # the machine's fault, not the task's: stop, store nothing
         raise
     except (ScaraOcpError, ValueError) as exc:
@@ -353,20 +353,24 @@ def _robot_digest(robot: str) -> str:
         raise ProblemFileError(f"{path}: cannot read robot file ({exc.strerror})") from None
 
 
-def _row(identifier: str, method: str, result, limits, resistance) -> dict:
+def _row(identifier: str, method: str, result, limits, resistance,
+         description=None) -> dict:
     v = result.verification or {}
     row = {"task_id": identifier, "method": method, "status": result.status,
            "duration_s": result.duration if result.trajectory is not None else None,
-           "energy_J": None, "loss_J": None, "rms_effort_ratio": None,
-           "max_limit_violation": None, "solve_time_s": result.solve_time_s,
-           "message": result.message}
+           "energy_J": None, "loss_J": None, "electrical_energy_J": None,
+           "rms_effort_ratio": None, "max_limit_violation": None,
+           "solve_time_s": result.solve_time_s, "message": result.message}
     if v:
-        from ..planning.ocp.problem import winding_loss_J, winding_loss_weights
+        from ..planning.ocp.problem import EnergyMinimal, winding_loss_J
 
+        # The loss EnergyMinimal counts, with the weights it solves with: the proxy's
+        # winding loss, or the drives' copper losses where it minimises their energy.
+        weights = EnergyMinimal(v["duration_s"], resistance).weights_for(
+            limits, description=description)
         row.update(energy_J=float(v["energy_J"]),
-                   # The winding loss EnergyMinimal counts, with the weights it solves with.
-                   loss_J=winding_loss_J(v["rms_effort"], v["duration_s"],
-                                         winding_loss_weights(limits, resistance)),
+                   loss_J=winding_loss_J(v["rms_effort"], v["duration_s"], weights),
+                   electrical_energy_J=float(v.get("electrical_energy_J", math.nan)),
                    rms_effort_ratio=v["rms_effort_ratio"],
                    max_limit_violation=float(v["max_limit_violation"]))
     return {k: (None if isinstance(x, float) and not math.isfinite(x) else x)
@@ -377,7 +381,7 @@ def _failed(record: dict, methods, status: str, message: str) -> dict:
     record["status"] = status
     record["rows"] = [{"task_id": record["task_id"], "method": m, "status": status,
                        "duration_s": None, "energy_J": None, "loss_J": None,
-                       "rms_effort_ratio": None, "max_limit_violation": None,
+                       "electrical_energy_J": None, "rms_effort_ratio": None, "max_limit_violation": None,
                        "solve_time_s": None, "message": message} for m in methods]
     return record
 

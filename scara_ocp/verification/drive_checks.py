@@ -31,10 +31,11 @@ from typing import Any
 import numpy as np
 
 from ..model.description import RobotDescription
-from ..model.drives import (drive_kinds, drives_of, envelope_excess, motor_speed,
-                            motor_torque, rms_motor_torque, torque_envelope)
+from ..model.drives import (drive_kinds, drives_of, electrical_energy, envelope_excess,
+                            has_electrical_model, motor_speed, motor_torque,
+                            rms_motor_torque, torque_envelope)
 
-__all__ = ["drive_violations"]
+__all__ = ["drive_violations", "electrical_figures"]
 
 
 def drive_violations(description: RobotDescription, t: Any, qd: Any,
@@ -107,3 +108,28 @@ def drive_violations(description: RobotDescription, t: Any, qd: Any,
             "rms": dict(zip(names, np.where(np.isfinite(rated), rms, math.nan).tolist())),
             "limited": True}
     return report
+
+
+def electrical_figures(description: RobotDescription, t: Any, qd: Any,
+                       tau: Any) -> dict[str, Any]:
+    """The electrical energy the motors draw, where the drives give the motor constants.
+
+    Parameters
+    ----------
+    t : (K,) array_like
+        s, strictly increasing sample times.
+    qd, tau : (K, n) array_like
+        Joint velocities (rad/s, m/s) and efforts of the full model (N·m, N).
+
+    Returns
+    -------
+    dict
+        ``electrical_energy_J``: J, ``∫ Σᵢ max(τᵢ q̇ᵢ + Rᵢ (τ_m,i / k_t,i)², 0) dt``, the
+        mechanical power plus the copper losses of each motor with no regeneration
+        (:func:`scara_ocp.model.drives.electrical_energy`, trapezoidal on the samples; the
+        energy the ``energy_minimal`` objective minimises for such a robot); NaN when a
+        joint's drive lacks ``torque_constant`` or ``resistance``.
+    """
+    if not (description.has_drives and has_electrical_model(description)):
+        return {"electrical_energy_J": math.nan}
+    return {"electrical_energy_J": float(electrical_energy(description, t, qd, tau).sum())}

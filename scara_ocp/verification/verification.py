@@ -40,7 +40,7 @@ import numpy as np
 from ..model.description import LIMIT_KINDS, Limits
 from ..model.drives import DRIVE_KINDS
 from ..planning.trajectory import MethodResult, Trajectory
-from .drive_checks import drive_violations
+from .drive_checks import drive_violations, electrical_figures
 from .payloads import efforts_along, payload_pieces, piecewise_replay
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
 
@@ -156,6 +156,11 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
             J, the positive mechanical work ∫ Σᵢ max(τᵢ q̇ᵢ, 0) dt: each joint's motor
             pays for driving its joint and recovers nothing while braking, and no joint
             passes energy to another (no regeneration, no shared DC bus).
+        ``electrical_energy_J`` : float
+            J, the electrical energy the motors draw (mechanical power plus copper
+            losses, no regeneration), for a robot whose drives give ``torque_constant``
+            and ``resistance``; NaN otherwise
+            (:func:`scara_ocp.verification.drive_checks.electrical_figures`).
         ``effort_squared_integral`` : float
             ∫ τᵀτ dt, the electrical-loss proxy (winding losses go as current², current
             as effort). Mixed units: N²·s for prismatic plus N²·m²·s for revolute joints.
@@ -232,6 +237,7 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     report.update(summarize_violations(violations, honoured))
     report["violations"] = violations
     report.update(effort_figures(t, qd, tau, limits.effort))
+    report.update(electrical_figures(robot.description, t, qd, tau))
     report.update(travel_figures(robot, q))
 
     if jumps["count"]:

@@ -120,11 +120,19 @@ def _edges(centres: np.ndarray) -> np.ndarray:
 
 
 def pareto_front(rows: list[dict], path: Path) -> Path:
-    """Energy (positive work + winding loss) against the cycle time, per method."""
+    """The energy ``energy_minimal`` minimises against the cycle time, per method: the
+    drives' electrical energy where the rows have it (``electrical_energy_J``), else
+    positive work + winding loss."""
     import matplotlib.pyplot as plt
 
+    electrical = any(r.get("electrical_energy_J") is not None for r in rows
+                     if r.get("pareto_factor") is not None and r["status"] == "ok")
+
+    def energy(r):
+        return r["electrical_energy_J"] if electrical else r["energy_J"] + r["loss_J"]
+
     def points(method):
-        found = sorted((r["duration_s"], r["energy_J"] + r["loss_J"]) for r in rows
+        found = sorted((r["duration_s"], energy(r)) for r in rows
                        if r.get("pareto_factor") is not None and r["method"] == method
                        and r["status"] == "ok" and r["energy_J"] is not None)
         return np.array(found).reshape(-1, 2)
@@ -135,7 +143,9 @@ def pareto_front(rows: list[dict], path: Path) -> Path:
     for method, marker in (("time_optimal", "s"), ("poly4567", "^")):
         p = points(method)[:1]
         axis.plot(p[:, 0], p[:, 1], marker, markersize=9, label=method)
-    axis.set(xlabel="cycle time [s]", ylabel="positive work + winding loss [J]",
+    axis.set(xlabel="cycle time [s]",
+             ylabel="electrical energy, no regeneration [J]" if electrical
+             else "positive work + winding loss [J]",
              title="time–energy trade-off of the base task")
     axis.grid(True, alpha=0.3)
     axis.legend()

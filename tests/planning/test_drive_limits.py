@@ -165,3 +165,75 @@ def test_ruckig_torque_feasible_fits_the_envelope():
     # Any motion within the envelope is at best the time-optimal one.
     assert fitted.details["segment_durations_s"][1] >= closed_form_transfer() * (1 - 1e-9)
     assert np.abs(samples["qd"][:, 0]).max() <= RAIL_DRIVE.max_speed / LEAD_RATIO * (1 + 1e-9)
+
+
+# --------------------------------------------------------------------------- electrical energy
+
+@pytest.fixture(scope="module")
+def drive_cycle():
+    """irb910sc_drives on its standard cycle with the rated payload, and poly4567 there."""
+    from scara_ocp.verification.verification import verify_result
+    robot = scara_ocp.load_robot("irb910sc_drives", payload_mass=3.0)
+    task = PickAndPlace((0.35, -0.15, 0.05), (0.35, 0.15, 0.05), lift=0.025, payload=3.0)
+    poly = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    verify_result(robot, poly, robot.limits, simulate=False)
+    return robot, task, poly
+
+
+def test_copper_loss_weights_by_hand(drive_cycle):
+    from scara_ocp.model.drives import copper_loss_weights
+    robot = drive_cycle[0]
+    # R / (r k_t)² from irb910sc_drives.toml: axis1 6.4 Ω, 80:1, 0.51 N m/A; axis3 8.9 Ω,
+    # 314.16 rad/m, 0.42 N m/A.
+    weights = copper_loss_weights(robot.description)
+    assert weights[0] == pytest.approx(6.4 / (80.0 * 0.51) ** 2, rel=1e-12)
+    assert weights[2] == pytest.approx(8.9 / (314.16 * 0.42) ** 2, rel=1e-12)
+
+
+def test_energy_objective_is_electrical_only_with_the_motor_constants(drive_cycle):
+    from scara_ocp.planning.ocp import EnergyMinimal
+    robot = drive_cycle[0]
+    assert EnergyMinimal(1.0).electrical(robot.description)
+    # Resistances given in the problem: the proxy, as before.
+    assert not EnergyMinimal(1.0, resistance=[1e-3] * 4).electrical(robot.description)
+    assert not EnergyMinimal(1.0).electrical(scara_ocp.load_robot("irb910sc").description)
+
+
+def test_robot_without_motor_constants_reports_no_electrical_energy():
+    seed = scara_ocp.load_robot("seed")
+    base = plan_poly4567(seed, PickAndPlace((0.4, -0.15, 0.1), (0.4, 0.15, 0.1)).waypoints(seed),
+                         seed.limits)
+    report = verify(seed, base.trajectory, seed.limits, simulate=False)
+    assert math.isnan(report["electrical_energy_J"])
+
+
+@pytest.mark.parametrize("transcription", ["multiple_shooting", "collocation"])
+def test_energy_minimal_minimises_the_electrical_energy(drive_cycle, transcription):
+    from scara_ocp.planning.ocp import EnergyMinimal
+    from scara_ocp.verification.verification import verify_result
+    robot, task, poly = drive_cycle
+    result = solve_ocp(robot, task, robot.limits, EnergyMinimal(poly.duration), poly,
+                       OcpSettings(intervals=20, transcription=transcription))
+    assert result.ok, result.message
+    report = verify_result(robot, result, robot.limits, simulate=False)
+    # Its cost is the electrical energy of its motion, recomputed on the 1 kHz
+    # resampling: the transcription integrates the power at its nodes (multiple
+    # shooting: trapezoid over 20 intervals; measured 1.5 % apart) or collocation points.
+    assert result.cost == pytest.approx(report["electrical_energy_J"], rel=0.03)
+    # The verification's figure, by hand from the file's motor constants: per motor
+    # max(τ q̇ + R (τ / (r k_t))², 0), trapezoidal on the 1 kHz samples.
+    import tomllib
+    from importlib.resources import files
+    text = files("scara_ocp.model").joinpath("robots/irb910sc_drives.toml").read_text()
+    table = [j["drive"] for j in tomllib.loads(text)["joints"]]
+    copper = np.array([d["resistance"] / (d["gear_ratio"] * d["torque_constant"]) ** 2
+                       for d in table])
+    samples = result.trajectory.sample(1000.0)
+    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    power = np.maximum(tau * samples["qd"] + copper * tau**2, 0.0).sum(axis=1)
+    by_hand = float((np.diff(samples["t"]) * (power[1:] + power[:-1]) / 2).sum())
+    assert report["electrical_energy_J"] == pytest.approx(by_hand, rel=1e-12)
+    # poly4567 of the same duration meets the same task: a third of the energy or less
+    # (measured 7.2 and 6.7 J against 24.2 J: holding the quill's weight costs copper).
+    assert report["electrical_energy_J"] < 0.5 * poly.verification["electrical_energy_J"]
+    assert report["max_limit_violation"] <= 1e-6

@@ -81,6 +81,38 @@ def test_row_loss_is_the_solved_winding_loss_with_asymmetric_effort_limits():
     assert row["rms_effort_ratio"] == result.verification["rms_effort_ratio"]
 
 
+def test_row_of_a_robot_with_motor_constants_reports_its_copper_loss():
+    """With the drives' torque_constant and resistance, loss_J is the copper loss the
+    electrical-energy objective counts, ∫ Σ R (τ_m/k_t)² dt = T Σ R/(r k_t)² rms², by hand
+    from the file's constants; electrical_energy_J is the verification's; the proxy's
+    loss stays when resistances are given."""
+    import numpy as np
+    robot = load_robot("irb910sc_drives", payload_mass=3.0)
+    task = standard_cycle(robot, payload=3.0)
+    poly = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    verify_result(robot, poly, robot.limits, simulate=False, mujoco=False)
+    v = poly.verification
+    ratios = np.array([80.0, 50.0, 314.16, 12.0])           # irb910sc_drives.toml
+    constants = np.array([0.51, 0.42, 0.42, 0.38])
+    resistances = np.array([6.4, 8.9, 8.9, 14.0])
+    copper = v["duration_s"] * np.sum(resistances / (ratios * constants) ** 2
+                                      * np.asarray(v["rms_effort"]) ** 2)
+    row = _row("drives", "poly4567", poly, robot.limits, None, robot.description)
+    assert row["loss_J"] == pytest.approx(copper, rel=1e-12)
+    assert row["electrical_energy_J"] == v["electrical_energy_J"] > row["loss_J"]
+    proxy = _row("drives", "poly4567", poly, robot.limits, [1.0, 1.0, 1.0, 1.0],
+                 robot.description)
+    assert proxy["loss_J"] == pytest.approx(
+        v["duration_s"] * np.sum(np.asarray(v["rms_effort"]) ** 2), rel=1e-12)
+    # A robot without motor constants has no electrical energy (an empty CSV cell).
+    seed = load_robot("seed", payload_mass=0.5)
+    seed_poly = plan_poly4567(seed, standard_cycle(seed, payload=0.5).waypoints(seed),
+                              seed.limits)
+    verify_result(seed, seed_poly, seed.limits, simulate=False, mujoco=False)
+    assert _row("seed", "poly4567", seed_poly, seed.limits, None,
+                seed.description)["electrical_energy_J"] is None
+
+
 def test_dask_local_cluster_matches_serial(grid_serial, tmp_path):
     pytest.importorskip("distributed", reason="the dask executor needs dask[distributed]")
     sweep, serial = grid_serial

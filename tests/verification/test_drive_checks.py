@@ -155,12 +155,14 @@ RMS_ROUNDING = 1e-12
 
 @pytest.fixture(scope="module")
 def drive_study(tmp_path_factory):
-    """The IRB 910SC with drives on its standard cycle, baselines only, written."""
+    """The shipped problems/irb910sc_drives.toml with its baselines only, written."""
+    import tomllib
+    from pathlib import Path
     from scara_ocp.studies.study import run_study
-    problem = {"study": {"name": "drive_kinds", "robot": "irb910sc_drives"},
-               "task": {"pick": [0.35, -0.15, 0.05], "place": [0.35, 0.15, 0.05],
-                        "lift": 0.025, "orientation": "free", "payload": 3.0},
-               "methods": {"run": DRIVE_STUDY_METHODS}}
+    path = Path(__file__).resolve().parents[2] / "problems" / "irb910sc_drives.toml"
+    problem = tomllib.loads(path.read_text(encoding="utf-8"))
+    assert problem["study"]["robot"] == "irb910sc_drives"
+    problem["methods"]["run"] = DRIVE_STUDY_METHODS
     out = tmp_path_factory.mktemp("study") / "drive_kinds"
     return run_study(problem, out=out, figures=False), out
 

@@ -253,6 +253,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
                          "per interval, so accelerations jump; use transcription "
                          "'multiple_shooting' for jerk-limited motions")
     n, d = robot.n_joints, DEGREE
+    given = limits   # the scales and the cost weights; the bounds are the drives' if stricter
     limits = drive_limits(robot.description, limits)
     phases = settings.phase_intervals()
     total = sum(phases)
@@ -266,17 +267,18 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     band = HORIZONTAL_TOLERANCE
 
     tau_lower, tau_upper = limits.effort[:, 0], limits.effort[:, 1]
-    scales = limit_scales(robot, limits, time_scale, total)
+    scales = limit_scales(robot, given, time_scale, total)
     tau_scale, velocity_scale = scales["effort"], scales["velocity"]
     acceleration_scale = scales["acceleration"]
     power_scale = float(np.max(tau_scale * velocity_scale))
     energy = isinstance(objective, EnergyMinimal)
+    electrical = energy and objective.electrical(robot.description)
     state_size = 2 * n + 3
     control_size = n + 2 * n * d + (n * d if energy else 0)
 
     forward_dynamics = robot.functions["forward_dynamics"]
     fk = robot.functions["fk"]
-    weights = objective.weights_for(limits, tau_scale)  # W or R on τ²
+    weights = objective.weights_for(given, tau_scale, robot.description)  # W or R on τ²
     regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
 
     parts = StagewiseNlp()
@@ -373,10 +375,12 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         else:
             power = u[n + 2 * n * d:].reshape((n, d)) * power_scale
             for j in range(1, d + 1):
-                mechanical = tau * points[j][n:] * velocity_scale
-                constrain((power[:, j - 1] - mechanical) / power_scale, 0.0, INF,
+                drawn = tau * points[j][n:] * velocity_scale
+                if electrical:   # plus the copper losses (drives.electrical_power)
+                    drawn = drawn + weights * tau**2
+                constrain((power[:, j - 1] - drawn) / power_scale, 0.0, INF,
                           "positive power", k)
-            cost += h * (ca.dot(weights, tau**2)
+            cost += h * ((0 if electrical else ca.dot(weights, tau**2))
                          + ca.sum1(ca.mtimes(power, ca.DM(quadrature))))
 
         x_next = new_state(k + 1)

@@ -225,13 +225,16 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     n = robot.n_joints
     phases = settings.phase_intervals()
     total = sum(phases)
-    limits = drive_limits(robot.description, limits)
+    electrical = bool(getattr(objective, "electrical", lambda _: False)(robot.description))
     structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
-                                  envelope_joints(robot.description))
+                                  envelope_joints(robot.description), electrical)
+    # The scales and the cost weights come from the given limits (the sweep reports the
+    # losses with the same weights); the bounds are the drives' where they are stricter.
     scales = limit_scales(robot, limits, time_scale, total)
     tau_scale = scales["effort"]
     power_scale = float(np.max(tau_scale * scales["velocity"]))
-    weights = objective.weights_for(limits, tau_scale)
+    weights = objective.weights_for(limits, tau_scale, robot.description)
+    limits = drive_limits(robot.description, limits)
     tolerance = yaw_band(robot, task)
     values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
               "velocity_scale": scales["velocity"], "acceleration_scale": scales["acceleration"],

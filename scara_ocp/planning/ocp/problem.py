@@ -82,7 +82,8 @@ class TimeOptimal:
         if self.time_slack > 0.05:
             raise ValueError(f"time_slack: expected at most 0.05 (5 %), got {self.time_slack!r}")
 
-    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+    def weights_for(self, limits: Any, scale: Any = None,
+                    description: Any = None) -> np.ndarray:
         """(n,) the regularization's weights on τ², ``regularization / scale²``."""
         return self.regularization / _scale(limits, scale) ** 2
 
@@ -109,7 +110,8 @@ class SmoothTimeOptimal:
     def __post_init__(self):
         _check_duration(self.duration)
 
-    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+    def weights_for(self, limits: Any, scale: Any = None,
+                    description: Any = None) -> np.ndarray:
         """(n,) zeros: this stage puts no weight on τ² (it penalises the effort rate)."""
         return np.zeros(len(_scale(limits, scale)))
 
@@ -138,23 +140,37 @@ class TorqueMinimal:
     def __post_init__(self):
         _check_duration(self.duration)
 
-    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
+    def weights_for(self, limits: Any, scale: Any = None,
+                    description: Any = None) -> np.ndarray:
         """(n,) the diagonal of W for these limits: ``weights``, or ``1 / scale²``."""
         return diagonal(self.weights, 1.0 / _scale(limits, scale) ** 2, "weights")
 
 
 @dataclass(frozen=True)
 class EnergyMinimal:
-    """Minimise the electrical-loss proxy ``∫ τᵀ R τ dt`` plus positive mechanical work.
+    """Minimise the energy a motion draws, at a fixed duration.
+
+    Two definitions, by what the robot file gives (:meth:`electrical`):
+
+    * the robot's drives give ``torque_constant`` and ``resistance`` for every joint, and
+      ``resistance`` is not set here: the **electrical energy**
+      ``∫ Σᵢ max(τᵢ q̇ᵢ + Rᵢ (τ_m,i / k_t,i)², 0) dt`` of
+      :func:`scara_ocp.model.drives.electrical_energy` (mechanical power plus copper
+      losses, per motor, no regeneration: a braking motor's power is burnt, not
+      returned), with the weights ``R / (r k_t)²`` of
+      :func:`scara_ocp.model.drives.copper_loss_weights`;
+    * otherwise the **proxy** ``∫ τᵀ R τ dt + ∫ Σᵢ max(τᵢ q̇ᵢ, 0) dt``: a winding loss
+      plus the positive mechanical work.
 
     Attributes
     ----------
     duration : float
         s.
     resistance : (n,) array_like or None
-        Diagonal of R, W/(N·m)² or W/N²; None means ``50 W / τ_max²`` per joint
-        (a winding loss of :data:`WINDING_LOSS_AT_LIMIT_W` at the effort limit, τ_max the
-        effort limit's magnitude).
+        Diagonal of the proxy's R, W/(N·m)² or W/N²; None means the drives' electrical
+        model where the robot has one, else ``50 W / τ_max²`` per joint (a winding loss
+        of :data:`WINDING_LOSS_AT_LIMIT_W` at the effort limit, τ_max the effort limit's
+        magnitude).
     """
 
     duration: float
@@ -164,8 +180,20 @@ class EnergyMinimal:
     def __post_init__(self):
         _check_duration(self.duration)
 
-    def weights_for(self, limits: Any, scale: Any = None) -> np.ndarray:
-        """(n,) the diagonal of R for these limits (:func:`winding_loss_weights`)."""
+    def electrical(self, description: Any) -> bool:
+        """Whether this objective is the electrical energy of ``description``'s drives."""
+        from ...model.drives import has_electrical_model
+        return self.resistance is None and description is not None \
+            and description.has_drives and has_electrical_model(description)
+
+    def weights_for(self, limits: Any, scale: Any = None,
+                    description: Any = None) -> np.ndarray:
+        """(n,) the weights on τ², W/(N·m)² or W/N²: the copper-loss weights of the
+        drives when :meth:`electrical` (``description`` the robot's), else the proxy's R
+        for these limits (:func:`winding_loss_weights`)."""
+        if self.electrical(description):
+            from ...model.drives import copper_loss_weights
+            return copper_loss_weights(description)
         return winding_loss_weights(limits, self.resistance, scale)
 
 

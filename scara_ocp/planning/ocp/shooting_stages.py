@@ -80,6 +80,12 @@ class ShootingStructure:
         ``time_optimal`` (a bounded duration, the effort rate and the lift as the cost).
     envelope_joints : tuple of int
         The joints with envelope rows (:func:`scara_ocp.model.drives.envelope_joints`).
+    electrical : bool
+        ``energy_minimal`` on the drives' electrical energy
+        (:meth:`~scara_ocp.planning.ocp.problem.EnergyMinimal.electrical`): each power
+        slack bounds the motor's whole electrical power ``τ q̇ + w τ²`` (w the
+        copper-loss weights) from above and zero from below, and the cost is their
+        integral alone; else the slacks bound ``τ q̇`` and the cost adds ``∫ τᵀ R τ dt``.
     """
 
     robot_model: str
@@ -87,6 +93,7 @@ class ShootingStructure:
     phases: tuple[int, int, int]
     kind: str
     envelope_joints: tuple[int, ...] = ()
+    electrical: bool = False
 
     @property
     def state_size(self) -> int:
@@ -287,6 +294,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
         cost = (2.0 * par["time_scale"] / h * rate
                 + h / par["time_scale"] * (par["lift_weight"] * selector[4] * lift**2
                                            + par["yaw_weight"] * deviation**2))
+    elif structure.electrical:
+        cost = 0   # the copper losses are in the power slacks below
     else:
         # Simpson's rule: exact for the effort's quadratic part on the interval.
         cost = h / 6 * (ca.dot(weights, tau_start**2) + 4 * ca.dot(weights, tau_mid**2)
@@ -294,8 +303,13 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     if structure.kind == "energy_minimal":
         power_start = u[n + YAW_STEPS:2 * n + YAW_STEPS] * par["power_scale"]
         power_end = u[2 * n + YAW_STEPS:] * par["power_scale"]
-        rows += [(power_start - tau_start * qd) / par["power_scale"],
-                 (power_end - tau_end * qd_end) / par["power_scale"]]
+        drawn_start, drawn_end = tau_start * qd, tau_end * qd_end
+        if structure.electrical:
+            # The motor's electrical power, mechanical plus copper (drives.electrical_power).
+            drawn_start = drawn_start + weights * tau_start**2
+            drawn_end = drawn_end + weights * tau_end**2
+        rows += [(power_start - drawn_start) / par["power_scale"],
+                 (power_end - drawn_end) / par["power_scale"]]
         cost += 0.5 * h * (ca.sum1(power_start) + ca.sum1(power_end))
     if first:
         rows.append(_yaw_gap(robot, yaw, yaws[0]))
