@@ -180,6 +180,29 @@ def limited_kinds(description: RobotDescription, kinds: Any) -> tuple[str, ...]:
     return tuple(k for k in kinds if k not in DRIVE_KINDS or k in present)
 
 
+def thermal_joints(description: RobotDescription) -> tuple[int, ...]:
+    """The joints whose drive gives a ``rated_torque`` (those the thermal limit bounds)."""
+    if not description.has_drives:
+        return ()
+    return tuple(i for i, d in enumerate(drives_of(description))
+                 if math.isfinite(d.rated_torque))
+
+
+def rated_torque_ratios_squared(description: RobotDescription, tau: Any) -> list[Any]:
+    """``(τ_m / rated_torque)²`` of each joint of :func:`thermal_joints`, dimensionless.
+
+    Its mean over the cycle is at most 1 exactly when the RMS motor torque is at most the
+    rated torque (the thermal limit).
+
+    Parameters
+    ----------
+    tau : (n,) indexable
+        Joint efforts of the full model (N·m, N): numbers or CasADi expressions.
+    """
+    return [(tau[i] / (description.drive(i).gear_ratio * description.drive(i).rated_torque))
+            ** 2 for i in thermal_joints(description)]
+
+
 def drive_limits(description: RobotDescription, limits: Limits) -> Limits:
     """Joint limits with the constant parts of the drive limits folded in.
 

@@ -237,3 +237,49 @@ def test_energy_minimal_minimises_the_electrical_energy(drive_cycle, transcripti
     # (measured 7.2 and 6.7 J against 24.2 J: holding the quill's weight costs copper).
     assert report["electrical_energy_J"] < 0.5 * poly.verification["electrical_energy_J"]
     assert report["max_limit_violation"] <= 1e-6
+
+
+# --------------------------------------------------------------------------- thermal
+
+THERMAL_DRIVE = Drive(gear_ratio=LEAD_RATIO, rotor_inertia=1.0e-5, peak_torque=0.20,
+                      rated_torque=0.05)
+
+
+def thermal_closed_form() -> float:
+    """The shortest rest-to-rest transfer over d whose RMS force is at most F_r = r τ_r.
+
+    At a duration T the least ∫ F² dt of a rest-to-rest move of the mass M is that of the
+    force falling linearly from 6 M d / T² to its negative, 12 M² d² / T³; the thermal
+    limit asks ∫ F² dt ≤ F_r² T, so T⁴ ≥ 12 M² d² / F_r², with equality at the optimum
+    (the linear force stays within the peak: 27 N of 63 N).
+    """
+    force = LEAD_RATIO * THERMAL_DRIVE.rated_torque
+    return (12 * MASS**2 * DISTANCE**2 / force**2) ** 0.25
+
+
+def test_time_optimal_keeps_the_rms_motor_torque_within_rated():
+    gantry = geared_gantry()
+    gantry = scara_ocp.Robot(dataclasses.replace(gantry.description,
+                                                 drives=(THERMAL_DRIVE, None)))
+    base = plan_poly4567(gantry, TASK.waypoints(gantry), gantry.limits)
+    result = solve_ocp(gantry, TASK, gantry.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_TEST))
+    assert result.ok, result.message
+    assert "thermal" in result.honours
+    closed_form = thermal_closed_form()
+    assert closed_form == pytest.approx(0.514, abs=1e-3)
+    transfer = result.details["segment_durations_s"][1]
+    intervals = result.details["intervals"][1]
+    # The rises (about 1 ms each, the rail at rest) add to the cycle the RMS is over,
+    # which lets the transfer be shorter by about a quarter of that; the force's ramp at
+    # the transfer's start and end costs up to an interval (as in test_ocp).
+    assert closed_form - 1e-3 <= transfer <= closed_form + 1.1 * transfer / intervals
+    report = verify(gantry, result.trajectory, gantry.limits, simulate=False,
+                    honours=result.honours)
+    thermal = report["violations"]["thermal"]
+    assert thermal["joint"] == "rail"
+    # Simpson's rule on each interval is exact for the piecewise-linear force; the
+    # verification's 1 kHz interpolant differs by O(h²): within 0.1 % of the rated.
+    assert thermal["value"] == pytest.approx(THERMAL_DRIVE.rated_torque, rel=1e-3)
+    assert thermal["violation"] <= 1e-3            # measured 0 (4e-5 below rated)
+    assert "thermal rail" in result.details["active_limits"]

@@ -37,7 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...model.description import Limits
-from ...model.drives import drive_limits, envelope_joints, limited_kinds
+from ...model.drives import (drive_limits, envelope_joints, limited_kinds,
+                             rated_torque_ratios_squared, thermal_joints)
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
@@ -57,10 +58,11 @@ LIFT_WEIGHT = 100.0
 YAW_WEIGHT = 10.0
 """Weight of the yaw's deviation from its short-way path in the smoothing stage."""
 HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
-           "motor_speed")
+           "motor_speed", "thermal")
 """The limit kinds this transcription bounds: at every instant, and the efforts and the
 drive envelope where the efforts are checked (each interval's start and middle, the
-final node). The drive kinds count only for a robot whose drives limit them."""
+final node); the thermal RMS motor torque over the cycle by Simpson's rule on the same
+points. The drive kinds count only for a robot whose drives limit them."""
 
 
 @dataclass
@@ -134,20 +136,42 @@ class Transcription(StageLayout):
         tau = robot.inverse_dynamics(q, qd, qdd)
         return Trajectory(float(times[-1]), evaluate, times, tau), nodes["phase_durations"]
 
+    def _thermal_loads(self, q, qd, qdd, jerk, lengths) -> np.ndarray:
+        """(N+1, m) the thermal states at the nodes: as the stage function sums them."""
+        description = self.robot.description
+        joints = thermal_joints(description)
+        loads = np.zeros((self.intervals + 1, len(joints)))
+        if not joints:
+            return loads
+        h = lengths[:, None]
+        mid = (q[:-1] + h / 2 * qd[:-1] + h**2 / 8 * qdd[:-1] + h**3 / 48 * jerk,
+               qd[:-1] + h / 2 * qdd[:-1] + h**2 / 8 * jerk, qdd[:-1] + h / 2 * jerk)
+        end = (q[:-1] + h * qd[:-1] + h**2 / 2 * qdd[:-1] + h**3 / 6 * jerk,
+               qd[:-1] + h * qdd[:-1] + h**2 / 2 * jerk, qdd[:-1] + h * jerk)
+        ratios = [np.array(rated_torque_ratios_squared(
+            description, self.robot.inverse_dynamics(*state).T)).T
+            for state in ((q[:-1], qd[:-1], qdd[:-1]), mid, end)]
+        steps = h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) / float(self.scales["time"])
+        loads[1:] = np.cumsum(steps, axis=0)
+        return loads
+
     def pack(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
              phase_durations: np.ndarray, end_yaws: np.ndarray) -> np.ndarray:
         """A scaled variable vector from physical values (the inverse of :meth:`unpack`).
 
-        The yaw-step slacks are the steps' magnitudes and the travel their running sum.
+        The yaw-step slacks are the steps' magnitudes and the travel their running sum;
+        the thermal states the running Simpson sums of ``(τ_m/τ_rated)²`` over ``t_s``.
         """
         w = np.zeros(self.lbx.size)
         n, s = self.n, self.scales
         carried = np.concatenate([np.asarray(phase_durations) / s["time"], end_yaws])
         lengths = np.diff(node_times(np.asarray(phase_durations), self.phases))
         travel = 0.0
+        heat = self._thermal_loads(q, qd, qdd, jerk, lengths)
         for k in range(self.intervals + 1):
             w[self._state_slice(k)] = np.concatenate(
-                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried, [travel]])
+                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried, [travel],
+                 heat[k]])
             if k < self.intervals:
                 steps = np.abs(np.array(yaw_steps(self.robot, q[k], qd[k], qdd[k], jerk[k],
                                                   lengths[k])).ravel())
@@ -227,7 +251,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     total = sum(phases)
     electrical = bool(getattr(objective, "electrical", lambda _: False)(robot.description))
     structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
-                                  envelope_joints(robot.description), electrical)
+                                  envelope_joints(robot.description), electrical,
+                                  thermal_joints(robot.description))
     # The scales and the cost weights come from the given limits (the sweep reports the
     # losses with the same weights); the bounds are the drives' where they are stricter.
     scales = limit_scales(robot, limits, time_scale, total)
@@ -290,6 +315,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
             bounds.add("place yaw", total, np.zeros(1))
         elif role == "yaw travel":
             bounds.add("yaw travel", total, np.array([-INF]), np.array([task.yaw_tolerance]))
+        elif role == "thermal":
+            bounds.add("thermal", total, np.full(size, -INF), np.zeros(size))
         elif structure.kind == "smooth_time_optimal":
             bounds.add("duration", total, np.zeros(1), np.array([objective.duration / time_scale]))
         else:
@@ -337,8 +364,10 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
             node_lower[n:2 * n][still] = node_upper[n:2 * n][still] = 0.0
             resting |= still
         node_lower[2 * n:3 * n][resting] = node_upper[2 * n:3 * n][resting] = 0.0
+        node_lower[3 * n + 6:] = 0.0   # the thermal loads (none without rated torques)
         if k == 0:
             node_lower[3 * n + 5] = node_upper[3 * n + 5] = 0.0  # no yaw travel yet
+            node_upper[3 * n + 6:] = 0.0                         # no thermal load yet
             # Given end yaws are fixed on the first stage only: the gap rows carry them
             # on (fixing every copy would leave constant rows 0 = 0, which stall IPOPT).
             for index, yaw in enumerate(end_yaws):

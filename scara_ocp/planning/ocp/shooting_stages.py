@@ -12,6 +12,8 @@ is exact. The phase durations and the end yaws φ_A, φ_B are carried from stage
 (their bounds fix them when they are given); ``c`` is the yaw travel so far, rad,
 ``c_{k+1} = c_k + Σ σ``, where the slacks σ ≥ |Δb| bound the steps of the yaw's
 control polygon on the interval (:func:`scara_ocp.planning.ocp.path_constraints.yaw_steps`).
+A robot whose drives give rated torques appends one state per such joint, the thermal
+load ``∫ (τ_m/τ_rated)² dt / t_s`` so far (:attr:`ShootingStructure.thermal_joints`).
 
 Each interval's rows are built once, as an SX function of the interval's state,
 control and next state, and applied to all intervals with ``casadi.Function.map``; the
@@ -29,7 +31,8 @@ speed are bounds on the effort and velocity rows, :func:`scara_ocp.model.drives.
 
 and of the final node::
 
-    efforts (n), tool position (3), place yaw (1), yaw travel (1), [duration (1)]
+    efforts (n), tool position (3), place yaw (1), yaw travel (1), [thermal (m')],
+    [duration (1)]
 
 This module builds expressions only; the bounds, the parameter values and reading a
 solution are in :mod:`scara_ocp.planning.ocp.multiple_shooting`.
@@ -80,6 +83,11 @@ class ShootingStructure:
         ``time_optimal`` (a bounded duration, the effort rate and the lift as the cost).
     envelope_joints : tuple of int
         The joints with envelope rows (:func:`scara_ocp.model.drives.envelope_joints`).
+    thermal_joints : tuple of int
+        The joints with a rated torque (:func:`scara_ocp.model.drives.thermal_joints`):
+        each adds a state, ``∫ (τ_m / τ_rated)² dt / t_s`` so far (Simpson's rule on the
+        interval's start, middle and end efforts), and a final row keeps it at most
+        ``T / t_s``: the RMS motor torque over the cycle at most the rated torque.
     electrical : bool
         ``energy_minimal`` on the drives' electrical energy
         (:meth:`~scara_ocp.planning.ocp.problem.EnergyMinimal.electrical`): each power
@@ -94,10 +102,11 @@ class ShootingStructure:
     kind: str
     envelope_joints: tuple[int, ...] = ()
     electrical: bool = False
+    thermal_joints: tuple[int, ...] = ()
 
     @property
     def state_size(self) -> int:
-        return 3 * self.n + 6
+        return 3 * self.n + 6 + len(self.thermal_joints)
 
     @property
     def control_size(self) -> int:
@@ -164,6 +173,8 @@ def terminal_blocks(structure: ShootingStructure) -> list[tuple[str, int]]:
     """(role, rows) of the final node's constraint rows, in order."""
     blocks = [("effort", structure.n), ("place position", 3), ("place yaw", 1),
               ("yaw travel", 1)]
+    if structure.thermal_joints:
+        blocks.append(("thermal", len(structure.thermal_joints)))
     if structure.kind != "time_optimal":
         blocks.append(("duration", 1))
     return blocks
@@ -256,17 +267,22 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     q_mid = q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk
     qd_mid = qd + h / 2 * qdd + h**2 / 8 * jerk
     qdd_mid = qdd + h / 2 * jerk
+    tau_start = inverse_dynamics(q, qd, qdd, mass)
+    tau_mid = inverse_dynamics(q_mid, qd_mid, qdd_mid, mass)
+    tau_end = inverse_dynamics(q_end, qd_end, qdd_end, mass)
+    heat = x[3 * n + 6:]
+    if structure.thermal_joints:
+        ratios = [ca.vertcat(*drives.rated_torque_ratios_squared(robot.description, tau))
+                  for tau in (tau_start, tau_mid, tau_end)]
+        heat = heat + h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) / par["time_scale"]
     predicted = ca.vertcat(q_end, qd_end / par["velocity_scale"],
                            qdd_end / par["acceleration_scale"], x[3 * n:3 * n + 5],
-                           travel + ca.sum1(step_slacks))
+                           travel + ca.sum1(step_slacks), heat)
     # Bernstein (Bézier) coefficients of the cubic q and the quadratic q̇ on the
     # interval: the polynomial lies in their convex hull, so bounding them (with the
     # node values, which are variables) bounds q and q̇ at every instant.
     position_points = ca.vertcat(q + h / 3 * qd, q_end - h / 3 * qd_end)
     velocity_point = (qd + h / 2 * qdd) / par["velocity_scale"]
-    tau_start = inverse_dynamics(q, qd, qdd, mass)
-    tau_mid = inverse_dynamics(q_mid, qd_mid, qdd_mid, mass)
-    tau_end = inverse_dynamics(q_end, qd_end, qdd_end, mass)
     position = fk(q, mass)[0]
     yaw = yaw_expression(robot, q, mass)
     reference = yaws[0] + selector[3] * (yaws[1] - yaws[0])
@@ -337,6 +353,9 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
     rows = [tau / par["effort_scale"], robot.parametric_functions["fk"](q, mass)[0],
             _yaw_gap(robot, yaw_expression(robot, q, mass), yaws[1]),
             travel - smooth_net_yaw(yaws[1] - yaws[0])]
+    if structure.thermal_joints:
+        # ∫ (τ_m/τ_rated)² dt ≤ T, both over t_s: the RMS motor torque at most rated.
+        rows.append(x[3 * n + 6:] - ca.sum1(x[3 * n:3 * n + 3]))
     if structure.kind != "time_optimal":
         rows.append(ca.sum1(durations) / par["time_scale"])
     # The free end yaws' net rotation, lightly penalised: among end yaws that are as

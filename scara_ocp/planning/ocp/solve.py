@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ...model.description import Limits
-from ...model.drives import drives_of, envelope_joints
+from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
 from ..trajectory import MethodResult, time_scaled
@@ -330,13 +330,19 @@ def _violations(transcription, g: np.ndarray) -> dict[str, float]:
 
 def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) -> list[str]:
     """Limits reached to 99.9 % somewhere: efforts (rows; ``peak torque`` where the bound
-    is the drive's ``|r| peak_torque``), the drive envelope's falling part (rows), and the
-    node accelerations and interval jerks of multiple shooting (variables)."""
+    is the drive's ``|r| peak_torque``), the drive envelope's falling part (rows), the
+    thermal rows of multiple shooting (within 0.1 % of the cycle), and the node
+    accelerations and interval jerks of multiple shooting (variables)."""
     n, active = robot.n_joints, set()
     names = robot.joint_names
     peak = np.abs([d.gear_ratio * d.peak_torque for d in drives_of(robot.description)])
     falling = envelope_joints(robot.description)
+    heated = thermal_joints(robot.description)
     for name, _, rows in transcription.constraint_groups:
+        if name == "thermal":   # ∫ (τ_m/τ_rated)² dt − T ≤ 0, over t_s (about 1)
+            for j in np.flatnonzero(g[rows] >= -1e-3):
+                active.add(f"thermal {names[heated[j]]}")
+            continue
         if name not in ("effort", "envelope"):
             continue
         values, lower, upper = g[rows], transcription.lbg[rows], transcription.ubg[rows]
