@@ -186,7 +186,7 @@ def test_shipped_problems_parse(path):
     study = read_problem_file(path)
     assert study.name == path.stem
     assert study.source == str(path)
-    assert study.robot in ("seed", "irb910sc")
+    assert study.robot in ("seed", "irb910sc", "irb910sc_drives")
     assert set(study.methods) == set(METHODS)
     robot = study.task.carried_by(load_robot(study.robot))
     study.limits_for(robot.limits, robot.joint_names)
