@@ -85,7 +85,7 @@ def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
                                 f"leg {k} (stops[{k}] to stops[{k + 1}]): {result.message}",
                                 iterations=sum(r.iterations for r in results),
                                 solve_time_s=time.perf_counter() - started,
-                                honours=result.honours)
+                                honours=per_leg_honours(result.honours))
     dwells = task.dwells
     pieces = []
     for k, result in enumerate(results):
@@ -113,4 +113,11 @@ def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
                         iterations=sum(r.iterations for r in results),
                         setup_time_s=sum(r.setup_time_s for r in results),
                         solve_time_s=time.perf_counter() - started, details=details,
-                        honours=first.honours)
+                        honours=per_leg_honours(first.honours))
+
+
+def per_leg_honours(honours: tuple[str, ...]) -> tuple[str, ...]:
+    """The kinds a cycle of legs honours when each leg honours ``honours``: all but the
+    thermal limit, an RMS over the whole cycle (dwells holding gravity included) that no
+    leg's own RMS bounds."""
+    return tuple(k for k in honours if k != "thermal")

@@ -8,6 +8,7 @@ wrong trajectory.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 
@@ -21,7 +22,7 @@ from ..task import PickAndPlace, StopSequence, is_cycle
 from ..trajectory import MethodResult, time_scaled
 from .collocation import build_collocation
 from .compiled import shooting_solver, solver_options
-from ..baselines.legs import cycle_times
+from ..baselines.legs import cycle_times, per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .multiple_shooting import build_multiple_shooting
 from .path_constraints import end_yaw_targets, yaw_values
@@ -260,7 +261,7 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
         for name, value in _violations(transcription, g_leg).items():
             violation[name] = max(violation.get(name, 0.0), value)
         active.update(_active_limits(carrier, transcription, g_leg, w_leg))
-        honours = transcription.honours
+        honours = per_leg_honours(transcription.honours)
     worst = max(violation.values(), default=0.0)
     status = _status("ipopt", stats, worst)
     trajectory, phase_durations = cycle.trajectory(w)
