@@ -283,3 +283,29 @@ def test_time_optimal_keeps_the_rms_motor_torque_within_rated():
     assert thermal["value"] == pytest.approx(THERMAL_DRIVE.rated_torque, rel=1e-3)
     assert thermal["violation"] <= 1e-3            # measured 0 (4e-5 below rated)
     assert "thermal rail" in result.details["active_limits"]
+
+
+def test_ruckig_torque_feasible_slows_until_the_cycle_rms_fits():
+    gantry = geared_gantry(acceleration=50.0, jerk=5000.0)
+    gantry = scara_ocp.Robot(dataclasses.replace(gantry.description,
+                                                 drives=(THERMAL_DRIVE, None)))
+    waypoints = TASK.waypoints(gantry)
+    fitted = plan_ruckig(gantry, waypoints, gantry.limits, torque_feasible=True)
+    assert fitted.ok, fitted.message
+    assert "thermal" in fitted.honours
+    assert fitted.details["thermal_factor"] < 1.0
+    report = verify(gantry, fitted.trajectory, gantry.limits, simulate=False,
+                    honours=fitted.honours)
+    assert report["violations"]["thermal"]["violation"] == 0.0
+    # Slowed by a bisection to 1e-3 of its factor: the RMS ends just below the rated.
+    assert report["violations"]["thermal"]["value"] >= 0.99 * THERMAL_DRIVE.rated_torque
+    # No motion does better than the closed form, with the rail at rest during the rise
+    # and the descent (T_rd) counted in the cycle: 12 M² d² / T³ ≤ F_r² (T + T_rd).
+    rise, transfer, descent = fitted.details["segment_durations_s"]
+    force = LEAD_RATIO * THERMAL_DRIVE.rated_torque
+    low, high = 1e-3, 10.0
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        fits = 12 * MASS**2 * DISTANCE**2 / middle**3 <= force**2 * (middle + rise + descent)
+        low, high = (low, middle) if fits else (middle, high)
+    assert transfer >= high * (1 - 1e-9)
