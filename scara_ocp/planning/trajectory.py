@@ -231,9 +231,11 @@ class MethodResult:
         Method-specific extras (segment durations, scaling factors, ...).
     honours : tuple of str
         The limit kinds (a subset of ``scara_ocp.model.description.LIMIT_KINDS``: position,
-        velocity, acceleration, jerk, effort) that the method is built to respect. The
-        verification measures every kind; a violation of a kind not listed here is
-        reported, not hidden, and does not count as the method's failure.
+        velocity, acceleration, jerk, effort; and, for a robot with drives, of
+        ``scara_ocp.model.drives.DRIVE_KINDS``: envelope, motor_speed, thermal) that the
+        method is built to respect. The verification measures every kind; a violation of
+        a kind not listed here is reported, not hidden, and does not count as the
+        method's failure.
     verification : dict
         Filled by :func:`scara_ocp.verification.verification.verify`.
     """
