@@ -18,6 +18,7 @@ and T = 2 (t_1 + t_2).
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -309,3 +310,15 @@ def test_ruckig_torque_feasible_slows_until_the_cycle_rms_fits():
         fits = 12 * MASS**2 * DISTANCE**2 / middle**3 <= force**2 * (middle + rise + descent)
         low, high = (low, middle) if fits else (middle, high)
     assert transfer >= high * (1 - 1e-9)
+
+
+def test_ruckig_torque_feasible_says_when_no_slowing_fits_the_rated_torque():
+    # The quill holds its 0.1 kg against gravity, 0.98 N = 3.1e-3 N m at the motor
+    # through 314 rad/m, at every instant: no slower motion brings its RMS below 1e-3.
+    gantry = geared_gantry(acceleration=50.0, jerk=5000.0)
+    weak = Drive(gear_ratio=LEAD_RATIO, peak_torque=1.0, rated_torque=1.0e-3)
+    gantry = scara_ocp.Robot(dataclasses.replace(gantry.description, drives=(None, weak)))
+    fitted = plan_ruckig(gantry, TASK.waypoints(gantry), gantry.limits, torque_feasible=True)
+    assert fitted.status == "infeasible"
+    assert re.fullmatch(r"no common factor down to 9\.8e-04 keeps the cycle's RMS motor "
+                        r"torques within their rated torques", fitted.message), fitted.message
