@@ -322,3 +322,35 @@ def test_ruckig_torque_feasible_says_when_no_slowing_fits_the_rated_torque():
     assert fitted.status == "infeasible"
     assert re.fullmatch(r"no common factor down to 9\.8e-04 keeps the cycle's RMS motor "
                         r"torques within their rated torques", fitted.message), fitted.message
+
+
+@pytest.mark.parametrize("drive", ["envelope", "thermal"])
+def test_poly4567_stretches_until_the_drive_limits_hold(drive):
+    gantry = geared_gantry()
+    if drive == "thermal":
+        gantry = scara_ocp.Robot(dataclasses.replace(gantry.description,
+                                                     drives=(THERMAL_DRIVE, None)))
+    result = plan_poly4567(gantry, TASK.waypoints(gantry), gantry.limits)
+    assert result.ok, result.message
+    assert drive in result.honours
+    report = verify(gantry, result.trajectory, gantry.limits, simulate=False,
+                    honours=result.honours)
+    assert report["max_limit_violation"] == 0.0
+    assert report["violations"][drive]["joint"] == "rail"
+    transfer = result.details["segment_durations_s"][1]
+    if drive == "envelope":
+        assert result.details["binding_limits"][1] == "envelope rail"
+        # Stretched to within the bisection's 1e-3 of where the envelope is reached (the
+        # excess, in units of the peak, ends just below 0), and no faster than the
+        # time-optimal motion under the same envelope.
+        samples = result.trajectory.sample(1000.0)
+        tau = gantry.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+        assert -0.01 <= envelope_excess(gantry.description, samples["qd"], tau).max() <= 0.0
+        assert transfer >= closed_form_transfer()
+    else:
+        assert result.details["thermal_stretch"] > 1.0
+        # The stretch is bisected to 1e-3: the RMS (∝ T^-3/2 for inertial efforts) ends
+        # within 0.2 % below the rated torque.
+        rms = report["violations"]["thermal"]["value"]
+        assert 0.998 * THERMAL_DRIVE.rated_torque <= rms <= THERMAL_DRIVE.rated_torque
+        assert transfer >= thermal_closed_form() * (1 - 1e-3)

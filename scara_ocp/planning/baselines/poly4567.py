@@ -18,10 +18,13 @@ waypoints are checked.
 For a robot with drives, the joint limits are first tightened by the drives
 (:func:`scara_ocp.model.drives.drive_limits`): the velocity by the motor's ``max_speed``
 (so the motor speed is honoured) and the effort by ``|r| peak_torque``, the envelope's
-flat part. The envelope's falling part above the corner speed and the thermal RMS limit
-are not planned for (not in :data:`HONOURS`); the verification measures them. Nor is the
-drive's friction of the ``A(σ)/T² + g`` form: its share of the effort bound is taken at
-the speeds of a 1 s move.
+flat part. A segment whose motor torques then leave the envelope's falling part (above
+the corner speed) is stretched, by bisection to :data:`STRETCH_TOLERANCE`, until they do
+not; and if the cycle's RMS motor torque (repeated back to back) is above a
+``rated_torque``, every segment is stretched by one common factor until it is not. Both
+are checked on a 1 kHz resampling (:func:`~scara_ocp.planning.baselines.toppra_path.check_limits`).
+The drive's friction is not of the ``A(σ)/T² + g`` form: its share of the effort bound
+is taken at the speeds of a 1 s move.
 """
 
 from __future__ import annotations
@@ -31,14 +34,17 @@ import time
 import numpy as np
 
 from ...model.description import Limits
-from ...model.drives import drive_limits, limited_kinds
+from ...model.drives import drive_kinds, drive_limits, limited_kinds
 from ..polynomials import PEAKS, JointPolynomial, profile
 from ...model.robot import Robot
 from ..trajectory import MethodResult, PiecewiseEvaluator, Trajectory, concatenate
 
 PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
-HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "motor_speed")
+HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
+           "motor_speed", "thermal")
 """The limit kinds a poly4567 plan is built to respect (see the module docstring)."""
+STRETCH_TOLERANCE = 1e-3     # relative width of the bisection bracket on a stretch factor
+MAX_DOUBLINGS = 10           # stretch by at most 2**10; then give up
 
 
 def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.ndarray,
@@ -120,24 +126,87 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
                             f"waypoint {k}: {robot.joint_names[j]} = {waypoints[k, j]:.4g} is "
                             f"outside its range [{lower[j]:.4g}, {upper[j]:.4g}]",
                             solve_time_s=time.perf_counter() - started, honours=honours)
+    present = drive_kinds(robot.description)
+    ends = []
     try:
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             duration, binding = shortest_duration(robot, limits, a, b, kind)
             if duration == 0.0:
                 continue
-            move = JointPolynomial(a, b, duration, kind)
-            segments.append(Trajectory(duration, _evaluator(move), np.array([0.0, duration])))
+            if "envelope" in present:
+                factor = _shortest_stretch(lambda f: _fits(
+                    robot, limits, [_segment(a, b, f * duration, kind)], ("envelope",)))
+                if factor is None:
+                    raise ValueError(f"no stretch up to {2.0 ** MAX_DOUBLINGS:g}x brings the "
+                                     f"motor torques within the envelope")
+                if factor > 1.0:
+                    duration, binding = factor * duration, _worst_joint(
+                        robot, limits, _segment(a, b, duration, kind), "envelope")
+            ends.append((a, b))
             durations.append(duration)
             bindings.append(binding)
     except ValueError as exc:
         return MethodResult(f"poly{kind}", "infeasible", str(exc),
                             solve_time_s=time.perf_counter() - started, honours=honours)
+    thermal = 1.0
+    if "thermal" in present:
+        thermal = _shortest_stretch(lambda f: _fits(
+            robot, limits, [_segment(a, b, f * d, kind) for (a, b), d in zip(ends, durations)],
+            ("thermal",)))
+        if thermal is None:
+            return MethodResult(f"poly{kind}", "infeasible",
+                                f"no stretch up to {2.0 ** MAX_DOUBLINGS:g}x brings the "
+                                f"cycle's RMS motor torques within their rated torques",
+                                solve_time_s=time.perf_counter() - started, honours=honours)
+        durations = [thermal * d for d in durations]
+    segments = [_segment(a, b, d, kind) for (a, b), d in zip(ends, durations)]
     trajectory = concatenate(segments)
     elapsed = time.perf_counter() - started
     message = "segments " + ", ".join(f"{d:.4f} s ({b})" for d, b in zip(durations, bindings))
+    details = {"segment_durations_s": durations, "binding_limits": bindings}
+    if "thermal" in present:
+        details["thermal_stretch"] = thermal
+        if thermal > 1.0:
+            message += f"; all stretched {thermal:.4g}x for the thermal limit"
     return MethodResult(f"poly{kind}", "ok", message, trajectory, cost=trajectory.duration,
-                        solve_time_s=elapsed, honours=honours,
-                        details={"segment_durations_s": durations, "binding_limits": bindings})
+                        solve_time_s=elapsed, honours=honours, details=details)
+
+
+def _segment(a: np.ndarray, b: np.ndarray, duration: float, kind: str) -> Trajectory:
+    move = JointPolynomial(a, b, duration, kind)
+    return Trajectory(duration, _evaluator(move), np.array([0.0, duration]))
+
+
+def _fits(robot: Robot, limits: Limits, segments: list[Trajectory],
+          kinds: tuple[str, ...]) -> bool:
+    """Whether the segments, joined, keep the drive ``kinds`` on a 1 kHz resampling."""
+    from .toppra_path import check_limits
+    check = check_limits(robot, concatenate(segments), limits, kinds)
+    return max(check.peak_ratio[k].max() for k in kinds) <= 1.0
+
+
+def _worst_joint(robot: Robot, limits: Limits, segment: Trajectory, kind: str) -> str:
+    from .toppra_path import check_limits
+    ratio = check_limits(robot, segment, limits, (kind,)).peak_ratio[kind]
+    return f"{kind} {robot.joint_names[int(np.argmax(ratio))]}"
+
+
+def _shortest_stretch(fits) -> float | None:
+    """The smallest factor ≥ 1 with ``fits(factor)``, to :data:`STRETCH_TOLERANCE`
+    relative (slower motions fit better); None beyond ``2**MAX_DOUBLINGS``."""
+    if fits(1.0):
+        return 1.0
+    low, high = 1.0, 2.0
+    for _ in range(MAX_DOUBLINGS):
+        if fits(high):
+            break
+        low, high = high, 2.0 * high
+    else:
+        return None
+    while high - low > STRETCH_TOLERANCE * low:
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if fits(middle) else (middle, high)
+    return high
 
 
 def _evaluator(move: JointPolynomial) -> PiecewiseEvaluator:
