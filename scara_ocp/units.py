@@ -33,6 +33,7 @@ METHOD_FIELDS: dict[str, str | None] = {
     "iterations": "1", "details": "mixed", "honours": None,
     "unhonoured_violations": "mixed", "yaw_travel_rad": "rad", "net_yaw_change_rad": "rad",
     "joint_travel": "m or rad", "stop_times_s": "s", "leg_durations_s": "s",
+    "min_clearance_m": "m", "clearance": "mixed",
 }
 # timings.json, per method: machine-specific, so kept out of summary.json.
 TIMING_FIELDS: dict[str, str | None] = {
@@ -45,6 +46,7 @@ STUDY_FIELDS: dict[str, str | None] = {
     "task.pick": "m", "task.place": "m", "task.lift": "m", "task.pick_yaw": "rad",
     "task.place_yaw": "rad", "task.payload": "kg", "task.branch": "1",
     "task.yaw_tolerance": "rad", "task.stops": "position m, yaw rad, dwell s, payload kg", "task.periodic": None,
+    "task.keep_out": "m",
     "joint_names": None, "limits": "mixed", "ignored_limits": None,
 }
 

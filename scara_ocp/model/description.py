@@ -142,6 +142,14 @@ class RobotDescription:
     chain: tuple[ChainJoint, ...] = ()
     """The joints of a general chain (from a URDF); empty for a DH robot, whose ``dh``
     then holds them."""
+    link_radii: tuple[float, ...] = ()
+    """Per link, m: its radius about the segment from its joint frame to the next
+    (keep-out zones); empty: :data:`DEFAULT_LINK_RADIUS_M` for every link."""
+
+    @property
+    def link_radius(self) -> np.ndarray:
+        """(n,) m, each link's radius (:attr:`link_radii` or the default)."""
+        return np.array(self.link_radii or (DEFAULT_LINK_RADIUS_M,) * self.n_joints)
 
     @property
     def joints(self) -> tuple[DHRow | ChainJoint, ...]:
@@ -180,7 +188,10 @@ class RobotDescription:
 _TOP_KEYS = {"name", "notes", "units", "gravity", "base", "dh", "joints", "payload"}
 _JOINT_KEYS = {"name", "sign", "offset", "position", "velocity", "acceleration", "jerk",
                "effort", "link", "drive"}
-_LINK_KEYS = {"mass", "com", "inertia", "source"}
+_LINK_KEYS = {"mass", "com", "inertia", "source", "radius"}
+DEFAULT_LINK_RADIUS_M = 0.03
+"""m, a link's radius where the robot file gives none ([joints.link] radius): the arm
+as a capsule around the segment between joint frames, for keep-out zones."""
 _PAYLOAD_KEYS = {"mass", "com", "inertia"}
 
 
@@ -218,7 +229,7 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
             f"{source}: joints: expected one [[joints]] entry per dh row ({len(rows_raw)}), "
             f"got {len(joints_raw)}")
 
-    rows, names, links, limits, drives = [], [], [], [], []
+    rows, names, links, limits, drives, radii = [], [], [], [], [], []
     for i, (row_raw, joint_raw) in enumerate(zip(rows_raw, joints_raw)):
         where = f"{source}: joints[{i}]"
         check_keys(joint_raw, _JOINT_KEYS, source, f"joints[{i}]",
@@ -247,6 +258,8 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
             raise RobotFileError(
                 f"{where}.link.source: expected a string, got {link_raw['source']!r}")
         links.append(_inertial(link_raw, where + ".link", length, allow_zero_mass=False))
+        radii.append(number(link_raw["radius"], where + ".link.radius", minimum=0.0) * length
+                     if "radius" in link_raw else DEFAULT_LINK_RADIUS_M)
         if "drive" in joint_raw:
             drives.append(parse_drive(joint_raw["drive"], where + ".drive"))
         else:
@@ -277,7 +290,8 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
         base_position=base_position, base_rotation=rows_tuple(rpy_to_matrix(rpy)),
         source=source, notes=notes,
         drives=tuple(drives) if any(d is not None for d in drives) else (),
-        file_units=(data["units"]["length"], data["units"]["angle"]))
+        file_units=(data["units"]["length"], data["units"]["angle"]),
+        link_radii=tuple(radii) if any(r != DEFAULT_LINK_RADIUS_M for r in radii) else ())
 
 
 def rpy_to_matrix(rpy: Any) -> np.ndarray:

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..model.robot import Robot
+from .keep_out import Box, Cylinder
 from .short_way import short_way
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
@@ -62,9 +63,11 @@ class PickAndPlace:
     payload: float = 0.0
     branch: int | str = "auto"
     yaw_tolerance: float = YAW_TOLERANCE
+    keep_out: tuple = ()
     name: str = field(default="task", compare=False)
 
     def __post_init__(self):
+        _check_zones(self, {"pick": self.pick, "place": self.place})
         for label in ("pick", "place"):
             value = np.asarray(getattr(self, label), dtype=float)
             if value.shape != (3,) or not np.all(np.isfinite(value)):
@@ -118,7 +121,7 @@ class PickAndPlace:
         return {"pick": list(self.pick), "place": list(self.place), "lift": self.lift,
                 "pick_yaw": self.pick_yaw, "place_yaw": self.place_yaw,
                 "payload": self.payload, "branch": self.branch,
-                "yaw_tolerance": self.yaw_tolerance}
+                "yaw_tolerance": self.yaw_tolerance, **_zones_dict(self.keep_out)}
 
     def legs(self) -> tuple["PickAndPlace", ...]:
         """The moves between stops: this task itself (see :meth:`StopSequence.legs`)."""
@@ -277,6 +280,8 @@ class StopSequence:
         reached on it, else -1).
     yaw_tolerance : float
         rad, > 0, each leg's (:attr:`PickAndPlace.yaw_tolerance`).
+    keep_out : tuple of Cylinder or Box
+        Every leg's (:attr:`PickAndPlace.keep_out`); none may contain a stop.
     """
 
     stops: tuple[Stop, ...]
@@ -284,6 +289,7 @@ class StopSequence:
     periodic: bool = False
     branch: int | str = "auto"
     yaw_tolerance: float = YAW_TOLERANCE
+    keep_out: tuple = ()
     name: str = field(default="cycle", compare=False)
 
     def __post_init__(self):
@@ -294,6 +300,7 @@ class StopSequence:
             if not isinstance(stop, Stop):
                 raise ValueError(f"stops[{k}]: expected a Stop, got {stop!r}")
         object.__setattr__(self, "stops", stops)
+        _check_zones(self, {f"stops[{k}]": stop.position for k, stop in enumerate(stops)})
         if not isinstance(self.periodic, bool):
             raise ValueError(f"periodic: expected true or false, got {self.periodic!r}")
         first, last = stops[0], stops[-1]
@@ -317,7 +324,8 @@ class StopSequence:
             try:
                 legs.append(PickAndPlace(start.position, end.position, self.lift, start.yaw,
                                          end.yaw, start.payload, self.branch,
-                                         self.yaw_tolerance, name=f"{self.name} leg {k}"))
+                                         self.yaw_tolerance, self.keep_out,
+                                         name=f"{self.name} leg {k}"))
             except ValueError as exc:
                 message = str(exc)
                 if message.startswith(("pick, place", "pick:", "place:")):
@@ -331,7 +339,7 @@ class StopSequence:
                            "dwell": stop.dwell, "payload": stop.payload}
                           for stop in self.stops],
                 "lift": self.lift, "periodic": self.periodic, "branch": self.branch,
-                "yaw_tolerance": self.yaw_tolerance}
+                "yaw_tolerance": self.yaw_tolerance, **_zones_dict(self.keep_out)}
 
     @property
     def dwells(self) -> tuple[float, ...]:
@@ -431,6 +439,28 @@ class StopSequence:
                     f"{np.round(rows[0], 4).tolist()})")
             rows[-1] = rows[0]
         return rows
+
+
+def _check_zones(task: Any, points: dict[str, Any]) -> None:
+    """Normalise ``task.keep_out`` to a tuple of zones; refuse one that contains a point."""
+    zones = tuple(task.keep_out)
+    for k, zone in enumerate(zones):
+        if not isinstance(zone, (Cylinder, Box)):
+            raise ValueError(f"keep_out[{k}]: expected a Cylinder or a Box, got {zone!r}")
+        for label, point in points.items():
+            if np.asarray(point, dtype=float).shape == (3,) and zone.contains(point):
+                raise ValueError(f"keep_out[{k}]: the {zone.describe()} contains {label} at "
+                                 f"{list(point)} m")
+    object.__setattr__(task, "keep_out", zones)
+
+
+def _zones_dict(zones: tuple) -> dict[str, Any]:
+    """``{"keep_out": [...]}`` for a summary, or nothing without zones (as before them)."""
+    if not zones:
+        return {}
+    return {"keep_out": [{"shape": type(z).__name__.lower(),
+                          **{k: list(v) if isinstance(v, tuple) else v
+                             for k, v in vars(z).items()}} for z in zones]}
 
 
 def is_cycle(task: PickAndPlace | StopSequence) -> bool:

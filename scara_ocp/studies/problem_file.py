@@ -19,6 +19,7 @@ from ..input_bounds import MAX_DURATION_S, magnitude_problem, short_repr
 from ..toml_io import read_toml
 from ..planning.ocp.problem import OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
+from ..planning.keep_out import zone_from_table
 from ..planning.task import YAW_TOLERANCE, PickAndPlace, Stop, StopSequence
 
 
@@ -27,7 +28,7 @@ FIXED_DURATION_METHODS = ("torque_minimal", "energy_minimal")
 _SECTIONS = {"study", "task", "limits", "methods", "solver"}
 _STUDY_KEYS = {"name", "robot", "description"}
 _TASK_KEYS = {"pick", "place", "lift", "orientation", "payload", "branch", "yaw_tolerance",
-              "stops", "periodic"}
+              "stops", "periodic", "keep_out"}
 _PICK_AND_PLACE_KEYS = ("pick", "place", "orientation", "payload")  # not with [[task.stops]]
 _STOP_KEYS = {"position", "yaw", "dwell", "payload"}
 _METHOD_KEYS = {"run", *FIXED_DURATION_METHODS}
@@ -283,13 +284,32 @@ def _task(check: _Checker, table: dict) -> PickAndPlace | StopSequence:
                    f'{{ pick = ..., place = ... }}, got {orientation!r}')
     try:
         return PickAndPlace(tuple(pick), tuple(place), common["lift"], yaws[0], yaws[1],
-                            payload, common["branch"], yaw_tolerance=common["yaw_tolerance"])
+                            payload, common["branch"], yaw_tolerance=common["yaw_tolerance"],
+                            keep_out=common["keep_out"])
     except ValueError as exc:
         check.fail("task", str(exc))
 
 
+def _zones(check: _Checker, table: dict) -> tuple:
+    """``[[task.keep_out]]``: each zone checked by its own class, its field named."""
+    entries = table.get("keep_out", [])
+    if not isinstance(entries, list):
+        check.fail("task.keep_out", f"expected an array of tables ([[task.keep_out]]), "
+                   f"got {entries!r}")
+    zones = []
+    for k, entry in enumerate(entries):
+        entry = check.table(entry, f"task.keep_out[{k}]")
+        try:
+            zones.append(zone_from_table(entry))
+        except ValueError as exc:
+            field_name, reason = str(exc).split(": ", 1)
+            check.fail(f"task.keep_out[{k}].{field_name}", reason)
+    return tuple(zones)
+
+
 def _common_task_fields(check: _Checker, table: dict) -> dict[str, Any]:
-    """``lift``, ``branch`` and ``yaw_tolerance``, shared by both kinds of task."""
+    """``lift``, ``branch``, ``yaw_tolerance`` and ``keep_out``, shared by both kinds of
+    task."""
     branch = table.get("branch", "auto")
     # 1.0 == 1 in Python, so the type is checked too: the branch is an integer or "auto".
     if not (branch == "auto" or (type(branch) is int and branch in (1, -1))):
@@ -297,7 +317,8 @@ def _common_task_fields(check: _Checker, table: dict) -> dict[str, Any]:
     return {"lift": check.number(table.get("lift", 0.025), "task.lift", positive=True),
             "branch": branch,
             "yaw_tolerance": check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
-                                          "task.yaw_tolerance", positive=True)}
+                                          "task.yaw_tolerance", positive=True),
+            "keep_out": _zones(check, table)}
 
 
 def _stop_sequence(check: _Checker, table: dict) -> StopSequence:
@@ -329,7 +350,7 @@ def _stop_sequence(check: _Checker, table: dict) -> StopSequence:
         check.fail("task.periodic", f"expected true or false, got {periodic!r}")
     try:
         return StopSequence(tuple(stops), periodic=periodic, **_common_task_fields(check, table))
-    except ValueError as exc:  # "stops[1], stops[2]: ..." or "periodic: ..."
+    except ValueError as exc:  # "stops[1], stops[2]: ...", "periodic: ...", "keep_out[0]: ..."
         field_name, reason = str(exc).split(": ", 1)
         check.fail(f"task.{field_name}", reason)
 

@@ -32,6 +32,7 @@ from ..planning.task import is_cycle
 from ..planning.trajectory import MethodResult
 from ..units import column, trajectory_columns, units_table
 from ..model.drives import DRIVE_KINDS
+from ..verification.clearance import clearance_figures, through_zone_message
 from ..verification.payloads import efforts_along, payload_pieces
 from ..verification.verification import KIND_LETTERS
 
@@ -91,8 +92,9 @@ def plan_all(study: Study, robot: Robot,
     def baseline(plan, **options) -> MethodResult:
         """A pick and place as one move; a cycle leg by leg, each with its payload."""
         if not is_cycle(task):
-            return plan(robot, waypoints, limits, **options)
-        return plan_legs(functools.partial(plan, **options), robot, task, limits, waypoints)
+            return _outside_zones(robot, task, plan(robot, waypoints, limits, **options))
+        return _outside_zones(robot, task, plan_legs(functools.partial(plan, **options),
+                                                     robot, task, limits, waypoints))
 
     add(baseline(plan_poly4567))
     wanted = set(study.methods)
@@ -133,6 +135,28 @@ def plan_all(study: Study, robot: Robot,
     return {m: results[m] for m in order}
 
 
+def _outside_zones(robot: Robot, task, result: MethodResult) -> MethodResult:
+    """``result``, or, when its motion enters one of the task's keep-out zones on the
+    1 kHz resampling, the same motion with status ``"keep_out"`` and where it enters.
+
+    The baselines know no zones; such a motion still warm-starts the OCPs, which do.
+    """
+    if not task.keep_out or not result.ok:
+        return result
+    samples = result.trajectory.sample(1000.0)
+    figures = clearance_figures(robot, task.keep_out, samples["t"], samples["q"])
+    if figures["min_clearance_m"] >= 0.0:
+        return result
+    result.status = "keep_out"
+    result.message = f"{through_zone_message(figures)}; {result.message}"
+    return result
+
+
+def _usable(result: MethodResult) -> bool:
+    """A baseline the OCPs may start from: it succeeded, or only crossed a keep-out zone."""
+    return result.ok or (result.status == "keep_out" and result.trajectory is not None)
+
+
 def _time_optimal(robot: Robot, task, limits, study: Study,
                   results: dict[str, MethodResult]) -> MethodResult:
     """Solve from every usable baseline and keep the fastest: the redundant seed has
@@ -142,7 +166,7 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     for result in results.values():
         segments = tuple(np.round(result.details.get("segment_durations_s", ()), 9))
         # Ruckig's torque-feasible plan is often the raw one: solve from it only once.
-        if result.ok and len(segments) == 3 * len(task.legs()) and segments not in seen:
+        if _usable(result) and len(segments) == 3 * len(task.legs()) and segments not in seen:
             seen.add(segments)
             starts.append(result)
     log.info("time_optimal: solving (N = %d) from each of %s ...", study.settings.intervals,
@@ -196,7 +220,7 @@ def _no_warm_start(method: str, results: dict[str, MethodResult]) -> MethodResul
 
 def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:
     """The fastest successful baseline with three segments, to warm-start the OCPs."""
-    candidates = [r for r in results.values() if r.ok
+    candidates = [r for r in results.values() if _usable(r)
                   and len(r.details.get("segment_durations_s", ())) % 3 == 0]
     return min(candidates, key=lambda r: r.duration) if candidates else None
 
@@ -205,7 +229,7 @@ def _duration(study: Study, method: str, results: dict[str, MethodResult]) -> fl
     duration = study.durations.get(method, "poly4567")
     if isinstance(duration, str):
         reference = results.get(duration)
-        if reference is None or not reference.ok:
+        if reference is None or not _usable(reference):
             raise ProblemFileError(
                 f"{study.source}: methods.{method}.duration: {duration!r} did not produce a "
                 f"duration (add it to methods.run, or give seconds)")
@@ -247,6 +271,8 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
                 "joint_travel": dict(zip(robot.joint_names,
                                          np.asarray(v["joint_travel"]).tolist())),
             })
+            if "min_clearance_m" in v:  # a task with keep-out zones
+                entry.update(min_clearance_m=v["min_clearance_m"], clearance=v["clearance"])
         for key in ("stop_times_s", "leg_durations_s"):  # a cycle's (StopSequence)
             if key in result.details:
                 entry[key] = result.details[key]

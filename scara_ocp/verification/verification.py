@@ -40,6 +40,7 @@ import numpy as np
 from ..model.description import LIMIT_KINDS, Limits
 from ..model.drives import DRIVE_KINDS
 from ..planning.trajectory import MethodResult, Trajectory
+from .clearance import clearance_figures
 from .drive_checks import drive_violations, electrical_figures
 from .payloads import efforts_along, payload_pieces, piecewise_replay
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
@@ -82,7 +83,7 @@ _NAN = math.nan
 
 def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = RATE_HZ,
            simulate: bool = True, mujoco: bool = True,
-           honours: Any = None, payloads: Any = None) -> dict[str, Any]:
+           honours: Any = None, payloads: Any = None, keep_out: Any = ()) -> dict[str, Any]:
     """Verify a trajectory against limits and by open-loop simulation.
 
     Parameters
@@ -110,6 +111,9 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
         ``((t, kg), ...)``: from t on (s) the robot carries kg (a cycle's
         ``task.payload_schedule``): efforts and replays follow it
         (:mod:`scara_ocp.verification.payloads`). None: ``robot``'s payload throughout.
+    keep_out : tuple of zones
+        The task's keep-out zones: adds ``min_clearance_m`` and ``clearance``
+        (:func:`scara_ocp.verification.clearance.clearance_figures`).
 
     Returns
     -------
@@ -239,6 +243,7 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
     report.update(effort_figures(t, qd, tau, limits.effort))
     report.update(electrical_figures(robot.description, t, qd, tau))
     report.update(travel_figures(robot, q))
+    report.update(clearance_figures(robot, tuple(keep_out), t, q))
 
     if jumps["count"]:
         notes.append(f"the acceleration jumps at {jumps['count']} knot(s) or end(s), by up "
@@ -272,6 +277,7 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
         if task is not None:
             stop_times = result.details.get("stop_times_s", [0.0] * len(task.dwells))
             options["payloads"] = task.payload_schedule(stop_times)
+            options["keep_out"] = task.keep_out
         result.verification = verify(robot, result.trajectory, limits, honours=honours,
                                      **options)
     return result.verification

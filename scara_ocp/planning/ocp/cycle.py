@@ -35,6 +35,7 @@ from ...model.robot import Robot
 from ..baselines.legs import cycle_times
 from ..task import StopSequence
 from ..trajectory import MethodResult, Trajectory, at_rest, concatenate, time_scaled, window
+from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 
@@ -171,6 +172,7 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
             carrier, leg, piece.evaluate(np.zeros(1))[0])
         transcription = transcribers[per_leg.transcription](
             carrier, leg, limits, leg_objective, per_leg, time_scale=target, end_yaws=yaws)
+        add_keep_out_rows(transcription, carrier, leg.keep_out)
         guess = transcription.initial_guess(time_scaled(piece, stretch),
                                             segments[3 * k:3 * k + 3] * stretch)
         parts.append((transcription, carrier, guess, target))

@@ -24,6 +24,7 @@ from .collocation import build_collocation
 from .compiled import shooting_solver, solver_options
 from ..baselines.legs import cycle_times, per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
+from .keep_out_rows import add_keep_out_rows
 from .multiple_shooting import build_multiple_shooting
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
@@ -198,10 +199,11 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     build = TRANSCRIBERS[settings.transcription]
     transcription = build(robot, task, limits, objective, settings, time_scale=target,
                           end_yaws=end_yaws)
+    add_keep_out_rows(transcription, robot, task.keep_out)
     stretch = target / baseline_duration
     w0 = transcription.initial_guess(time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
-    solver, solver_info = _make_solver(transcription, settings)
+    solver, solver_info = _make_solver(transcription, settings, bool(task.keep_out))
     setup_time = time.perf_counter() - started
 
     started = time.perf_counter()
@@ -295,10 +297,15 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
                         setup_time, solve_time, details, honours=honours)
 
 
-def _make_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
-    if settings.transcription == "multiple_shooting":
-        return shooting_solver(transcription, settings)
+def _make_solver(transcription, settings: OcpSettings,
+                 augmented: bool = False) -> tuple[ca.Function, dict]:
+    """The solver; an NLP with rows added to its transcription's (keep-out zones) is
+    solved symbolically, as no cached or compiled solver has them."""
     info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
+    if settings.transcription == "multiple_shooting" and not augmented:
+        return shooting_solver(transcription, settings)
+    if settings.transcription == "multiple_shooting":
+        return ca.nlpsol("ocp", "ipopt", transcription.nlp, solver_options(settings)), info
     if settings.solver == "ipopt":
         return ca.nlpsol("ocp", "ipopt", transcription.nlp, solver_options(settings)), info
     options = {"structure_detection": "auto", "equality": transcription.equality,

@@ -1,0 +1,200 @@
+"""Keep-out zones: where neither the tool point nor the arm may go.
+
+Two shapes, in the world frame: a vertical :class:`Cylinder` (a column, a feeder) and an
+axis-aligned :class:`Box` (a fixture, a wall). Each gives the signed distance of points
+to it, m (negative inside), in numbers (the verification) or as a CasADi expression (the
+OCP's rows).
+
+The robot's body is the tool point and its links: the polyline through the origins of
+its joint frames, from the base to the tool (:meth:`Robot.frame_poses`), each segment a
+capsule of the link's radius (``[joints.link] radius`` in the robot file, default
+:data:`scara_ocp.model.description.DEFAULT_LINK_RADIUS_M`). A segment is represented
+by :data:`POINTS_PER_LINK` points along it: the clearance of a link is the smallest
+distance of its points less its radius, which misses at most half the spacing of the
+points on a segment that grazes a zone edge-on (documented, not hidden). Nothing here
+plans or judges.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+POINTS_PER_LINK = 9
+"""Points along each link segment, both ends included."""
+SMOOTHING_M = 1e-6
+"""m, the ε of sqrt(x² + ε²) that keeps the OCP's distance rows differentiable at 0."""
+
+
+def _positive(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name}: expected a positive length (m), got {value!r}")
+    return float(value)
+
+
+def _vector(value: Any, size: int, name: str) -> tuple[float, ...]:
+    array = np.asarray(value, dtype=float) if not isinstance(value, str) else np.array([])
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected {size} finite coordinates (m), got {value!r}")
+    return tuple(float(v) for v in array)
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A vertical cylinder: ``center`` (2,) x, y m, ``radius`` m > 0, ``z`` (2,) its bottom
+    and top, m, bottom < top."""
+
+    center: tuple[float, float]
+    radius: float
+    z: tuple[float, float]
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", _vector(self.center, 2, "center"))
+        object.__setattr__(self, "radius", _positive(self.radius, "radius"))
+        object.__setattr__(self, "z", _vector(self.z, 2, "z"))
+        if self.z[0] >= self.z[1]:
+            raise ValueError(f"z: expected bottom < top, got {list(self.z)}")
+
+    def describe(self) -> str:
+        return (f"cylinder at {list(self.center)} m, radius {self.radius:g} m, "
+                f"z {list(self.z)} m")
+
+    def signed_distance(self, points: Any) -> np.ndarray:
+        """(K,) m from (K, 3) points, negative inside."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        radial = np.hypot(points[:, 0] - self.center[0],
+                          points[:, 1] - self.center[1]) - self.radius
+        vertical = np.maximum(self.z[0] - points[:, 2], points[:, 2] - self.z[1])
+        return _box_like(np.stack([radial, vertical], axis=1))
+
+    def contains(self, point: Any) -> bool:
+        return bool(self.signed_distance(point)[0] < 0)
+
+    def distance_expression(self, point: Any) -> Any:
+        """The distance of a symbolic (3,) point, m: smooth outside the zone's top and
+        bottom faces' rims, negative inside."""
+        radial = ca.sqrt((point[0] - self.center[0])**2 + (point[1] - self.center[1])**2
+                         + SMOOTHING_M**2) - self.radius
+        vertical = ca.fmax(self.z[0] - point[2], point[2] - self.z[1])
+        return _box_like_expression([radial, vertical])
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box between ``min`` (3,) and ``max`` (3,) corners, m, min < max."""
+
+    min: tuple[float, float, float]
+    max: tuple[float, float, float]
+
+    def __post_init__(self):
+        object.__setattr__(self, "min", _vector(self.min, 3, "min"))
+        object.__setattr__(self, "max", _vector(self.max, 3, "max"))
+        if any(a >= b for a, b in zip(self.min, self.max)):
+            raise ValueError(f"min, max: expected min < max in x, y and z, got "
+                             f"{list(self.min)} and {list(self.max)}")
+
+    def describe(self) -> str:
+        return f"box from {list(self.min)} to {list(self.max)} m"
+
+    def signed_distance(self, points: Any) -> np.ndarray:
+        """(K,) m from (K, 3) points, negative inside."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        low, high = np.array(self.min), np.array(self.max)
+        return _box_like(np.maximum(low - points, points - high))
+
+    def contains(self, point: Any) -> bool:
+        return bool(self.signed_distance(point)[0] < 0)
+
+    def distance_expression(self, point: Any) -> Any:
+        """The distance of a symbolic (3,) point, m, negative inside."""
+        return _box_like_expression([ca.fmax(self.min[i] - point[i], point[i] - self.max[i])
+                                     for i in range(3)])
+
+
+Zone = Cylinder | Box
+
+
+def _box_like(gaps: np.ndarray) -> np.ndarray:
+    """Signed distance from per-axis gaps (K, m): the length of the positive part outside,
+    the largest (negative) gap inside."""
+    outside = np.linalg.norm(np.maximum(gaps, 0.0), axis=1)
+    return outside + np.minimum(gaps.max(axis=1), 0.0)
+
+
+def _box_like_expression(gaps: list) -> Any:
+    outside = ca.sqrt(sum(ca.fmax(g, 0.0)**2 for g in gaps) + SMOOTHING_M**2) - SMOOTHING_M
+    largest = gaps[0]
+    for g in gaps[1:]:
+        largest = ca.fmax(largest, g)
+    return outside + ca.fmin(largest, 0.0)
+
+
+def zone_from_table(table: dict) -> Zone:
+    """A zone from its study-file table (``shape = "cylinder"`` or ``"box"``).
+
+    Raises
+    ------
+    ValueError
+        Naming the field (``"shape: ..."``, ``"radius: ..."``).
+    """
+    shape = table.get("shape")
+    keys = {"cylinder": {"shape", "center", "radius", "z"}, "box": {"shape", "min", "max"}}
+    if shape not in keys:
+        raise ValueError(f'shape: expected "cylinder" or "box", got {shape!r}')
+    for key in table:
+        if key not in keys[shape]:
+            raise ValueError(f"{key}: unknown field of a {shape} (expected one of "
+                             f"{', '.join(sorted(keys[shape]))})")
+    for key in sorted(keys[shape] - {"shape"}):
+        if key not in table:
+            raise ValueError(f"{key}: missing required field")
+    if shape == "cylinder":
+        return Cylinder(table["center"], table["radius"], table["z"])
+    return Box(table["min"], table["max"])
+
+
+def link_points(frames: np.ndarray) -> np.ndarray:
+    """(K, L, POINTS_PER_LINK, 3) points along the L link segments of (K, L + 1, 4, 4)
+    frame poses (m)."""
+    origins = np.asarray(frames, dtype=float)[..., :3, 3]
+    fractions = np.linspace(0.0, 1.0, POINTS_PER_LINK)[None, None, :, None]
+    start, end = origins[:, :-1, None, :], origins[:, 1:, None, :]
+    return start + fractions * (end - start)
+
+
+def clearances(zones: tuple, frames: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """(K, Z, L + 1) clearance, m: per sample, zone and body part (the L links, less their
+    radii (L,), m, then the tool point), negative where it is inside the zone."""
+    frames = np.asarray(frames, dtype=float)
+    points = link_points(frames)
+    count, links = points.shape[:2]
+    tool = frames[:, -1, :3, 3]
+    out = np.empty((count, len(zones), links + 1))
+    for z, zone in enumerate(zones):
+        distance = zone.signed_distance(points.reshape(-1, 3)).reshape(count, links, -1)
+        out[:, z, :links] = distance.min(axis=2) - np.asarray(radii)[None, :]
+        out[:, z, links] = zone.signed_distance(tool)
+    return out
+
+
+def clearance_expressions(zones: tuple, frames: Any, radii: Any, links: int) -> Any:
+    """The clearance rows at one node, m: per zone, each link point less its radius and the
+    tool point; ``frames`` the (4, 4 (L + 1)) symbolic output of ``frame_poses``."""
+    origins = [frames[:3, 4 * i + 3] for i in range(links + 1)]
+    rows = []
+    for zone in zones:
+        for i in range(links):
+            for fraction in np.linspace(0.0, 1.0, POINTS_PER_LINK):
+                point = origins[i] + fraction * (origins[i + 1] - origins[i])
+                rows.append(zone.distance_expression(point) - float(radii[i]))
+        rows.append(zone.distance_expression(origins[-1]))
+    return ca.vertcat(*rows)
+
+
+__all__ = ["Box", "Cylinder", "POINTS_PER_LINK", "Zone", "clearance_expressions",
+           "clearances", "link_points", "zone_from_table"]

@@ -1,0 +1,52 @@
+"""How far a motion stays from the task's keep-out zones, on its resampling.
+
+The tool point and the points along each link (:mod:`scara_ocp.planning.keep_out`) are
+measured against every zone at each sample; ``min_clearance_m`` is the smallest
+clearance, negative where the robot enters a zone, with where and when that happens.
+This module measures; the study decides what a negative clearance means for a method.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..planning.keep_out import clearances
+
+
+def clearance_figures(robot: Any, zones: tuple, t: np.ndarray, q: np.ndarray) -> dict[str, Any]:
+    """The clearance of samples ``q`` (K, n) at times ``t`` (K,), s, from ``zones``.
+
+    Returns
+    -------
+    dict
+        Empty without zones. Else ``min_clearance_m`` (m, negative inside a zone) and
+        ``clearance``: ``zone`` (its index in ``task.keep_out``), ``shape`` (its
+        description), ``part`` (``"tool"`` or ``"link <joint>"``, the link moved by that
+        joint), ``time_s`` (s) and ``position`` (the tool point there, m).
+    """
+    if not zones:
+        return {}
+    values = clearances(zones, robot.frame_poses(q), robot.description.link_radius)
+    k, z, part = np.unravel_index(int(np.argmin(values)), values.shape)
+    links = values.shape[2] - 1
+    return {"min_clearance_m": float(values[k, z, part]),
+            "clearance": {"zone": int(z), "shape": zones[z].describe(),
+                          "part": "tool" if part == links
+                          else f"link {robot.joint_names[part]}",
+                          "time_s": float(t[k]),
+                          "position": robot.fk(q[k])[0].tolist()}}
+
+
+def through_zone_message(figures: dict[str, Any]) -> str:
+    """A readable account of where a motion enters a zone (``clearance_figures``' output,
+    with a negative ``min_clearance_m``)."""
+    where = figures["clearance"]
+    return (f"passes through keep_out[{where['zone']}] ({where['shape']}): its "
+            f"{where['part']} is {-figures['min_clearance_m'] * 1e3:.3g} mm inside at "
+            f"t = {where['time_s']:.4f} s (tool at "
+            f"{np.round(where['position'], 4).tolist()} m)")
+
+
+__all__ = ["clearance_figures", "through_zone_message"]
