@@ -432,8 +432,8 @@ def test_documented_example_uses_every_field():
     assert set(data) == _SECTIONS
     assert set(data["study"]) == _STUDY_KEYS
     # The example is a pick and place: [[task.stops]] (and periodic) replace pick and
-    # place, so they are documented in their own section (test_stops_are_documented).
-    assert set(data["task"]) == _TASK_KEYS - {"stops", "periodic"}
+    # place, so they are documented in their own section, as are the keep-out zones.
+    assert set(data["task"]) == _TASK_KEYS - {"stops", "periodic", "keep_out"}
     assert isinstance(data["task"]["orientation"], dict)
     assert set(data["limits"]) == {"position", "velocity", "acceleration", "jerk", "effort",
                                    "ignore"}
@@ -596,3 +596,40 @@ def test_a_stop_out_of_reach_is_refused_before_planning(tmp_path):
     with pytest.raises(ProblemFileError, match=r"^cycle\.toml: task: stops\[2\] at "
                                                r"\[0\.9, 0\.0, 0\.1\] m: target is"):
         plan_all(study, robot)
+
+
+# --------------------------------------------------------------------------- [[task.keep_out]]
+
+COLUMN_TABLE = {"shape": "cylinder", "center": [0.44, 0.0], "radius": 0.04, "z": [0.0, 0.6]}
+
+
+def test_keep_out_zones_are_read_for_both_kinds_of_task():
+    from scara_ocp.planning.keep_out import Box, Cylinder
+    box = {"shape": "box", "min": [0.2, 0.3, 0.0], "max": [0.6, 0.35, 0.3]}
+    study = parse_problem(changed("task.keep_out", [COLUMN_TABLE, box]))
+    assert study.task.keep_out == (Cylinder((0.44, 0.0), 0.04, (0.0, 0.6)),
+                                   Box((0.2, 0.3, 0.0), (0.6, 0.35, 0.3)))
+    cycle = parse_problem(with_stops({"position": OUT}, {"position": BACK},
+                                     keep_out=[COLUMN_TABLE]))
+    assert all(leg.keep_out == study.task.keep_out[:1] for leg in cycle.task.legs())
+
+
+@pytest.mark.parametrize("zone, pattern", [
+    ({**COLUMN_TABLE, "radius": -0.04},
+     r"task\.keep_out\[0\]\.radius: expected a positive length \(m\), got -0\.04$"),
+    ({**COLUMN_TABLE, "shape": "cone"},
+     r'task\.keep_out\[0\]\.shape: expected "cylinder" or "box", got \'cone\'$'),
+    ({**COLUMN_TABLE, "center": [0.40, -0.15]},
+     r"task: keep_out\[0\]: the cylinder at \[0\.4, -0\.15\] m, radius 0\.04 m, z \[0\.0, "
+     r"0\.6\] m contains pick at \[0\.4, -0\.15, 0\.1\] m$"),
+], ids=["negative-radius", "shape", "contains-the-pick"])
+def test_bad_zones_name_their_field(zone, pattern):
+    with pytest.raises(ProblemFileError, match=r"^<dict>: " + pattern):
+        parse_problem(changed("task.keep_out", [zone]))
+
+
+def test_a_zone_containing_a_stop_is_refused():
+    with pytest.raises(ProblemFileError, match=r"^<dict>: task\.keep_out\[0\]: the cylinder "
+                                               r".* contains stops\[1\]"):
+        parse_problem(with_stops({"position": OUT}, {"position": BACK},
+                                 keep_out=[{**COLUMN_TABLE, "center": BACK[:2]}]))
