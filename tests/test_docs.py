@@ -26,6 +26,7 @@ MODULES = ("scara_ocp.planning.polynomials", "scara_ocp.planning.baselines.poly4
            "scara_ocp.planning.baselines.ruckig_segments", "scara_ocp.planning.ocp",
            "scara_ocp.verification.verification", "scara_ocp.studies.forces",
            "scara_ocp.model.equations", "scara_ocp.errors", "scara_ocp.planning.trajectory",
+           "scara_ocp.planning.keep_out",
            "scara_ocp")
 HEADING_NAME = re.compile(r"`([A-Za-z_][\w.]*)[`(]")
 

@@ -153,7 +153,7 @@ def joints_figure(robot: Robot, results: dict[str, MethodResult], limits: Limits
 
 
 def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str | None = None,
-                     samples: dict[str, dict] | None = None, reach=None):
+                     samples: dict[str, dict] | None = None, reach=None, task=None):
     """The tool paths with the robot's reach from above, the same zoomed, and from the
     side; the robot drawn at a few instants, the pick and place labelled.
 
@@ -167,6 +167,9 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         The 1 kHz samples, if already computed.
     reach : scara_ocp.model.workspace.Reach, optional
         The sampled workspace; sampled here (about 0.5 s) when not given.
+    task : PickAndPlace or StopSequence, optional
+        Draws its keep-out zones, and a cycle's stops (``stops[k]``) in place of the pick
+        and the place.
     """
     from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
@@ -205,7 +208,14 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         overview.text(0.02, 0.02, f"robot along {show}, dark to light",
                       transform=overview.transAxes, fontsize=8)
         tool = tools[show]
-        for point, name, marker in ((tool[0], "pick", "kv"), (tool[-1], "place", "k^")):
+        marks = ((tool[0], "pick", "kv"), (tool[-1], "place", "k^"))
+        if task is not None and hasattr(task, "stops"):
+            names: dict = {}   # stops at one place share a label: "stops[0, 2]"
+            for k, stop in enumerate(task.stops):
+                names.setdefault(stop.position, []).append(str(k))
+            marks = tuple((np.array(position), f"stops[{', '.join(ks)}]",
+                           "kv" if ks[0] == "0" else "k^") for position, ks in names.items())
+        for point, name, marker in marks:
             for axis, (a, b) in ((overview, (0, 1)), (top, (0, 1)), (side, (1, 2))):
                 axis.plot(point[a], point[b], marker, ms=7, zorder=5)
                 axis.annotate(name, (point[a], point[b]), xytext=(6, -12),
@@ -230,8 +240,31 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         if note:
             axis.text(0.02, 0.98, f"on one curve in this view: {note}", va="top",
                       transform=axis.transAxes, fontsize=7.5, color="0.2")
+    for zone in (task.keep_out if task is not None else ()):
+        _draw_zone(zone, overview, top, side)
     _legend_below(figure, overview, len(tools) + 1)
     return figure
+
+
+def _draw_zone(zone, overview, top, side) -> None:
+    """A keep-out zone, hatched: its footprint from above, its outline from the side."""
+    from matplotlib.patches import Circle, Rectangle
+
+    style = {"fc": (0.85, 0.3, 0.3, 0.25), "ec": (0.7, 0.1, 0.1), "lw": 1.0, "hatch": "//"}
+    if hasattr(zone, "center"):
+        (cx, cy), r = zone.center, zone.radius
+        for axis in (overview, top):
+            axis.add_patch(Circle((cx, cy), r, **style))
+        side.add_patch(Rectangle((cy - r, zone.z[0]), 2 * r, zone.z[1] - zone.z[0], **style))
+        label_at = (cx, cy)
+    else:
+        low, high = zone.min, zone.max
+        for axis in (overview, top):
+            axis.add_patch(Rectangle(low[:2], high[0] - low[0], high[1] - low[1], **style))
+        side.add_patch(Rectangle((low[1], low[2]), high[1] - low[1], high[2] - low[2], **style))
+        label_at = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
+    top.annotate("keep out", label_at, ha="center", va="center", fontsize=8,
+                 color=(0.6, 0.1, 0.1))
 
 
 def bars_figure(results: dict[str, MethodResult], summary: dict):
@@ -274,6 +307,6 @@ def write_figures(robot: Robot, study, results: dict[str, MethodResult], limits:
     samples = _sampled(robot, results)
     figures = {"joints.png": joints_figure(robot, results, limits, samples),
                "workspace.png": workspace_figure(robot, results, show="time_optimal",
-                                                 samples=samples),
+                                                 samples=samples, task=study.task),
                "bars.png": bars_figure(results, summary)}
     return [save_figure(figure, Path(folder) / name) for name, figure in figures.items()]
