@@ -51,7 +51,7 @@ BAD_FILES = {
     "robot_malformed": r"malformed TOML \(.*line 17",
     # [task]
     "missing_place": r"task\.place: missing required field$",
-    "unknown_task_key": r"task\.lfit: unknown field \(expected one of branch, lift, "
+    "unknown_task_key": r"task\.lfit: unknown field \(expected one of branch, keep_out, lift, "
                         r"orientation, payload, periodic, pick, place, stops, "
                         r"yaw_tolerance\)$",
     "pick_two_coordinates": r"task\.pick: expected a list of 3 numbers, got \[0\.4, -0\.15\]$",

@@ -137,3 +137,18 @@ def test_a_cycle_needs_ipopt(seed, trip, warm):
     with pytest.raises(scara_ocp.InvalidSetting, match=r'solver: a cycle of several legs is '
                                                        r'solved with "ipopt" only'):
         scara_ocp.solve_ocp(seed, trip, seed.limits, scara_ocp.TimeOptimal(), warm, settings)
+
+
+def test_given_stop_yaws_hold_at_every_stop():
+    # The irb910sc's wrist roll reaches any yaw: 0.3 rad at each stop, kept where the legs
+    # meet although leg 1's own pick-yaw row is lifted (the continuity rows imply it).
+    robot = scara_ocp.load_robot("irb910sc", payload_mass=0.0)
+    base = standard_cycle(robot, round_trip=True, payload=1.0)
+    trip = base.with_(stops=tuple(scara_ocp.Stop(s.position, yaw=0.3, payload=s.payload)
+                                  for s in base.stops))
+    warm = plan_legs(scara_ocp.plan_poly4567, robot, trip, robot.limits)
+    result = scara_ocp.solve_ocp(robot, trip, robot.limits, scara_ocp.TimeOptimal(), warm,
+                                 SETTINGS)
+    assert result.ok, result.message
+    q = result.trajectory.evaluate(np.array(result.details["stop_times_s"]))[0]
+    np.testing.assert_allclose(np.asarray(robot.yaw(q)), 0.3, atol=1e-7)

@@ -7,8 +7,9 @@ and solved at once:
 
 * **continuity at the stops**: leg k ends and leg k + 1 starts at rest (both
   transcriptions already hold q̇ = 0 there, and q̈ = 0 where the jerk is bounded), in
-  the same joint configuration (n rows). Leg k + 1's own pick rows (tool position and
-  yaw at its first node) follow from that and are lifted, so the rows stay independent;
+  the same joint configuration (n rows). Leg k + 1's own pick rows (tool position, and
+  yaw where the stop gives one) follow from that and are lifted, so the rows stay
+  independent;
 * **periodic** cycles end in the configuration they started from (n rows; the last
   leg's place rows are lifted for the same reason);
 * **time**: time-optimal minimises the sum of the legs' durations, i.e. the cycle time
@@ -16,7 +17,8 @@ and solved at once:
   energy-minimal) becomes one row, Σ legs = T − Σ dwells, in place of each leg's own
   duration row (the smoothing stage of time-optimal bounds that sum instead).
 
-Each leg has ``max(12, N // L)`` intervals. There is no continuation (the grid is
+Each leg has ``max(12, N // L)`` intervals, and its task's keep-out rows
+(:mod:`scara_ocp.planning.ocp.keep_out_rows`). There is no continuation (the grid is
 solved directly) and no compiled solver; IPOPT only. The result is the legs'
 trajectories joined with the dwells, at rest, in between.
 """
@@ -40,10 +42,6 @@ from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 
 INF = np.inf
-LIFTED_AT_LATER_STARTS = ("pick position", "pick yaw")
-"""Row groups of a leg's first node implied by the continuity rows (legs after the first)."""
-LIFTED_AT_PERIODIC_END = ("place position", "place yaw")
-"""Row groups of the last leg's final node implied by the periodicity rows."""
 
 
 def leg_settings(settings: OcpSettings, legs: int) -> OcpSettings:
@@ -175,10 +173,10 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
         add_keep_out_rows(transcription, carrier, leg.keep_out)
         guess = transcription.initial_guess(time_scaled(piece, stretch),
                                             segments[3 * k:3 * k + 3] * stretch)
-        parts.append((transcription, carrier, guess, target))
+        parts.append((transcription, carrier, guess, target, yaws))
     nlp, bounds, slices, coupling = _stack(parts, task, objective, dwells, fixed)
-    return CycleTranscription([(t, c) for t, c, _, _ in parts], nlp, bounds,
-                              np.concatenate([guess for _, _, guess, _ in parts]), dwells,
+    return CycleTranscription([(t, c) for t, c, *_ in parts], nlp, bounds,
+                              np.concatenate([guess for _, _, guess, *_ in parts]), dwells,
                               slices, coupling)
 
 
@@ -199,11 +197,10 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
            fixed: bool) -> tuple[dict, dict, list, dict]:
     """The stacked NLP, its bounds, each leg's (variables, rows) slices and the coupling
     rows."""
-    w_parts, g_parts, lbx, ubx, lbg, ubg = [], [], [], [], [], []
+    symbols, g_parts, lbx, ubx, lbg, ubg = [], [], [], [], [], []
     cost, slices, w_start, g_start = 0, [], 0, 0
     legs = len(parts)
-    symbols = []
-    for k, (transcription, _, _, _) in enumerate(parts):
+    for k, (transcription, _, _, _, yaws) in enumerate(parts):
         nlp = transcription.symbolic() if hasattr(transcription, "symbolic") \
             else transcription.nlp
         size = int(nlp["x"].shape[0])
@@ -214,20 +211,23 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
             values.append(ca.DM(transcription.parameters))
         f_k, g_k = ca.Function(f"leg{k}", inputs, [nlp["f"], nlp["g"]])(*values)
         lower, upper = np.array(transcription.lbg), np.array(transcription.ubg)
-        lifted = ["duration"] if fixed or isinstance(objective, SmoothTimeOptimal) else []
+        lifted = {"duration"} if fixed else set()
+        # A given end yaw is a fixed target: its row follows from the continuity (or
+        # periodicity) rows and the neighbouring leg's. A free one defines the leg's
+        # yaw variable, and stays.
         if k > 0:
-            lifted += LIFTED_AT_LATER_STARTS
+            lifted |= {"pick position"} | ({"pick yaw"} if yaws[0] is not None else set())
         if k == legs - 1 and task.periodic:
-            lifted += LIFTED_AT_PERIODIC_END
+            lifted |= {"place position"} | ({"place yaw"} if yaws[1] is not None else set())
         for name, node, rows in transcription.constraint_groups:
             if name in lifted and (name == "duration" or node in (0, transcription.intervals)):
                 lower[rows], upper[rows] = -INF, INF
-        # The leg's rows keep their bounds in the transcription, for its diagnosis.
+        # The transcription takes the lifted bounds too, so that its diagnosis does not
+        # count rows the coupling replaces.
         transcription.lbg, transcription.ubg = lower, upper
         cost += f_k
-        w_parts.append(w_k)
-        g_parts.append(g_k)
         symbols.append(w_k)
+        g_parts.append(g_k)
         lbx.append(transcription.lbx)
         ubx.append(transcription.ubx)
         lbg.append(lower)
@@ -247,7 +247,7 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
         coupling_ubg.extend(np.broadcast_to(upper, size))
         groups.append((name, slice(start, start + size)))
 
-    transcriptions = [transcription for transcription, _, _, _ in parts]
+    transcriptions = [transcription for transcription, *_ in parts]
     for k in range(legs - 1):
         couple(f"continuity at stops[{k + 1}]",
                transcriptions[k].positions_at(symbols[k], transcriptions[k].intervals)
@@ -256,13 +256,13 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
         couple("periodic", transcriptions[-1].positions_at(symbols[-1],
                                                            transcriptions[-1].intervals)
                - transcriptions[0].positions_at(symbols[0], 0), 0.0, 0.0)
-    if fixed or isinstance(objective, SmoothTimeOptimal):
-        scale = float(sum(target for _, _, _, target in parts))
+    if fixed:   # a fixed cycle time, or the smoothing stage's bound on it
+        scale = float(sum(target for _, _, _, target, _ in parts))
         motion = sum(ca.sum1(t.phase_durations_of(w)) for t, w in zip(transcriptions, symbols))
         available = (objective.duration - float(dwells.sum())) / scale
         couple("duration", motion / scale,
                0.0 if isinstance(objective, SmoothTimeOptimal) else available, available)
-    w = ca.vertcat(*w_parts)
+    w = ca.vertcat(*symbols)
     g = ca.vertcat(*g_parts, *rows)
     bounds = {"lbx": np.concatenate(lbx), "ubx": np.concatenate(ubx),
               "lbg": np.concatenate(lbg + [np.array(coupling_lbg)]),
