@@ -201,6 +201,9 @@ class Status(str, Enum):
     """A fixed-duration OCP asked for a duration the study refuses (see the message)."""
     NO_WARM_START = "no_warm_start"
     """An OCP that no baseline could start: every baseline failed."""
+    KEEP_OUT = "keep_out"
+    """A baseline whose motion enters a keep-out zone of the task (the message says where);
+    the motion is kept, and still warm-starts the OCPs."""
 
     __str__ = str.__str__
     __format__ = str.__format__

@@ -29,7 +29,7 @@ from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.task import is_cycle
-from ..planning.trajectory import MethodResult
+from ..planning.trajectory import MethodResult, Status
 from ..units import column, trajectory_columns, units_table
 from ..model.drives import DRIVE_KINDS
 from ..verification.clearance import clearance_figures, through_zone_message
@@ -147,14 +147,14 @@ def _outside_zones(robot: Robot, task, result: MethodResult) -> MethodResult:
     figures = clearance_figures(robot, task.keep_out, samples["t"], samples["q"])
     if figures["min_clearance_m"] >= 0.0:
         return result
-    result.status = "keep_out"
+    result.status = Status.KEEP_OUT
     result.message = f"{through_zone_message(figures)}; {result.message}"
     return result
 
 
 def _usable(result: MethodResult) -> bool:
     """A baseline the OCPs may start from: it succeeded, or only crossed a keep-out zone."""
-    return result.ok or (result.status == "keep_out" and result.trajectory is not None)
+    return result.ok or (result.status == Status.KEEP_OUT and result.trajectory is not None)
 
 
 def _time_optimal(robot: Robot, task, limits, study: Study,
