@@ -22,6 +22,7 @@ import itertools
 import json
 import logging
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,9 @@ from ..planning.ocp.compiled import cache_directory
 TASK_AXES = {"place_x": ("place", 0), "place_y": ("place", 1), "place_z": ("place", 2),
              "pick_x": ("pick", 0), "pick_y": ("pick", 1), "pick_z": ("pick", 2),
              "lift": ("lift", None), "payload": ("payload", None)}
+STOP_AXIS = re.compile(r"stop(\d+)_(x|y|z|dwell|payload)")
+"""``stop<k>_x`` (… ``_y``, ``_z``, ``_dwell``, ``_payload``): a field of ``[[task.stops]]``
+entry k; in a periodic cycle, stop 0's position moves the last stop too."""
 CSV_FIELDS = ("task_id", "method", "status", "duration_s", "energy_J", "loss_J",
               "electrical_energy_J", "rms_effort_ratio", "max_limit_violation", "solve_time_s", "message")
 log = logging.getLogger(__name__)
@@ -143,10 +147,16 @@ def parse_sweep(data: dict, source: str = "<dict>", base_dir: Path | None = None
     axes = {}
     joint_names = None
     for name, values in flat.items():
-        if name not in TASK_AXES and not name.startswith("limits."):
+        stop = STOP_AXIS.fullmatch(name)
+        if name not in TASK_AXES and not name.startswith("limits.") and stop is None:
             raise ProblemFileError(
                 f"{source}: sweep.{name}: unknown field (expected one of "
-                f"{', '.join(TASK_AXES)}, limits.<kind>.<joint> or pareto_durations)")
+                f"{', '.join(TASK_AXES)}, stop<k>_x|y|z|dwell|payload, "
+                f"limits.<kind>.<joint> or pareto_durations)")
+        if stop is not None and int(stop.group(1)) >= len(base["task"].get("stops", [])):
+            raise ProblemFileError(
+                f"{source}: sweep.{name}: the task has no stops[{stop.group(1)}] (it has "
+                f"{len(base['task'].get('stops', []))} [[task.stops]])")
         values = _values(source, name, values)
         if name.startswith("limits."):
             parts = name.split(".")
@@ -219,7 +229,7 @@ def run_task(sweep: Sweep, values: dict) -> dict:
                        if m in results}
         for method, result in results.items():
             verify_result(robot, result, limits, ignored=study.ignored_limits,
-                          simulate=False, mujoco=False)
+                          task=study.task, simulate=False, mujoco=False)
             record["rows"].append(_row(record["task_id"], method, result, limits,
                                        study.weights.get("energy_minimal"), robot.description))
     except UntrustedCache:  # the machine's fault, not the task's: stop, store nothing
@@ -336,7 +346,7 @@ _ROBOTS: dict = {}
 def _robot(study: Study):
     """The study's robot carrying its task's payload, loaded once per worker process and
     robot-file content."""
-    key = (study.robot, study.task.payload, _robot_digest(study.robot))
+    key = (study.robot, study.task.stop_payloads[0], _robot_digest(study.robot))
     if key not in _ROBOTS:
         from ..model.robot import load_robot
         _ROBOTS[key] = study.task.carried_by(load_robot(study.robot))
@@ -393,7 +403,19 @@ def _variant(base: dict, values: dict, pareto: bool = False) -> dict:
         data["methods"]["run"] = ["poly4567", "time_optimal"]
         return data
     for name, value in values.items():
-        if name in TASK_AXES:
+        stop = STOP_AXIS.fullmatch(name)
+        if stop is not None:
+            k, field_name = int(stop.group(1)), stop.group(2)
+            stops = data["task"]["stops"]
+            if field_name in ("dwell", "payload"):
+                stops[k][field_name] = value
+                continue
+            periodic_start = k == 0 and data["task"].get("periodic")
+            for index in (k, len(stops) - 1) if periodic_start else (k,):
+                position = list(stops[index]["position"])
+                position["xyz".index(field_name)] = value
+                stops[index]["position"] = position
+        elif name in TASK_AXES:
             key, index = TASK_AXES[name]
             if index is None:
                 data["task"][key] = value

@@ -331,3 +331,22 @@ place_y = [0.10, 0.15]
 def parse_sweep_file(path):
     from scara_ocp.studies.sweep import read_sweep_file
     return read_sweep_file(path)
+
+
+def test_a_sweep_over_stop_positions(tmp_path):
+    # The seed's round trip with its place moved along y: stop 1 is swept; the cycle stays
+    # periodic, and moving stop 0 would move the last stop with it.
+    data = copy.deepcopy(BASE)
+    data["task"] = {"stops": [{"position": [0.40, -0.15, 0.10], "payload": 1.0},
+                              {"position": [0.40, 0.15, 0.10]},
+                              {"position": [0.40, -0.15, 0.10]}], "periodic": True}
+    data["methods"]["run"] = ["poly4567"]
+    data["sweep"] = {"stop1_y": [0.05, 0.15], "stop0_x": [0.38]}
+    sweep = parse_sweep(data, source="sweep.toml")
+    result = run_sweep(sweep, out=tmp_path, executor="serial", progress=False, figures=False)
+    rows = {row["stop1_y"]: row for row in result.rows}
+    assert [rows[y]["status"] for y in (0.05, 0.15)] == ["ok", "ok"]
+    # A shorter transfer is a shorter cycle.
+    assert rows[0.05]["duration_s"] < rows[0.15]["duration_s"]
+    with pytest.raises(ProblemFileError, match=r"sweep\.stop3_y: the task has no stops\[3\]"):
+        parse_sweep({**data, "sweep": {"stop3_y": [0.1]}}, source="sweep.toml")
