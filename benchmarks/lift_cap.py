@@ -21,7 +21,7 @@ import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, multiple_shooting, solve_ocp
 from scara_ocp.planning.ocp.path_constraints import tool_rows
-from scara_ocp.planning.task import standard_cycle
+from scara_ocp.planning.standard_cycle import standard_cycle
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 CAPS_M = (None, 0.0, 0.010, 0.025)
