@@ -310,6 +310,7 @@ def _write(robot: Robot, summary: dict, tracks: list[Track], path: Path,
     axes = figure.subplots(len(tracks), 3, squeeze=False, width_ratios=widths)
     updates = [_draw_row(track, parts, row, limits, names, times, (low, high), span)
                for track, parts, row in zip(tracks, geometry, axes)]
+    _draw_task(summary.get("task", {}), axes)
     pace = "" if slow == 1 else f", {slow:g}× slow motion"
     figure.suptitle(f"{summary['study']} ({summary['robot']}): "
                     + " vs ".join(f"{t.method} {t.duration:.3f} s" for t in tracks) + pace,
@@ -370,6 +371,22 @@ def _encode_mp4(frames: list[np.ndarray], fps: float) -> bytes:
             reason = run.stderr.decode(errors="replace").strip().splitlines()
             raise ScaraOcpError(f"ffmpeg failed: {reason[-1] if reason else run.returncode}")
         return target.read_bytes()
+
+
+def _draw_task(task: dict, axes) -> None:
+    """The summary's keep-out zones on every row, and a cycle's stops (pick and place
+    are the tool path's ends, unmarked as before)."""
+    from ..planning.keep_out import zone_from_table
+    from .plots import draw_zone
+
+    zones = [zone_from_table(zone) for zone in task.get("keep_out", [])]
+    stops = [stop["position"] for stop in task.get("stops", [])]
+    for top, side, _ in axes:
+        for zone in zones:
+            draw_zone(zone, (top,), side)
+        for position in stops:
+            top.plot(position[0], position[1], "k^", ms=5, zorder=5)
+            side.plot(position[1], position[2], "k^", ms=5, zorder=5)
 
 
 def _geometry(robot: Robot, track: Track, times: np.ndarray):

@@ -241,30 +241,31 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
             axis.text(0.02, 0.98, f"on one curve in this view: {note}", va="top",
                       transform=axis.transAxes, fontsize=7.5, color="0.2")
     for zone in (task.keep_out if task is not None else ()):
-        _draw_zone(zone, overview, top, side)
+        draw_zone(zone, (overview, top), side)
     _legend_below(figure, overview, len(tools) + 1)
     return figure
 
 
-def _draw_zone(zone, overview, top, side) -> None:
-    """A keep-out zone, hatched: its footprint from above, its outline from the side."""
+def draw_zone(zone, tops: tuple, side) -> None:
+    """A keep-out zone, hatched: its footprint on the views from above (``tops``), its
+    outline on the view from the side (y, z)."""
     from matplotlib.patches import Circle, Rectangle
 
     style = {"fc": (0.85, 0.3, 0.3, 0.25), "ec": (0.7, 0.1, 0.1), "lw": 1.0, "hatch": "//"}
     if hasattr(zone, "center"):
         (cx, cy), r = zone.center, zone.radius
-        for axis in (overview, top):
+        for axis in tops:
             axis.add_patch(Circle((cx, cy), r, **style))
         side.add_patch(Rectangle((cy - r, zone.z[0]), 2 * r, zone.z[1] - zone.z[0], **style))
         label_at = (cx, cy)
     else:
         low, high = zone.min, zone.max
-        for axis in (overview, top):
+        for axis in tops:
             axis.add_patch(Rectangle(low[:2], high[0] - low[0], high[1] - low[1], **style))
         side.add_patch(Rectangle((low[1], low[2]), high[1] - low[1], high[2] - low[2], **style))
         label_at = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
-    top.annotate("keep out", label_at, ha="center", va="center", fontsize=8,
-                 color=(0.6, 0.1, 0.1))
+    tops[-1].annotate("keep out", label_at, ha="center", va="center", fontsize=8,
+                      color=(0.6, 0.1, 0.1))
 
 
 def bars_figure(results: dict[str, MethodResult], summary: dict):

@@ -91,3 +91,29 @@ def test_bars_label_their_measures_and_add_energy(results):
     assert heights[2] == [summary[m]["energy_J"] for m in results]
     assert heights[0] == pytest.approx([r.duration for r in results.values()])
     assert not any(math.isnan(h) for h in heights[1])
+
+
+def test_zones_and_stops_are_drawn():
+    # The workspace figure and the animation draw a task's keep-out zones (one patch per
+    # view and zone) and a cycle's stops.
+    from matplotlib.figure import Figure
+
+    from scara_ocp.planning.keep_out import Box, Cylinder
+    from scara_ocp.viz.animation import _draw_task
+    from scara_ocp.viz.plots import draw_zone
+
+    zones = (Cylinder((0.44, 0.0), 0.04, (0.0, 0.6)), Box((0.2, 0.3, 0.0), (0.6, 0.35, 0.3)))
+    figure = Figure()
+    top, side, bars = figure.subplots(1, 3)
+    for zone in zones:
+        draw_zone(zone, (top,), side)
+    assert len(top.patches) == len(side.patches) == 2
+    figure = Figure()
+    axes = figure.subplots(2, 3, squeeze=False)
+    task = {"keep_out": [{"shape": "cylinder", "center": [0.44, 0.0], "radius": 0.04,
+                          "z": [0.0, 0.6]}],
+            "stops": [{"position": [0.4, -0.15, 0.1]}, {"position": [0.4, 0.15, 0.1]}]}
+    _draw_task(task, axes)
+    for top, side, _ in axes:
+        assert len(top.patches) == 1 and len(side.patches) == 1
+        assert len(top.lines) == 2 and len(side.lines) == 2   # the stops
