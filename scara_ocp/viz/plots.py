@@ -103,11 +103,18 @@ def _label(method: str, same: dict[str, str], what: str) -> str:
     return f"{method} ({what} {same[method]})" if method in same else method
 
 
-def _sampled(robot: Robot, results: dict[str, MethodResult]) -> dict[str, dict]:
+def _sampled(robot: Robot, results: dict[str, MethodResult], task=None) -> dict[str, dict]:
+    """1 kHz samples of each successful result, with the efforts of each leg's payload
+    when ``task`` is given (a cycle that carries a part one way only)."""
+    from ..verification.payloads import efforts_along, payload_pieces
+
     samples = {}
     for method, result in _successful(results).items():
         s = result.trajectory.sample(1000.0)
-        s["tau"] = robot.inverse_dynamics(s["q"], s["qd"], s["qdd"])
+        schedule = None if task is None else task.payload_schedule(
+            result.details.get("stop_times_s", [0.0] * len(task.dwells)))
+        s["tau"] = efforts_along(payload_pieces(robot, schedule, result.duration), s["t"],
+                                 s["q"], s["qd"], s["qdd"])
         s["tool"] = robot.fk(s["q"])[0]
         samples[method] = s
     return samples
@@ -305,7 +312,7 @@ def write_figures(robot: Robot, study, results: dict[str, MethodResult], limits:
     ``summary`` is the per-method summary the study already built (``summary["methods"]``
     of :func:`scara_ocp.studies.study.run_study`); nothing is recomputed here.
     """
-    samples = _sampled(robot, results)
+    samples = _sampled(robot, results, study.task)
     figures = {"joints.png": joints_figure(robot, results, limits, samples),
                "workspace.png": workspace_figure(robot, results, show="time_optimal",
                                                  samples=samples, task=study.task),
