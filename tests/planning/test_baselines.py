@@ -233,7 +233,8 @@ def test_toppra_batched_torque_constraint_matches_toppra(robot):
     scheme = constraint.DiscretizationType.Interpolation
     reference = constraint.JointTorqueConstraint(
         robot.inverse_dynamics, robot.limits.effort, np.zeros(robot.n_joints), scheme)
-    ours = _batched_torque_constraint(robot, robot.limits.effort, scheme)
+    ours = _batched_torque_constraint(robot, robot.limits.effort, scheme,
+                                      waypoints[2] - waypoints[1], np.ones(grid.size))
     for expected, got in zip(reference.compute_constraint_params(path, grid)[:5],
                              ours.compute_constraint_params(path, grid)[:5]):
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)

@@ -354,3 +354,82 @@ def test_poly4567_stretches_until_the_drive_limits_hold(drive):
         rms = report["violations"]["thermal"]["value"]
         assert 0.998 * THERMAL_DRIVE.rated_torque <= rms <= THERMAL_DRIVE.rated_torque
         assert transfer >= thermal_closed_form() * (1 - 1e-3)
+
+
+# --------------------------------------------------------------------------- friction
+# The gantry's rail with a viscous drive (flat envelope), so that friction shapes the
+# time-optimal transfer: M v̇ = ±F − b v. From rest at full force, then braking at full
+# force to rest over d, the optimum is bang-bang (closed form below); the 4-5-6-7
+# polynomial's shortest duration solves max_σ |M d s''(σ)/T² + b d s'(σ)/T| = F.
+FRICTION = 30.0                         # N s/m, joint side
+VISCOUS_DRIVE = Drive(gear_ratio=LEAD_RATIO, rotor_inertia=1.0e-5, viscous_friction=FRICTION,
+                      peak_torque=0.20)
+FORCE = LEAD_RATIO * VISCOUS_DRIVE.peak_torque   # N, the rail's force bound
+
+
+def viscous_gantry():
+    return scara_ocp.Robot(dataclasses.replace(geared_gantry().description,
+                                               drives=(VISCOUS_DRIVE, None)))
+
+
+def bang_bang_with_friction() -> float:
+    """The minimum time of the rail's 0.3 m transfer under |force| ≤ F with friction b v."""
+    rate = FRICTION / MASS
+    terminal = FORCE / FRICTION
+
+    def distance_and_time(accelerating):
+        speed = terminal * (1 - math.exp(-rate * accelerating))
+        out = terminal * (accelerating - (1 - math.exp(-rate * accelerating)) / rate)
+        braking = math.log(1 + speed / terminal) / rate
+        back = (speed + terminal) * (1 - math.exp(-rate * braking)) / rate - terminal * braking
+        return out + back, accelerating + braking
+
+    low, high = 0.0, 5.0
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if distance_and_time(middle)[0] < DISTANCE else (low, middle)
+    return distance_and_time(0.5 * (low + high))[1]
+
+
+def polynomial_with_friction() -> float:
+    """The 4-5-6-7 transfer's shortest duration, by bisection on a dense σ grid."""
+    s1 = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20]).deriv()
+    sigma = np.linspace(0.0, 1.0, 200_001)
+    low, high = 0.05, 5.0
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        force = MASS * DISTANCE * s1.deriv()(sigma) / middle**2 \
+            + FRICTION * DISTANCE * s1(sigma) / middle
+        low, high = (low, middle) if np.abs(force).max() <= FORCE else (middle, high)
+    return high
+
+
+def test_poly4567_times_friction_exactly():
+    """Friction is linear in the speed, not ∝ 1/T²: the duration is the closed form's.
+    Tolerance 1e-6: the planner samples σ at 4001 points, the reference at 200001."""
+    gantry = viscous_gantry()
+    poly = plan_poly4567(gantry, TASK.waypoints(gantry), gantry.limits)
+    assert poly.ok, poly.message
+    transfer = poly.details["segment_durations_s"][1]
+    assert transfer == pytest.approx(polynomial_with_friction(), rel=1e-6)
+    assert "effort rail" in poly.details["binding_limits"][1]
+
+
+def test_toppra_bounds_friction_and_nears_the_bang_bang_optimum():
+    """TOPP-RA takes the friction as tangent and chord bounds: its transfer may not beat
+    the closed-form optimum (it is a valid timing of one path under the same force
+    bound), comes within 1 % of it (the grid's 301 points and the tangents' last
+    refinement), and its 1 kHz efforts keep the limits."""
+    from scara_ocp.planning.baselines.toppra_path import plan_toppra
+    gantry = viscous_gantry()
+    topp = plan_toppra(gantry, TASK.waypoints(gantry), gantry.limits)
+    assert topp.ok, topp.message
+    transfer, optimum = topp.details["segment_durations_s"][1], bang_bang_with_friction()
+    assert optimum * (1 - 1e-6) <= transfer <= 1.01 * optimum
+    report = verify(gantry, topp.trajectory, gantry.limits, simulate=False,
+                    honours=topp.honours)
+    assert report["max_limit_violation"] <= 1e-6
+    # Friction at the transfer's top speed takes a real share of the force: the test
+    # is about friction, not a case where it does not matter.
+    top = np.abs(topp.trajectory.sample()["qd"][:, 0]).max()
+    assert FRICTION * top > 0.3 * FORCE

@@ -23,8 +23,9 @@ the corner speed) is stretched, by bisection to :data:`STRETCH_TOLERANCE`, until
 not; and if the cycle's RMS motor torque (repeated back to back) is above a
 ``rated_torque``, every segment is stretched by one common factor until it is not. Both
 are checked on a 1 kHz resampling (:func:`~scara_ocp.planning.baselines.toppra_path.check_limits`).
-The drive's friction is not of the ``A(σ)/T² + g`` form: its share of the effort bound
-is taken at the speeds of a 1 s move.
+The drive's friction is not of the ``A(σ)/T² + g`` form (it is linear and saturating in
+the speed): with friction, the effort bound is found by bisection on T instead of in
+closed form, on the same samples.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
 """The limit kinds a poly4567 plan is built to respect (see the module docstring)."""
 STRETCH_TOLERANCE = 1e-3     # relative width of the bisection bracket on a stretch factor
 MAX_DOUBLINGS = 10           # stretch by at most 2**10; then give up
+DURATION_TOLERANCE = 1e-9    # relative bracket of the friction-aware effort bound on T
 
 
 def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.ndarray,
@@ -89,7 +91,8 @@ def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.n
     qd = np.outer(profile(sigma, 1, kind), step)
     qdd = np.outer(profile(sigma, 2, kind), step)
     gravity = robot.inverse_dynamics(q, np.zeros_like(q), np.zeros_like(q))
-    dynamic = robot.inverse_dynamics(q, qd, qdd) - gravity   # A(σ): effort at T = 1 s
+    friction = robot.friction(qd)                              # at T = 1 s; 0 without drives
+    dynamic = robot.inverse_dynamics(q, qd, qdd) - gravity - friction   # A(σ), rigid body
     lower, upper = limits.effort[:, 0], limits.effort[:, 1]
     if np.any(gravity > upper) or np.any(gravity < lower):
         j = int(np.argmax(np.maximum(gravity - upper, lower - gravity).max(axis=0)))
@@ -101,9 +104,48 @@ def shortest_duration(robot: Robot, limits: Limits, start: np.ndarray, end: np.n
     room = np.where(np.abs(dynamic) > 1e-12 * np.abs(dynamic).max(), room, np.inf)
     per_joint = room.min(axis=0)
     j = int(np.argmin(per_joint))
-    candidates[f"effort {robot.joint_names[j]}"] = float(1.0 / np.sqrt(per_joint[j]))
+    if np.any(friction != 0.0):
+        kinematic = max(candidates.values())
+        duration, j = _friction_duration(robot, limits, dynamic, gravity, qd, kinematic)
+        if duration > kinematic:
+            candidates[f"effort {robot.joint_names[j]}"] = duration
+    else:
+        candidates[f"effort {robot.joint_names[j]}"] = float(1.0 / np.sqrt(per_joint[j]))
     binding = max(candidates, key=candidates.get)
     return candidates[binding], binding
+
+
+def _friction_duration(robot: Robot, limits: Limits, dynamic: np.ndarray,
+                       gravity: np.ndarray, qd: np.ndarray,
+                       shortest: float) -> tuple[float, int]:
+    """The shortest duration ≥ ``shortest`` (s) whose efforts ``A/T² + g + τ_f(q̇₁/T)`` fit
+    the effort limits, and the joint closest to its limit there.
+
+    A drive's friction is linear and saturating in the speed, not of the ``A/T²`` form,
+    so the closed form gives way to a bisection on T (to :data:`DURATION_TOLERANCE`
+    relative), on the same samples; slower is never worse here, the friction and the
+    dynamic terms both shrinking with the speed.
+    """
+    lower, upper = limits.effort[:, 0], limits.effort[:, 1]
+
+    def excess(duration: float) -> np.ndarray:
+        tau = dynamic / duration**2 + gravity + robot.friction(qd / duration)
+        return np.maximum(tau - upper, lower - tau).max(axis=0)
+
+    if excess(shortest).max() <= 0.0:
+        return shortest, int(np.argmax(excess(shortest)))
+    low, high = shortest, 2.0 * shortest
+    for _ in range(MAX_DOUBLINGS):
+        if excess(high).max() <= 0.0:
+            break
+        low, high = high, 2.0 * high
+    else:
+        raise ValueError(f"no duration up to {high:g} s keeps the efforts with friction "
+                         f"within their limits")
+    while high - low > DURATION_TOLERANCE * low:
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if excess(middle).max() <= 0.0 else (middle, high)
+    return high, int(np.argmax(excess(high)))
 
 
 def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,

@@ -24,7 +24,11 @@ so the motor speed is honoured, and the effort by ``|r| peak_torque``, the envel
 flat part. Its falling part above the corner speed, ``|τ_m| + k |ω_m| ≤ c``, is not of
 TOPP-RA's form (linear in the path acceleration and the squared path speed: |ω_m| is
 the path speed itself), and the thermal RMS couples the whole cycle: neither is
-honoured, and the verification reports both.
+honoured, and the verification reports both. The drive's friction is not of TOPP-RA's
+form either (it is linear in the path speed); the effort bounds are narrowed by the
+friction's tangents in the squared path speed, taken where the previous solve's timing
+went and refined over a few TOPP-RA solves (:func:`_solve_segment`); every solve bounds
+the friction from above, so the effort stays honoured.
 
 This module does not choose the path, and it is not a general verifier (that is the
 verification stage's job); it checks what it produced.
@@ -52,6 +56,10 @@ DEFAULT_GRIDPOINTS = 301
 MAX_GRIDPOINTS = 2401            # three doublings of the default (each keeps old points)
 MAX_LIMIT_SCALINGS = 5           # after the grid, shrink the offending limit at most 5 times
 VERIFY_TOLERANCE = 0.005         # relative to the bound on the value's side
+FRICTION_PASSES = 8             # TOPP-RA solves per segment at most, with friction
+FRICTION_TOLERANCE = 1e-6        # relative change of the duration that ends the passes
+TANGENT_FLOOR = 1e-6             # 1/s²: the friction's tangents are taken at x ≥ this
+FRICTION_START_HALVINGS = 30     # of the first tangents' path speed, to find a timing
 VERIFY_RATE_HZ = 1000.0
 UNBOUNDED = 1e9                  # stands for an infinite bound of a partly limited kind
 MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a dense check
@@ -222,6 +230,12 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
     honours = drives.limited_kinds(robot.description, tuple(
         k for k in HONOURS if k in kinds or k in ("position", "motor_speed")))
 
+    if "effort" in kinds and np.isinf(limits.velocity).any() and np.any(
+            robot.friction(np.ones(robot.n_joints)) != 0.0):
+        return MethodResult("toppra", "infeasible",
+                            "the drives' friction grows with the joint speed, and without "
+                            "velocity limits TOPP-RA has no speed to bound it by",
+                            solve_time_s=time.perf_counter() - started, honours=honours)
     segments, reports = [], []
     setup_time = 0.0
     for index, (start, end) in enumerate(zip(waypoints[:-1], waypoints[1:])):
@@ -308,7 +322,54 @@ def _plan_segment(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limi
 
 def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
                    bounds: dict[str, np.ndarray], count: int) -> dict[str, Any]:
-    """One TOPP-RA solve of the line from ``start`` to ``end``, rest to rest."""
+    """TOPP-RA's timing of the line from ``start`` to ``end``, rest to rest.
+
+    With friction, each solve bounds the friction from above by its tangent in the
+    squared path speed at given points (:func:`_batched_torque_constraint`): a valid
+    bound whatever the points, exact at them. The first solve takes the tangents at the
+    velocity limits' path speed (halved until a timing exists); each next one at the
+squared path speeds the previous
+    timing reached, until the duration settles (to :data:`FRICTION_TOLERANCE`
+    relative) or after :data:`FRICTION_PASSES` solves. Every pass is a valid timing; the
+    shortest is kept.
+    """
+    direction = end - start
+    velocity = _finite_bounds(bounds["velocity"]) if "velocity" in bounds else None
+    speed = _path_speed_limit(direction, velocity)
+    best = _solve_segment_once(robot, start, end, bounds, count, np.full(count, speed**2))
+    if not np.any(robot.friction(direction) != 0.0):
+        return best
+    setup, solve = best["setup_time_s"], best["solve_time_s"]
+    # A tangent taken at a speed far above the motion's overstates the friction near
+    # rest, maybe beyond the effort limit: halve the speed until a timing exists.
+    for _ in range(FRICTION_START_HALVINGS):
+        if best["trajectory"] is not None:
+            break
+        speed /= 2.0
+        best = _solve_segment_once(robot, start, end, bounds, count, np.full(count, speed**2))
+        setup, solve = setup + best["setup_time_s"], solve + best["solve_time_s"]
+    if best["trajectory"] is None:
+        return {**best, "setup_time_s": setup, "solve_time_s": solve}
+    attempt = best
+    for _ in range(FRICTION_PASSES - 1):
+        previous = attempt["trajectory"].duration
+        attempt = _solve_segment_once(robot, start, end, bounds, count,
+                                      attempt["squared_path_speed"])
+        setup, solve = setup + attempt["setup_time_s"], solve + attempt["solve_time_s"]
+        if attempt["trajectory"] is None:
+            break
+        if attempt["trajectory"].duration < best["trajectory"].duration:
+            best = attempt
+        if abs(previous - attempt["trajectory"].duration) <= FRICTION_TOLERANCE * previous:
+            break
+    return {**best, "setup_time_s": setup, "solve_time_s": solve}
+
+
+def _solve_segment_once(robot: Robot, start: np.ndarray, end: np.ndarray,
+                        bounds: dict[str, np.ndarray], count: int,
+                        tangent_points: np.ndarray) -> dict[str, Any]:
+    """One TOPP-RA solve; the friction is bounded by its tangents at ``tangent_points``,
+    (count,) squared path speeds (1/s²), one per grid point."""
     import toppra
     import toppra.algorithm as algorithm
     import toppra.constraint as constraint
@@ -322,7 +383,8 @@ def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
     if finite["velocity"] is not None:
         constraints.append(constraint.JointVelocityConstraint(finite["velocity"]))
     if finite["effort"] is not None:
-        constraints.append(_batched_torque_constraint(robot, finite["effort"], interpolation))
+        constraints.append(_batched_torque_constraint(robot, finite["effort"], interpolation,
+                                                      end - start, tangent_points))
     if finite.get("acceleration") is not None:
         constraints.append(constraint.JointAccelerationConstraint(
             finite["acceleration"], discretization_scheme=interpolation))
@@ -342,6 +404,7 @@ def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
     if parametrized is None:
         return result
     data = instance.problem_data
+    result["squared_path_speed"] = np.asarray(data.sd_vec, dtype=float) ** 2
     knots = _grid_times(data.gridpoints, data.sd_vec)
     duration = float(parametrized.duration)
 
@@ -386,15 +449,48 @@ def _jerk(path: Any, gridpoints: np.ndarray, sd: np.ndarray, times: np.ndarray):
     return jerk
 
 
-def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any):
+def _path_speed_limit(direction: np.ndarray, velocity: np.ndarray | None) -> float:
+    """The largest path speed ṡ (1/s) the velocity limits allow on the line
+    ``q = start + s · direction``, s ∈ [0, 1]; inf when nothing caps it."""
+    if velocity is None:
+        return math.inf
+    moving = np.abs(direction) > 0.0
+    caps = np.where(direction > 0, velocity[:, 1], -velocity[:, 0])[moving] \
+        / np.abs(direction[moving])
+    return float(caps.min()) if caps.size else math.inf
+
+
+def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any,
+                               direction: np.ndarray, tangent_points: np.ndarray):
     """toppra's JointTorqueConstraint, evaluating our inverse dynamics on whole grids.
 
     toppra's own ``compute_constraint_params`` calls ``inv_dyn`` once per grid point and
     per coefficient (3 N CasADi calls); this subclass makes the same three calls on the
-    (N, n) grid at once, with the same formulas (no dry friction).
+    (N, n) grid at once, with the same formulas.
+
+    TOPP-RA's form ``τ = a s̈ + b ṡ² + c`` holds for the rigid-body dynamics only. A drive's
+    friction ``τ_f(q' ṡ)`` (viscous plus smoothed Coulomb, ``q'`` constant on the line)
+    has the sign of ``q'`` and a magnitude that is concave in ``x = ṡ²``. So it is taken
+    out of ``b`` (where ``inv_dyn`` at ``ṡ = 1`` would put it, wrong at every other speed)
+    and bounded at ``tangent_points`` x0, one per grid point: on the side it pushes
+    towards, by its tangent in ``x`` (above the magnitude everywhere); on the other side,
+    by ``min(f(x0) x / x0, f(x0))`` (below it everywhere, concavity and monotony). Both
+    are exact at x0 and linear in ``x``, so TOPP-RA takes them as three rows per joint,
+    and every timing they give keeps the true efforts within the limits. The tangent's
+    slope comes from CasADi's Jacobian of the robot's own friction function. Without
+    friction the rows are the plain torque constraint's.
     """
+    import casadi as ca
     from toppra.constraint import (DiscretizationType, JointTorqueConstraint,
                                    canlinear_colloc_to_interpolate)
+
+    n = robot.n_joints
+    speed = ca.SX.sym("qd", n)
+    friction = robot.functions["friction"]
+    rate = ca.Function("friction_rate", [speed],
+                       [ca.diag(ca.jacobian(friction(speed), speed))])   # dτ_f,i/dq̇_i
+    lower, upper = effort[:, 0], effort[:, 1]
+    frictional = bool(np.any(robot.friction(direction) != 0.0))
 
     class BatchedJointTorqueConstraint(JointTorqueConstraint):
         def compute_constraint_params(self, path, gridpoints):
@@ -405,18 +501,37 @@ def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization:
             zero = np.zeros_like(p)
             c = self.inv_dyn(p, zero, zero)
             a = self.inv_dyn(p, zero, ps) - c
-            b = self.inv_dyn(p, ps, pss) - c
-            c = c + self.fs_coef * np.sign(ps)
-            dof = self.dof
-            F = np.vstack((np.eye(dof), -np.eye(dof)))
-            g = np.concatenate((self.tau_lim[:, 1], -self.tau_lim[:, 0]))
+            b = self.inv_dyn(p, ps, pss) - c - robot.friction(ps)
+            if not frictional:   # toppra's own rows, as JointTorqueConstraint makes them
+                F = np.vstack((np.eye(n), -np.eye(n)))
+                g = np.concatenate((upper, -lower))
+                if self.discretization_type == DiscretizationType.Collocation:
+                    return a, b, c, F, g, None, None
+                return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None,
+                                                       gridpoints, identical=True)
+            # Per grid point, x0 = tangent_points: the tangent f(x0) + f'(x0) (x - x0) bounds
+            # the friction's magnitude from above; min(f(x0) x / x0, f(x0)) from below
+            # (f is concave, monotone and 0 at rest), both exact at x0.
+            x0 = np.maximum(np.asarray(tangent_points, dtype=float), TANGENT_FLOOR)[:, None]
+            qd0 = ps * np.sqrt(x0)
+            value = robot.friction(qd0)
+            slope = np.array(rate.map(len(gridpoints))(qd0.T)).T * ps / (2.0 * np.sqrt(x0))
+            a3 = np.hstack([a, a, a])
+            b3 = np.hstack([b + slope, b + value / x0, b])
+            c3 = np.hstack([c + value - slope * x0, c, c + value])
+            # The tangent row holds on the side the friction pushes towards (upper for
+            # q' ≥ 0), the two lower-bound rows on the other.
+            side = np.where(ps[0] >= 0.0, 1.0, -1.0)
+            signs = np.concatenate([side, -side, -side])
+            F = np.diag(signs)
+            g = np.where(signs > 0, np.tile(upper, 3), -np.tile(lower, 3))
             if self.discretization_type == DiscretizationType.Collocation:
-                return a, b, c, F, g, None, None
-            return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints,
+                return a3, b3, c3, F, g, None, None
+            return canlinear_colloc_to_interpolate(a3, b3, c3, F, g, None, None, gridpoints,
                                                    identical=True)
 
-    return BatchedJointTorqueConstraint(robot.inverse_dynamics, effort,
-                                        np.zeros(robot.n_joints), discretization)
+    return BatchedJointTorqueConstraint(robot.inverse_dynamics, effort, np.zeros(n),
+                                        discretization)
 
 
 def _grid_times(gridpoints: np.ndarray, sd: np.ndarray) -> np.ndarray:
