@@ -1,8 +1,15 @@
 """IPOPT option variants and the exported C planner on the same NLP, in one table.
 
     python benchmarks/solvers.py --variants [--repeats K]
+    valgrind --tool=callgrind --collect-atstart=no '--toggle-collect=*OptimizeTNLP*' \
+        python benchmarks/solver_variants.py --once ROBOT '{"mumps_scaling": 0}'
 
-(solvers.py calls :func:`variants_table`.) For each built-in robot's standard cycle
+    python benchmarks/solver_variants.py --fatrop
+
+(solvers.py calls :func:`variants_table`.) ``--fatrop``: fatrop on the same NLP, from the
+same guess, at tol 1e-8 and 1e-6, on both robots (about 8 minutes). ``--once`` solves one variant once, for an
+instruction count of IPOPT's solve that the machine's load does not change (the wall and
+CPU times of the table do change with it). For each built-in robot's standard cycle
 (payloads as in solvers.py) at N = 100: the library's time-optimal stage-1 NLP, compiled
 to C as ``OcpSettings(compile=True)`` does, solved from the poly4567 guess with IPOPT
 under each option variant (the library's options plus the variant's), K times each,
@@ -145,3 +152,59 @@ def variants_table(repeats: int) -> None:
             print(f"{name:9s} {label:28s} {status:16s} {1e3 * wall:8.1f} {1e3 * cpu:7.1f} "
                   f"{iterations!s:>5s} {duration:10.6f} {(duration - reference) / reference:9.1e} "
                   f"{violation:>9s}", flush=True)
+
+
+def solve_once(name: str, options: dict) -> None:
+    """One solve of ``options`` on a robot's standard cycle; prints iterations and T*."""
+    robot = scara_ocp.load_robot(name)
+    task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
+    base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
+    segments = np.array(base.details["segment_durations_s"])
+    transcription = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
+                                          float(segments.sum()))
+    library, _, _ = compiled_library(transcription)
+    variant = PythonVariant(transcription, library,
+                            transcription.initial_guess(base.trajectory, segments), options)
+    variant.run_once()
+    status, _, _, iterations, duration, _ = variant.row()
+    print(status, iterations, duration)
+
+
+def fatrop_once(name: str, tolerance: float, max_iterations: int = 1000) -> None:
+    """fatrop on the same stage-1 NLP (structure detected from the MX graph), from
+    poly4567; prints success, iterations, wall time, T* and the largest row violation."""
+    robot = scara_ocp.load_robot(name)
+    task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
+    base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
+    segments = np.array(base.details["segment_durations_s"])
+    t = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
+                              float(segments.sum()))
+    options = {"structure_detection": "auto", "equality": t.equality, "print_time": False,
+               "fatrop": {"tol": tolerance, "max_iter": max_iterations, "print_level": 0,
+                          "mu_init": 1e-1}}
+    solver = ca.nlpsol("fatrop", "fatrop", t.symbolic(), options)
+    started = time.perf_counter()
+    solution = solver(x0=t.initial_guess(base.trajectory, segments), p=t.parameters,
+                      lbx=t.lbx, ubx=t.ubx, lbg=t.lbg, ubg=t.ubg)
+    wall = time.perf_counter() - started
+    stats = solver.stats()
+    g = np.array(solution["g"]).ravel()
+    excess = np.maximum(t.lbg - g, g - t.ubg)
+    print(name, tolerance, "converged" if stats.get("success") else "not converged",
+          stats.get("iter_count"), f"{wall:.1f} s",
+          f"T = {float(t.unpack(np.array(solution['x']).ravel())['t'][-1]):.6f} s",
+          f"violation {np.max(np.where(np.isfinite(excess), excess, 0.0)):.1e}")
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+    if len(sys.argv) == 4 and sys.argv[1] == "--once":
+        solve_once(sys.argv[2], json.loads(sys.argv[3]))
+    elif len(sys.argv) == 2 and sys.argv[1] == "--fatrop":
+        for robot_name in ("seed", "irb910sc"):
+            for tol in (1e-8, 1e-6):
+                fatrop_once(robot_name, tol)
+    else:
+        sys.exit("usage: python benchmarks/solver_variants.py --once ROBOT OPTIONS_JSON | "
+                 "--fatrop (the table: python benchmarks/solvers.py --variants)")
