@@ -120,13 +120,20 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     InvalidSetting
         If ``intervals`` is out of range.
     ScaraOcpError
-        If the prefix is not a C identifier, ``out_dir`` exists without ``force``, the
+        If the robot has drives (their friction is not in the C guess), the prefix is
+        not a C identifier, ``out_dir`` exists without ``force``, the
         CasADi wheel has no IPOPT headers and library, or the NLP's bounds depend on the
         task in a way the C planner cannot compute (the message names the rows).
     """
     if not isinstance(robot, Robot):
         raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
     prefix = _check_prefix(robot.name if prefix is None else prefix, prefix is None)
+    if robot.description.has_drives:
+        # The NLP would bound the drives (issue 14), but the C initial guess is the
+        # rigid-body poly4567 one: its effort bound has no friction.
+        raise ScaraOcpError(f"export-planner: {robot.name} has drives ([joints.drive]); the "
+                            f"C planner does not model them yet: export a robot without "
+                            f"drives")
     settings = OcpSettings(intervals=intervals)
     layout = detect_planar_scara(robot)
     casadi_dir = _casadi_dir()

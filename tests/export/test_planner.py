@@ -238,6 +238,12 @@ def test_affine_fit_refuses_a_term_it_cannot_compute():
         2.0 * task.pick[0] - 0.5 / 0.8, rel=1e-12)
 
 
+def test_refuses_a_robot_with_drives(tmp_path):
+    with pytest.raises(ScaraOcpError, match=r"irb910sc_drives has drives \(\[joints.drive\]\); "
+                                            r"the C planner does not model them yet"):
+        export_planner(scara_ocp.load_robot("irb910sc_drives"), tmp_path / "d", intervals=12)
+
+
 def test_refuses_a_robot_without_closed_form_ik(tmp_path):
     with pytest.raises(NotPlanarScara, match="joint"):
         export_planner(make_robot("twisted"), tmp_path / "twisted", intervals=12)
