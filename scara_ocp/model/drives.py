@@ -251,6 +251,13 @@ def envelope_joints(description: RobotDescription) -> tuple[int, ...]:
     return tuple(i for i, d in enumerate(drives_of(description)) if _falls(d))
 
 
+def envelope_line(drive: Drive) -> tuple[float, float]:
+    """``(k, c)`` of the envelope's falling part ``|τ_m| + k |ω_m| ≤ c``, motor side:
+    ``k = peak / (max − corner)`` in N·m s/rad and ``c = k max`` in N·m."""
+    slope = drive.peak_torque / (drive.max_speed - drive.corner_speed)
+    return slope, slope * drive.max_speed
+
+
 def envelope_rows(description: RobotDescription, qd: Any, tau: Any) -> list[Any]:
     """The falling part of the envelope as linear rows, each to lie in ``[-1, 1]``.
 
@@ -276,8 +283,7 @@ def envelope_rows(description: RobotDescription, qd: Any, tau: Any) -> list[Any]
     rows = []
     for i in envelope_joints(description):
         drive = description.drive(i)
-        slope = drive.peak_torque / (drive.max_speed - drive.corner_speed)
-        reach = slope * drive.max_speed
+        slope, reach = envelope_line(drive)
         torque = tau[i] / drive.gear_ratio
         speed = qd[i] * drive.gear_ratio
         rows += [(torque + slope * speed) / reach, (torque - slope * speed) / reach]

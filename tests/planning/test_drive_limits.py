@@ -433,3 +433,20 @@ def test_toppra_bounds_friction_and_nears_the_bang_bang_optimum():
     # is about friction, not a case where it does not matter.
     top = np.abs(topp.trajectory.sample()["qd"][:, 0]).max()
     assert FRICTION * top > 0.3 * FORCE
+
+
+def test_toppra_follows_the_envelope_to_its_closed_form():
+    """TOPP-RA bounds the envelope's falling part by tangents in the squared path speed:
+    the rail's transfer may not beat the closed form, comes within 0.5 % of it (the
+    grid of 301 points), and keeps the envelope on the 1 kHz resampling."""
+    from scara_ocp.planning.baselines.toppra_path import plan_toppra
+    gantry = geared_gantry()
+    topp = plan_toppra(gantry, TASK.waypoints(gantry), gantry.limits)
+    assert topp.ok, topp.message
+    assert "envelope" in topp.honours
+    transfer, optimum = topp.details["segment_durations_s"][1], closed_form_transfer()
+    assert optimum * (1 - 1e-6) <= transfer <= 1.005 * optimum
+    report = verify(gantry, topp.trajectory, gantry.limits, simulate=False,
+                    honours=topp.honours)
+    assert report["max_limit_violation"] <= 1e-6
+    assert report["violations"]["envelope"]["violation"] <= 1e-6

@@ -21,14 +21,13 @@ every limit it was given. :func:`check_limits` does that check for any trajector
 For a robot with drives, the joint limits are first tightened by the drives
 (:func:`scara_ocp.model.drives.drive_limits`): the velocity by the motor's ``max_speed``,
 so the motor speed is honoured, and the effort by ``|r| peak_torque``, the envelope's
-flat part. Its falling part above the corner speed, ``|τ_m| + k |ω_m| ≤ c``, is not of
-TOPP-RA's form (linear in the path acceleration and the squared path speed: |ω_m| is
-the path speed itself), and the thermal RMS couples the whole cycle: neither is
-honoured, and the verification reports both. The drive's friction is not of TOPP-RA's
-form either (it is linear in the path speed); the effort bounds are narrowed by the
-friction's tangents in the squared path speed, taken where the previous solve's timing
-went and refined over a few TOPP-RA solves (:func:`_solve_segment`); every solve bounds
-the friction from above, so the effort stays honoured.
+flat part. Its falling part above the corner speed, ``|τ_m| + k |ω_m| ≤ c``, and the
+drive's friction are not of TOPP-RA's form (linear in the path acceleration and the
+squared path speed: both grow with the path speed itself). Both are bounded by tangents
+in the squared path speed, taken where the previous solve's timing went and refined over
+a few TOPP-RA solves (:func:`_solve_segment`); every solve's bounds are valid at every
+speed, so the envelope and the effort stay honoured. The thermal RMS couples the whole
+cycle: it is not honoured, and the verification reports it.
 
 This module does not choose the path, and it is not a general verifier (that is the
 verification stage's job); it checks what it produced.
@@ -67,9 +66,9 @@ MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a den
 CHECKED_KINDS = ("position", "velocity", "acceleration", "effort", "envelope", "thermal")
 """What :func:`check_limits` can check: the joint kinds TOPP-RA constrains, and the drive
 envelope and thermal RMS torque of :mod:`scara_ocp.model.drives` (motor side)."""
-HONOURS = ("position", "velocity", "acceleration", "effort", "motor_speed")
+HONOURS = ("position", "velocity", "acceleration", "effort", "envelope", "motor_speed")
 """The limit kinds TOPP-RA is built to respect; not the jerk (see the module docstring),
-nor the drive envelope's falling part or the thermal limit."""
+nor the thermal limit."""
 
 
 @dataclass(frozen=True)
@@ -227,6 +226,8 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
         raise ValueError(f"gridpoints: expected an integer >= 3 or None, got {gridpoints!r}")
     kinds = ("velocity", "acceleration", "effort") if include_acceleration \
         else ("velocity", "effort")
+    if drives.envelope_joints(robot.description):
+        kinds += ("envelope",)
     honours = drives.limited_kinds(robot.description, tuple(
         k for k in HONOURS if k in kinds or k in ("position", "motor_speed")))
 
@@ -286,7 +287,9 @@ def _plan_segment(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limi
     setup_time = 0.0
     scalings = 0
     while True:
-        scaled = {kind: getattr(limits, kind) * scales[kind][:, None] for kind in kinds}
+        # The envelope has no Limits array: its scale multiplies the falling line's reach.
+        scaled = {kind: scales[kind] if kind == "envelope"
+                  else getattr(limits, kind) * scales[kind][:, None] for kind in kinds}
         solved = _solve_segment(robot, start, end, scaled, count)
         setup_time += solved["setup_time_s"]
         attempt = {"gridpoints": count, "toppra_time_s": solved["solve_time_s"],
@@ -324,9 +327,9 @@ def _solve_segment(robot: Robot, start: np.ndarray, end: np.ndarray,
                    bounds: dict[str, np.ndarray], count: int) -> dict[str, Any]:
     """TOPP-RA's timing of the line from ``start`` to ``end``, rest to rest.
 
-    With friction, each solve bounds the friction from above by its tangent in the
-    squared path speed at given points (:func:`_batched_torque_constraint`): a valid
-    bound whatever the points, exact at them. The first solve takes the tangents at the
+    With friction or a falling drive envelope, each solve bounds them by tangents in
+    the squared path speed at given points (:func:`_batched_torque_constraint`): valid
+    bounds whatever the points, exact at them. The first solve takes the tangents at the
     velocity limits' path speed (halved until a timing exists); each next one at the
 squared path speeds the previous
     timing reached, until the duration settles (to :data:`FRICTION_TOLERANCE`
@@ -337,8 +340,9 @@ squared path speeds the previous
     velocity = _finite_bounds(bounds["velocity"]) if "velocity" in bounds else None
     speed = _path_speed_limit(direction, velocity)
     best = _solve_segment_once(robot, start, end, bounds, count, np.full(count, speed**2))
-    if not np.any(robot.friction(direction) != 0.0):
-        return best
+    falls = [i for i in drives.envelope_joints(robot.description) if direction[i] != 0.0]
+    if not np.any(robot.friction(direction) != 0.0) and not falls:
+        return best   # nothing speed-dependent: the tangent points do not matter
     setup, solve = best["setup_time_s"], best["solve_time_s"]
     # A tangent taken at a speed far above the motion's overstates the friction near
     # rest, maybe beyond the effort limit: halve the speed until a timing exists.
@@ -378,13 +382,15 @@ def _solve_segment_once(robot: Robot, start: np.ndarray, end: np.ndarray,
     # A two-point cubic spline is the straight line, exactly (scipy's not-a-knot case).
     path = toppra.SplineInterpolator([0.0, 1.0], np.array([start, end]))
     interpolation = constraint.DiscretizationType.Interpolation
-    finite = {kind: _finite_bounds(array) for kind, array in bounds.items()}
+    finite = {kind: _finite_bounds(array) for kind, array in bounds.items()
+              if kind != "envelope"}
     constraints = []
     if finite["velocity"] is not None:
         constraints.append(constraint.JointVelocityConstraint(finite["velocity"]))
     if finite["effort"] is not None:
         constraints.append(_batched_torque_constraint(robot, finite["effort"], interpolation,
-                                                      end - start, tangent_points))
+                                                      end - start, tangent_points,
+                                                      bounds.get("envelope")))
     if finite.get("acceleration") is not None:
         constraints.append(constraint.JointAccelerationConstraint(
             finite["acceleration"], discretization_scheme=interpolation))
@@ -461,7 +467,8 @@ def _path_speed_limit(direction: np.ndarray, velocity: np.ndarray | None) -> flo
 
 
 def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any,
-                               direction: np.ndarray, tangent_points: np.ndarray):
+                               direction: np.ndarray, tangent_points: np.ndarray,
+                               envelope_scale: np.ndarray | None = None):
     """toppra's JointTorqueConstraint, evaluating our inverse dynamics on whole grids.
 
     toppra's own ``compute_constraint_params`` calls ``inv_dyn`` once per grid point and
@@ -479,6 +486,12 @@ def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization:
     and every timing they give keeps the true efforts within the limits. The tangent's
     slope comes from CasADi's Jacobian of the robot's own friction function. Without
     friction the rows are the plain torque constraint's.
+
+    A drive envelope's falling part, ``|τ| ≤ |r| c − |r| k |r q'| ṡ`` (joint side,
+    :func:`scara_ocp.model.drives.envelope_line`), is concave in ``x`` too: ``ṡ = √x`` is
+    replaced by its tangent at x0, which is above it, so the bound is conservative and
+    exact at x0. ``envelope_scale`` (n,) shrinks its reach (the verification loop's
+    refinement); None for 1.
     """
     import casadi as ca
     from toppra.constraint import (DiscretizationType, JointTorqueConstraint,
@@ -491,6 +504,15 @@ def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization:
                        [ca.diag(ca.jacobian(friction(speed), speed))])   # dτ_f,i/dq̇_i
     lower, upper = effort[:, 0], effort[:, 1]
     frictional = bool(np.any(robot.friction(direction) != 0.0))
+    falling = drives.envelope_joints(robot.description)
+    scale = np.ones(n) if envelope_scale is None else np.asarray(envelope_scale, float)
+    reach, drop = np.zeros(n), np.zeros(n)       # joint side: |τ| ≤ reach − drop · ṡ
+    for i in falling:
+        drive = robot.description.drive(i)
+        k, c = drives.envelope_line(drive)
+        ratio = abs(drive.gear_ratio)
+        reach[i] = ratio * c * scale[i]
+        drop[i] = ratio * k * ratio * abs(direction[i])
 
     class BatchedJointTorqueConstraint(JointTorqueConstraint):
         def compute_constraint_params(self, path, gridpoints):
@@ -502,7 +524,7 @@ def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization:
             c = self.inv_dyn(p, zero, zero)
             a = self.inv_dyn(p, zero, ps) - c
             b = self.inv_dyn(p, ps, pss) - c - robot.friction(ps)
-            if not frictional:   # toppra's own rows, as JointTorqueConstraint makes them
+            if not frictional and not falling:   # toppra's own rows, as it makes them
                 F = np.vstack((np.eye(n), -np.eye(n)))
                 g = np.concatenate((upper, -lower))
                 if self.discretization_type == DiscretizationType.Collocation:
@@ -511,20 +533,34 @@ def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization:
                                                        gridpoints, identical=True)
             # Per grid point, x0 = tangent_points: the tangent f(x0) + f'(x0) (x - x0) bounds
             # the friction's magnitude from above; min(f(x0) x / x0, f(x0)) from below
-            # (f is concave, monotone and 0 at rest), both exact at x0.
+            # (f is concave, monotone and 0 at rest), both exact at x0. Each row below is
+            # side · (a u + b' x + c') ≤ g, side +1 for an upper bound, -1 for a lower.
             x0 = np.maximum(np.asarray(tangent_points, dtype=float), TANGENT_FLOOR)[:, None]
-            qd0 = ps * np.sqrt(x0)
-            value = robot.friction(qd0)
-            slope = np.array(rate.map(len(gridpoints))(qd0.T)).T * ps / (2.0 * np.sqrt(x0))
-            a3 = np.hstack([a, a, a])
-            b3 = np.hstack([b + slope, b + value / x0, b])
-            c3 = np.hstack([c + value - slope * x0, c, c + value])
-            # The tangent row holds on the side the friction pushes towards (upper for
-            # q' ≥ 0), the two lower-bound rows on the other.
-            side = np.where(ps[0] >= 0.0, 1.0, -1.0)
-            signs = np.concatenate([side, -side, -side])
-            F = np.diag(signs)
-            g = np.where(signs > 0, np.tile(upper, 3), -np.tile(lower, 3))
+            root = np.sqrt(x0)
+            value = robot.friction(ps * root)
+            slope = np.array(rate.map(len(gridpoints))((ps * root).T)).T * ps / (2.0 * root)
+            pushes = np.where(ps[0] >= 0.0, 1.0, -1.0)       # the friction's sign, per joint
+            tangent = (slope, value - slope * x0)             # (x coefficient, constant)
+            chord, level = (value / x0, 0.0 * value), (0.0 * value, value)
+            rows = []                                         # (joint, side, b', c', g)
+            for side in (1.0, -1.0):
+                bound = upper if side > 0 else -lower
+                for i in range(n):
+                    friction_bounds = [tangent] if side == pushes[i] else [chord, level]
+                    for fb, fc in friction_bounds:
+                        rows.append((i, side, b[:, i] + fb[:, i], c[:, i] + fc[:, i], bound[i]))
+                        if i in falling:
+                            # + drop · (√x0/2 + x/(2√x0)) ≥ drop · ṡ, moved inside side · (…)
+                            rows.append((i, side,
+                                         b[:, i] + fb[:, i] + side * drop[i] / (2 * root[:, 0]),
+                                         c[:, i] + fc[:, i] + side * drop[i] * root[:, 0] / 2,
+                                         reach[i]))
+            joints = [r[0] for r in rows]
+            a3 = a[:, joints]
+            b3 = np.column_stack([r[2] for r in rows])
+            c3 = np.column_stack([r[3] for r in rows])
+            F = np.diag([r[1] for r in rows])
+            g = np.array([r[4] for r in rows])
             if self.discretization_type == DiscretizationType.Collocation:
                 return a3, b3, c3, F, g, None, None
             return canlinear_colloc_to_interpolate(a3, b3, c3, F, g, None, None, gridpoints,
