@@ -226,14 +226,14 @@ def test_toppra_batched_torque_constraint_matches_toppra(robot):
     # Our batched coefficients equal toppra's own per-point JointTorqueConstraint.
     import toppra
     import toppra.constraint as constraint
-    from scara_ocp.planning.baselines.toppra_path import _batched_torque_constraint
+    from scara_ocp.planning.baselines.toppra_torque import torque_constraint
     waypoints = pick_and_place_waypoints(robot)
     path = toppra.SplineInterpolator([0.0, 1.0], waypoints[1:3])
     grid = np.linspace(0.0, 1.0, 21)
     scheme = constraint.DiscretizationType.Interpolation
     reference = constraint.JointTorqueConstraint(
         robot.inverse_dynamics, robot.limits.effort, np.zeros(robot.n_joints), scheme)
-    ours = _batched_torque_constraint(robot, robot.limits.effort, scheme,
+    ours = torque_constraint(robot, robot.limits.effort, scheme,
                                       waypoints[2] - waypoints[1], np.ones(grid.size))
     for expected, got in zip(reference.compute_constraint_params(path, grid)[:5],
                              ours.compute_constraint_params(path, grid)[:5]):

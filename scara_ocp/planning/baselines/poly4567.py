@@ -22,7 +22,7 @@ flat part. A segment whose motor torques then leave the envelope's falling part 
 the corner speed) is stretched, by bisection to :data:`STRETCH_TOLERANCE`, until they do
 not; and if the cycle's RMS motor torque (repeated back to back) is above a
 ``rated_torque``, every segment is stretched by one common factor until it is not. Both
-are checked on a 1 kHz resampling (:func:`~scara_ocp.planning.baselines.toppra_path.check_limits`).
+are checked on a 1 kHz resampling (:func:`~scara_ocp.planning.baselines.limit_check.check_limits`).
 The drive's friction is not of the ``A(σ)/T² + g`` form (it is linear and saturating in
 the speed): with friction, the effort bound is found by bisection on T instead of in
 closed form, on the same samples.
@@ -222,13 +222,13 @@ def _segment(a: np.ndarray, b: np.ndarray, duration: float, kind: str) -> Trajec
 def _fits(robot: Robot, limits: Limits, segments: list[Trajectory],
           kinds: tuple[str, ...]) -> bool:
     """Whether the segments, joined, keep the drive ``kinds`` on a 1 kHz resampling."""
-    from .toppra_path import check_limits
+    from .limit_check import check_limits
     check = check_limits(robot, concatenate(segments), limits, kinds)
     return max(check.peak_ratio[k].max() for k in kinds) <= 1.0
 
 
 def _worst_joint(robot: Robot, limits: Limits, segment: Trajectory, kind: str) -> str:
-    from .toppra_path import check_limits
+    from .limit_check import check_limits
     ratio = check_limits(robot, segment, limits, (kind,)).peak_ratio[kind]
     return f"{kind} {robot.joint_names[int(np.argmax(ratio))]}"
 

@@ -37,7 +37,7 @@ from ...model.drives import drive_kinds, drive_limits, limited_kinds
 from ...errors import SolverFailed
 from ...model.robot import Robot
 from ..trajectory import MethodResult, Trajectory, concatenate
-from .toppra_path import check_limits, checked_waypoints
+from .limit_check import check_limits, checked_waypoints
 
 FACTOR_TOLERANCE = 1e-3      # relative width of the bisection bracket on the factor
 POSITION_TOLERANCE = 1e-9    # of the range: rounding, not a motion beyond it

@@ -16,7 +16,8 @@ advances, which the final check confirms.
 
 TOPP-RA enforces its constraints only at grid points. Each segment is therefore
 resampled and re-checked, and refined until it is within :data:`VERIFY_TOLERANCE` of
-every limit it was given. :func:`check_limits` does that check for any trajectory.
+every limit it was given
+(:func:`~scara_ocp.planning.baselines.limit_check.check_limits`, shared by the baselines).
 
 For a robot with drives, the joint limits are first tightened by the drives
 (:func:`scara_ocp.model.drives.drive_limits`): the velocity by the motor's ``max_speed``,
@@ -37,7 +38,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -46,6 +46,8 @@ from ...model import drives
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..trajectory import MethodResult, Trajectory, concatenate
+from .limit_check import check_limits, check_summary, checked_waypoints
+from .toppra_torque import path_speed_limit, torque_constraint
 
 # A straight line has no curvature for toppra.interpolator.propose_gridpoints to adapt
 # to (it would return its 100-point minimum), and the dynamics vary smoothly along it.
@@ -57,119 +59,12 @@ MAX_LIMIT_SCALINGS = 5           # after the grid, shrink the offending limit at
 VERIFY_TOLERANCE = 0.005         # relative to the bound on the value's side
 FRICTION_PASSES = 8             # TOPP-RA solves per segment at most, with friction
 FRICTION_TOLERANCE = 1e-6        # relative change of the duration that ends the passes
-TANGENT_FLOOR = 1e-6             # 1/s²: the friction's tangents are taken at x ≥ this
 FRICTION_START_HALVINGS = 30     # of the first tangents' path speed, to find a timing
-VERIFY_RATE_HZ = 1000.0
 UNBOUNDED = 1e9                  # stands for an infinite bound of a partly limited kind
-MIN_VERIFY_SAMPLES = 201         # short segments (a 25 mm lift) still get a dense check
 
-CHECKED_KINDS = ("position", "velocity", "acceleration", "effort", "envelope", "thermal")
-"""What :func:`check_limits` can check: the joint kinds TOPP-RA constrains, and the drive
-envelope and thermal RMS torque of :mod:`scara_ocp.model.drives` (motor side)."""
 HONOURS = ("position", "velocity", "acceleration", "effort", "envelope", "motor_speed")
 """The limit kinds TOPP-RA is built to respect; not the jerk (see the module docstring),
 nor the thermal limit."""
-
-
-@dataclass(frozen=True)
-class LimitCheck:
-    """A trajectory's peaks on a resampling, relative to limits.
-
-    Attributes
-    ----------
-    peak_ratio : dict of str to (n,) ndarray
-        For each checked kind, the largest v / (the bound on v's side): v/upper for
-        v ≥ 0, v/lower for v < 0, as in
-        :func:`scara_ocp.verification.verification.limit_excess`. Above 1 beyond the
-        limit; 0 where the joint is unlimited. For position, 1 plus the excess beyond the
-        range in units of the range (≤ 0 inside).
-    samples : int
-        Number of resampled instants: the uniform grid and the trajectory's knots.
-    """
-
-    peak_ratio: dict[str, np.ndarray]
-    samples: int
-
-    @property
-    def worst(self) -> dict[str, Any]:
-        """The largest relative excess (ratio − 1): ``{"kind", "joint" (index), "excess"}``."""
-        kind = max(self.peak_ratio, key=lambda k: self.peak_ratio[k].max())
-        joint = int(np.argmax(self.peak_ratio[kind]))
-        return {"kind": kind, "joint": joint,
-                "excess": float(self.peak_ratio[kind][joint]) - 1.0}
-
-
-def check_limits(robot: Robot, trajectory: Trajectory, limits: Limits,
-                 kinds: tuple[str, ...] = ("velocity", "effort"),
-                 rate_hz: float = VERIFY_RATE_HZ,
-                 min_samples: int = MIN_VERIFY_SAMPLES) -> LimitCheck:
-    """Resample ``trajectory`` uniformly, plus at its knots, and compare with ``limits``.
-
-    Parameters
-    ----------
-    robot : Robot
-        Gives the efforts, by its inverse dynamics (RNEA).
-    trajectory : Trajectory
-        Evaluated through its own interpolation.
-    limits : Limits
-        Position (m, rad), velocity (m/s, rad/s), acceleration (m/s², rad/s²) and
-        effort (N, N·m) limits; the rates and effort with lower < 0 < upper (infinite
-        bounds allowed).
-    kinds : tuple of str
-        Any of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"effort"``, and the
-        drive kinds ``"envelope"`` (ratio ``1 +`` :func:`scara_ocp.model.drives.envelope_excess`)
-        and ``"thermal"`` (the RMS motor torque over the whole trajectory, repeated, over
-        ``rated_torque``); a joint without that drive limit has ratio 0.
-    rate_hz : float
-        Resampling rate, Hz; endpoints included.
-    min_samples : int
-        At least this many uniform samples, however short the trajectory.
-
-    Raises
-    ------
-    ValueError
-        If a kind is unknown or its limits do not straddle zero.
-    """
-    unknown = set(kinds) - set(CHECKED_KINDS)
-    if unknown:
-        raise ValueError(f"kinds: expected some of {', '.join(CHECKED_KINDS)}, "
-                         f"got {sorted(unknown)}")
-    for kind in kinds:
-        if kind in ("envelope", "thermal"):
-            continue
-        bounds = getattr(limits, kind)
-        if kind != "position" and (np.any(bounds[:, 0] >= 0) or np.any(bounds[:, 1] <= 0)):
-            raise ValueError(f"limits.{kind}: expected lower < 0 < upper, "
-                             f"got {bounds.tolist()}")
-    count = max(min_samples, int(math.ceil(trajectory.duration * rate_hz)) + 1)
-    # The knots join the uniform grid: peaks of piecewise profiles often sit on them.
-    t = np.union1d(np.linspace(0.0, trajectory.duration, count),
-                   np.clip(trajectory.knots, 0.0, trajectory.duration))
-    q, qd, qdd = trajectory.evaluate(t)
-    values = {"position": q, "velocity": qd, "acceleration": qdd}
-    if {"effort", "envelope", "thermal"} & set(kinds):
-        values["effort"] = robot.inverse_dynamics(q, qd, qdd)
-    peak_ratio = {}
-    for kind in kinds:
-        if kind == "envelope":
-            excess = drives.envelope_excess(robot.description, qd, values["effort"])
-            peak_ratio[kind] = np.where(np.isfinite(excess), 1.0 + excess, 0.0).max(axis=0)
-            continue
-        if kind == "thermal":
-            rated = np.array([d.rated_torque for d in drives.drives_of(robot.description)])
-            rms = drives.rms_motor_torque(robot.description, t, values["effort"])
-            peak_ratio[kind] = np.where(np.isfinite(rated), rms / rated, 0.0)
-            continue
-        bounds = getattr(limits, kind)
-        v = values[kind]
-        if kind == "position":
-            with np.errstate(invalid="ignore"):   # an unbounded range: inf - inf
-                excess = np.maximum(v - bounds[:, 1], bounds[:, 0] - v) / (bounds[:, 1]
-                                                                           - bounds[:, 0])
-            peak_ratio[kind] = 1.0 + np.nan_to_num(excess, nan=-1.0).max(axis=0)
-            continue
-        peak_ratio[kind] = np.where(v >= 0.0, v / bounds[:, 1], v / bounds[:, 0]).max(axis=0)
-    return LimitCheck(peak_ratio, t.size)
 
 
 def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
@@ -271,7 +166,7 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
         "segments": reports,
         "toppra_setup_time_s": setup_time,
         "wall_time_s": elapsed,
-        "check_1khz": _check_summary(final, robot),
+        "check_1khz": check_summary(final, robot),
     }
     return MethodResult("toppra", "ok", message, trajectory, cost=trajectory.duration,
                         iterations=sum(len(r["attempts"]) for r in reports),
@@ -338,7 +233,7 @@ squared path speeds the previous
     """
     direction = end - start
     velocity = _finite_bounds(bounds["velocity"]) if "velocity" in bounds else None
-    speed = _path_speed_limit(direction, velocity)
+    speed = path_speed_limit(direction, velocity)
     best = _solve_segment_once(robot, start, end, bounds, count, np.full(count, speed**2))
     falls = [i for i in drives.envelope_joints(robot.description) if direction[i] != 0.0]
     if not np.any(robot.friction(direction) != 0.0) and not falls:
@@ -388,7 +283,7 @@ def _solve_segment_once(robot: Robot, start: np.ndarray, end: np.ndarray,
     if finite["velocity"] is not None:
         constraints.append(constraint.JointVelocityConstraint(finite["velocity"]))
     if finite["effort"] is not None:
-        constraints.append(_batched_torque_constraint(robot, finite["effort"], interpolation,
+        constraints.append(torque_constraint(robot, finite["effort"], interpolation,
                                                       end - start, tangent_points,
                                                       bounds.get("envelope")))
     if finite.get("acceleration") is not None:
@@ -455,121 +350,6 @@ def _jerk(path: Any, gridpoints: np.ndarray, sd: np.ndarray, times: np.ndarray):
     return jerk
 
 
-def _path_speed_limit(direction: np.ndarray, velocity: np.ndarray | None) -> float:
-    """The largest path speed ṡ (1/s) the velocity limits allow on the line
-    ``q = start + s · direction``, s ∈ [0, 1]; inf when nothing caps it."""
-    if velocity is None:
-        return math.inf
-    moving = np.abs(direction) > 0.0
-    caps = np.where(direction > 0, velocity[:, 1], -velocity[:, 0])[moving] \
-        / np.abs(direction[moving])
-    return float(caps.min()) if caps.size else math.inf
-
-
-def _batched_torque_constraint(robot: Robot, effort: np.ndarray, discretization: Any,
-                               direction: np.ndarray, tangent_points: np.ndarray,
-                               envelope_scale: np.ndarray | None = None):
-    """toppra's JointTorqueConstraint, evaluating our inverse dynamics on whole grids.
-
-    toppra's own ``compute_constraint_params`` calls ``inv_dyn`` once per grid point and
-    per coefficient (3 N CasADi calls); this subclass makes the same three calls on the
-    (N, n) grid at once, with the same formulas.
-
-    TOPP-RA's form ``τ = a s̈ + b ṡ² + c`` holds for the rigid-body dynamics only. A drive's
-    friction ``τ_f(q' ṡ)`` (viscous plus smoothed Coulomb, ``q'`` constant on the line)
-    has the sign of ``q'`` and a magnitude that is concave in ``x = ṡ²``. So it is taken
-    out of ``b`` (where ``inv_dyn`` at ``ṡ = 1`` would put it, wrong at every other speed)
-    and bounded at ``tangent_points`` x0, one per grid point: on the side it pushes
-    towards, by its tangent in ``x`` (above the magnitude everywhere); on the other side,
-    by ``min(f(x0) x / x0, f(x0))`` (below it everywhere, concavity and monotony). Both
-    are exact at x0 and linear in ``x``, so TOPP-RA takes them as three rows per joint,
-    and every timing they give keeps the true efforts within the limits. The tangent's
-    slope comes from CasADi's Jacobian of the robot's own friction function. Without
-    friction the rows are the plain torque constraint's.
-
-    A drive envelope's falling part, ``|τ| ≤ |r| c − |r| k |r q'| ṡ`` (joint side,
-    :func:`scara_ocp.model.drives.envelope_line`), is concave in ``x`` too: ``ṡ = √x`` is
-    replaced by its tangent at x0, which is above it, so the bound is conservative and
-    exact at x0. ``envelope_scale`` (n,) shrinks its reach (the verification loop's
-    refinement); None for 1.
-    """
-    import casadi as ca
-    from toppra.constraint import (DiscretizationType, JointTorqueConstraint,
-                                   canlinear_colloc_to_interpolate)
-
-    n = robot.n_joints
-    speed = ca.SX.sym("qd", n)
-    friction = robot.functions["friction"]
-    rate = ca.Function("friction_rate", [speed],
-                       [ca.diag(ca.jacobian(friction(speed), speed))])   # dτ_f,i/dq̇_i
-    lower, upper = effort[:, 0], effort[:, 1]
-    frictional = bool(np.any(robot.friction(direction) != 0.0))
-    falling = drives.envelope_joints(robot.description)
-    scale = np.ones(n) if envelope_scale is None else np.asarray(envelope_scale, float)
-    reach, drop = np.zeros(n), np.zeros(n)       # joint side: |τ| ≤ reach − drop · ṡ
-    for i in falling:
-        drive = robot.description.drive(i)
-        k, c = drives.envelope_line(drive)
-        ratio = abs(drive.gear_ratio)
-        reach[i] = ratio * c * scale[i]
-        drop[i] = ratio * k * ratio * abs(direction[i])
-
-    class BatchedJointTorqueConstraint(JointTorqueConstraint):
-        def compute_constraint_params(self, path, gridpoints):
-            if path.dof != self.get_dof():
-                raise ValueError(f"Wrong dimension: constraint dof ({self.get_dof()}) "
-                                 f"not equal to path dof ({path.dof})")
-            p, ps, pss = path(gridpoints, 0), path(gridpoints, 1), path(gridpoints, 2)
-            zero = np.zeros_like(p)
-            c = self.inv_dyn(p, zero, zero)
-            a = self.inv_dyn(p, zero, ps) - c
-            b = self.inv_dyn(p, ps, pss) - c - robot.friction(ps)
-            if not frictional and not falling:   # toppra's own rows, as it makes them
-                F = np.vstack((np.eye(n), -np.eye(n)))
-                g = np.concatenate((upper, -lower))
-                if self.discretization_type == DiscretizationType.Collocation:
-                    return a, b, c, F, g, None, None
-                return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None,
-                                                       gridpoints, identical=True)
-            # Per grid point, x0 = tangent_points: the tangent f(x0) + f'(x0) (x - x0) bounds
-            # the friction's magnitude from above; min(f(x0) x / x0, f(x0)) from below
-            # (f is concave, monotone and 0 at rest), both exact at x0. Each row below is
-            # side · (a u + b' x + c') ≤ g, side +1 for an upper bound, -1 for a lower.
-            x0 = np.maximum(np.asarray(tangent_points, dtype=float), TANGENT_FLOOR)[:, None]
-            root = np.sqrt(x0)
-            value = robot.friction(ps * root)
-            slope = np.array(rate.map(len(gridpoints))((ps * root).T)).T * ps / (2.0 * root)
-            pushes = np.where(ps[0] >= 0.0, 1.0, -1.0)       # the friction's sign, per joint
-            tangent = (slope, value - slope * x0)             # (x coefficient, constant)
-            chord, level = (value / x0, 0.0 * value), (0.0 * value, value)
-            rows = []                                         # (joint, side, b', c', g)
-            for side in (1.0, -1.0):
-                bound = upper if side > 0 else -lower
-                for i in range(n):
-                    friction_bounds = [tangent] if side == pushes[i] else [chord, level]
-                    for fb, fc in friction_bounds:
-                        rows.append((i, side, b[:, i] + fb[:, i], c[:, i] + fc[:, i], bound[i]))
-                        if i in falling:
-                            # + drop · (√x0/2 + x/(2√x0)) ≥ drop · ṡ, moved inside side · (…)
-                            rows.append((i, side,
-                                         b[:, i] + fb[:, i] + side * drop[i] / (2 * root[:, 0]),
-                                         c[:, i] + fc[:, i] + side * drop[i] * root[:, 0] / 2,
-                                         reach[i]))
-            joints = [r[0] for r in rows]
-            a3 = a[:, joints]
-            b3 = np.column_stack([r[2] for r in rows])
-            c3 = np.column_stack([r[3] for r in rows])
-            F = np.diag([r[1] for r in rows])
-            g = np.array([r[4] for r in rows])
-            if self.discretization_type == DiscretizationType.Collocation:
-                return a3, b3, c3, F, g, None, None
-            return canlinear_colloc_to_interpolate(a3, b3, c3, F, g, None, None, gridpoints,
-                                                   identical=True)
-
-    return BatchedJointTorqueConstraint(robot.inverse_dynamics, effort, np.zeros(n),
-                                        discretization)
-
-
 def _grid_times(gridpoints: np.ndarray, sd: np.ndarray) -> np.ndarray:
     """Times (s) of the grid points under constant path acceleration between them."""
     steps = 2.0 * np.diff(gridpoints) / (sd[:-1] + sd[1:])
@@ -593,23 +373,3 @@ def _diagnose(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,
             f"acceleration and effort limits (toppra: {return_code})")
 
 
-def _check_summary(check: LimitCheck, robot: Robot) -> dict[str, Any]:
-    worst = check.worst
-    return {"samples": check.samples,
-            "peak_ratio": {k: v.tolist() for k, v in check.peak_ratio.items()},
-            "worst": f"{worst['kind']} {robot.joint_names[worst['joint']]}",
-            "worst_excess": worst["excess"]}
-
-
-def checked_waypoints(waypoints: Any, n_joints: int) -> np.ndarray:
-    """(M, n) float array of finite waypoints with at least two different rows."""
-    array = np.asarray(waypoints, dtype=float)
-    if array.ndim != 2 or array.shape[0] < 2 or array.shape[1] != n_joints:
-        raise ValueError(f"waypoints: expected an array of shape (M >= 2, {n_joints}), "
-                         f"got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError("waypoints: expected finite joint values, got NaN or inf")
-    if np.all(array == array[0]):
-        raise ValueError("waypoints: expected at least two different configurations, "
-                         "got the same one throughout")
-    return array
