@@ -136,7 +136,7 @@ def test_unknown_honoured_kind_is_refused(geared_seed):
 
 
 def test_honours_letters_show_the_drive_kinds_measured():
-    from scara_ocp.studies.study import honours_letters
+    from scara_ocp.studies.summary_text import honours_letters
     measured = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
                 "motor_speed")
     assert honours_letters(("position", "effort", "motor_speed"), measured) == "P···E ·S"
