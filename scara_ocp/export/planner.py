@@ -38,6 +38,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ScaraOcpError
+from ..model.ik.inverse_kinematics import _BISECTIONS, _RAIL_GRID
 from ..model.ik.scara_layout import _GEOMETRY_TOL, _LIMIT_TOL, _REACH_TOL, detect_planar_scara
 from ..model.robot import Robot
 from ..planning.baselines.poly4567 import PROFILE_SAMPLES
@@ -367,7 +368,8 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
         f"#define IK_Z_SIGN {_c_number(layout.z_sign)}",
         f"#define IK_LIMIT_TOL {_c_number(_LIMIT_TOL)}",
         f"#define IK_REACH_TOL {_c_number(_REACH_TOL)}",
-        f"#define IK_GEOMETRY_TOL {_c_number(_GEOMETRY_TOL)}", "",
+        f"#define IK_GEOMETRY_TOL {_c_number(_GEOMETRY_TOL)}",
+        f"#define RAIL_GRID {_RAIL_GRID}", f"#define RAIL_BISECTIONS {_BISECTIONS}", "",
         f"/* The NLP's bounds and parameters: constant + sum of coefficient * feature, the",
         f" * features being {', '.join(FEATURES)}. */",
         f"#define N_FEATURES {len(FEATURES)}",

@@ -43,6 +43,9 @@ GUESS_TOLERANCE = 1e-10
 # The nodes hold the limits exactly; between them the efforts are checked by the NLP at
 # the middle of each interval only, as in Python (tests/planning/test_ocp.py: below 1 %).
 VIOLATION_TOLERANCE = 0.01
+# Near the seed's rail line the rail point closest to the target leaves it inside the
+# arm's inner reach (0.15 m), so the IK searches the rail's travel (0.08 m < 0.15 m).
+NEAR_THE_RAIL = {"seed": scara_ocp.PickAndPlace((0.08, 0.0, 0.1), (0.08, 0.3, 0.1))}
 
 
 @pytest.fixture(scope="module", params=["seed", "irb910sc"])
@@ -115,6 +118,8 @@ def parse(run: subprocess.CompletedProcess, tmp_path) -> tuple[float, int, dict]
 def test_duration_equals_python_minimum_time(planner, tmp_path):
     robot, export = planner
     tasks = [scara_ocp.standard_cycle(robot)] + random_tasks(robot, RANDOM_TASKS)
+    if robot.name in NEAR_THE_RAIL:
+        tasks.append(NEAR_THE_RAIL[robot.name])
     for k, task in enumerate(tasks):
         run = run_plan(export, task)
         assert run.returncode == 0, f"task {k}: {run.stderr}"
@@ -152,8 +157,15 @@ def test_samples_pass_the_python_verification(planner, tmp_path):
 @needs_compiler
 def test_initial_guess_equals_the_library_guess(planner):
     robot, export = planner
+    tasks = random_tasks(robot, 1, seed=5)
+    if robot.name in NEAR_THE_RAIL:
+        tasks.append(NEAR_THE_RAIL[robot.name])
+    for task in tasks:
+        check_initial_guess(robot, export, task)
+
+
+def check_initial_guess(robot, export, task) -> None:
     library = ctypes.CDLL(str(export.shared_library))
-    task = random_tasks(robot, 1, seed=5)[0]
     w = np.zeros(export.variables)
     time_scale = ctypes.c_double()
     result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct

@@ -4,7 +4,8 @@
  * The steps are those of the Python library, in this order:
  *   1. check the task (as scara_ocp.PickAndPlace does);
  *   2. the four via points' joint configurations by the planar-SCARA closed-form IK
- *      (scara_ocp.model.ik), on the elbow branch +1, else -1 ("auto");
+ *      (scara_ocp.model.ik), on the elbow branch +1, else -1 ("auto"), a redundant rail
+ *      searched along its travel as the library does;
  *   3. the poly4567 baseline through them: each segment's shortest duration under the
  *      velocity, acceleration, jerk and effort limits (scara_ocp.planning.baselines);
  *   4. the NLP's bounds and parameters, affine in the task's features (the maps were
@@ -150,12 +151,103 @@ static int within_limits(double q[NJ])
   return 0;
 }
 
-/* InverseKinematics.solve on one branch. A redundant rail takes the reachable rail point
- * closest to the target (the library's first choice); the library's search of the rest
- * of the rail's travel, for targets where that point fails, is not in C. */
+#if IK_RAIL >= 0
+/* inverse_kinematics._search_rail's margins at one rail position: each joint's to its
+ * range (NaN out of reach), then the target's to the arm's reach. */
+static void rail_margins(const double position[3], int branch, double rail, double values[NJ + 1])
+{
+  double q[NJ], dx = position[0] - IK_ORIGIN[0] - IK_RAIL_DIRECTION[0] * rail;
+  double dy = position[1] - IK_ORIGIN[1] - IK_RAIL_DIRECTION[1] * rail, distance = hypot(dx, dy);
+  int j;
+  for (j = 0; j < NJ; ++j) values[j] = NAN;
+  values[NJ] = fmin(distance - fabs(IK_L1 - IK_L2), IK_L1 + IK_L2 - distance) + IK_REACH_TOL;
+  if (values[NJ] >= 0.0) {
+    if (closed_form(position, 0, 0.0, branch, 1, rail, q) != 0) {
+      values[NJ] = fmin(values[NJ], -IK_REACH_TOL);
+    } else {
+      for (j = 0; j < NJ; ++j)
+        values[j] = fmin(q[j] - POSITION_LIMIT[j][0], POSITION_LIMIT[j][1] - q[j]) + IK_LIMIT_TOL;
+    }
+  }
+}
+
+static int margins_work(const double values[NJ + 1])
+{
+  int j;
+  for (j = 0; j <= NJ; ++j)
+    if (!(values[j] >= 0.0)) return 0;  /* NaN fails too */
+  return 1;
+}
+
+/* inverse_kinematics._search_rail: the rail position closest to the target's foot point
+ * that puts every joint within its range; the travel is searched on a grid, refined by
+ * bisection wherever a margin changes sign. 0, or -1 when no rail position works. */
+static int search_rail(const double position[3], int branch, double q[NJ])
+{
+  double lower = POSITION_LIMIT[IK_RAIL][0], upper = POSITION_LIMIT[IK_RAIL][1];
+  double foot = (position[0] - IK_ORIGIN[0]) * IK_RAIL_DIRECTION[0]
+                + (position[1] - IK_ORIGIN[1]) * IK_RAIL_DIRECTION[1];
+  double preferred = clip(foot, lower, upper), values[NJ + 1], table[RAIL_GRID][NJ + 1];
+  double grid[RAIL_GRID], best = 0.0;
+  int have = 0, k, c;
+  rail_margins(position, branch, preferred, values);
+  if (margins_work(values)) {
+    best = preferred;
+    have = 1;
+  } else if (values[IK_QUILL] < 0.0) {
+    return -1;  /* the height alone is out of the stroke: no rail helps */
+  } else {
+    for (k = 0; k < RAIL_GRID; ++k) {  /* numpy.linspace */
+      grid[k] = k == RAIL_GRID - 1 ? upper : lower + k * ((upper - lower) / (RAIL_GRID - 1));
+      rail_margins(position, branch, grid[k], table[k]);
+    }
+#define CONSIDER(rail, margins)                                                           \
+  if (margins_work(margins)) {                                                            \
+    double distance = fabs((rail) - preferred);                                           \
+    if (!have || distance < fabs(best - preferred)                                        \
+        || (distance == fabs(best - preferred) && (rail) < best)) {                       \
+      best = (rail);                                                                      \
+      have = 1;                                                                           \
+    }                                                                                     \
+  }
+    for (k = 0; k < RAIL_GRID; ++k) { CONSIDER(grid[k], table[k]) }
+    for (c = 0; c <= NJ; ++c) {
+      for (k = 0; k + 1 < RAIL_GRID; ++k) {
+        double a, b, at_a[NJ + 1], at_b[NJ + 1];
+        int inside_a, bisection;
+        if (!isfinite(table[k][c]) || !isfinite(table[k + 1][c])
+            || (table[k][c] >= 0.0) == (table[k + 1][c] >= 0.0))
+          continue;
+        a = grid[k];
+        b = grid[k + 1];
+        inside_a = table[k][c] >= 0.0;
+        for (bisection = 0; bisection < RAIL_BISECTIONS; ++bisection) {
+          double middle = 0.5 * (a + b), at[NJ + 1];
+          rail_margins(position, branch, middle, at);
+          if (!isfinite(at[c])) break;
+          if ((at[c] >= 0.0) == inside_a) a = middle;
+          else b = middle;
+        }
+        rail_margins(position, branch, a, at_a);
+        rail_margins(position, branch, b, at_b);
+        CONSIDER(a, at_a)
+        CONSIDER(b, at_b)
+      }
+    }
+#undef CONSIDER
+  }
+  if (!have || closed_form(position, 0, 0.0, branch, 1, best, q) != 0) return -1;
+  return within_limits(q);
+}
+#endif
+
+/* InverseKinematics.solve on one branch (a redundant rail is searched, as the library). */
 static int inverse_kinematics(const double position[3], int phi_given, double phi, int branch,
                               double q[NJ])
 {
+#if IK_RAIL >= 0
+  if (!(IK_WRIST < 0 && phi_given)) return search_rail(position, branch, q);
+#endif
   if (closed_form(position, phi_given, phi, branch, 0, 0.0, q) != 0) return -1;
   return within_limits(q);
 }
