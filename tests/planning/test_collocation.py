@@ -10,7 +10,7 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
-from scara_ocp.planning.ocp import (OcpSettings, TimeOptimal, TorqueMinimal, problem, solve,
+from scara_ocp.planning.ocp import (OcpSettings, TimeOptimal, TorqueMinimal, problem,
                                     solve_ocp)
 from scara_ocp.planning.ocp.collocation import (DEGREE, HORIZONTAL_TOLERANCE, build_collocation,
                                        collocation_roots, lagrange_basis)
@@ -23,12 +23,10 @@ N_COMPARE = 60  # intervals of both transcriptions in the cross-check
 
 @pytest.fixture(scope="module")
 def registered():
-    """``"collocation"`` known to OcpSettings and solve_ocp, as the package will have it."""
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setitem(solve.TRANSCRIBERS, "collocation", build_collocation)
-        if "collocation" not in problem.TRANSCRIPTIONS:
-            patch.setattr(problem, "TRANSCRIPTIONS", (*problem.TRANSCRIPTIONS, "collocation"))
-        yield
+    """``"collocation"`` is a transcription OcpSettings accepts and solve_ocp builds."""
+    from scara_ocp.planning.ocp.transcription import TRANSCRIPTIONS, Collocation
+    assert "collocation" in problem.TRANSCRIPTIONS
+    assert isinstance(TRANSCRIPTIONS["collocation"], Collocation)
 
 
 @pytest.fixture(scope="module")

@@ -48,7 +48,7 @@ from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory
 from .multiple_shooting import limit_scales, node_times
-from .problem import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal
+from .problem import OcpSettings
 from .path_constraints import node_constraints as task_node_constraints
 from .stagewise import StageLayout, StagewiseNlp, layout_fields
 
@@ -271,7 +271,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     tau_scale, velocity_scale = scales["effort"], scales["velocity"]
     acceleration_scale = scales["acceleration"]
     power_scale = float(np.max(tau_scale * velocity_scale))
-    energy = isinstance(objective, EnergyMinimal)
+    energy = objective.positive_power
     electrical = energy and objective.electrical(robot.description)
     state_size = 2 * n + 3
     control_size = n + 2 * n * d + (n * d if energy else 0)
@@ -279,7 +279,6 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
     forward_dynamics = robot.functions["forward_dynamics"]
     fk = robot.functions["fk"]
     weights = objective.weights_for(given, tau_scale, robot.description)  # W or R on τ²
-    regularization = objective.regularization if isinstance(objective, TimeOptimal) else 0.0
 
     parts = StagewiseNlp()
     constrain, emit, flush = parts.constrain, parts.emit, parts.flush
@@ -368,9 +367,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
             if j in inside:
                 interior_constraints(k, phase, q_j)
 
-        if isinstance(objective, TimeOptimal):
-            cost += regularization * h * ca.sumsqr(u[:n])
-        elif isinstance(objective, TorqueMinimal):
+        if not energy:   # time_optimal's regularization, or torque_minimal's W
             cost += h * ca.dot(weights, tau**2)
         else:
             power = u[n + 2 * n * d:].reshape((n, d)) * power_scale
@@ -390,7 +387,7 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
         x = x_next
 
     node_constraints(total, x[:n], x[2 * n:] * time_scale)
-    if isinstance(objective, TimeOptimal):
+    if objective.minimises_time:
         cost += ca.sum1(x[2 * n:] * time_scale)
     scales = {"velocity": velocity_scale, "effort": tau_scale, "time": np.array(time_scale),
               "power": np.array(power_scale)}

@@ -39,7 +39,8 @@ from ..task import StopSequence
 from ..trajectory import MethodResult, Trajectory, at_rest, concatenate, time_scaled, window
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
-from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
+from .problem import OcpSettings
+from .transcription import transcription_of
 
 INF = np.inf
 
@@ -109,7 +110,7 @@ class CycleTranscription:
 
 
 def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any,
-                warm_start: MethodResult, settings: OcpSettings, transcribers: dict,
+                warm_start: MethodResult, settings: OcpSettings,
                 end_yaws: list | None = None) -> CycleTranscription:
     """Transcribe the OCP of a whole cycle (see the module docstring).
 
@@ -127,8 +128,6 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
         motions are time-scaled to a fixed duration.
     settings : OcpSettings
         ``solver`` must be ``"ipopt"``; each leg gets :func:`leg_settings`.
-    transcribers : dict
-        ``{transcription name: build function}`` (``solve.TRANSCRIBERS``).
     end_yaws : list of (2,) tuples, optional
         Per leg, the unwrapped end yaws to impose (rad); by default the stops' yaws
         (:func:`scara_ocp.planning.ocp.path_constraints.end_yaw_targets`).
@@ -152,9 +151,9 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
                          f"each, got {segments.size} segments")
     leg_durations = segments.reshape(count, 3).sum(axis=1)
     departures = cycle_times(leg_durations, dwells)["departure_times_s"]
-    fixed = not isinstance(objective, TimeOptimal)
+    fixed = objective.fixed_duration is not None
     stretch = 1.0
-    if fixed and not isinstance(objective, SmoothTimeOptimal):
+    if fixed and not objective.duration_is_bound:
         stretch = (objective.duration - dwells.sum()) / float(leg_durations.sum())
         if stretch <= 0:
             raise ValueError(f"duration: {objective.duration:.4g} s leaves no time to move "
@@ -168,7 +167,7 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
         leg_objective = replace(objective, duration=target) if fixed else objective
         yaws = end_yaws[k] if end_yaws is not None else end_yaw_targets(
             carrier, leg, piece.evaluate(np.zeros(1))[0])
-        transcription = transcribers[per_leg.transcription](
+        transcription = transcription_of(per_leg).build(
             carrier, leg, limits, leg_objective, per_leg, time_scale=target, end_yaws=yaws)
         add_keep_out_rows(transcription, carrier, leg.keep_out)
         guess = transcription.initial_guess(time_scaled(piece, stretch),
@@ -261,7 +260,7 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
         motion = sum(ca.sum1(t.phase_durations_of(w)) for t, w in zip(transcriptions, symbols))
         available = (objective.duration - float(dwells.sum())) / scale
         couple("duration", motion / scale,
-               0.0 if isinstance(objective, SmoothTimeOptimal) else available, available)
+               0.0 if objective.duration_is_bound else available, available)
     w = ca.vertcat(*symbols)
     g = ca.vertcat(*g_parts, *rows)
     bounds = {"lbx": np.concatenate(lbx), "ubx": np.concatenate(ubx),

@@ -22,7 +22,6 @@ from ...errors import NotPlanarScara
 from ...model.ik.scara_layout import detect_planar_scara
 from ...model.robot import Robot
 from ..task import PickAndPlace
-from .problem import TimeOptimal
 
 INF = np.inf
 _LINEAR_YAW: "weakref.WeakKeyDictionary[Robot, tuple | None]" = weakref.WeakKeyDictionary()
@@ -161,8 +160,8 @@ def node_constraints(constrain: Callable, robot: Robot, task: PickAndPlace, obje
     if k == 0:
         if pick_yaw is not None:
             constrain(gap(pick_yaw), 0.0, 0.0, "pick yaw", k)
-        if not isinstance(objective, TimeOptimal):
-            target = objective.duration / time_scale
+        if objective.fixed_duration is not None:
+            target = objective.fixed_duration / time_scale
             constrain(ca.sum1(durations) / time_scale, target, target, "duration", k)
     elif k == sum(phases) and place_yaw is not None:
         constrain(gap(place_yaw), 0.0, 0.0, "place yaw", k)

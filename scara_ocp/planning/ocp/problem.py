@@ -76,6 +76,14 @@ class TimeOptimal:
     time_slack: float = 0.005
     name: str = "time_optimal"
 
+    minimises_time = True
+    """The cycle time is the cost: a free final time, and the smoothing stage after it."""
+    fixed_duration = None
+    """No fixed duration: the transcription's time variables are free."""
+    duration_is_bound = False
+    positive_power = False
+    """No positive-power term in the cost (that is :class:`EnergyMinimal`'s)."""
+
     def __post_init__(self):
         _check_nonnegative(self.regularization, "regularization")
         _check_nonnegative(self.time_slack, "time_slack")
@@ -107,6 +115,18 @@ class SmoothTimeOptimal:
     name: str = "time_optimal"
     kind: str = "smooth_time_optimal"
 
+    minimises_time = False
+    duration_is_bound = True
+    """``duration`` bounds the cycle time: it is reached from the stage-1 optimum, whose
+    own duration the warm start keeps (no time-scaling of the guess)."""
+    positive_power = False
+
+    @property
+    def fixed_duration(self) -> float:
+        """s: the one-leg transcriptions hold the cycle time at the bound (the smoothest
+        motion uses all the time it may); a cycle keeps it within ``[0, duration]``."""
+        return self.duration
+
     def __post_init__(self):
         _check_duration(self.duration)
 
@@ -136,6 +156,16 @@ class TorqueMinimal:
     duration: float
     weights: Any = None
     name: str = "torque_minimal"
+
+    minimises_time = False
+    duration_is_bound = False
+    positive_power = False
+    """No positive-power term in the cost."""
+
+    @property
+    def fixed_duration(self) -> float:
+        """s, the cycle time the motion must take."""
+        return self.duration
 
     def __post_init__(self):
         _check_duration(self.duration)
@@ -176,6 +206,16 @@ class EnergyMinimal:
     duration: float
     resistance: Any = None
     name: str = "energy_minimal"
+
+    minimises_time = False
+    duration_is_bound = False
+    positive_power = True
+    """The cost counts the positive mechanical power (no regeneration)."""
+
+    @property
+    def fixed_duration(self) -> float:
+        """s, the cycle time the motion must take."""
+        return self.duration
 
     def __post_init__(self):
         _check_duration(self.duration)

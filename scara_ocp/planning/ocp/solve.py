@@ -20,14 +20,13 @@ from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
 from ..trajectory import MethodResult, time_scaled
-from .collocation import build_collocation
-from .compiled import shooting_solver, solver_options
+from .compiled import solver_options
 from ..baselines.legs import cycle_times, per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
-from .multiple_shooting import build_multiple_shooting
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
+from .transcription import transcription_of
 
 IPOPT_STATUS = {
     "Solve_Succeeded": "ok",
@@ -39,8 +38,6 @@ IPOPT_STATUS = {
 }
 CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
 FEASIBILITY_TOLERANCE = 1e-6  # scaled constraint violation accepted as feasible
-TRANSCRIBERS = {"multiple_shooting": build_multiple_shooting,
-                "collocation": build_collocation}
 
 
 def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, objective,
@@ -74,18 +71,18 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     if is_cycle(task):
         result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
                               minimum_duration)
-        if isinstance(objective, TimeOptimal) and result.ok:
+        if objective.minimises_time and result.ok:
             result.details["minimum_time_s"] = result.duration
-            if objective.time_slack > 0 and settings.transcription == "multiple_shooting":
+            if objective.time_slack > 0 and transcription_of(settings).smooths:
                 result = _smooth(robot, task, limits, objective, result, settings)
         return result
     task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
     robot = task.carried_by(robot)
     result = _solve_stage(robot, task, limits, objective, warm_start, settings,
                           minimum_duration)
-    if isinstance(objective, TimeOptimal) and result.ok:
+    if objective.minimises_time and result.ok:
         result.details["minimum_time_s"] = result.duration
-        if objective.time_slack > 0 and settings.transcription == "multiple_shooting":
+        if objective.time_slack > 0 and transcription_of(settings).smooths:
             result = _smooth(robot, task, limits, objective, result, settings)
     return result
 
@@ -93,7 +90,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
 def _solve_stage(robot, task, limits, objective, warm_start, settings,
                  minimum_duration, end_yaws=None) -> MethodResult:
     if settings.continuation and settings.intervals > CONTINUATION_ABOVE \
-            and settings.transcription == "multiple_shooting":
+            and transcription_of(settings).continues:
         return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
                                       minimum_duration, end_yaws)
     return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration,
@@ -191,19 +188,20 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         raise ValueError("warm_start: expected a baseline with three segments "
                          "(rise, transfer, descent)")
     baseline_duration = float(segments.sum())
-    target = baseline_duration if isinstance(objective, TimeOptimal) else objective.duration
-    if isinstance(objective, SmoothTimeOptimal):
-        target = baseline_duration  # the stage-1 optimum, already in time
+    # A bound (the smoothing stage) starts from the stage-1 optimum, already in time.
+    target = baseline_duration if objective.fixed_duration is None \
+        or objective.duration_is_bound else objective.fixed_duration
     if end_yaws is None:
         end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
-    build = TRANSCRIBERS[settings.transcription]
-    transcription = build(robot, task, limits, objective, settings, time_scale=target,
-                          end_yaws=end_yaws)
+    method = transcription_of(settings)
+    transcription = method.build(robot, task, limits, objective, settings, time_scale=target,
+                                 end_yaws=end_yaws)
     add_keep_out_rows(transcription, robot, task.keep_out)
     stretch = target / baseline_duration
     w0 = transcription.initial_guess(time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
-    solver, solver_info = _make_solver(transcription, settings, bool(task.keep_out))
+    # Keep-out rows are added after the build: no cached solver has them.
+    solver, solver_info = method.solver(transcription, settings, augmented=bool(task.keep_out))
     setup_time = time.perf_counter() - started
 
     started = time.perf_counter()
@@ -249,7 +247,7 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
                  end_yaws=None) -> MethodResult:
     """One solve of a whole cycle's NLP (:func:`scara_ocp.planning.ocp.cycle.build_cycle`)."""
     started = time.perf_counter()
-    cycle = build_cycle(robot, task, limits, objective, warm_start, settings, TRANSCRIBERS,
+    cycle = build_cycle(robot, task, limits, objective, warm_start, settings,
                         end_yaws)
     solver = ca.nlpsol("cycle", "ipopt", cycle.nlp, solver_options(settings))
     setup_time = time.perf_counter() - started
@@ -295,24 +293,6 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
     message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, honours=honours)
-
-
-def _make_solver(transcription, settings: OcpSettings,
-                 augmented: bool = False) -> tuple[ca.Function, dict]:
-    """The solver; an NLP with rows added to its transcription's (keep-out zones) is
-    solved symbolically, as no cached or compiled solver has them."""
-    info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
-    if settings.transcription == "multiple_shooting" and not augmented:
-        return shooting_solver(transcription, settings)
-    if settings.transcription == "multiple_shooting":
-        return ca.nlpsol("ocp", "ipopt", transcription.nlp, solver_options(settings)), info
-    if settings.solver == "ipopt":
-        return ca.nlpsol("ocp", "ipopt", transcription.nlp, solver_options(settings)), info
-    options = {"structure_detection": "auto", "equality": transcription.equality,
-               "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
-                          "print_level": 5 if settings.verbose else 0, "mu_init": 1e-1},
-               "print_time": settings.verbose, "debug": False}
-    return ca.nlpsol("ocp", "fatrop", transcription.nlp, options), info
 
 
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
@@ -385,11 +365,11 @@ def _diagnosis(objective, status: str, details: dict, violation: dict[str, float
         parts.append("most violated: " + ", ".join(f"{k} by {v:.2g}" for v, k in ranked))
     if details["active_limits"]:
         parts.append("at their limits: " + ", ".join(details["active_limits"]))
-    if not isinstance(objective, TimeOptimal) and minimum_duration is not None \
+    if not objective.minimises_time and minimum_duration is not None \
             and objective.duration < minimum_duration:
         parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
                      f"time-optimal {minimum_duration:.4g} s: use at least that")
-    elif not isinstance(objective, TimeOptimal) and status == "infeasible":
+    elif not objective.minimises_time and status == "infeasible":
         parts.append(f"try a longer duration than {objective.duration:.4g} s")
     elif status == "max_iterations":
         parts.append("try more iterations or fewer intervals")

@@ -1,0 +1,101 @@
+"""The transcriptions: how an optimal control problem becomes an NLP, and which solver takes it.
+
+One interface, :class:`Transcription`, with one instance per method in
+:data:`TRANSCRIPTIONS`, chosen by :attr:`OcpSettings.transcription`. Each says how it
+builds the NLP of one leg (rise, transfer, descent), how that NLP is solved, and what it
+supports beyond the common core: the smoothing stage of ``time_optimal`` and the
+continuation to fine grids. :mod:`scara_ocp.planning.ocp.solve` and
+:mod:`scara_ocp.planning.ocp.cycle` ask it; nothing else switches on the name.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from .collocation import build_collocation
+from .compiled import shooting_solver, solver_options
+from .multiple_shooting import build_multiple_shooting
+from .problem import TRANSCRIPTIONS as NAMES, OcpSettings
+
+
+class Transcription:
+    """A transcription method.
+
+    Attributes
+    ----------
+    name : str
+        Its :attr:`OcpSettings.transcription` value.
+    smooths : bool
+        It carries the effort-rate and lift terms of ``time_optimal``'s smoothing stage.
+    continues : bool
+        A fine grid is reached by continuation from half of it (:mod:`.solve`).
+    """
+
+    name: str
+    smooths: bool
+    continues: bool
+
+    def build(self, robot: Any, task: Any, limits: Any, objective: Any, settings: OcpSettings,
+              time_scale: float, end_yaws: tuple) -> Any:
+        """The NLP of one leg: variables, bounds, constraint groups, initial guess, the
+        trajectory of a solution (``time_scale`` s, the duration the scaling assumes)."""
+        raise NotImplementedError
+
+    def solver(self, nlp: Any, settings: OcpSettings,
+               augmented: bool = False) -> tuple[ca.Function, dict]:
+        """``(solver, info)`` for an NLP of :meth:`build`; ``augmented`` when rows were
+        added to it after the build (keep-out zones), so that no cached solver fits."""
+        raise NotImplementedError
+
+
+def _symbolic() -> dict:
+    return {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
+
+
+class MultipleShooting(Transcription):
+    """Exact cubic intervals (jerk the control), efforts from the inverse dynamics; IPOPT,
+    compiled and cached when :attr:`OcpSettings.compile` (:mod:`.compiled`)."""
+
+    name, smooths, continues = "multiple_shooting", True, True
+
+    def build(self, robot, task, limits, objective, settings, time_scale, end_yaws):
+        return build_multiple_shooting(robot, task, limits, objective, settings,
+                                       time_scale=time_scale, end_yaws=end_yaws)
+
+    def solver(self, nlp, settings, augmented=False):
+        if not augmented:
+            return shooting_solver(nlp, settings)
+        return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings)), _symbolic()
+
+
+class Collocation(Transcription):
+    """Radau collocation of the forward dynamics; IPOPT, or fatrop with its stage
+    structure detected."""
+
+    name, smooths, continues = "collocation", False, False
+
+    def build(self, robot, task, limits, objective, settings, time_scale, end_yaws):
+        return build_collocation(robot, task, limits, objective, settings,
+                                 time_scale=time_scale, end_yaws=end_yaws)
+
+    def solver(self, nlp, settings, augmented=False):
+        if settings.solver == "ipopt":
+            return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings)), _symbolic()
+        options = {"structure_detection": "auto", "equality": nlp.equality,
+                   "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
+                              "print_level": 5 if settings.verbose else 0, "mu_init": 1e-1},
+                   "print_time": settings.verbose, "debug": False}
+        return ca.nlpsol("ocp", "fatrop", nlp.nlp, options), _symbolic()
+
+
+TRANSCRIPTIONS: dict[str, Transcription] = {
+    method.name: method for method in (MultipleShooting(), Collocation())}
+"""Every transcription by name; the names are :data:`scara_ocp.planning.ocp.problem.TRANSCRIPTIONS`."""
+assert tuple(TRANSCRIPTIONS) == NAMES, "problem.TRANSCRIPTIONS names the same methods"
+
+
+def transcription_of(settings: OcpSettings) -> Transcription:
+    """The transcription ``settings`` choose (validated by :class:`OcpSettings`)."""
+    return TRANSCRIPTIONS[settings.transcription]
