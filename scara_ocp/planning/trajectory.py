@@ -204,6 +204,10 @@ class Status(str, Enum):
     KEEP_OUT = "keep_out"
     """A baseline whose motion enters a keep-out zone of the task (the message says where);
     the motion is kept, and still warm-starts the OCPs."""
+    LIMIT_EXCEEDED = "limit_exceeded"
+    """The 1 kHz verification finds a limit the method honours exceeded by more than
+    :data:`scara_ocp.verification.verification.HONOURED_TOLERANCE` (the message says which,
+    where and by how much); the motion is kept for inspection."""
 
     __str__ = str.__str__
     __format__ = str.__format__

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits
 from ..model.drives import DRIVE_KINDS
-from ..planning.trajectory import MethodResult, Trajectory
+from ..planning.trajectory import MethodResult, Status, Trajectory
 from .clearance import clearance_figures
 from .drive_checks import drive_violations, electrical_figures
 from .payloads import efforts_along, payload_pieces, piecewise_replay
@@ -70,6 +70,18 @@ JUMP_RELATIVE = 1e-6
 """An acceleration change across a knot counts as a jump above this fraction of the
 largest |q̈| of the samples: a continuous acceleration changes across the ±10⁻⁹ T probe
 by 2·10⁻⁹ T·|jerk| only, about 10⁻⁸ of that scale for a rest-to-rest move."""
+
+HONOURED_TOLERANCE = 0.01
+"""The largest normalised excess over a limit a method honours that the verification
+accepts (1 %). Beyond it, :func:`verify_result` turns an ``ok`` result into
+``limit_exceeded``: between the transcription's check points, or on a grid too coarse
+for the limits, the motion leaves a limit it claims to keep."""
+
+NEGLIGIBLE_JUMP = 1e-3
+"""A jump of at most this fraction of ``jerk limit / rate`` (the acceleration the jerk limit
+builds in one resampling step) is not counted as an unbounded jerk: it is the solver's
+tolerance on a continuous acceleration (e.g. 8·10⁻⁵ rad/s² at a rest where the OCP sets
+q̈ = 0), far below anything the resampling could tell from a continuous motion."""
 
 FINITE_DIFFERENCE_STEP = 1e-7
 """Of the duration: the forward step that differentiates q̈ when a trajectory gives no
@@ -269,8 +281,10 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
     are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
     ``mujoco``). ``task``, if given, is the one source of the payload: each part of the
     motion is checked with the payload its leg carries (``task.payload_schedule`` at the
-    result's ``details["stop_times_s"]``). A result without a trajectory is left as it
-    is. Returns ``result.verification``.
+    result's ``details["stop_times_s"]``). An ``ok`` result that exceeds a limit it
+    honours by more than :data:`HONOURED_TOLERANCE` gets the status ``limit_exceeded``
+    and a message saying where. A result without a trajectory is left as it is. Returns
+    ``result.verification``.
     """
     if result.trajectory is not None:
         honours = [k for k in result.honours if k not in tuple(ignored)]
@@ -280,7 +294,29 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
             options["keep_out"] = task.keep_out
         result.verification = verify(robot, result.trajectory, limits, honours=honours,
                                      **options)
+        _flag_honoured_excess(result)
     return result.verification
+
+
+def _flag_honoured_excess(result: MethodResult) -> None:
+    """Status ``limit_exceeded`` for an ``ok`` result whose verification finds an honoured
+    limit beyond :data:`HONOURED_TOLERANCE`, with a message naming it."""
+    report = result.verification
+    excess = report["max_limit_violation"]
+    if not result.ok or not excess > HONOURED_TOLERANCE:   # NaN: no honoured kind
+        return
+    kind = max((k for k in report["honours"]),
+               key=lambda k: report["violations"][k]["violation"])
+    worst = report["violations"][kind]
+    where = f" of {worst['joint']}" if "joint" in worst else ""
+    when = f" at t = {worst['time_s']:.4g} s" if "time_s" in worst else ""
+    amount = "an unbounded jerk (the acceleration jumps)" if math.isinf(excess) \
+        else f"{100 * excess:.3g} % beyond its bound"
+    result.status = Status.LIMIT_EXCEEDED
+    result.message = (f"the 1 kHz verification finds the honoured {kind} limit{where} "
+                      f"exceeded{when}: {amount}, more than the "
+                      f"{100 * HONOURED_TOLERANCE:g} % accepted (a finer grid, N, checks "
+                      f"it at more points); {result.message}")
 
 
 def summarize_violations(violations: dict[str, dict[str, Any]],
@@ -514,6 +550,11 @@ def _jerk_jumps(jumps: dict[str, Any], bounds: np.ndarray, rate_hz: float,
     if not beyond.any():
         return fields
     ratio = np.where(beyond, jumps["per_joint"] * rate_hz / magnitude, 0.0)
+    beyond &= ratio > NEGLIGIBLE_JUMP
+    fields["unbounded"] = bool(beyond.any())
+    if not beyond.any():   # within the solver's tolerance of a continuous acceleration
+        return fields
+    ratio = np.where(beyond, ratio, 0.0)
     j = int(np.argmax(ratio))
     fields.update(violation=math.inf, joint=names[j], value=math.inf,
                   bound=float(magnitude[j]), time_s=float(jumps["per_joint_time_s"][j]),

@@ -9,6 +9,7 @@ torques, RMS and work have closed forms.
 
 import dataclasses
 import math
+import re
 import sys
 
 import numpy as np
@@ -553,3 +554,46 @@ def test_ignored_limits_round_trip(tmp_path):
         assert "jerk" in entry["unhonoured_violations"], method
     text = (tmp_path / "what_if" / "summary.md").read_text(encoding="utf-8")
     assert "Ignored limits (`[limits] ignore`): jerk." in text
+
+
+def test_an_honoured_limit_exceeded_beyond_the_tolerance_is_not_ok(seed):
+    """poly4567 honours the effort limit it was planned on; checked against limits half as
+    large (its peak is at 69 % of the real ones), it is beyond them by far more than the
+    1 % accepted: the result is
+    ``limit_exceeded`` and the message names the kind and the joint. At the limits it was
+    planned on it stays ``ok``."""
+    robot, waypoints = seed, scara_ocp.standard_cycle(seed).waypoints(seed)
+    planned = plan_poly4567(robot, waypoints, robot.limits)
+    verification.verify_result(robot, planned, robot.limits, simulate=False)
+    assert planned.ok, planned.message
+    tighter = dataclasses.replace(robot.limits, effort=0.5 * robot.limits.effort)
+    again = plan_poly4567(robot, waypoints, robot.limits)
+    verification.verify_result(robot, again, tighter, simulate=False)
+    assert again.status is scara_ocp.Status.LIMIT_EXCEEDED
+    assert again.verification["max_limit_violation"] > verification.HONOURED_TOLERANCE
+    assert re.match(r"the 1 kHz verification finds the honoured effort limit of \w+ exceeded "
+                    r"at t = [\d.]+ s: [\d.]+ % beyond its bound", again.message)
+
+
+@pytest.mark.parametrize("fraction, unbounded", [(1e-6, False), (10.0, True)],
+                         ids=["solver-tolerance", "real-step"])
+def test_an_acceleration_step_is_unbounded_jerk_only_above_the_negligible(seed, fraction,
+                                                                           unbounded):
+    """A step of q̈ at the start (from rest) of ``fraction · jerk limit / rate``: one far
+    below what the jerk limit builds in a 1 ms sample is the solver's tolerance on a
+    continuous acceleration, one above is an unbounded jerk."""
+    robot = seed
+    planned = plan_poly4567(robot, scara_ocp.standard_cycle(robot).waypoints(robot),
+                            robot.limits)
+    trajectory = planned.trajectory
+    step = np.zeros(robot.n_joints)
+    step[1] = fraction * robot.limits.magnitude("jerk")[1] / verification.RATE_HZ
+
+    def evaluate(t):
+        q, qd, qdd = trajectory.evaluate(t)
+        fade = np.clip(1.0 - np.atleast_1d(t) / trajectory.duration, 0.0, 1.0)[:, None]
+        return q, qd, qdd + step * fade   # a step at t = 0, fading to nothing at the end
+
+    stepped = Trajectory(trajectory.duration, evaluate, trajectory.knots)
+    report = verification.verify(robot, stepped, robot.limits, simulate=False)
+    assert report["violations"]["jerk"]["unbounded"] is unbounded
