@@ -421,7 +421,7 @@ def test_documented_example_parses(tmp_path):
     assert study.name == "seed_example" and study.robot == "seed"
     assert (study.task.pick_yaw, study.task.place_yaw) == (None, 0.0)
     assert study.limit_overrides["velocity"] == {"theta3": (-8.0, 8.0)}
-    assert study.settings.jerk_limit is True
+    assert study.settings.jerk_limit is False   # deprecated: read, without effect
     robot = load_robot(study.robot, payload_mass=study.task.payload)
     limits = study.limits_for(robot.limits, robot.joint_names)
     np.testing.assert_array_equal(limits.position[0], [-0.25, 0.25])
