@@ -190,8 +190,9 @@ _JOINT_KEYS = {"name", "sign", "offset", "position", "velocity", "acceleration",
                "effort", "link", "drive"}
 _LINK_KEYS = {"mass", "com", "inertia", "source", "radius"}
 DEFAULT_LINK_RADIUS_M = 0.03
-"""m, a link's radius where the robot file gives none ([joints.link] radius): the arm
-as a capsule around the segment between joint frames, for keep-out zones."""
+"""m, a link's radius where the robot file gives none ([joints.link] radius): the link
+as capsules around its column along the joint axis and its arm
+(:meth:`Robot.link_vertices`), for keep-out zones."""
 _PAYLOAD_KEYS = {"mass", "com", "inertia"}
 
 

@@ -108,6 +108,28 @@ def frame_poses(description: RobotDescription, q: ca.SX) -> list[ca.SX]:
     return poses
 
 
+def link_vertices(description: RobotDescription, poses: list[ca.SX]) -> ca.SX:
+    """(3, 2n + 1) world points of the arm's body: ``O_1, E_1, O_2, E_2, …, O_{n+1}``.
+
+    Link ``i`` (the one joint ``i`` moves) is the polyline ``O_i → E_i → O_{i+1}`` between
+    the origins of ``F_i`` and ``F_{i+1}``: first the column along joint ``i``'s axis
+    through ``O_i``, then the rest, square to that axis. For a DH row that is the DH
+    geometry itself, ``E_i = O_i + b_i Z_i`` (the offset ``b`` along the joint axis, then
+    the length ``a`` along the common normal), so a SCARA's first link is a column up
+    from the base and then horizontal at the arm's height. A chain joint (URDF) is split
+    the same way, along the axis the joint turns about or slides along: ``E_i`` is
+    ``O_{i+1}`` projected onto that axis. ``E_i`` coincides with an end where the link has
+    no offset (or no length). ``poses`` are :func:`frame_poses`' output.
+    """
+    axes = joint_axes(description, poses[:-1])
+    vertices = [poses[0][:3, 3]]
+    for i, axis in enumerate(axes):
+        start, end = poses[i][:3, 3], poses[i + 1][:3, 3]
+        vertices.append(start + axis * ca.dot(axis, end - start))
+        vertices.append(end)
+    return ca.horzcat(*vertices)
+
+
 def angular_jacobian(rotation: ca.SX, q: ca.SX) -> ca.SX:
     """(3, n) map from joint rates to the angular velocity of a frame, by AD.
 

@@ -19,7 +19,7 @@ from .robot_files import read_robot_file
 from .dynamics import (coriolis_matrix, friction_efforts, lagrange_inverse_dynamics,
                        mass_matrix_and_potential, rnea_inverse_dynamics)
 from ..errors import InvalidArgument, RobotFileError
-from .kinematics import frame_poses, geometric_jacobian, yaw_of
+from .kinematics import frame_poses, geometric_jacobian, link_vertices, yaw_of
 
 BUILTIN_ROBOTS = ("seed", "irb910sc", "irb910sc_drives")
 MODELS = ("rnea", "lagrange")
@@ -164,6 +164,7 @@ class Robot:
         return {
             "fk": function("fk", [q], [tool[:3, 3], tool[:3, :3]]),
             "frame_poses": function("frame_poses", [q], [frames]),
+            "link_vertices": function("link_vertices", [q], [link_vertices(d, poses)]),
             "jacobian": function("jacobian", [q], [jacobian]),
             "reduced_jacobian": function("reduced_jacobian", [q], [reduced]),
             "yaw": function("yaw", [q], [yaw_of(tool[:3, :3])]),
@@ -238,6 +239,17 @@ class Robot:
         if frames.ndim == 3:  # a batch (N, 4, 4·count)
             return frames.reshape(-1, 4, count, 4).transpose(0, 2, 1, 3)
         return frames.reshape(4, count, 4).transpose(1, 0, 2)
+
+    def link_vertices(self, q: Any) -> np.ndarray:
+        """(2n+1, 3) world points of the arm's body, m: ``O_1, E_1, O_2, …, O_{n+1}``.
+
+        Link ``i`` is the polyline ``O_i → E_i → O_{i+1}`` (column along joint ``i``'s axis,
+        then square to it: :func:`scara_ocp.model.kinematics.link_vertices`), the one
+        geometry of keep-out zones, their verification and the figures. A batch q of
+        shape (N, n) gives (N, 2n+1, 3).
+        """
+        (vertices,) = self._call("link_vertices", q)
+        return np.swapaxes(vertices, -1, -2)
 
     def yaw(self, q: Any) -> np.ndarray | float:
         """Tool yaw φ (rad): angle of the tool x axis in the world x–y plane."""
@@ -366,6 +378,7 @@ def _bake_payload(function: ca.Function, payload_mass: float) -> ca.Function:
 _OUTPUT_NAMES = {
     "fk": ("position", "rotation"),
     "frame_poses": ("poses",),
+    "link_vertices": ("vertices",),
     "jacobian": ("jacobian",),
     "reduced_jacobian": ("jacobian",),
     "yaw": ("phi",),

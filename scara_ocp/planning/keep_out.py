@@ -5,10 +5,15 @@ axis-aligned :class:`Box` (a fixture, a wall). Each gives the signed distance of
 to it, m (negative inside), in numbers (the verification) or as a CasADi expression (the
 OCP's rows).
 
-The robot's body is the tool point and its links: the polyline through the origins of
-its joint frames, from the base to the tool (:meth:`Robot.frame_poses`), each segment a
-capsule of the link's radius (``[joints.link] radius`` in the robot file, default
-:data:`scara_ocp.model.description.DEFAULT_LINK_RADIUS_M`). A segment is represented
+The robot's body is the tool point and its links. Link ``i`` (moved by joint ``i``) follows
+the DH geometry: the polyline ``O_i → E_i → O_{i+1}`` from the origin of its joint frame
+up (or down) the joint's axis by the offset ``b``, then along the common normal by the
+length ``a`` to the next frame's origin (:meth:`Robot.link_vertices`, the one source of
+this geometry for the OCP's rows, the verification and the figures). The column along
+the axis is part of the link's body (the joint housing is there), with the same radius:
+each segment is a capsule of the link's radius (``[joints.link] radius`` in the robot
+file, default :data:`scara_ocp.model.description.DEFAULT_LINK_RADIUS_M`). A chain read
+from a URDF is split the same way along each joint's axis. Each segment is represented
 by :data:`POINTS_PER_LINK` points along it: the clearance of a link is the smallest
 distance of its points less its radius, which misses at most half the spacing of the
 points on a segment that grazes a zone edge-on (documented, not hidden). Nothing here
@@ -158,22 +163,39 @@ def zone_from_table(table: dict) -> Zone:
     return Box(table["min"], table["max"])
 
 
-def link_points(frames: np.ndarray) -> np.ndarray:
-    """(K, L, POINTS_PER_LINK, 3) points along the L link segments of (K, L + 1, 4, 4)
-    frame poses (m)."""
-    origins = np.asarray(frames, dtype=float)[..., :3, 3]
-    fractions = np.linspace(0.0, 1.0, POINTS_PER_LINK)[None, None, :, None]
-    start, end = origins[:, :-1, None, :], origins[:, 1:, None, :]
-    return start + fractions * (end - start)
+def _fractions() -> np.ndarray:
+    """(2 POINTS_PER_LINK,) where a link's points lie: POINTS_PER_LINK along each of its two
+    segments, 0–1 along the first (the column), 1–2 along the second."""
+    along = np.linspace(0.0, 1.0, POINTS_PER_LINK)
+    return np.concatenate([along, 1.0 + along])
 
 
-def clearances(zones: tuple, frames: np.ndarray, radii: np.ndarray) -> np.ndarray:
+def _point_on_link(start: Any, elbow: Any, end: Any, fraction: float) -> Any:
+    """The point at ``fraction`` (0–2, :func:`_fractions`) along the polyline start → elbow
+    → end; numbers or CasADi expressions alike."""
+    if fraction <= 1.0:
+        return start + fraction * (elbow - start)
+    return elbow + (fraction - 1.0) * (end - elbow)
+
+
+def link_points(vertices: np.ndarray) -> np.ndarray:
+    """(K, L, 2 POINTS_PER_LINK, 3) points along the L links, m, from the (K, 2L + 1, 3)
+    body vertices of :meth:`Robot.link_vertices` (link ``i``: vertices ``2i, 2i+1,
+    2i+2``)."""
+    vertices = np.asarray(vertices, dtype=float)
+    start, elbow, end = (vertices[:, k:-1 if k < 2 else None:2, None, :] for k in range(3))
+    return np.concatenate([_point_on_link(start, elbow, end, f) for f in _fractions()],
+                          axis=2)
+
+
+def clearances(zones: tuple, vertices: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """(K, Z, L + 1) clearance, m: per sample, zone and body part (the L links, less their
-    radii (L,), m, then the tool point), negative where it is inside the zone."""
-    frames = np.asarray(frames, dtype=float)
-    points = link_points(frames)
+    radii (L,), m, then the tool point, the last vertex), negative where it is inside the
+    zone; ``vertices`` (K, 2L + 1, 3) m from :meth:`Robot.link_vertices`."""
+    vertices = np.asarray(vertices, dtype=float)
+    points = link_points(vertices)
     count, links = points.shape[:2]
-    tool = frames[:, -1, :3, 3]
+    tool = vertices[:, -1, :]
     out = np.empty((count, len(zones), links + 1))
     for z, zone in enumerate(zones):
         distance = zone.signed_distance(points.reshape(-1, 3)).reshape(count, links, -1)
@@ -182,19 +204,26 @@ def clearances(zones: tuple, frames: np.ndarray, radii: np.ndarray) -> np.ndarra
     return out
 
 
-def clearance_expressions(zones: tuple, frames: Any, radii: Any, links: int) -> Any:
+def body_part(index: int, joint_names: Any) -> str:
+    """The name of body part ``index`` of :func:`clearances`' last axis: ``"link <joint>"``
+    (the link moved by that joint) or ``"tool"``."""
+    return "tool" if index == len(joint_names) else f"link {joint_names[index]}"
+
+
+def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int) -> Any:
     """The clearance rows at one node, m: per zone, each link point less its radius and the
-    tool point; ``frames`` the (4, 4 (L + 1)) symbolic output of ``frame_poses``."""
-    origins = [frames[:3, 4 * i + 3] for i in range(links + 1)]
+    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``."""
+    columns = [vertices[:, k] for k in range(2 * links + 1)]
     rows = []
     for zone in zones:
         for i in range(links):
-            for fraction in np.linspace(0.0, 1.0, POINTS_PER_LINK):
-                point = origins[i] + fraction * (origins[i + 1] - origins[i])
+            start, elbow, end = columns[2 * i:2 * i + 3]
+            for fraction in _fractions():
+                point = _point_on_link(start, elbow, end, float(fraction))
                 rows.append(zone.distance_expression(point) - float(radii[i]))
-        rows.append(zone.distance_expression(origins[-1]))
+        rows.append(zone.distance_expression(columns[-1]))
     return ca.vertcat(*rows)
 
 
-__all__ = ["Box", "Cylinder", "POINTS_PER_LINK", "Zone", "clearance_expressions",
+__all__ = ["Box", "Cylinder", "POINTS_PER_LINK", "Zone", "body_part", "clearance_expressions",
            "clearances", "link_points", "zone_from_table"]

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..model.robot import Robot
-from .keep_out import Box, Cylinder
+from .keep_out import Box, Cylinder, body_part, clearances
 from .short_way import short_way
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
@@ -179,7 +179,7 @@ class PickAndPlace:
         failures = []
         for branch in branches:
             try:
-                return self._waypoints(robot, branch)
+                return _clear_at_stops(self, robot, self._waypoints(robot, branch))
             except UnreachableError as exc:
                 failures.append(str(exc))
         if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
@@ -401,7 +401,7 @@ class StopSequence:
         failures = []
         for branch in branches:
             try:
-                return self._waypoints(robot, branch)
+                return _clear_at_stops(self, robot, self._waypoints(robot, branch))
             except UnreachableError as exc:
                 failures.append(str(exc))
         if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
@@ -452,6 +452,34 @@ def _check_zones(task: Any, points: dict[str, Any]) -> None:
                 raise ValueError(f"keep_out[{k}]: the {zone.describe()} contains {label} at "
                                  f"{list(point)} m")
     object.__setattr__(task, "keep_out", zones)
+
+
+def _clear_at_stops(task: Any, robot: Robot, rows: np.ndarray) -> np.ndarray:
+    """``rows`` (the waypoints, a stop every third row), unless the robot's body at a stop
+    is inside a zone (:func:`~scara_ocp.planning.keep_out.clearances`, the geometry the
+    plans and their verification use).
+
+    Raises
+    ------
+    UnreachableError
+        ``"keep_out[k]: ..."``, naming the zone, the stop and the link.
+    """
+    if not task.keep_out:
+        return rows
+    stops = rows[::3]
+    labels = ([f"stops[{k}]" for k in range(len(stops))] if is_cycle(task)
+              else ["pick", "place"])
+    values = clearances(task.keep_out, robot.link_vertices(stops),
+                        robot.description.link_radius)
+    for k, label in enumerate(labels):
+        for z, zone in enumerate(task.keep_out):
+            part = int(np.argmin(values[k, z]))
+            if values[k, z, part] < 0:
+                raise UnreachableError(
+                    f"keep_out[{z}]: the {zone.describe()} contains the robot's "
+                    f"{body_part(part, robot.joint_names)} at {label} "
+                    f"({-values[k, z, part] * 1e3:.3g} mm inside)")
+    return rows
 
 
 def _zones_dict(zones: tuple) -> dict[str, Any]:

@@ -1,6 +1,7 @@
 """How far a motion stays from the task's keep-out zones, on its resampling.
 
-The tool point and the points along each link (:mod:`scara_ocp.planning.keep_out`) are
+The tool point and the points along each link (its column along the joint axis and its
+arm, :mod:`scara_ocp.planning.keep_out`) are
 measured against every zone at each sample; ``min_clearance_m`` is the smallest
 clearance, negative where the robot enters a zone, with where and when that happens.
 This module measures; the study decides what a negative clearance means for a method.
@@ -12,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planning.keep_out import clearances
+from ..planning.keep_out import body_part, clearances
 
 
 def clearance_figures(robot: Any, zones: tuple, t: np.ndarray, q: np.ndarray) -> dict[str, Any]:
@@ -28,13 +29,11 @@ def clearance_figures(robot: Any, zones: tuple, t: np.ndarray, q: np.ndarray) ->
     """
     if not zones:
         return {}
-    values = clearances(zones, robot.frame_poses(q), robot.description.link_radius)
+    values = clearances(zones, robot.link_vertices(q), robot.description.link_radius)
     k, z, part = np.unravel_index(int(np.argmin(values)), values.shape)
-    links = values.shape[2] - 1
     return {"min_clearance_m": float(values[k, z, part]),
             "clearance": {"zone": int(z), "shape": zones[z].describe(),
-                          "part": "tool" if part == links
-                          else f"link {robot.joint_names[part]}",
+                          "part": body_part(int(part), robot.joint_names),
                           "time_s": float(t[k]),
                           "position": robot.fk(q[k])[0].tolist()}}
 

@@ -4,7 +4,7 @@
 methods in one, in sync. MP4 when ffmpeg is available, GIF otherwise (or as asked). Each
 row shows one method, in three panels:
 
-- the robot from above (x–y), drawn from ``Robot.frame_poses``, with the tool path and a
+- the robot from above (x–y), drawn from ``Robot.link_vertices``, with the tool path and a
   pointer along the tool's x axis (its yaw);
 - the robot from the side (y–z);
 - one horizontal bar per joint, the current |effort| / limit, with the peak so far.
@@ -390,10 +390,11 @@ def _draw_task(task: dict, axes) -> None:
 
 
 def _geometry(robot: Robot, track: Track, times: np.ndarray):
-    """The CSV sample of each frame, the frames' joint origins (F, n+1, 3) in m, the tool
-    path (N, 3) in m and the tool yaw of each frame (F,) in rad."""
+    """The CSV sample of each frame, the arm's body (F, 2n+1, 3) in m (the links as the
+    keep-out zones see them, :meth:`Robot.link_vertices`: columns along the joint axes,
+    then the arms), the tool path (N, 3) in m and the tool yaw of each frame (F,) in rad."""
     indices = sample_indices(track.t, times)
-    origins = robot.frame_poses(track.q[indices])[:, :, :3, 3]
+    origins = robot.link_vertices(track.q[indices])
     yaw = np.atleast_1d(robot.yaw(track.q[indices])).ravel()
     return indices, origins, robot.frame_poses(track.q)[:, -1, :3, 3], yaw
 

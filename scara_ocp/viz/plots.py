@@ -208,7 +208,7 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
         trajectory = results[show].trajectory
         for k, t in enumerate(np.linspace(0.0, trajectory.duration, 5)):
             q = trajectory.evaluate(np.array([t]))[0][0]
-            origins = robot.frame_poses(q)[:, :3, 3]
+            origins = robot.link_vertices(q)
             shade = 0.25 + 0.6 * k / 4
             overview.plot(origins[:, 0], origins[:, 1], "-o", color=(shade, shade, shade),
                           lw=2.0, ms=3, zorder=0)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.planning.keep_out import Box, Cylinder, zone_from_table
+from scara_ocp.planning.keep_out import (Box, Cylinder, clearance_expressions, clearances,
+                                       link_points, zone_from_table)
 from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.verification.clearance import clearance_figures
 
@@ -115,3 +116,57 @@ def test_link_radius_comes_from_the_robot_file(tmp_path):
     path.write_text(marked, encoding="utf-8")
     assert scara_ocp.load_robot(path).description.link_radius.tolist() == \
         [0.045] + [DEFAULT_LINK_RADIUS_M] * 3     # mm in the file, m inside
+
+
+# The irb910sc at q = 0: its first DH row has b = 0.2 m and a = 0.4 m, so link theta1 is
+# the column from the base up to z = b, then horizontal along +x at z = b to x = a.
+IRB = scara_ocp.load_robot("irb910sc")
+Q_ZERO = np.array([0.0, 0.0, 0.05, 0.0])
+
+
+def test_the_first_link_is_a_column_then_horizontal_at_the_arm_height():
+    row, radius = IRB.description.joints[0], IRB.description.link_radius[0]
+    vertices = IRB.link_vertices(Q_ZERO)
+    np.testing.assert_allclose(vertices[:3], [[0, 0, 0], [0, 0, row.b], [row.a, 0, row.b]],
+                               atol=1e-12)
+    # A box under the arm, 0.1 m below it and 0.1 m beside the column: the horizontal
+    # part is nearest, b - 0.1 m away less the radius. The straight base-to-elbow
+    # segment of before went through the box's top face.
+    below = Box((0.1, -0.05, 0.0), (0.3, 0.05, row.b - 0.1))
+    values = clearances((below,), IRB.link_vertices(Q_ZERO[None]), IRB.description.link_radius)
+    assert values[0, 0, 0] == pytest.approx(0.1 - radius, abs=1e-12)
+    # A box whose near face is half a radius from the column's axis: the column is in it
+    # by half a radius (the horizontal part is 0.1 m above the box).
+    beside = Box((radius / 2, -0.05, 0.05), (0.2, 0.05, row.b - 0.1))
+    values = clearances((beside,), IRB.link_vertices(Q_ZERO[None]), IRB.description.link_radius)
+    assert values[0, 0, 0] == pytest.approx(-radius / 2, abs=1e-12)
+
+
+def test_the_ocp_rows_measure_the_verifications_geometry():
+    zones = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
+    q = np.array([0.3, -0.7, 0.08, 0.2])
+    symbol = ca.SX.sym("q", IRB.n_joints)
+    rows = clearance_expressions(zones, IRB.functions["link_vertices"](symbol),
+                                 IRB.description.link_radius, IRB.n_joints)
+    values = np.array(ca.Function("rows", [symbol], [rows])(q)).ravel()
+    points = link_points(IRB.link_vertices(q[None]))[0]           # (L, P, 3)
+    expected = []
+    for zone in zones:
+        for link, radius in zip(points, IRB.description.link_radius):
+            expected.extend(zone.signed_distance(link) - radius)
+        expected.extend(zone.signed_distance(IRB.fk(q)[0]))
+    np.testing.assert_allclose(values, expected, atol=2e-6)     # the rows' smoothing ε
+
+
+def test_a_zone_that_holds_a_link_at_a_stop_is_refused():
+    # A cylinder round the base's column, under the arm: it holds no stop's tool point,
+    # but link theta1's column goes through it at every configuration, deepest at its
+    # mid-height sample (z = 0.05 m), 0.05 m from the wall, top and bottom.
+    radius = IRB.description.link_radius[0]
+    task = scara_ocp.PickAndPlace((0.4, -0.25, 0.1), (0.4, 0.25, 0.1),
+                                  keep_out=(Cylinder((0.0, 0.0), 0.05, (0.0, 0.1)),))
+    depth = f"{(0.05 + radius) * 1e3:.3g}"
+    with pytest.raises(scara_ocp.UnreachableError,
+                       match=rf"^keep_out\[0\]: the cylinder at \[0\.0, 0\.0\] m, .* contains "
+                             rf"the robot's link {IRB.joint_names[0]} at pick \({depth} mm inside\)$"):
+        task.waypoints(IRB)

@@ -30,11 +30,11 @@ def add_keep_out_rows(transcription, robot: Robot, zones: tuple,
         return
     nlp = transcription.symbolic() if hasattr(transcription, "symbolic") else transcription.nlp
     w = nlp["x"]
-    frames = robot.functions["frame_poses"]
+    vertices = robot.functions["link_vertices"]
     radii = robot.description.link_radius
     rows, groups, start = [], [], int(transcription.lbg.size)
     for k in range(transcription.intervals + 1):
-        row = clearance_expressions(zones, frames(transcription.positions_at(w, k)), radii,
+        row = clearance_expressions(zones, vertices(transcription.positions_at(w, k)), radii,
                                     robot.n_joints)
         groups.append(("keep-out", k, slice(start, start + row.shape[0])))
         start += row.shape[0]
