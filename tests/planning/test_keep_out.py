@@ -170,3 +170,21 @@ def test_a_zone_that_holds_a_link_at_a_stop_is_refused():
                        match=rf"^keep_out\[0\]: the cylinder at \[0\.0, 0\.0\] m, .* contains "
                              rf"the robot's link {IRB.joint_names[0]} at pick \({depth} mm inside\)$"):
         task.waypoints(IRB)
+
+
+def test_a_urdf_chain_splits_its_links_along_the_joint_axes(tmp_path):
+    # The irb910sc through URDF is a general chain whose base frame is already at the arm's
+    # height (the URDF puts the DH offset b into the fixed pedestal, which is no link):
+    # its links are the same polylines as the DH robot's, from the first joint frame on.
+    from scara_ocp.model.urdf import side_file_text
+    path = tmp_path / "irb910sc.urdf"
+    path.write_text(IRB.to_urdf(), encoding="utf-8")
+    (tmp_path / "irb910sc.urdf.toml").write_text(side_file_text(IRB.description),
+                                                 encoding="utf-8")
+    chain = scara_ocp.load_robot(path)
+    assert chain.description.chain and not chain.description.dh
+    q = np.array([0.3, -0.5, 0.05, 0.2])
+    np.testing.assert_allclose(chain.link_vertices(q)[1:], IRB.link_vertices(q)[1:],
+                               atol=1e-12)
+    np.testing.assert_allclose(chain.link_vertices(q)[0], IRB.link_vertices(q)[1],
+                               atol=1e-12)
