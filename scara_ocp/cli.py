@@ -173,8 +173,11 @@ def _command_robot(args: argparse.Namespace) -> int:
     from .model.robot import load_robot
     from .model.workspace import reach
 
+    from .model.drives import drive_limits
+
     robot = load_robot(args.robot)
     description, limits = robot.description, robot.limits
+    tightened = drive_limits(description, limits)   # what every planner plans against
     length, angle = description.file_units
     scale = {"P": 1.0 / LENGTH_UNITS[length], "R": 1.0 / ANGLE_UNITS[angle]}
     print(f"{robot.name}: {robot.n_joints} joints ({''.join(robot.joint_types)}), "
@@ -190,6 +193,11 @@ def _command_robot(args: argparse.Namespace) -> int:
               f"  jerk {_bound(limits.jerk[k] * f)} {unit}/s³"
               f"  effort {_bound(limits.effort[k])} {effort}"
               f"  link mass {description.links[k].mass:g} kg")
+        drive = description.drive(k)
+        if drive is not None:
+            print("           drive (SI; torque and speed motor side): " + _drive_text(drive, kind)
+                  + f"; tightens velocity to {_bound(tightened.velocity[k] * f)} {unit}/s"
+                  f" and effort to {_bound(tightened.effort[k])} {effort}")
     space = reach(robot)
     f = scale["P"]
     near, far = space.radius_range(description.base_position[:2])
@@ -199,6 +207,31 @@ def _command_robot(args: argparse.Namespace) -> int:
         f"{axis} [{lo * f:.4g}, {hi * f:.4g}]" for axis, lo, hi in
         zip("xyz", space.low, space.high)) + f" {length}")
     return 0
+
+
+def _drive_text(drive, kind: str) -> str:
+    """A drive's given fields, SI: gear, rotor, friction, torque, speed, motor constants."""
+    joint = "m" if kind == "P" else "rad"
+    parts = [f"gear {drive.gear_ratio:g} rad/{joint}"]
+    if drive.rotor_inertia:
+        parts.append(f"rotor {drive.rotor_inertia:g} kg·m²")
+    if drive.viscous_friction or drive.coulomb_friction:
+        force = "N" if kind == "P" else "N·m"
+        parts.append(f"friction {drive.viscous_friction:g} {force}·s/{joint} viscous, "
+                     f"{drive.coulomb_friction:g} {force} Coulomb (joint side)")
+    if math.isfinite(drive.peak_torque):
+        parts.append(f"peak {drive.peak_torque:g} N·m")
+    if math.isfinite(drive.rated_torque):
+        parts.append(f"rated {drive.rated_torque:g} N·m")
+    if math.isfinite(drive.max_speed):
+        corner = (f", falling from {drive.corner_speed:g} rad/s"
+                  if drive.corner_speed < drive.max_speed else "")
+        parts.append(f"speed up to {drive.max_speed:g} rad/s{corner}")
+    if drive.torque_constant is not None:
+        parts.append(f"k_t {drive.torque_constant:g} N·m/A")
+    if drive.resistance is not None:
+        parts.append(f"R {drive.resistance:g} Ω")
+    return ", ".join(parts)
 
 
 def _bound(pair) -> str:

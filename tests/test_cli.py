@@ -651,3 +651,18 @@ def test_robot_prints_in_the_files_units_with_reach_and_box(tmp_path, capsys):
     assert near == pytest.approx(222.2, abs=2.0) and far == pytest.approx(650.0, abs=2.0)
     assert re.search(r"bounding box: x \[[-\d.]+, 650\], y \[-650, 650\], z \[20, 200\] mm",
                      text), text
+
+
+def test_robot_prints_each_drive_and_the_limits_it_tightens(capsys):
+    assert main(["robot", "irb910sc_drives"]) == 0
+    text = capsys.readouterr().out
+    lines = [line for line in text.splitlines() if "drive (SI" in line]
+    assert len(lines) == 4, text
+    # axis1: gear 80, max speed 628.32 rad/s motor side → 7.854 rad/s = 450 deg/s at the
+    # joint, above its own ±415 deg/s, so the joint limit stays; peak 4.46 N·m · 80 =
+    # 356.8 N·m, above its ±100 N·m.
+    assert "gear 80 rad/rad" in lines[0] and "peak 4.46 N·m" in lines[0]
+    assert "tightens velocity to ±415 deg/s and effort to ±100 N·m" in lines[0]
+    assert "gear 314.16 rad/m" in lines[2] and "N·s/m viscous" in lines[2]
+    assert main(["robot", "irb910sc"]) == 0
+    assert "drive (SI" not in capsys.readouterr().out
