@@ -359,20 +359,27 @@ class InverseKinematics:
 
         def evaluate(q):
             residual, jacobian = function(ca.DM(q), *args)
-            return np.array(residual)[:rows, 0], np.array(jacobian)[:rows]
+            residual, jacobian = np.array(residual)[:rows, 0], np.array(jacobian)[:rows]
+            if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
+                return np.full(rows, np.inf), np.zeros_like(jacobian)
+            return residual, jacobian
 
         def damped_step(jacobian, residual, fixed):
+            """argmin |J s + r|² + λ|s|², by least squares on [J; √λ I] s = [-r; 0].
+
+            The same step as J^T (J J^T + λI)^-1 r, but a singular J (a stretched or folded
+            arm, a degenerate chain, a λ below rounding of J's scale) gives the
+            minimum-norm step instead of a singular normal matrix.
+            """
             jacobian = np.where(fixed, 0.0, jacobian)  # fixed joints do not move
-            if rows <= len(q):  # the dual form stays well posed for redundant chains
-                return -jacobian.T @ np.linalg.solve(
-                    jacobian @ jacobian.T + damping * np.eye(rows), residual)
-            return -np.linalg.solve(jacobian.T @ jacobian + damping * np.eye(len(q)),
-                                    jacobian.T @ residual)
+            stacked = np.vstack([jacobian, math.sqrt(damping) * np.eye(len(q))])
+            target = np.concatenate([-residual, np.zeros(len(q))])
+            return np.linalg.lstsq(stacked, target, rcond=None)[0]
 
         residual, jacobian = evaluate(q)
         cost, damping = residual @ residual, 1e-6
         for _ in range(max_iterations):
-            if np.abs(residual).max() <= tolerance:
+            if np.abs(residual).max() <= tolerance or not np.isfinite(cost):
                 break
             fixed = upper <= lower
             step = damped_step(jacobian, residual, fixed)
