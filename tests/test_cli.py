@@ -22,6 +22,7 @@ import pytest
 
 from scara_ocp import load_robot
 from scara_ocp.cli import main
+from scara_ocp.model.robot import builtin_robot_path
 from scara_ocp.results_io import MARKER
 
 BAD_PROBLEMS = Path(__file__).parent / "data" / "bad_problems"
@@ -418,6 +419,42 @@ def test_robot_command_in_a_subprocess(tmp_path):
     assert run.returncode == 2
     assert one_error_line(run.stderr) == (
         f"{PREFIX}{bad}: joints[0].link.com[1]: expected a finite number, got nan")
+
+
+UNIT_SLIP_STUDY = """\
+[study]
+name = "unit_slip"
+robot = "irb910sc_in_m.toml"
+
+[task]
+pick = [0.35, -0.20, 0.12]
+place = [0.30, 0.25, 0.15]
+orientation = { pick = 0.0, place = 1.0 }
+
+[methods]
+run = ["poly4567"]
+"""
+UNIT_SLIP_WARNING = (r'irb910sc_in_m\.toml: warning: units\.length = "m" makes the chain '
+                     r'\d+ m long .*: did you mean units\.length = "mm"\?$')
+
+
+def test_a_robot_in_m_with_mm_numbers_warns_and_its_targets_are_unreachable(tmp_path):
+    # irb910sc's file with units.length = "m": 250 m and 300 m arms. Its numerical IK once
+    # ended in numpy's LinAlgError (a traceback, exit 1).
+    text = builtin_robot_path("irb910sc").read_text(encoding="utf-8")
+    (tmp_path / "irb910sc_in_m.toml").write_text(
+        text.replace('length = "mm"', 'length = "m"', 1), encoding="utf-8")
+    (tmp_path / "study.toml").write_text(UNIT_SLIP_STUDY, encoding="utf-8")
+    run = run_cli("robot", "irb910sc_in_m.toml", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert re.match(UNIT_SLIP_WARNING, run.stdout.splitlines()[0]), run.stdout
+    run = run_cli("study", "study.toml", "--out", tmp_path / "out", cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    assert re.match(re.escape(f"{PREFIX}study.toml: task: pick at [0.35, -0.2, 0.12] m: ")
+                    + r"numerical IK did not converge from \d+ starts: at best the tool "
+                      r"stays \d+ m from the target", one_error_line(run.stderr)), run.stderr
+    assert re.match(UNIT_SLIP_WARNING, run.stdout), run.stdout
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("path", sorted(BAD_ROBOTS.glob("*.toml")),

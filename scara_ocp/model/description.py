@@ -9,6 +9,7 @@ The file format is documented in ``docs/robot-format.md``.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -21,7 +22,13 @@ from .drives import Drive, parse_drive
 from .fields import (check_keys, inertia_tensor, is_number, limit_pair, number,
                      rows_tuple, vector)
 
+_log = logging.getLogger(__name__)
+
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
+PLAUSIBLE_CHAIN_LENGTH_M = 20.0
+"""m: a robot file in metres whose chain is longer than this (every DH length and
+prismatic travel added up) is probably written in mm; :func:`parse_robot` warns, it does
+not refuse (a long gantry is not wrong, only rare)."""
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 JOINT_TYPES = ("P", "R")
 DH_COLUMNS = ("a", "b", "alpha", "theta")
@@ -285,6 +292,8 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
     notes = data.get("notes", "")
     if not isinstance(notes, str):
         raise RobotFileError(f"{source}: notes: expected a string, got {notes!r}")
+    if data["units"]["length"] == "m":
+        _warn_if_metres_look_like_mm(rows, limits, base_position, source)
     return RobotDescription(
         name=name, dh=tuple(rows), joint_names=tuple(names), links=tuple(links),
         limits=tuple(limits), payload=payload, gravity=gravity,
@@ -293,6 +302,32 @@ def parse_robot(data: dict, source: str = "<dict>") -> RobotDescription:
         drives=tuple(drives) if any(d is not None for d in drives) else (),
         file_units=(data["units"]["length"], data["units"]["angle"]),
         link_radii=tuple(radii) if any(r != DEFAULT_LINK_RADIUS_M for r in radii) else ())
+
+
+def chain_length(rows: Any, limits: Any, base_position: Any = (0.0, 0.0, 0.0)) -> float:
+    """m: an upper bound on the tool point's distance from the world origin.
+
+    The base offset, every fixed DH length (``a``, and ``b`` of revolute rows) and every
+    prismatic joint's largest excursion ``|offset| + max |position limit|``, added up.
+    """
+    total = float(np.linalg.norm(base_position))
+    for row, limit in zip(rows, limits):
+        total += abs(row.a)
+        if row.joint_type == "R":
+            total += abs(row.b)
+        else:
+            total += abs(row.offset) + float(np.max(np.abs(limit.position)))
+    return total
+
+
+def _warn_if_metres_look_like_mm(rows, limits, base_position, source: str) -> None:
+    """A WARNING on the ``scara_ocp`` logger when a chain in metres is implausibly long."""
+    length = chain_length(rows, limits, base_position)
+    if length > PLAUSIBLE_CHAIN_LENGTH_M:
+        _log.warning(
+            '%s: warning: units.length = "m" makes the chain %.4g m long (its DH lengths '
+            'and prismatic travel added up; more than %g m is rare for a SCARA): did you '
+            'mean units.length = "mm"?', source, length, PLAUSIBLE_CHAIN_LENGTH_M)
 
 
 def rpy_to_matrix(rpy: Any) -> np.ndarray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import logging
 import math
 import re
 from pathlib import Path
@@ -25,6 +26,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 from scara_ocp import Limits, RobotFileError, load_robot, parse_robot, read_robot_file
 from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS, _TOP_KEYS,
+                                         PLAUSIBLE_CHAIN_LENGTH_M, chain_length,
                                          rpy_to_matrix)
 from scara_ocp.model.drives import DRIVE_KEYS, COULOMB_WIDTH, Drive
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
@@ -457,6 +459,46 @@ def test_documented_example_loads(tmp_path):
     assert d.dh[1].sign == -1.0
     assert d.limits[1].velocity == (-0.5, 0.8)
     assert d.payload.mass == 1.0
+
+
+# --------------------------------------------------------------------------- unit slip
+
+
+@pytest.fixture
+def warnings_of_scara_ocp(caplog, monkeypatch):
+    """caplog's records of the ``scara_ocp`` logger (the CLI may have stopped propagation)."""
+    monkeypatch.setattr(logging.getLogger("scara_ocp"), "propagate", True)
+    caplog.set_level(logging.WARNING, logger="scara_ocp")
+    return caplog
+
+
+def test_chain_length_adds_the_dh_lengths_and_the_stroke():
+    # The documented rp_arm: a 0.5 m arm 0.3 m above the base, a 0.2 m quill stroke.
+    description = parse_robot(tomllib.loads(documented_example()))
+    assert chain_length(description.dh, description.limits) == pytest.approx(0.5 + 0.3 + 0.2,
+                                                                            abs=1e-15)
+
+
+def test_a_robot_in_m_with_mm_numbers_warns_and_loads(warnings_of_scara_ocp):
+    data = tomllib.loads(builtin_robot_path("irb910sc").read_text(encoding="utf-8"))
+    data["units"]["length"] = "m"
+    description = parse_robot(data, source="slip.toml")  # a warning, not a refusal
+    assert description.file_units == ("m", "deg")
+    [record] = warnings_of_scara_ocp.records
+    assert record.levelno == logging.WARNING
+    assert re.fullmatch(r'slip\.toml: warning: units\.length = "m" makes the chain \d+ m '
+                        r'long .*: did you mean units\.length = "mm"\?', record.getMessage())
+
+
+@pytest.mark.parametrize("robot", ["documented rp_arm", *BUILTIN_ROBOTS])
+def test_plausible_robots_do_not_warn(robot, warnings_of_scara_ocp):
+    if robot == "documented rp_arm":  # written in m
+        description = parse_robot(tomllib.loads(documented_example()))
+    else:  # written in mm
+        description = read_robot_file(builtin_robot_path(robot))
+    assert chain_length(description.dh, description.limits,
+                        description.base_position) < PLAUSIBLE_CHAIN_LENGTH_M / 10
+    assert warnings_of_scara_ocp.records == []
 
 
 def test_documented_example_uses_every_field():

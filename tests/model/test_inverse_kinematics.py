@@ -55,6 +55,10 @@ def variant(name):
         data["joints"][1]["sign"], data["joints"][1]["offset"] = -1, 17.0
     elif name == "irb910sc without axis4":  # planar R-R-P: no wrist roll
         del data["dh"][3], data["joints"][3]
+    elif name == "irb910sc written in m":  # a unit slip: 250 m and 300 m arms
+        data["units"]["length"] = "m"
+    elif name == "irb910sc with no arms":  # degenerate: the tool stays on the axis
+        data["dh"][0][0] = data["dh"][1][0] = 0.0
     elif name == "seed with a wrist roll":  # planar P-R-R-P-R: rail and wrist roll
         data["dh"].append([0.0, 0.0, 0.0, "theta5", "R"])
         data["joints"].append({**robot_data("irb910sc")["joints"][3], "name": "theta5"})
@@ -440,6 +444,28 @@ def test_numerical_ik_raises_when_the_target_is_out_of_reach():
     with pytest.raises(UnreachableError, match=r"did not converge from 16 starts: at best "
                                                r"the tool stays 0\.\d+ m from the target"):
         variant("seed pitched 10 deg").ik((1.5, 0.0, 0.1), 0.0)
+
+
+@pytest.mark.parametrize("name, stays", [("irb910sc written in m", r"[1-9]\d* m"),
+                                         ("irb910sc with no arms", r"0\.\d+ m")],
+                         ids=["unit slip", "no arms"])
+def test_numerical_ik_on_a_singular_jacobian_raises_unreachable(name, stays):
+    # Both fall back to the numerical method. Its Jacobian is singular (or below rounding
+    # of the damping, at a 500 m scale), which once raised numpy's LinAlgError.
+    robot = variant(name)
+    assert InverseKinematics(robot).layout is None
+    with pytest.raises(UnreachableError, match=r"did not converge from 16 starts: at best "
+                                               rf"the tool stays {stays} from the target"):
+        robot.ik((0.35, -0.2, 0.12), 0.0)
+
+
+def test_numerical_ik_reaches_its_own_fk_on_a_robot_written_in_m():
+    # The wrong units make a 550 m arm, still a robot: FK∘IK = identity at its own scale
+    # (the 1e-12 m residual is ~1e-15 relative to 550 m; POSE_TOL is ample).
+    robot = variant("irb910sc written in m")
+    q = np.array([0.6, -1.1, 30.0, 0.4])
+    position, phi = robot.fk(q)[0], robot.yaw(q)
+    assert_pose(robot, robot.ik(position, phi), position, phi)
 
 
 @pytest.mark.parametrize("name, branch_joint", IDENTITY_CASES, ids=["seed", "irb910sc"])
