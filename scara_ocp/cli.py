@@ -4,8 +4,8 @@ Each subcommand parses its arguments, calls the library and prints a short repor
 A user's mistake (bad file, unreachable target, an existing output, ...: a
 :class:`~scara_ocp.errors.ScaraOcpError`) is one line on stderr and exit status 2, as is
 an output that the system refuses to write (disk full, no permission: an ``OSError``
-naming its path). A solver failure (:class:`~scara_ocp.errors.SolverFailed`) is one line
-and exit status 1. Anything else is a bug and keeps its traceback. The exit codes and the
+naming its path). A method that failed in a study (its solver, a keep-out zone, a limit
+it exceeds: :class:`~scara_ocp.errors.SolverFailed`) is one line and exit status 1. Anything else is a bug and keeps its traceback. The exit codes and the
 other promises are in ``docs/reliability.md``.
 """
 
@@ -247,11 +247,13 @@ def _command_study(args: argparse.Namespace) -> int:
     # Each method's line is logged by run_study as the method finishes.
     summary = run_study(args.problem, out=args.out, force=args.force, verbose=args.verbose)
     out = Path(args.out) if args.out else Path("results") / summary["study"]
-    failed = [f"{method}: {entry['message']}" for method, entry in summary["methods"].items()
-              if entry["status"] != "ok"]
+    methods = summary["methods"]
+    failed = [f"{method} ({entry['status']}): {entry['message']}"
+              for method, entry in methods.items() if entry["status"] != "ok"]
     _log.info("wrote %s/ (summary.json, summary.md, timings.json, <method>.csv, figures)", out)
     if failed:  # the results are written: a failure is a result too
-        raise SolverFailed("; ".join(failed))
+        raise SolverFailed(f"{len(failed)} of {len(methods)} methods failed (the results in "
+                           f"{out}/ say so): " + "; ".join(failed))
     return 0
 
 
@@ -429,7 +431,7 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 1
     except SolverFailed as exc:
-        print(f"scara-ocp: solver failed: {_one_line(exc)}", file=sys.stderr)
+        print(f"scara-ocp: {_one_line(exc)}", file=sys.stderr)
         return 1
     except OutputExists as exc:
         hint = " (use --force to replace it)" if exc.reason == "already exists" else ""

@@ -358,8 +358,9 @@ def test_solver_failure_exits_1_and_keeps_its_results(tmp_path):
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr
     line = one_error_line(run.stderr)
-    assert line.startswith("scara-ocp: solver failed: time_optimal: ipopt stopped with "
-                           "Maximum_Iterations_Exceeded"), line
+    assert re.match(r"scara-ocp: 1 of 2 methods failed \(the results in \S+ say so\): "
+                    r"time_optimal \(max_iterations\): ipopt stopped with "
+                    r"Maximum_Iterations_Exceeded", line), line
     # A failure is a result too: the folder is complete and says what failed.
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["methods"]["poly4567"]["status"] == "ok"
@@ -604,8 +605,9 @@ def test_a_study_whose_baselines_all_fail_writes_its_summary(tmp_path):
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr
     assert one_error_line(run.stderr) == (
-        "scara-ocp: solver failed: poly4567: gravity alone exceeds the effort limit of b4; "
-        "time_optimal: not solved: no baseline succeeded to start it from (poly4567: "
+        f"scara-ocp: 2 of 2 methods failed (the results in {out}/ say so): poly4567 "
+        "(infeasible): gravity alone exceeds the effort limit of b4; time_optimal "
+        "(no_warm_start): not solved: no baseline succeeded to start it from (poly4567: "
         "gravity alone exceeds the effort limit of b4)")
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert {m: e["status"] for m, e in summary["methods"].items()} == {
@@ -665,9 +667,11 @@ def test_a_limit_too_tight_to_move_is_one_line(tmp_path):
     out = tmp_path / "out"
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr
-    assert re.match(r"scara-ocp: solver failed: poly4567: needs \d{4} s, longer than the 100 "
-                    r"s a motion may last \(is a limit too tight\?\); time_optimal: not "
-                    r"solved: no baseline succeeded", one_error_line(run.stderr)), run.stderr
+    assert re.match(r"scara-ocp: 2 of 2 methods failed \(the results in \S+ say so\): "
+                    r"poly4567 \(too_long\): needs \d{4} s, longer than the 100 "
+                    r"s a motion may last \(is a limit too tight\?\); time_optimal "
+                    r"\(no_warm_start\): not solved: no baseline succeeded",
+                    one_error_line(run.stderr)), run.stderr
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["methods"]["poly4567"]["status"] == "too_long"
 # --------------------------------------------------------------------------- scara-ocp robot

@@ -113,7 +113,7 @@ BAD_FILES = {
     "unknown_joint_field": r"joints\[1\]\.torque: unknown field \(expected one of acceleration, "
                            r"drive, effort, jerk, link, name, offset, position, sign, velocity\)",
     "unknown_link_field": r"joints\[0\]\.link\.centre_of_mass: unknown field \(expected one of "
-                          r"com, inertia, mass, source\)",
+                          r"com, inertia, mass, radius, source\)",
     "unknown_top_field": r"gravty: unknown field \(expected one of base, dh, gravity, joints, "
                          r"name, notes, payload, units\)",
     "velocity_range_excludes_zero": r"joints\[2\]\.velocity: expected lower < 0 < upper, "
