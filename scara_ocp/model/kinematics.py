@@ -130,6 +130,26 @@ def link_vertices(description: RobotDescription, poses: list[ca.SX]) -> ca.SX:
     return ca.horzcat(*vertices)
 
 
+def link_segments(description: RobotDescription) -> tuple[tuple[bool, bool], ...]:
+    """Per link, whether its column ``O_i → E_i`` and its arm ``E_i → O_{i+1}``
+    (:func:`link_vertices`) have a length at any ``q``: a revolute DH row without offset
+    ``b`` has no column, a row without length ``a`` no arm (a chain joint alike, from its
+    ``link_frame``'s translation along and square to its axis). A prismatic joint's
+    column is its stroke, so it always has one. Used to leave out repeated points.
+    """
+    segments = []
+    for joint in description.joints:
+        if isinstance(joint, DHRow):
+            along, across = joint.b, joint.a
+        else:
+            axis = np.asarray(joint.axis, dtype=float)
+            translation = np.array(joint.link_frame, dtype=float)[:3, 3]
+            along = float(axis @ translation)
+            across = float(np.linalg.norm(translation - along * axis))
+        segments.append((joint.joint_type == "P" or along != 0.0, across != 0.0))
+    return tuple(segments)
+
+
 def angular_jacobian(rotation: ca.SX, q: ca.SX) -> ca.SX:
     """(3, n) map from joint rates to the angular velocity of a frame, by AD.
 

@@ -210,15 +210,26 @@ def body_part(index: int, joint_names: Any) -> str:
     return "tool" if index == len(joint_names) else f"link {joint_names[index]}"
 
 
-def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int) -> Any:
+def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
+                          segments: Any = None) -> Any:
     """The clearance rows at one node, m: per zone, each link point less its radius and the
-    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``."""
+    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``.
+
+    ``segments`` (L pairs of bool, :func:`scara_ocp.model.kinematics.link_segments`), if
+    given, says which of each link's column and arm have a length: the points of one
+    without are left out (each repeats a kept point of the same link, the end of the
+    other segment; a link with neither keeps its vertex), so the rows are the same
+    constraints, fewer.
+    """
     columns = [vertices[:, k] for k in range(2 * links + 1)]
+    segments = ((True, True),) * links if segments is None else segments
+    fractions = _fractions()
     rows = []
     for zone in zones:
         for i in range(links):
             start, elbow, end = columns[2 * i:2 * i + 3]
-            for fraction in _fractions():
+            kept = [f for f in fractions if segments[i][0 if f <= 1.0 else 1]] or [0.0]
+            for fraction in kept:
                 point = _point_on_link(start, elbow, end, float(fraction))
                 rows.append(zone.distance_expression(point) - float(radii[i]))
         rows.append(zone.distance_expression(columns[-1]))

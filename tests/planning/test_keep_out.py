@@ -188,3 +188,24 @@ def test_a_urdf_chain_splits_its_links_along_the_joint_axes(tmp_path):
                                atol=1e-12)
     np.testing.assert_allclose(chain.link_vertices(q)[0], IRB.link_vertices(q)[1],
                                atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["seed", "irb910sc"])
+def test_the_ocp_leaves_out_only_repeated_points(name):
+    from scara_ocp.model.kinematics import link_segments
+    robot = scara_ocp.load_robot(name)
+    zones = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
+    symbol = ca.SX.sym("q", robot.n_joints)
+    vertices = robot.functions["link_vertices"](symbol)
+    radii = robot.description.link_radius
+    full = ca.Function("full", [symbol], [clearance_expressions(zones, vertices, radii,
+                                                               robot.n_joints)])
+    fewer = ca.Function("fewer", [symbol], [clearance_expressions(
+        zones, vertices, radii, robot.n_joints, link_segments(robot.description))])
+    assert fewer.size1_out(0) < full.size1_out(0)
+    rng = np.random.default_rng(3)
+    limits = robot.limits.position
+    for q in rng.uniform(limits[:, 0], limits[:, 1], size=(5, robot.n_joints)):
+        all_rows, kept = np.array(full(q)).ravel(), np.array(fewer(q)).ravel()
+        # Every left-out row repeats a kept one (same point, same radius).
+        assert np.all(np.min(np.abs(all_rows[:, None] - kept[None, :]), axis=1) < 1e-12)

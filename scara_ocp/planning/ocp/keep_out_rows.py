@@ -14,6 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...model.kinematics import link_segments
 from ...model.robot import Robot
 from ..keep_out import clearance_expressions
 
@@ -32,10 +33,11 @@ def add_keep_out_rows(transcription, robot: Robot, zones: tuple,
     w = nlp["x"]
     vertices = robot.functions["link_vertices"]
     radii = robot.description.link_radius
+    segments = link_segments(robot.description)
     rows, groups, start = [], [], int(transcription.lbg.size)
     for k in range(transcription.intervals + 1):
         row = clearance_expressions(zones, vertices(transcription.positions_at(w, k)), radii,
-                                    robot.n_joints)
+                                    robot.n_joints, segments)
         groups.append(("keep-out", k, slice(start, start + row.shape[0])))
         start += row.shape[0]
         rows.append(row)
