@@ -180,6 +180,7 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
     """
     from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
+    from matplotlib.ticker import MaxNLocator
 
     from ..model.workspace import reach as sample_reach
 
@@ -241,6 +242,7 @@ def workspace_figure(robot: Robot, results: dict[str, MethodResult], show: str |
                                      ec="k", lw=0.6, ls="--"))
     top.set(xlabel="x [m]", ylabel="y [m]", title="from above, zoomed (dashed box)",
             aspect="equal")
+    top.xaxis.set_major_locator(MaxNLocator(3))   # a narrow box: keep its labels apart
     side.set(xlabel="y [m]", ylabel="z [m]", title="from the side")
     for axis, axes in ((top, (0, 1)), (side, (1, 2))):
         note = _coincidence_note(tools, axes, same)
