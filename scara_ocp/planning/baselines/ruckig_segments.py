@@ -260,23 +260,11 @@ def _thermal_fit(robot: Robot, waypoints: np.ndarray, bounds: dict[str, np.ndarr
     if found is not None:
         return {"trajectory": found[0], "durations": found[1], "factor": 1.0,
                 "calculations": calculations}
-    high, low = 1.0, 1.0
-    for _ in range(MAX_HALVINGS):
-        high, low = low, low / 2
-        found = attempt(low)
-        if found is not None:
-            break
+    low, found = _largest_factor(attempt)
     if found is None:
         return {"trajectory": None, "calculations": calculations,
                 "message": f"no common factor down to {low:.1e} keeps the cycle's RMS motor "
                            f"torques within their rated torques"}
-    while high - low > FACTOR_TOLERANCE * low:
-        middle = 0.5 * (low + high)
-        motion = attempt(middle)
-        if motion is None:
-            high = middle
-        else:
-            low, found = middle, motion
     return {"trajectory": found[0], "durations": found[1], "factor": low,
             "calculations": calculations}
 
@@ -312,21 +300,32 @@ def _largest_feasible_factor(robot: Robot, start: np.ndarray, end: np.ndarray,
         fits = max(check.peak_ratio[kind].max() for kind in fitted) <= 1.0
         return motion if fits else None
 
-    high, low, feasible = 1.0, 1.0, None
-    for _ in range(MAX_HALVINGS):
-        high, low = low, low / 2
-        feasible = attempt(low)
-        if feasible is not None:
-            break
+    low, feasible = _largest_factor(attempt)
     if feasible is None:
         return {"trajectory": None, "calculations": calculations,
                 "message": f"no acceleration-and-jerk factor down to {low:.1e} keeps the "
                            f"{' and the '.join(fitted)} within their limits"}
+    return {"trajectory": feasible, "factor": low, "calculations": calculations}
+
+
+def _largest_factor(attempt) -> tuple[float, Any]:
+    """The largest factor below 1 (known infeasible) for which ``attempt(factor)`` gives a
+    motion, to :data:`FACTOR_TOLERANCE` relative: halvings until one fits (at most
+    :data:`MAX_HALVINGS`), then bisection. Returns ``(factor, motion)``; the motion is
+    None, and the factor the last one tried, when no halving fits."""
+    high, low, found = 1.0, 1.0, None
+    for _ in range(MAX_HALVINGS):
+        high, low = low, low / 2
+        found = attempt(low)
+        if found is not None:
+            break
+    if found is None:
+        return low, None
     while high - low > FACTOR_TOLERANCE * low:
         middle = 0.5 * (low + high)
         motion = attempt(middle)
         if motion is None:
             high = middle
         else:
-            low, feasible = middle, motion
-    return {"trajectory": feasible, "factor": low, "calculations": calculations}
+            low, found = middle, motion
+    return low, found

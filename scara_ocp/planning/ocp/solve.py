@@ -71,15 +71,11 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     if is_cycle(task):
         result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
                               minimum_duration)
-        if objective.minimises_time and result.ok:
-            result.details["minimum_time_s"] = result.duration
-            if objective.time_slack > 0 and transcription_of(settings).smooths:
-                result = _smooth(robot, task, limits, objective, result, settings)
-        return result
-    task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
-    robot = task.carried_by(robot)
-    result = _solve_stage(robot, task, limits, objective, warm_start, settings,
-                          minimum_duration)
+    else:
+        task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
+        robot = task.carried_by(robot)
+        result = _solve_stage(robot, task, limits, objective, warm_start, settings,
+                              minimum_duration)
     if objective.minimises_time and result.ok:
         result.details["minimum_time_s"] = result.duration
         if objective.time_slack > 0 and transcription_of(settings).smooths:
