@@ -1,8 +1,8 @@
 """The package's import graph: no cycles, and the dependencies run one way between roles.
 
-The graph is read from the source with :mod:`ast` (every ``import`` in a module, at its top
-or inside a function, except under ``if TYPE_CHECKING:``), so a deferred import that hides
-a cycle counts as one.
+The graph is read from the source with :mod:`ast` (every ``import`` in a module, at its top,
+inside a function or under ``if TYPE_CHECKING:``), so a deferred or annotation-only import
+that hides a cycle counts as one.
 """
 
 import ast
@@ -28,12 +28,6 @@ def module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def _is_type_checking(node: ast.If) -> bool:
-    test = node.test
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
-
-
 def imports_of(path: Path, modules: set[str]) -> set[str]:
     """The package modules that ``path`` imports."""
     name = module_name(path)
@@ -42,8 +36,6 @@ def imports_of(path: Path, modules: set[str]) -> set[str]:
 
     def visit(node):
         for child in ast.iter_child_nodes(node):
-            if isinstance(child, ast.If) and _is_type_checking(child):
-                continue
             if isinstance(child, ast.ImportFrom):
                 if child.level:
                     base = package.split(".")[: len(package.split(".")) - child.level + 1]
@@ -71,7 +63,7 @@ def graph():
 def test_graph_is_read(graph):
     """The reader finds known edges, so an empty graph cannot pass the tests below."""
     assert "scara_ocp.model.description" in graph["scara_ocp.model.robot"]
-    assert "scara_ocp.model.fields" in graph["scara_ocp.model.drives"]
+    assert "scara_ocp.model.fields" in graph["scara_ocp.model.drive_table"]
     assert len(graph) > 40
 
 

@@ -18,9 +18,8 @@ import numpy as np
 
 from ..errors import RobotFileError
 from ..input_bounds import MAX_JOINTS
-from .drives import Drive, parse_drive
-from .fields import (check_keys, inertia_tensor, is_number, limit_pair, number,
-                     rows_tuple, vector)
+from .drive_table import Drive, parse_drive
+from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
 
 _log = logging.getLogger(__name__)
 

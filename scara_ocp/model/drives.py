@@ -1,9 +1,9 @@
 """Drive trains: the ``[joints.drive]`` data and the motor-side quantities of a trajectory.
 
-:class:`Drive` and :func:`parse_drive` are the validated data of a robot file's
-``[joints.drive]`` table (read by :mod:`scara_ocp.model.description`). The functions compute,
-for a trajectory, the motor torque, speed, torque–speed envelope, the RMS torque and the
-electrical energy.
+:class:`Drive` and :func:`parse_drive`, the validated data of a robot file's
+``[joints.drive]`` table, live in :mod:`scara_ocp.model.drive_table` (and are importable from
+here). The functions here compute, for a trajectory, the motor torque, speed,
+torque–speed envelope, the RMS torque and the electrical energy.
 
 Each joint's :class:`Drive` is a motor behind a gear of ratio ``r``
 (motor rad per joint rad, or per joint m). For a trajectory sampled as joint velocities
@@ -29,128 +29,16 @@ The drive limit kinds (:data:`DRIVE_KINDS`), beside the joint kinds of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
-from ..errors import RobotFileError
-from .fields import check_keys, number
-
-if TYPE_CHECKING:   # annotations only: description builds on this module
-    from .description import Limits, RobotDescription
-
-COULOMB_WIDTH = 0.01
-"""Default width ``w`` of the smoothed Coulomb friction ``F_c tanh(q̇ / w)``, rad/s or m/s.
-
-At ``|q̇| = w`` the friction reaches 76 % of ``F_c``, at ``3 w`` 99.5 %. A drive table may
-set its own ``coulomb_width``: a narrower width is closer to dry friction but stiffer
-to integrate (the time constant near rest is ``M w / F_c``).
-"""
+from .description import Limits, RobotDescription
+from .drive_table import COULOMB_WIDTH, DRIVE_KEYS, Drive, parse_drive  # noqa: F401 (with the functions)
 
 DRIVE_KINDS = ("envelope", "motor_speed", "thermal")
 """The drive limit kinds, in the order they are reported (after the joint kinds)."""
-
-DRIVE_KEYS = {"gear_ratio", "rotor_inertia", "viscous_friction", "coulomb_friction",
-               "coulomb_width", "peak_torque", "rated_torque", "max_speed", "corner_speed",
-               "torque_constant", "resistance"}
-
-
-@dataclass(frozen=True)
-class Drive:
-    """The drive train of one joint: a motor behind a gear, SI units (never the file's).
-
-    Every quantity on the motor side is marked so; friction is on the joint side. An
-    absent value is the neutral one: no rotor inertia or friction, an unbounded envelope.
-
-    Attributes
-    ----------
-    gear_ratio : float
-        r, motor rad per joint rad (prismatic: motor rad per joint m), nonzero; a negative
-        ratio turns the motor the other way.
-    rotor_inertia : float
-        J_m, kg·m², motor side (rotor, brake, encoder). The joint sees ``r² J_m``.
-    viscous_friction : float
-        N·m·s/rad (prismatic: N·s/m), joint side.
-    coulomb_friction : float
-        F_c, N·m (prismatic: N), joint side, smoothed as ``F_c tanh(q̇ / coulomb_width)``.
-    coulomb_width : float
-        w, rad/s (prismatic: m/s) of joint speed; see :data:`COULOMB_WIDTH`.
-    peak_torque, rated_torque : float
-        N·m, motor side: the envelope's peak and the continuous (thermal, RMS) torque.
-    max_speed, corner_speed : float
-        rad/s, motor side: full peak torque up to ``corner_speed``, then falling linearly
-        to zero at ``max_speed``.
-    torque_constant : float or None
-        k_t, N·m/A, for the electrical energy.
-    resistance : float or None
-        R, Ω, phase winding, for the copper losses ``R (τ_m / k_t)²``.
-    """
-
-    gear_ratio: float = 1.0
-    rotor_inertia: float = 0.0
-    viscous_friction: float = 0.0
-    coulomb_friction: float = 0.0
-    coulomb_width: float = COULOMB_WIDTH
-    peak_torque: float = math.inf
-    rated_torque: float = math.inf
-    max_speed: float = math.inf
-    corner_speed: float = math.inf
-    torque_constant: float | None = None
-    resistance: float | None = None
-
-    @property
-    def reflected_inertia(self) -> float:
-        """``r² J_m``: the rotor inertia seen at the joint, kg·m² (prismatic: kg)."""
-        return self.gear_ratio**2 * self.rotor_inertia
-
-
-def parse_drive(table: Any, where: str) -> Drive:
-    """Validate a ``[joints.drive]`` table (SI units, whatever the file's ``units``).
-
-    Parameters
-    ----------
-    table : dict
-        The drive table; every field is optional (see :class:`Drive`).
-    where : str
-        ``"<file>: joints[i].drive"``, the prefix of error messages.
-    """
-    if not isinstance(table, dict):
-        raise RobotFileError(f"{where}: expected a table, got {table!r}")
-    source, _, field = where.partition(": ")
-    check_keys(table, DRIVE_KEYS, source, field)
-    values: dict[str, float] = {}
-    for key in sorted(table):
-        at = f"{where}.{key}"
-        if key == "gear_ratio":
-            values[key] = number(table[key], at)
-            if values[key] == 0.0:
-                raise RobotFileError(f"{at}: expected a nonzero number, got {table[key]!r}")
-        elif key in ("viscous_friction", "coulomb_friction"):
-            values[key] = number(table[key], at, minimum=0.0)
-        else:
-            values[key] = number(table[key], at, minimum=0.0, strict=True)
-    if "corner_speed" in values:
-        if "max_speed" not in values:
-            raise RobotFileError(
-                f"{where}.corner_speed: needs max_speed, where the torque falls to zero")
-        if values["corner_speed"] >= values["max_speed"]:
-            raise RobotFileError(
-                f"{where}.corner_speed: expected a number < max_speed "
-                f"({table['max_speed']!r}), got {table['corner_speed']!r}")
-    if values.get("rated_torque", 0.0) > values.get("peak_torque", math.inf):
-        raise RobotFileError(
-            f"{where}.rated_torque: expected a number <= peak_torque "
-            f"({table['peak_torque']!r}), got {table['rated_torque']!r}")
-    if "resistance" in values and "torque_constant" not in values:
-        raise RobotFileError(
-            f"{where}.resistance: needs torque_constant, to turn torque into current")
-    if "max_speed" in values and "corner_speed" not in values:
-        values["corner_speed"] = values["max_speed"]   # flat envelope up to max_speed
-    return Drive(**values)
-
-
-
 
 def drives_of(description: RobotDescription) -> tuple[Drive, ...]:
     """Every joint's drive; a joint without a drive table gets the neutral :class:`Drive`."""

@@ -35,7 +35,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from .description import ChainJoint, DHRow, Inertial, RobotDescription
-from .drives import Drive
+from .drive_table import Drive
 
 VISUAL_RADIUS = 0.02
 """m, radius of the MJCF visual capsules and spheres (they carry no mass)."""

@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import RobotFileError
 from ..toml_io import read_toml
 from .description import ChainJoint, Inertial, JointLimits, RobotDescription, rpy_to_matrix
-from .drives import DRIVE_KEYS, Drive, parse_drive
+from .drive_table import DRIVE_KEYS, Drive, parse_drive
 from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
 
 MOVABLE = {"revolute": "R", "continuous": "R", "prismatic": "P"}
