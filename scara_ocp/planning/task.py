@@ -175,16 +175,7 @@ class PickAndPlace:
             If a via point is out of reach or needs a joint beyond its limits (on either
             branch, for ``branch="auto"``; the message then gives both causes).
         """
-        branches = (1, -1) if self.branch == "auto" else (self.branch,)
-        failures = []
-        for branch in branches:
-            try:
-                return _clear_at_stops(self, robot, self._waypoints(robot, branch))
-            except UnreachableError as exc:
-                failures.append(str(exc))
-        if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
-            raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
-        raise UnreachableError(failures[0])
+        return _on_a_branch(self, robot)
 
     def _waypoints(self, robot: Robot, branch: int,
                    start: np.ndarray | None = None) -> np.ndarray:
@@ -397,16 +388,7 @@ class StopSequence:
             if stop.position[2] < FLOOR_Z:
                 raise UnreachableError(f"stops[{k}]: z = {stop.position[2]:.4g} m is below "
                                        f"the floor (z = {FLOOR_Z:g} m)")
-        branches = (1, -1) if self.branch == "auto" else (self.branch,)
-        failures = []
-        for branch in branches:
-            try:
-                return _clear_at_stops(self, robot, self._waypoints(robot, branch))
-            except UnreachableError as exc:
-                failures.append(str(exc))
-        if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
-            raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
-        raise UnreachableError(failures[0])
+        return _on_a_branch(self, robot)
 
     def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
         for k, stop in enumerate(self.stops):  # the stops first: a clearer message
@@ -452,6 +434,21 @@ def _check_zones(task: Any, points: dict[str, Any]) -> None:
                 raise ValueError(f"keep_out[{k}]: the {zone.describe()} contains {label} at "
                                  f"{list(point)} m")
     object.__setattr__(task, "keep_out", zones)
+
+
+def _on_a_branch(task: Any, robot: Robot) -> np.ndarray:
+    """``task``'s waypoints on its branch, or for ``"auto"`` on the first of +1, -1 that
+    reaches them and keeps every zone clear at the stops; the causes of both when none."""
+    branches = (1, -1) if task.branch == "auto" else (task.branch,)
+    failures = []
+    for branch in branches:
+        try:
+            return _clear_at_stops(task, robot, task._waypoints(robot, branch))
+        except UnreachableError as exc:
+            failures.append(str(exc))
+    if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
+        raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
+    raise UnreachableError(failures[0])
 
 
 def _clear_at_stops(task: Any, robot: Robot, rows: np.ndarray) -> np.ndarray:
