@@ -291,8 +291,7 @@ def _flag_honoured_excess(result: MethodResult) -> None:
     excess = report["max_limit_violation"]
     if not result.ok or not excess > HONOURED_TOLERANCE:   # NaN: no honoured kind
         return
-    kind = max((k for k in report["honours"]),
-               key=lambda k: report["violations"][k]["violation"])
+    kind = max(report["honours"], key=lambda k: report["violations"][k]["violation"])
     worst = report["violations"][kind]
     where = f" of {worst['joint']}" if "joint" in worst else ""
     when = f" at t = {worst['time_s']:.4g} s" if "time_s" in worst else ""

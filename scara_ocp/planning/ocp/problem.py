@@ -140,8 +140,23 @@ def objective_kind(objective) -> str:
     """The transcription's name for an objective: its ``kind``, else its ``name``."""
     return getattr(objective, "kind", objective.name)
 
+class _FixedDuration:
+    """What the transcriptions ask of an objective at a fixed cycle time ``duration`` (s)."""
+
+    minimises_time = False
+    duration_is_bound = False
+
+    @property
+    def fixed_duration(self) -> float:
+        """s, the cycle time the motion must take."""
+        return self.duration
+
+    def __post_init__(self):
+        _check_duration(self.duration)
+
+
 @dataclass(frozen=True)
-class TorqueMinimal:
+class TorqueMinimal(_FixedDuration):
     """Minimise ``∫ τᵀ W τ dt`` at a fixed duration.
 
     Attributes
@@ -157,18 +172,8 @@ class TorqueMinimal:
     weights: Any = None
     name: str = "torque_minimal"
 
-    minimises_time = False
-    duration_is_bound = False
     positive_power = False
     """No positive-power term in the cost."""
-
-    @property
-    def fixed_duration(self) -> float:
-        """s, the cycle time the motion must take."""
-        return self.duration
-
-    def __post_init__(self):
-        _check_duration(self.duration)
 
     def weights_for(self, limits: Any, scale: Any = None,
                     description: Any = None) -> np.ndarray:
@@ -177,7 +182,7 @@ class TorqueMinimal:
 
 
 @dataclass(frozen=True)
-class EnergyMinimal:
+class EnergyMinimal(_FixedDuration):
     """Minimise the energy a motion draws, at a fixed duration.
 
     Two definitions, by what the robot file gives (:meth:`electrical`):
@@ -207,18 +212,8 @@ class EnergyMinimal:
     resistance: Any = None
     name: str = "energy_minimal"
 
-    minimises_time = False
-    duration_is_bound = False
     positive_power = True
     """The cost counts the positive mechanical power (no regeneration)."""
-
-    @property
-    def fixed_duration(self) -> float:
-        """s, the cycle time the motion must take."""
-        return self.duration
-
-    def __post_init__(self):
-        _check_duration(self.duration)
 
     def electrical(self, description: Any) -> bool:
         """Whether this objective is the electrical energy of ``description``'s drives."""
