@@ -226,22 +226,8 @@ def build_collocation(robot: Robot, task: PickAndPlace, limits: Limits, objectiv
                       ) -> CollocationTranscription:
     """Transcribe the pick-and-place OCP by Radau collocation.
 
-    Parameters
-    ----------
-    robot : Robot
-        With the task's payload.
-    task : PickAndPlace
-    limits : Limits
-        Position, velocity and effort limits. A robot's drives tighten them
-        (:func:`scara_ocp.model.drives.drive_limits`) and add the envelope's falling part
-        as rows.
-    objective : TimeOptimal, TorqueMinimal or EnergyMinimal
-    settings : OcpSettings
-        ``intervals`` and ``rise_fraction`` set the grid; ``jerk_limit`` must be False.
-    time_scale : float
-        A typical duration of the motion, s, used to scale the phase durations.
-    end_yaws : (2,) tuple of float or None
-        Unwrapped yaws to impose at the pick and the place, rad; None leaves one free.
+    The parameters are :meth:`~scara_ocp.planning.ocp.transcription.Transcription.build`'s,
+    with no jerk limit (:data:`HONOURS`).
 
     Raises
     ------

@@ -223,22 +223,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                             ) -> Transcription:
     """Transcribe the pick-and-place OCP: its structure, bounds and parameter values.
 
-    Parameters
-    ----------
-    robot : Robot
-        With the task's payload.
-    task : PickAndPlace
-    limits : Limits
-        Position, velocity, acceleration, jerk and effort limits; an infinite one is
-        no bound. A robot's drives tighten them (:func:`scara_ocp.model.drives.drive_limits`)
-        and add the envelope's falling part as rows.
-    objective : TimeOptimal, SmoothTimeOptimal, TorqueMinimal or EnergyMinimal
-    settings : OcpSettings
-    time_scale : float
-        A typical duration of the motion, s, used to scale the phase durations.
-    end_yaws : (2,) tuple of float or None
-        Unwrapped yaws to impose at the pick and the place, rad
-        (:func:`scara_ocp.planning.ocp.path_constraints.end_yaw_targets`); None leaves one free.
+    The parameters are :meth:`~scara_ocp.planning.ocp.transcription.Transcription.build`'s.
 
     Returns
     -------

@@ -40,7 +40,31 @@ class Transcription:
     def build(self, robot: Any, task: Any, limits: Any, objective: Any, settings: OcpSettings,
               time_scale: float, end_yaws: tuple) -> Any:
         """The NLP of one leg: variables, bounds, constraint groups, initial guess, the
-        trajectory of a solution (``time_scale`` s, the duration the scaling assumes)."""
+        trajectory of a solution.
+
+        The parameters are those of every builder (:func:`.build_multiple_shooting`,
+        :func:`.build_collocation`), documented here once.
+
+        Parameters
+        ----------
+        robot : Robot
+            With the task's payload.
+        task : PickAndPlace
+        limits : Limits
+            The position, velocity, acceleration, jerk and effort limits; an infinite one
+            is no bound. A robot's drives tighten them
+            (:func:`scara_ocp.model.drives.drive_limits`) and add the envelope's falling
+            part as rows. The scales and the cost weights come from these given limits.
+        objective : TimeOptimal, SmoothTimeOptimal, TorqueMinimal or EnergyMinimal
+        settings : OcpSettings
+            ``intervals`` and ``rise_fraction`` set the grid.
+        time_scale : float
+            A typical duration of the motion, s, used to scale the phase durations.
+        end_yaws : (2,) tuple of float or None
+            Unwrapped yaws to impose at the pick and the place, rad
+            (:func:`scara_ocp.planning.ocp.path_constraints.end_yaw_targets`); None leaves
+            one free.
+        """
         raise NotImplementedError
 
     def solver(self, nlp: Any, settings: OcpSettings,
