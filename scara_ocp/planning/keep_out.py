@@ -163,6 +163,16 @@ def zone_from_table(table: dict) -> Zone:
     return Box(table["min"], table["max"])
 
 
+def zones_as_dict(zones: tuple) -> dict[str, Any]:
+    """``{"keep_out": [...]}``, the zones as plain values for a summary (the tables
+    :func:`zone_from_table` reads), or nothing without zones (as before them)."""
+    if not zones:
+        return {}
+    return {"keep_out": [{"shape": type(z).__name__.lower(),
+                          **{k: list(v) if isinstance(v, tuple) else v
+                             for k, v in vars(z).items()}} for z in zones]}
+
+
 def _fractions() -> np.ndarray:
     """(2 POINTS_PER_LINK,) where a link's points lie: POINTS_PER_LINK along each of its two
     segments, 0–1 along the first (the column), 1–2 along the second."""

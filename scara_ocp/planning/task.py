@@ -11,7 +11,8 @@ dwell, payload), each consecutive pair a leg that is a :class:`PickAndPlace` wit
 first stop's payload, so that the task is the one source of the payload of every leg.
 Both answer ``legs()``, ``dwells``, ``stop_payloads`` and ``waypoints(robot)``.
 
-The standard cycle is in :mod:`scara_ocp.planning.standard_cycle`.
+The standard cycle is in :mod:`scara_ocp.planning.standard_cycle`; the branch choice and
+the keep-out checks at the stops that both tasks share, in :mod:`scara_ocp.planning.via_points`.
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..model.robot import Robot
-from .keep_out import Box, Cylinder, body_part, clearances
+from .keep_out import zones_as_dict
 from .short_way import short_way
+from .via_points import check_zones, on_a_branch, reachable_yaw
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
 YAW_TOLERANCE = math.radians(20.0)
@@ -67,7 +69,7 @@ class PickAndPlace:
     name: str = field(default="task", compare=False)
 
     def __post_init__(self):
-        _check_zones(self, {"pick": self.pick, "place": self.place})
+        check_zones(self, {"pick": self.pick, "place": self.place})
         for label in ("pick", "place"):
             value = np.asarray(getattr(self, label), dtype=float)
             if value.shape != (3,) or not np.all(np.isfinite(value)):
@@ -121,7 +123,7 @@ class PickAndPlace:
         return {"pick": list(self.pick), "place": list(self.place), "lift": self.lift,
                 "pick_yaw": self.pick_yaw, "place_yaw": self.place_yaw,
                 "payload": self.payload, "branch": self.branch,
-                "yaw_tolerance": self.yaw_tolerance, **_zones_dict(self.keep_out)}
+                "yaw_tolerance": self.yaw_tolerance, **zones_as_dict(self.keep_out)}
 
     def legs(self) -> tuple["PickAndPlace", ...]:
         """The moves between stops: this task itself (see :meth:`StopSequence.legs`)."""
@@ -175,7 +177,8 @@ class PickAndPlace:
             If a via point is out of reach or needs a joint beyond its limits (on either
             branch, for ``branch="auto"``; the message then gives both causes).
         """
-        return _on_a_branch(self, robot)
+        return on_a_branch(self.branch, lambda branch: self._waypoints(robot, branch),
+                           robot, self.keep_out, ("pick", "place"))
 
     def _waypoints(self, robot: Robot, branch: int,
                    start: np.ndarray | None = None) -> np.ndarray:
@@ -194,12 +197,12 @@ class PickAndPlace:
 
         pick_yaw, place_yaw = self.pick_yaw, self.place_yaw
         if pick_yaw is None and start is not None:
-            pick_yaw = _reachable_yaw(solve, (0, 1), float(robot.yaw(start)))
+            pick_yaw = reachable_yaw(solve, (0, 1), float(robot.yaw(start)))
         elif pick_yaw is None:
             pick_yaw = place_yaw if place_yaw is not None else float(robot.yaw(solve(0, None)))
-            pick_yaw = _reachable_yaw(solve, (0, 1), pick_yaw)
+            pick_yaw = reachable_yaw(solve, (0, 1), pick_yaw)
         if place_yaw is None:
-            place_yaw = _reachable_yaw(solve, (3, 2), pick_yaw)
+            place_yaw = reachable_yaw(solve, (3, 2), pick_yaw)
         yaws = (pick_yaw, pick_yaw, place_yaw, place_yaw)
         configurations = [solve(0, yaws[0]) if start is None
                           else np.asarray(start, dtype=float)]
@@ -291,7 +294,7 @@ class StopSequence:
             if not isinstance(stop, Stop):
                 raise ValueError(f"stops[{k}]: expected a Stop, got {stop!r}")
         object.__setattr__(self, "stops", stops)
-        _check_zones(self, {f"stops[{k}]": stop.position for k, stop in enumerate(stops)})
+        check_zones(self, {f"stops[{k}]": stop.position for k, stop in enumerate(stops)})
         if not isinstance(self.periodic, bool):
             raise ValueError(f"periodic: expected true or false, got {self.periodic!r}")
         first, last = stops[0], stops[-1]
@@ -330,7 +333,7 @@ class StopSequence:
                            "dwell": stop.dwell, "payload": stop.payload}
                           for stop in self.stops],
                 "lift": self.lift, "periodic": self.periodic, "branch": self.branch,
-                "yaw_tolerance": self.yaw_tolerance, **_zones_dict(self.keep_out)}
+                "yaw_tolerance": self.yaw_tolerance, **zones_as_dict(self.keep_out)}
 
     @property
     def dwells(self) -> tuple[float, ...]:
@@ -388,7 +391,11 @@ class StopSequence:
             if stop.position[2] < FLOOR_Z:
                 raise UnreachableError(f"stops[{k}]: z = {stop.position[2]:.4g} m is below "
                                        f"the floor (z = {FLOOR_Z:g} m)")
-        return _on_a_branch(self, robot)
+        # A cycle that plans as one move (two stops, no dwell) names them as one move does.
+        labels = ([f"stops[{k}]" for k in range(len(self.stops))] if is_cycle(self)
+                  else ["pick", "place"])
+        return on_a_branch(self.branch, lambda branch: self._waypoints(robot, branch),
+                           robot, self.keep_out, labels)
 
     def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
         for k, stop in enumerate(self.stops):  # the stops first: a clearer message
@@ -423,84 +430,9 @@ class StopSequence:
         return rows
 
 
-def _check_zones(task: Any, points: dict[str, Any]) -> None:
-    """Normalise ``task.keep_out`` to a tuple of zones; refuse one that contains a point."""
-    zones = tuple(task.keep_out)
-    for k, zone in enumerate(zones):
-        if not isinstance(zone, (Cylinder, Box)):
-            raise ValueError(f"keep_out[{k}]: expected a Cylinder or a Box, got {zone!r}")
-        for label, point in points.items():
-            if np.asarray(point, dtype=float).shape == (3,) and zone.contains(point):
-                raise ValueError(f"keep_out[{k}]: the {zone.describe()} contains {label} at "
-                                 f"{list(point)} m")
-    object.__setattr__(task, "keep_out", zones)
-
-
-def _on_a_branch(task: Any, robot: Robot) -> np.ndarray:
-    """``task``'s waypoints on its branch, or for ``"auto"`` on the first of +1, -1 that
-    reaches them and keeps every zone clear at the stops; the causes of both when none."""
-    branches = (1, -1) if task.branch == "auto" else (task.branch,)
-    failures = []
-    for branch in branches:
-        try:
-            return _clear_at_stops(task, robot, task._waypoints(robot, branch))
-        except UnreachableError as exc:
-            failures.append(str(exc))
-    if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
-        raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
-    raise UnreachableError(failures[0])
-
-
-def _clear_at_stops(task: Any, robot: Robot, rows: np.ndarray) -> np.ndarray:
-    """``rows`` (the waypoints, a stop every third row), unless the robot's body at a stop
-    is inside a zone (:func:`~scara_ocp.planning.keep_out.clearances`, the geometry the
-    plans and their verification use).
-
-    Raises
-    ------
-    UnreachableError
-        ``"keep_out[k]: ..."``, naming the zone, the stop and the link.
-    """
-    if not task.keep_out:
-        return rows
-    stops = rows[::3]
-    labels = ([f"stops[{k}]" for k in range(len(stops))] if is_cycle(task)
-              else ["pick", "place"])
-    values = clearances(task.keep_out, robot.link_vertices(stops),
-                        robot.description.link_radius)
-    for k, label in enumerate(labels):
-        for z, zone in enumerate(task.keep_out):
-            part = int(np.argmin(values[k, z]))
-            if values[k, z, part] < 0:
-                raise UnreachableError(
-                    f"keep_out[{z}]: the {zone.describe()} contains the robot's "
-                    f"{body_part(part, robot.joint_names)} at {label} "
-                    f"({-values[k, z, part] * 1e3:.3g} mm inside)")
-    return rows
-
-
-def _zones_dict(zones: tuple) -> dict[str, Any]:
-    """``{"keep_out": [...]}`` for a summary, or nothing without zones (as before them)."""
-    if not zones:
-        return {}
-    return {"keep_out": [{"shape": type(z).__name__.lower(),
-                          **{k: list(v) if isinstance(v, tuple) else v
-                             for k, v in vars(z).items()}} for z in zones]}
-
-
 def is_cycle(task: PickAndPlace | StopSequence) -> bool:
     """Whether ``task`` is more than one rest-to-rest move: several legs, or a dwell.
 
     A task that is not plans exactly as its one leg, a :class:`PickAndPlace`.
     """
     return len(task.legs()) > 1 or any(task.dwells)
-
-
-def _reachable_yaw(solve: Any, indices: tuple[int, int], yaw: float) -> float | None:
-    """``yaw`` if both via points ``indices`` reach it, else None (the yaw stays free)."""
-    try:
-        for k in indices:
-            solve(k, yaw)
-    except UnreachableError:
-        return None
-    return yaw
