@@ -1,4 +1,5 @@
-"""Shared fixtures: the built-in robots, loaded once per session."""
+"""Shared fixtures: the built-in robots, loaded once per session, the test robots, and the
+small study the CLI, output and sweep tests run."""
 
 from dataclasses import replace
 
@@ -96,3 +97,23 @@ def make_robot(case: str) -> scara_ocp.Robot:
         return scara_ocp.Robot(replace(twisted_description(), drives=TWISTED_DRIVES))
     name, mass = case.split("+")
     return scara_ocp.load_robot(name, payload_mass=float(mass.removesuffix("kg")))
+
+
+SMALL_TASK = {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10], "payload": 0.5}
+"""The seed robot's short move every small study plans: 0.3 m across, 0.5 kg (SI)."""
+
+
+def small_study_file(name: str, methods: tuple[str, ...] = ("poly4567", "time_optimal"), *,
+                     payload: float = SMALL_TASK["payload"], method_lines: str = "",
+                     solver_lines: str = "", tables: str = "") -> str:
+    """The study file (TOML text) of :data:`SMALL_TASK` on the seed robot, N = 20.
+
+    ``methods`` are run; ``method_lines`` and ``solver_lines`` go into the ``[methods]``
+    and ``[solver]`` tables, ``tables`` (more tables, e.g. ``[sweep]``) after them.
+    """
+    run = ", ".join(f'"{method}"' for method in methods)
+    return (f'[study]\nname = "{name}"\nrobot = "seed"\n\n'
+            f'[task]\npick = {SMALL_TASK["pick"]}\nplace = {SMALL_TASK["place"]}\n'
+            f"payload = {payload}\n\n"
+            f"[methods]\nrun = [{run}]\n{method_lines}\n"
+            f"[solver]\nN = 20\n{solver_lines}{tables}")

@@ -25,6 +25,8 @@ from scara_ocp.cli import main
 from scara_ocp.model.robot import builtin_robot_path
 from scara_ocp.results_io import MARKER
 
+from conftest import small_study_file
+
 BAD_PROBLEMS = Path(__file__).parent / "data" / "bad_problems"
 BAD_ROBOTS = Path(__file__).parent / "data" / "bad_robots"
 PREFIX = "scara-ocp: error: "
@@ -156,22 +158,7 @@ ROBOT_FILE_DEFECTS = {
     "robot_huge_mass": BAD_PROBLEMS / "../bad_robots/huge_mass.toml",
 }
 
-SMALL_STUDY = """\
-[study]
-name = "small_seed_cycle"
-robot = "seed"
-
-[task]
-pick = [0.40, -0.15, 0.10]
-place = [0.40, 0.15, 0.10]
-payload = 0.5
-
-[methods]
-run = ["poly4567", "time_optimal"]
-
-[solver]
-N = 20
-"""
+SMALL_STUDY = small_study_file("small_seed_cycle")
 RESULT_FILES = ("summary.json", "summary.md", "timings.json", "poly4567.csv",
                 "time_optimal.csv", "joints.png", "workspace.png", "bars.png")
 # Set-up and solve times moved to timings.json (issue 15: summary.json is reproducible).
@@ -352,7 +339,7 @@ def test_force_replaces_results_in_the_default_folder(small_study, tmp_path):
 def test_solver_failure_exits_1_and_keeps_its_results(tmp_path):
     # One IPOPT iteration cannot solve the time-optimal problem: a genuine solver failure.
     path = tmp_path / "one_iteration.toml"
-    path.write_text(SMALL_STUDY.replace("N = 20", "N = 20\nmax_iterations = 1"),
+    path.write_text(small_study_file("small_seed_cycle", solver_lines="max_iterations = 1\n"),
                     encoding="utf-8")
     out = tmp_path / "out"
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
@@ -373,7 +360,7 @@ def test_unwritable_output_folder_is_one_line(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder\n", encoding="utf-8")
     path = tmp_path / "small.toml"
-    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'),
+    path.write_text(small_study_file("small_seed_cycle", ("poly4567",)),
                     encoding="utf-8")
     run = run_cli("study", path, "--out", blocker / "out", cwd=tmp_path)
     assert run.returncode == 2
@@ -585,7 +572,7 @@ def test_force_never_replaces_a_foreign_folder_or_a_file(tmp_path):
     plain = tmp_path / "notes.txt"
     plain.write_text("a file\n")
     path = tmp_path / "small.toml"
-    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'))
+    path.write_text(small_study_file("small_seed_cycle", ("poly4567",)))
     for out, reason in ((thesis, "exists and was not written by scara_ocp (no "
                                  ".scara_ocp_results in it); it is not replaced"),
                         (plain, "exists and is not a results folder; it is not replaced")):
@@ -600,7 +587,7 @@ def test_force_never_replaces_a_foreign_folder_or_a_file(tmp_path):
 def test_a_study_whose_baselines_all_fail_writes_its_summary(tmp_path):
     # Issue 12 (2): a payload the robot cannot hold ended in KeyError: 'time_optimal'.
     path = tmp_path / "heavy.toml"
-    path.write_text(SMALL_STUDY.replace("payload = 0.5", "payload = 200.0"))
+    path.write_text(small_study_file("small_seed_cycle", payload=200.0))
     out = tmp_path / "out"
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr
@@ -619,7 +606,7 @@ def test_a_cache_others_can_write_refuses_a_compiled_study(tmp_path):
     cache.mkdir()
     os.chmod(cache, 0o777)
     path = tmp_path / "compiled.toml"
-    path.write_text(SMALL_STUDY.replace("N = 20", "N = 20\ncompile = true"))
+    path.write_text(small_study_file("small_seed_cycle", solver_lines="compile = true\n"))
     env = {**os.environ, "MPLBACKEND": "Agg", "SCARA_OCP_CACHE": str(cache)}
     run = subprocess.run([sys.executable, "-m", "scara_ocp.cli", "study", str(path), "--out",
                           str(tmp_path / "out")], cwd=tmp_path, env=env,
@@ -637,7 +624,7 @@ def test_a_study_killed_mid_write_leaves_nothing_the_next_run_keeps(tmp_path):
     import signal
     import time
     path = tmp_path / "small.toml"
-    path.write_text(SMALL_STUDY.replace('"poly4567", "time_optimal"', '"poly4567"'))
+    path.write_text(small_study_file("small_seed_cycle", ("poly4567",)))
     out = tmp_path / "results"
     env = {**os.environ, "MPLBACKEND": "Agg"}
     process = subprocess.Popen([sys.executable, "-m", "scara_ocp.cli", "study", str(path),
@@ -662,8 +649,8 @@ def test_a_limit_too_tight_to_move_is_one_line(tmp_path):
     # Issue 12 (10): a tiny effort limit gave warnings and "Maximum allowed size exceeded"
     # (the 4-5-6-7 baseline needs 2601 s, then everything samples it at 1 kHz).
     path = tmp_path / "tight.toml"
-    path.write_text(SMALL_STUDY.replace("[methods]", "[limits]\neffort = { b1 = 1e-6 }\n\n"
-                                                     "[methods]"))
+    path.write_text(small_study_file("small_seed_cycle",
+                                     tables="\n[limits]\neffort = { b1 = 1e-6 }\n"))
     out = tmp_path / "out"
     run = run_cli("study", path, "--out", out, cwd=tmp_path)
     assert run.returncode == 1, run.stderr

@@ -24,26 +24,13 @@ from scara_ocp.results_io import read_csv_columns
 from scara_ocp.studies.study import WALL_CLOCK_DETAILS
 from scara_ocp.units import split_column, units_table
 
+from conftest import small_study_file
+
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "results" / "seed_standard_cycle"
 
-SMALL_STUDY = """\
-[study]
-name = "small_outputs"
-robot = "seed"
-
-[task]
-pick = [0.40, -0.15, 0.10]
-place = [0.40, 0.15, 0.10]
-payload = 0.5
-
-[methods]
-run = ["poly4567", "time_optimal", "torque_minimal"]
-torque_minimal = { duration = "poly4567" }
-
-[solver]
-N = 20
-"""
+SMALL_STUDY = small_study_file("small_outputs", ("poly4567", "time_optimal", "torque_minimal"),
+                               method_lines='torque_minimal = { duration = "poly4567" }\n')
 
 
 def cli(*args) -> list[str]:
@@ -92,9 +79,7 @@ def test_each_method_is_reported_as_it_finishes(small_study):
 
 
 def test_quiet_prints_nothing_and_verbose_shows_the_solver(tmp_path):
-    (tmp_path / "small.toml").write_text(SMALL_STUDY.replace(
-        '"time_optimal", "torque_minimal"]', '"time_optimal"]').replace(
-        'torque_minimal = { duration = "poly4567" }\n', ""), encoding="utf-8")
+    (tmp_path / "small.toml").write_text(small_study_file("small_outputs"), encoding="utf-8")
     quiet = subprocess.run(cli("study", "small.toml", "--out", "q", "--quiet"),
                            cwd=tmp_path, env=environment(), capture_output=True, text=True,
                            timeout=600)

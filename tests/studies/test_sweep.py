@@ -13,9 +13,11 @@ from scara_ocp import (EnergyMinimal, OcpSettings, load_robot, plan_poly4567, so
 from scara_ocp.errors import ProblemFileError
 from scara_ocp.studies.sweep import _row, parse_sweep, run_sweep, task_id
 
+from conftest import SMALL_TASK, small_study_file
+
 BASE = {
     "study": {"name": "sweep_test", "robot": "seed"},
-    "task": {"pick": [0.40, -0.15, 0.10], "place": [0.40, 0.15, 0.10], "payload": 0.5},
+    "task": SMALL_TASK,
     "methods": {"run": ["poly4567", "time_optimal"]},
     # N = 30 keeps each task well under a second; the tests compare runs, not accuracy.
     "solver": {"N": 30},
@@ -311,21 +313,9 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes(tmp_path):
         f"{task_id(v)}.json" for v in parse_sweep_file(sweep_file).tasks())
 
 
-SWEEP_FILE = """\
-[study]
-name = "killed_sweep"
-robot = "seed"
-[task]
-pick = [0.40, -0.15, 0.10]
-place = [0.40, 0.15, 0.10]
-[methods]
-run = ["poly4567", "time_optimal"]
-[solver]
-N = 20
-[sweep]
-place_x = [0.35, 0.40, 0.45]
-place_y = [0.10, 0.15]
-"""
+SWEEP_FILE = small_study_file("killed_sweep", payload=0.0,
+                              tables="\n[sweep]\nplace_x = [0.35, 0.40, 0.45]\n"
+                                     "place_y = [0.10, 0.15]\n")
 
 
 def parse_sweep_file(path):
