@@ -44,6 +44,20 @@ def _payload(text: str) -> float:
 _log = logging.getLogger("scara_ocp.cli")
 
 
+def _output_arguments(parser: argparse.ArgumentParser, default: str) -> None:
+    """``--out`` (default ``default``) and ``--force``, the same in every command that
+    writes a folder."""
+    parser.add_argument("--out", help=f"output folder (default {default})")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an existing output folder that scara-ocp wrote")
+
+
+def _prefix_argument(parser: argparse.ArgumentParser) -> None:
+    """``--prefix`` of the C exports."""
+    parser.add_argument("--prefix",
+                        help="prefix of every C symbol and file name (default: the robot's name)")
+
+
 def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:
     parser.add_argument("--robot", default=default,
                         help=f"built-in robot name (seed, irb910sc) or robot file (default: {default})")
@@ -318,9 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="payload mass, kg (default: the robot file's)")
     forces.add_argument("--rate", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
     forces.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo overlay")
-    forces.add_argument("--out", help="output folder (default results/forces/<robot>)")
-    forces.add_argument("--force", action="store_true",
-                        help="replace an existing output folder that scara-ocp wrote")
+    _output_arguments(forces, "results/forces/<robot>")
     forces.set_defaults(run=_command_forces)
 
     eqs = commands.add_parser(
@@ -339,35 +351,30 @@ def build_parser() -> argparse.ArgumentParser:
         "study", parents=[talk],
         help="run a study file: every method on one task, verified, to results/")
     study.add_argument("problem", help="problem file (problems/*.toml)")
-    study.add_argument("--out", help="output folder (default results/<study name>)")
-    study.add_argument("--force", action="store_true", help="replace an existing output folder")
+    _output_arguments(study, "results/<study name>")
     study.set_defaults(run=_command_study)
 
     export = commands.add_parser(
         "export-c", parents=[talk],
         help="write the model functions as a C library (header, Makefile, example)")
     _robot_argument(export)
-    export.add_argument("--out", help="output folder (default results/export-c/<robot>)")
-    export.add_argument("--prefix",
-                        help="prefix of every C symbol and file name (default: the robot's name)")
+    _output_arguments(export, "results/export-c/<robot>")
+    _prefix_argument(export)
     export.add_argument("--payload", type=_payload,
                         help="payload mass, kg: baked in, or example.c's with --payload-input "
                              "(default: the robot file's)")
     export.add_argument("--payload-input", action="store_true",
                         help="keep the payload mass as an input of the dynamics functions")
-    export.add_argument("--force", action="store_true", help="replace an existing output folder")
     export.set_defaults(run=_command_export_c)
 
     planner = commands.add_parser(
         "export-planner", parents=[talk],
         help="write the time-optimal planner as standalone C (IPOPT, header, Makefile, plan)")
     _robot_argument(planner)
-    planner.add_argument("--out", help="output folder (default results/export-planner/<robot>)")
+    _output_arguments(planner, "results/export-planner/<robot>")
     planner.add_argument("--N", type=int, default=100,
                          help="intervals of the NLP (default 100); the plan has N + 1 samples")
-    planner.add_argument("--prefix",
-                         help="prefix of every C symbol and file name (default: the robot's name)")
-    planner.add_argument("--force", action="store_true", help="replace an existing output folder")
+    _prefix_argument(planner)
     planner.set_defaults(run=_command_export_planner)
 
     animation = commands.add_parser(

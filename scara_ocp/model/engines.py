@@ -162,20 +162,10 @@ def mujoco_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndarray
 def pinocchio_inverse_dynamics(robot: Any, q: Any, qd: Any, qdd: Any) -> np.ndarray:
     """Joint efforts from Pinocchio's ``rnea`` on :meth:`Robot.to_urdf`.
 
-    Rotor inertia through ``model.armature``; viscous and smooth Coulomb friction are
-    added to ``rnea``'s result (it has neither).
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot; gravity is the description's.
-    q, qd, qdd : (n,) or (N, n) array_like
-        Positions (m, rad), velocities (m/s, rad/s), accelerations (m/s², rad/s²).
-
-    Returns
-    -------
-    (N, n) ndarray
-        Efforts, N for prismatic and N·m for revolute joints; N = 1 for (n,) input.
+    The arguments and the returned efforts are :func:`mujoco_inverse_dynamics`'s (the
+    two engines answer the same question); gravity is the description's. Rotor inertia
+    goes in through ``model.armature``; viscous and smooth Coulomb friction are added to
+    ``rnea``'s result (it has neither).
 
     Raises
     ------

@@ -140,35 +140,33 @@ def concatenate(segments: list[Trajectory]) -> Trajectory:
     """
     starts = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
 
-    def evaluate(t: np.ndarray):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        k = segment_of(t)
-        outputs = None
-        for index in np.unique(k):
-            mask = k == index
-            values = segments[index].evaluate(t[mask] - starts[index])
-            if outputs is None:
-                outputs = [np.empty((t.size, v.shape[1])) for v in values]
-            for out, v in zip(outputs, values):
-                out[mask] = v
-        return tuple(outputs)
-
     def segment_of(t: np.ndarray) -> np.ndarray:
         return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
 
-    jerk = None
-    if all(s.jerk is not None for s in segments):
-        def jerk(t: np.ndarray) -> np.ndarray:
+    def by_segment(function_of: Callable[[Trajectory], Callable]) -> Callable:
+        """``function_of(segment)`` of each segment, on its own times, joined: a tuple
+        of (m, n) arrays for the m times given."""
+        def joined(t: np.ndarray) -> tuple[np.ndarray, ...]:
             t = np.atleast_1d(np.asarray(t, dtype=float))
             k = segment_of(t)
-            out = None
+            outputs = None
             for index in np.unique(k):
                 mask = k == index
-                values = segments[index].jerk(t[mask] - starts[index])
-                if out is None:
-                    out = np.empty((t.size, values.shape[1]))
-                out[mask] = values
-            return out
+                values = function_of(segments[index])(t[mask] - starts[index])
+                if outputs is None:
+                    outputs = [np.empty((t.size, v.shape[1])) for v in values]
+                for out, v in zip(outputs, values):
+                    out[mask] = v
+            return tuple(outputs)
+        return joined
+
+    evaluate = by_segment(lambda segment: segment.evaluate)
+    jerk = None
+    if all(s.jerk is not None for s in segments):
+        joined_jerk = by_segment(lambda segment: lambda t: (segment.jerk(t),))
+
+        def jerk(t: np.ndarray) -> np.ndarray:
+            return joined_jerk(t)[0]
 
     knots = np.unique(np.concatenate([s.knots + s0 for s, s0 in zip(segments, starts)]))
     return Trajectory(float(starts[-1]), evaluate, knots, jerk=jerk)

@@ -212,19 +212,13 @@ def side_by_side(result_dir: str | Path, methods: Sequence[str] = DEFAULT_METHOD
 
     Parameters
     ----------
-    result_dir : str or Path
-        A folder written by :func:`scara_ocp.run_study`.
+    result_dir, fps, robot, slow
+        As for :func:`animate`.
     methods : sequence of str
         Methods to draw, one row each, top to bottom.
     out : str or Path, optional
         The file's path, whose suffix (``.gif`` or ``.mp4``) sets the format;
         ``<result_dir>/side_by_side.gif`` (or ``.mp4``, see ``video``) by default.
-    fps : float
-        Frames per second, Hz.
-    robot : Robot, optional
-        The robot to draw; by default the built-in one named in ``summary.json``.
-    slow : float
-        Slow-motion factor: 1 plays in real time, 4 four times slower.
     video : {"auto", "gif", "mp4"}
         The format when ``out`` has no suffix: ``"auto"`` is MP4 when ffmpeg is
         available, GIF otherwise.
@@ -237,8 +231,7 @@ def side_by_side(result_dir: str | Path, methods: Sequence[str] = DEFAULT_METHOD
     Raises
     ------
     ScaraOcpError
-        If the folder, ``summary.json`` or a method's CSV is missing, the robot cannot
-        be loaded, or MP4 is asked for without ffmpeg.
+        As :func:`animate` does.
     """
     summary, robot, methods = _prepare(result_dir, methods, robot)
     tracks = [read_track(result_dir, m, summary["joint_names"])
