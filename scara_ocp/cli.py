@@ -52,6 +52,11 @@ def _output_arguments(parser: argparse.ArgumentParser, default: str) -> None:
                         help="replace an existing output folder that scara-ocp wrote")
 
 
+def _payload_argument(parser: argparse.ArgumentParser,
+                      help: str = "payload mass, kg (default: the robot file's)") -> None:
+    parser.add_argument("--payload", type=_payload, help=help)
+
+
 def _prefix_argument(parser: argparse.ArgumentParser) -> None:
     """``--prefix`` of the C exports."""
     parser.add_argument("--prefix",
@@ -328,8 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     forces.add_argument("--duration", type=float, default=1.0, help="move duration, s (default 1.0)")
     forces.add_argument("--pick", type=_floats, help="start joint values, comma-separated, SI (m, rad)")
     forces.add_argument("--place", type=_floats, help="end joint values, comma-separated, SI (m, rad)")
-    forces.add_argument("--payload", type=_payload,
-                        help="payload mass, kg (default: the robot file's)")
+    _payload_argument(forces)
     forces.add_argument("--rate", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
     forces.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo overlay")
     _output_arguments(forces, "results/forces/<robot>")
@@ -343,8 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     eqs.add_argument("--threshold", type=float, default=1e-6,
                      help="drop coefficients below this magnitude (seed Algorithm 1)")
     eqs.add_argument("--digits", type=int, default=4, help="significant digits (default 4)")
-    eqs.add_argument("--payload", type=_payload,
-                     help="payload mass, kg (default: the robot file's)")
+    _payload_argument(eqs)
     eqs.set_defaults(run=_command_equations)
 
     study = commands.add_parser(
@@ -360,9 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
     _robot_argument(export)
     _output_arguments(export, "results/export-c/<robot>")
     _prefix_argument(export)
-    export.add_argument("--payload", type=_payload,
-                        help="payload mass, kg: baked in, or example.c's with --payload-input "
-                             "(default: the robot file's)")
+    _payload_argument(export, help="payload mass, kg: baked in, or example.c's with "
+                                   "--payload-input (default: the robot file's)")
     export.add_argument("--payload-input", action="store_true",
                         help="keep the payload mass as an input of the dynamics functions")
     export.set_defaults(run=_command_export_c)
