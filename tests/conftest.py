@@ -1,7 +1,9 @@
 """Shared fixtures: the built-in robots, loaded once per session, the test robots, and the
 small study the CLI, output and sweep tests run."""
 
+import re
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -117,3 +119,11 @@ def small_study_file(name: str, methods: tuple[str, ...] = ("poly4567", "time_op
             f"payload = {payload}\n\n"
             f"[methods]\nrun = [{run}]\n{method_lines}\n"
             f"[solver]\nN = 20\n{solver_lines}{tables}")
+
+
+def documented_toml_example(document: Path) -> str:
+    """The one ```toml block of a format document (docs/*-format.md): its example."""
+    text = document.read_text(encoding="utf-8")
+    blocks = re.findall(r"^```toml\n(.*?)^```$", text, flags=re.DOTALL | re.MULTILINE)
+    assert len(blocks) == 1, f"{document.name} should hold one ```toml block: the example"
+    return blocks[0]

@@ -31,6 +31,8 @@ from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS,
 from scara_ocp.model.drives import DRIVE_KEYS, COULOMB_WIDTH, Drive
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
+from conftest import documented_toml_example
+
 BAD_ROBOTS = Path(__file__).parents[1] / "data" / "bad_robots"
 ROBOT_FORMAT = Path(__file__).parents[2] / "docs" / "robot-format.md"
 SEED_TEXT = builtin_robot_path("seed").read_text(encoding="utf-8")
@@ -444,10 +446,7 @@ def test_inertia_breaking_the_triangle_inequality_is_refused(quaternion, i1, i2,
 
 
 def documented_example() -> str:
-    text = ROBOT_FORMAT.read_text(encoding="utf-8")
-    blocks = re.findall(r"^```toml\n(.*?)^```$", text, flags=re.DOTALL | re.MULTILINE)
-    assert len(blocks) == 1, "docs/robot-format.md should hold one ```toml block: the example"
-    return blocks[0]
+    return documented_toml_example(ROBOT_FORMAT)
 
 
 def test_documented_example_loads(tmp_path):

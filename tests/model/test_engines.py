@@ -93,23 +93,20 @@ def test_moves_are_inside_the_limits(robot, move):
 # --------------------------------------------------------------------------- inverse dynamics
 
 
-@pytest.mark.parametrize("model", MODELS, ids=MODELS)
-def test_mujoco_matches_ours_on_random_states(robot, random_states, model):
-    pytest.importorskip("mujoco", reason=NO_MUJOCO)
-    q, qd, qdd = random_states
-    error = relative_error(robot.inverse_dynamics(q, qd, qdd, model),
-                           engines.mujoco_inverse_dynamics(robot, q, qd, qdd))
-    print(f"{robot.name} ({robot.payload.mass:g} kg) {model} vs MuJoCo, random: {error:.1e}")
-    assert error <= INVERSE_DYNAMICS_TOLERANCE
+# Each engine: its package, why it would be missing, its inverse dynamics.
+ENGINES = {"MuJoCo": ("mujoco", NO_MUJOCO, engines.mujoco_inverse_dynamics),
+           "Pinocchio": ("pinocchio", NO_PINOCCHIO, engines.pinocchio_inverse_dynamics)}
 
 
+@pytest.mark.parametrize("engine", ENGINES, ids=ENGINES)
 @pytest.mark.parametrize("model", MODELS, ids=MODELS)
-def test_pinocchio_matches_ours_on_random_states(robot, random_states, model):
-    pytest.importorskip("pinocchio", reason=NO_PINOCCHIO)
+def test_engines_match_ours_on_random_states(robot, random_states, model, engine):
+    package, missing, inverse_dynamics = ENGINES[engine]
+    pytest.importorskip(package, reason=missing)
     q, qd, qdd = random_states
     error = relative_error(robot.inverse_dynamics(q, qd, qdd, model),
-                           engines.pinocchio_inverse_dynamics(robot, q, qd, qdd))
-    print(f"{robot.name} ({robot.payload.mass:g} kg) {model} vs Pinocchio, random: {error:.1e}")
+                           inverse_dynamics(robot, q, qd, qdd))
+    print(f"{robot.name} ({robot.payload.mass:g} kg) {model} vs {engine}, random: {error:.1e}")
     assert error <= INVERSE_DYNAMICS_TOLERANCE
 
 
@@ -119,12 +116,8 @@ def test_engines_match_ours_along_the_move(robot, move, model):
     pytest.importorskip("pinocchio", reason=NO_PINOCCHIO)
     _, s = move
     ours = robot.inverse_dynamics(s["q"], s["qd"], s["qdd"], model)
-    errors = {
-        "MuJoCo": relative_error(ours, engines.mujoco_inverse_dynamics(
-            robot, s["q"], s["qd"], s["qdd"])),
-        "Pinocchio": relative_error(ours, engines.pinocchio_inverse_dynamics(
-            robot, s["q"], s["qd"], s["qdd"])),
-    }
+    errors = {engine: relative_error(ours, inverse_dynamics(robot, s["q"], s["qd"], s["qdd"]))
+              for engine, (_, _, inverse_dynamics) in ENGINES.items()}
     print(f"{robot.name} ({robot.payload.mass:g} kg) {model}, 4-5-6-7 move:",
           ", ".join(f"vs {k} {v:.1e}" for k, v in errors.items()))
     assert max(errors.values()) <= INVERSE_DYNAMICS_TOLERANCE

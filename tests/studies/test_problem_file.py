@@ -31,6 +31,8 @@ from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.planning.task import PickAndPlace, Stop, StopSequence
 from scara_ocp.studies.study import plan_all
 
+from conftest import documented_toml_example
+
 ROOT = Path(__file__).parents[2]
 # Sweep files (a [sweep] table on top of a study) are tested in tests/studies/test_sweep.py.
 PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.toml") if "sweep" not in p.stem)
@@ -408,10 +410,7 @@ def test_parse_does_not_change_its_input():
 
 
 def documented_example() -> str:
-    text = PROBLEM_FORMAT.read_text(encoding="utf-8")
-    blocks = re.findall(r"^```toml\n(.*?)^```$", text, flags=re.DOTALL | re.MULTILINE)
-    assert len(blocks) == 1, "docs/problem-format.md should hold one ```toml block: the example"
-    return blocks[0]
+    return documented_toml_example(PROBLEM_FORMAT)
 
 
 def test_documented_example_parses(tmp_path):
