@@ -127,3 +127,28 @@ def documented_toml_example(document: Path) -> str:
     blocks = re.findall(r"^```toml\n(.*?)^```$", text, flags=re.DOTALL | re.MULTILINE)
     assert len(blocks) == 1, f"{document.name} should hold one ```toml block: the example"
     return blocks[0]
+
+
+OCP_TEST_INTERVALS = 40
+"""Intervals of the OCP tests on the standard cycle: enough to resolve the structure, fast
+enough for CI."""
+
+
+@pytest.fixture(scope="session")
+def seed_case():
+    """The seed's standard cycle with 0.5 kg: (robot, task, poly4567, time-optimal at
+    :data:`OCP_TEST_INTERVALS`), for the OCP tests of tests/planning/."""
+    robot = scara_ocp.load_robot("seed", payload_mass=0.5)
+    task = scara_ocp.standard_cycle(robot, payload=0.5)
+    base = scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    optimum = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(), base,
+                                  scara_ocp.OcpSettings(intervals=OCP_TEST_INTERVALS))
+    return robot, task, base, optimum
+
+
+@pytest.fixture(scope="session")
+def seed_fastest(seed_case):
+    """The first stage alone (time_slack = 0): the minimum-time motion itself."""
+    robot, task, base, _ = seed_case
+    return scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(time_slack=0.0),
+                               base, scara_ocp.OcpSettings(intervals=OCP_TEST_INTERVALS))

@@ -127,7 +127,7 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     end, _ = heavy.fk(reused_twice.trajectory.evaluate(np.array([reused_twice.duration]))[0][0])
     assert np.linalg.norm(end - np.array(other.place)) <= 1e-6
     # Three effort samples per interval on 16 intervals: a few per cent between samples
-    # (test_ocp checks the 1 % bound at N = 40).
+    # (test_multiple_shooting checks the 1 % bound at N = 40).
     assert report["max_limit_violation"] <= 0.05
 
 

@@ -1,7 +1,7 @@
 """Drive limits in the planners: a rail driven by a ball screw whose torque–speed envelope
 binds, against the closed-form time-optimal move, and the verification's re-check.
 
-The gantry of test_ocp.py (a rail along world y carrying 2.9 + 0.1 kg, a strong light
+The gantry of test_multiple_shooting.py (a rail along world y carrying 2.9 + 0.1 kg, a strong light
 quill) gets a drive on its rail: gear ratio r (motor rad per m), rotor inertia J, and an
 envelope of peak torque τ_p up to the corner speed ω_c, falling linearly to zero at
 ω_m. In joint units the rail then sees the mass M = 3.0 + r² J and the force bound
@@ -130,7 +130,7 @@ def test_time_optimal_follows_the_envelope(gantry, base, transcription):
     # The envelope is imposed at points (multiple shooting: each interval's start and
     # middle; collocation: its start and collocation points), so the transfer may be a
     # little faster than the closed form. It is slower by the force's ramps at the ends
-    # of the transfer (half an interval each, as in test_ocp's bang-bang case) and by
+    # of the transfer (half an interval each, as in test_multiple_shooting's bang-bang case) and by
     # following F(v) with a piecewise-polynomial force: measured at N = 24 (16 transfer
     # intervals), 1.05 intervals (multiple shooting) and 0.5 (collocation).
     assert closed_form * (1 - 0.02) <= transfer <= closed_form + 1.5 * transfer / intervals
@@ -273,7 +273,7 @@ def test_time_optimal_keeps_the_rms_motor_torque_within_rated():
     intervals = result.details["intervals"][1]
     # The rises (about 1 ms each, the rail at rest) add to the cycle the RMS is over,
     # which lets the transfer be shorter by about a quarter of that; the force's ramp at
-    # the transfer's start and end costs up to an interval (as in test_ocp).
+    # the transfer's start and end costs up to an interval (as in test_multiple_shooting).
     assert closed_form - 1e-3 <= transfer <= closed_form + 1.1 * transfer / intervals
     report = verify(gantry, result.trajectory, gantry.limits, simulate=False,
                     honours=result.honours)

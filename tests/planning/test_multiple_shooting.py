@@ -1,5 +1,10 @@
-"""Tests of the pick-and-place OCPs (scara_ocp.planning.ocp) against closed forms, the baselines
-and independent re-checks of the solutions."""
+"""Tests of scara_ocp.planning.ocp.multiple_shooting, the default transcription, through
+solve_ocp: closed forms (bang-bang, acceleration- and jerk-limited transfers), limits held
+between its grid points, the path constraints and the objectives on the standard cycle.
+
+solve_ocp itself (stages, continuation, failures) is tested in test_solve.py; the
+solutions of the seed's standard cycle both use are the session fixtures of conftest.py.
+"""
 
 import dataclasses
 import math
@@ -14,7 +19,7 @@ from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.planning.task import PickAndPlace
 from scara_ocp.verification.verification import verify
 
-N_TEST = 40  # intervals: enough to resolve the structure, fast enough for CI
+from conftest import OCP_TEST_INTERVALS as N_TEST
 
 # The kinds this transcription bounds before issue 11's OCP (verify checks all five now):
 # the acceleration and jerk are not bounded yet, so only these enter the 1 % bound.
@@ -48,24 +53,6 @@ def _gantry(rail_acceleration=None, rail_jerk=None, quill_acceleration=None, qui
             "dh": [[0.0, "y", np.pi / 2, 0.0, "P"], [0.3, "z", 0.0, 0.0, "P"]],
             "joints": [rail, quill]}
     return scara_ocp.Robot(scara_ocp.parse_robot(data))
-
-
-@pytest.fixture(scope="module")
-def seed_case():
-    robot = scara_ocp.load_robot("seed", payload_mass=0.5)
-    task = standard_cycle(robot, payload=0.5)
-    base = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    optimum = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                        OcpSettings(intervals=N_TEST))
-    return robot, task, base, optimum
-
-
-@pytest.fixture(scope="module")
-def seed_fastest(seed_case):
-    """The first stage alone (time_slack = 0): the minimum-time motion itself."""
-    robot, task, base, _ = seed_case
-    return solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
-                     OcpSettings(intervals=N_TEST))
 
 
 @pytest.mark.parametrize("intervals", [24, 48], ids=["N24", "N48"])
@@ -153,20 +140,6 @@ def test_time_optimal_beats_the_baselines(seed_case):
     assert optimum.duration <= 0.95 * ruckig.duration
 
 
-def test_the_payload_comes_from_the_task(seed_case):
-    # The same task solved from the robot without payload: solve_ocp takes the payload
-    # from the task (it used to refuse the mismatch), so it solves the very same NLP and
-    # IPOPT takes the very same steps; 1e-9 s only allows for the order of floating-point
-    # sums.
-    robot, task, base, optimum = seed_case
-    bare = scara_ocp.load_robot("seed", payload_mass=0.0)
-    result = solve_ocp(bare, task, robot.limits, TimeOptimal(), base,
-                       OcpSettings(intervals=N_TEST))
-    assert result.ok, result.message
-    assert result.duration == pytest.approx(optimum.duration, abs=1e-9)
-    assert result.iterations == optimum.iterations
-
-
 def test_time_optimal_holds_limits_between_grid_points(seed_case):
     # Resampled at 1 kHz from its own interpolation and re-checked with our inverse
     # dynamics: the efforts at both interval ends keep any violation below 1 %.
@@ -223,21 +196,6 @@ def test_time_optimal_rides_a_limit_everywhere(seed_case, seed_fastest):
               np.abs(qdd) / limits.magnitude("acceleration"),
               np.abs(jerk) / limits.magnitude("jerk")]
     assert np.all(np.max([r.max(axis=1) for r in ratios], axis=0) >= 0.9)
-
-
-def test_smoothing_stage_keeps_the_time_and_calms_the_efforts(seed_case, seed_fastest):
-    # Stage 2 keeps T within (1 + δ)·T*, reports T*, and its efforts do not chatter:
-    # the issue's target is a total variation of τ/τ_max of at most 6 per joint.
-    robot, _, _, smoothed = seed_case
-    minimum = smoothed.details["minimum_time_s"]
-    assert minimum == pytest.approx(seed_fastest.duration, rel=1e-9)
-    assert smoothed.details["smoothing"]["status"] == "ok"
-    # 1e-7: IPOPT holds the scaled duration row to its tolerance (1e-8).
-    assert minimum * (1 - 1e-7) <= smoothed.duration <= minimum * (1 + 0.005) * (1 + 1e-7)
-    samples = smoothed.trajectory.sample(1000.0)
-    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
-    variation = np.abs(np.diff(tau / robot.limits.magnitude("effort"), axis=0)).sum(axis=0)
-    assert np.all(variation <= 6.0), variation
 
 
 def test_an_ignored_limit_is_no_bound(seed_case):
@@ -354,58 +312,3 @@ def test_energy_minimal_converges(seed_case):
     base_report = verify(robot, base.trajectory, robot.limits, simulate=False)
     assert report["max_limit_violation"] <= 0.01
     assert report["energy_J"] < base_report["energy_J"]
-
-
-def test_too_short_duration_is_a_diagnosed_failure(seed_case):
-    robot, task, base, optimum = seed_case
-    result = solve_ocp(robot, task, robot.limits, TorqueMinimal(0.5 * optimum.duration),
-                       base, OcpSettings(intervals=N_TEST, max_iterations=200),
-                       minimum_duration=optimum.duration)
-    assert not result.ok
-    assert result.trajectory is None
-    assert "shorter than the time-optimal" in result.message
-
-
-def test_fatrop_matches_ipopt_on_collocation(seed_case):
-    # fatrop exploits the stage-wise structure; on the same collocation NLP it must reach
-    # IPOPT's optimum (both to tolerance 1e-8, so the durations agree to ~1e-6).
-    # N = 50: at N = 20 fatrop 3.8.2 was seen to stall inside one iteration here.
-    robot, task, base, _ = seed_case
-    results = {solver: solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                                 OcpSettings(intervals=50, solver=solver,
-                                             transcription="collocation"))
-               for solver in ("ipopt", "fatrop")}
-    assert all(r.ok for r in results.values()), [r.message for r in results.values()]
-    assert results["fatrop"].details["solver"] == "fatrop"
-    assert results["fatrop"].duration == pytest.approx(results["ipopt"].duration, rel=1e-5)
-
-
-def test_fatrop_with_multiple_shooting_is_refused():
-    with pytest.raises(ValueError, match='solver: fatrop needs transcription = "collocation"'):
-        OcpSettings(solver="fatrop")
-
-
-@pytest.mark.parametrize("kwargs, message", [
-    ({"intervals": 0}, "intervals"), ({"solver": "snopt"}, "solver"),
-    ({"transcription": "pseudospectral"}, "transcription"), ({"tolerance": 2.0}, "tolerance"),
-], ids=["N0", "solver", "transcription", "tolerance"])
-def test_bad_settings_are_refused(kwargs, message):
-    with pytest.raises(ValueError, match=message):
-        OcpSettings(**kwargs)
-
-
-def test_fine_grids_are_reached_by_continuation(seed_case):
-    # Straight from poly4567 the seed's N = 200 time-optimal NLP may stall (its redundant
-    # rail makes it nearly singular); from the N = 100 optimum it converges. The result
-    # reports every stage and the summed effort, and refining can only shorten the
-    # minimum time by the discretisation error (benchmarks/convergence.py: N = 100
-    # 0.455792 s, N = 200 0.455629 s, Richardson limit 0.455584 s).
-    robot, task, base, _ = seed_case
-    settings = OcpSettings(intervals=200)
-    fine = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base, settings)
-    assert fine.ok, fine.message
-    stages = fine.details["continuation"]
-    assert [s["intervals"] for s in stages] == [100, 200]
-    assert all(s["status"] == "ok" for s in stages)
-    assert fine.iterations == sum(s["iterations"] for s in stages)
-    assert 0.45550 <= fine.duration <= 0.45580

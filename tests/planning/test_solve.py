@@ -1,0 +1,86 @@
+"""Tests of scara_ocp.planning.ocp.solve: solve_ocp's payload from the task, the smoothing
+stage of time_optimal, a duration too short for the task, the solver a transcription
+takes, and the continuation to fine grids.
+
+The time-optimal solutions of the seed's standard cycle (``seed_case``, ``seed_fastest``)
+are the session fixtures of conftest.py.
+"""
+
+import numpy as np
+import pytest
+
+import scara_ocp
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
+
+from conftest import OCP_TEST_INTERVALS as N_TEST
+
+
+def test_the_payload_comes_from_the_task(seed_case):
+    # The same task solved from the robot without payload: solve_ocp takes the payload
+    # from the task (it used to refuse the mismatch), so it solves the very same NLP and
+    # IPOPT takes the very same steps; 1e-9 s only allows for the order of floating-point
+    # sums.
+    robot, task, base, optimum = seed_case
+    bare = scara_ocp.load_robot("seed", payload_mass=0.0)
+    result = solve_ocp(bare, task, robot.limits, TimeOptimal(), base,
+                       OcpSettings(intervals=N_TEST))
+    assert result.ok, result.message
+    assert result.duration == pytest.approx(optimum.duration, abs=1e-9)
+    assert result.iterations == optimum.iterations
+
+
+def test_smoothing_stage_keeps_the_time_and_calms_the_efforts(seed_case, seed_fastest):
+    # Stage 2 keeps T within (1 + δ)·T*, reports T*, and its efforts do not chatter:
+    # the issue's target is a total variation of τ/τ_max of at most 6 per joint.
+    robot, _, _, smoothed = seed_case
+    minimum = smoothed.details["minimum_time_s"]
+    assert minimum == pytest.approx(seed_fastest.duration, rel=1e-9)
+    assert smoothed.details["smoothing"]["status"] == "ok"
+    # 1e-7: IPOPT holds the scaled duration row to its tolerance (1e-8).
+    assert minimum * (1 - 1e-7) <= smoothed.duration <= minimum * (1 + 0.005) * (1 + 1e-7)
+    samples = smoothed.trajectory.sample(1000.0)
+    tau = robot.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
+    variation = np.abs(np.diff(tau / robot.limits.magnitude("effort"), axis=0)).sum(axis=0)
+    assert np.all(variation <= 6.0), variation
+
+
+def test_too_short_duration_is_a_diagnosed_failure(seed_case):
+    robot, task, base, optimum = seed_case
+    result = solve_ocp(robot, task, robot.limits, TorqueMinimal(0.5 * optimum.duration),
+                       base, OcpSettings(intervals=N_TEST, max_iterations=200),
+                       minimum_duration=optimum.duration)
+    assert not result.ok
+    assert result.trajectory is None
+    assert "shorter than the time-optimal" in result.message
+
+
+def test_fatrop_matches_ipopt_on_collocation(seed_case):
+    # fatrop exploits the stage-wise structure; on the same collocation NLP it must reach
+    # IPOPT's optimum (both to tolerance 1e-8, so the durations agree to ~1e-6).
+    # N = 50: at N = 20 fatrop 3.8.2 was seen to stall inside one iteration here.
+    robot, task, base, _ = seed_case
+    results = {solver: solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+                                 OcpSettings(intervals=50, solver=solver,
+                                             transcription="collocation"))
+               for solver in ("ipopt", "fatrop")}
+    assert all(r.ok for r in results.values()), [r.message for r in results.values()]
+    assert results["fatrop"].details["solver"] == "fatrop"
+    assert results["fatrop"].duration == pytest.approx(results["ipopt"].duration, rel=1e-5)
+
+
+def test_fine_grids_are_reached_by_continuation(seed_case):
+    # Straight from poly4567 the seed's N = 200 time-optimal NLP may stall (its redundant
+    # rail makes it nearly singular); from the N = 100 optimum it converges. The result
+    # reports every stage and the summed effort, and refining can only shorten the
+    # minimum time by the discretisation error (benchmarks/convergence.py: N = 100
+    # 0.455792 s, N = 200 0.455629 s, Richardson limit 0.455584 s).
+    robot, task, base, _ = seed_case
+    settings = OcpSettings(intervals=200)
+    fine = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base, settings)
+    assert fine.ok, fine.message
+    stages = fine.details["continuation"]
+    assert [s["intervals"] for s in stages] == [100, 200]
+    assert all(s["status"] == "ok" for s in stages)
+    assert fine.iterations == sum(s["iterations"] for s in stages)
+    assert 0.45550 <= fine.duration <= 0.45580
+
