@@ -21,6 +21,7 @@ from .planning.baselines.legs import plan_legs
 from .planning.baselines.poly4567 import plan_poly4567
 from .planning.baselines.ruckig_segments import plan_ruckig
 from .planning.baselines.toppra_path import plan_toppra
+from .planning.keep_out import Box, Cylinder
 from .planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from .planning.standard_cycle import standard_cycle
 from .planning.task import PickAndPlace, Stop, StopSequence
@@ -32,8 +33,8 @@ from .verification.verification import verify, verify_result
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUILTIN_ROBOTS", "CExport", "EnergyMinimal", "InvalidArgument", "InvalidSetting", "Limits",
-    "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
+    "BUILTIN_ROBOTS", "Box", "CExport", "Cylinder", "EnergyMinimal", "InvalidArgument",
+    "InvalidSetting", "Limits", "MethodResult", "MissingDependency", "NotPlanarScara", "OcpSettings", "OutputError",
     "OutputExists", "PickAndPlace", "PlannerExport", "ProblemFileError", "Robot",
     "RobotDescription", "RobotFileError", "ScaraOcpError", "SolverFailed", "Status", "Stop",
     "StopSequence", "TimeOptimal", "TorqueMinimal", "Trajectory", "UnreachableError",

@@ -5,8 +5,9 @@ A user's mistake (bad file, unreachable target, an existing output, ...: a
 :class:`~scara_ocp.errors.ScaraOcpError`) is one line on stderr and exit status 2, as is
 an output that the system refuses to write (disk full, no permission: an ``OSError``
 naming its path). A method that failed in a study (its solver, a keep-out zone, a limit
-it exceeds: :class:`~scara_ocp.errors.SolverFailed`) is one line and exit status 1. Anything else is a bug and keeps its traceback. The exit codes and the
-other promises are in ``docs/reliability.md``.
+it exceeds: :class:`~scara_ocp.errors.SolverFailed`) is one line and exit status 1.
+Anything else is a bug and keeps its traceback. The exit codes and the other promises
+are in ``docs/reliability.md``.
 """
 
 from __future__ import annotations
