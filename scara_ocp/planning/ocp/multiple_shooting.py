@@ -320,10 +320,13 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
     """Bounds of every stage's state and control.
 
     At rest at both ends: no velocity, and no acceleration where the jerk is bounded
-    (the acceleration cannot jump from the zero it has at rest). On the nodes of the
-    rise and the descent the ``still`` joints (those that move the tool horizontally)
-    have no velocity and no acceleration either: with the jerk held on an interval,
-    they then stay exactly still in between, and the tool exactly on its vertical line.
+    (the acceleration cannot jump from the zero it has at rest). The ``still`` joints
+    (those that move the tool horizontally) have no acceleration at the ends either and
+    no jerk on the intervals of the rise and the descent: the exact integration then
+    keeps them exactly still through both, and the tool exactly on its vertical line.
+    Their velocities and accelerations on the inner nodes follow from the gap rows and
+    are not fixed again: fixing them too gave two rows per joint and interval for its
+    one jerk, a rank-deficient Jacobian on which fatrop never converged (IPOPT coped).
     """
     n, phases = structure.n, structure.phases
     lower = np.full(structure.state_size, -INF)
@@ -345,9 +348,8 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
         if k in (0, total):
             node_lower[n:2 * n] = node_upper[n:2 * n] = 0.0
             resting |= bounded_jerk
-        if still is not None and (k <= rise_end or k >= descent_start):
-            node_lower[n:2 * n][still] = node_upper[n:2 * n][still] = 0.0
-            resting |= still
+            if still is not None:
+                resting |= still
         node_lower[2 * n:3 * n][resting] = node_upper[2 * n:3 * n][resting] = 0.0
         node_lower[3 * n + 6:] = 0.0   # the thermal loads (none without rated torques)
         if k == 0:
@@ -365,7 +367,12 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
     control_lower[:n] = limits.jerk[:, 0] / scales["jerk"]
     control_upper[:n] = limits.jerk[:, 1] / scales["jerk"]
     control_lower[n + YAW_STEPS:] = 0.0  # power slacks (energy objective) are non-negative
-    lower_parts = [np.concatenate([state_lower[k], control_lower]) for k in range(total)]
-    upper_parts = [np.concatenate([state_upper[k], control_upper]) for k in range(total)]
+    lower_parts, upper_parts = [], []
+    for k in range(total):
+        interval_lower, interval_upper = control_lower.copy(), control_upper.copy()
+        if still is not None and (k < rise_end or k >= descent_start):
+            interval_lower[:n][still] = interval_upper[:n][still] = 0.0
+        lower_parts.append(np.concatenate([state_lower[k], interval_lower]))
+        upper_parts.append(np.concatenate([state_upper[k], interval_upper]))
     return (np.concatenate(lower_parts + [state_lower[total]]),
             np.concatenate(upper_parts + [state_upper[total]]))
