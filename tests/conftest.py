@@ -10,6 +10,7 @@ import pytest
 
 import scara_ocp
 from scara_ocp.model.drives import Drive
+from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_acceleration
 
 ROBOT_NAMES = ("seed", "irb910sc")
 
@@ -152,3 +153,53 @@ def seed_fastest(seed_case):
     robot, task, base, _ = seed_case
     return scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(time_slack=0.0),
                                base, scara_ocp.OcpSettings(intervals=OCP_TEST_INTERVALS))
+
+
+# The seed robot moving its rail alone, the arm stretched along the rail (theta2 = 90°,
+# theta3 = 0): the rail then carries the whole moving mass, 1.2 + 0.8 + 0.7 + 0.3 = 3.0 kg
+# plus the payload, so its force is F = (3.0 + payload) b1'' exactly, the arm joints feel
+# no torque and the quill holds its weight, (0.3 + payload) g. Closed forms for the
+# verification, the baselines' limit check and the replays.
+SEED_RAIL_MASS = 3.0              # kg, everything the seed's rail carries (no payload)
+SEED_QUILL_MASS = 0.3             # kg, the quill shaft b4 holds
+SEED_ARM_ALONG_RAIL = (np.pi / 2, 0.0)   # theta2, theta3: the arm points along world +y
+SEED_QUILL_AT_REST = 0.1          # m, b4 mid-stroke
+
+
+def seed_rail_configuration(b1: float) -> np.ndarray:
+    """The seed's (4,) configuration with the rail at ``b1`` (m) and the arm along it."""
+    return np.array([b1, *SEED_ARM_ALONG_RAIL, SEED_QUILL_AT_REST])
+
+
+def seed_rail_bang_bang(acceleration: float, duration: float, start: float = 0.0):
+    """The seed's rail alone, at rest to rest: +acceleration (m/s²) for half the duration
+    (s), then −acceleration; a Trajectory with knots at 0, T/2 and T."""
+    half = duration / 2
+    distance = acceleration * half**2
+    times = np.array([0.0, half, duration])
+    q = np.array([seed_rail_configuration(start + d) for d in (0.0, distance / 2, distance)])
+    qd = np.zeros((3, 4))
+    qd[1, 0] = acceleration * half
+    qdd = np.zeros((2, 4))
+    qdd[:, 0] = acceleration, -acceleration
+    return Trajectory(duration, piecewise_constant_acceleration(times, q, qd, qdd), times)
+
+
+S_4567 = np.polynomial.Polynomial([0, 0, 0, 0, 35, -84, 70, -20])
+"""s(σ) of the seed's 4-5-6-7 rest-to-rest profile, σ = t/T ∈ [0, 1]."""
+
+
+def polynomial_trajectory(start, end, duration, jerk=True):
+    """The 4-5-6-7 move as a Trajectory, evaluated from S_4567 (not the module under test);
+    with its analytic jerk unless ``jerk`` is False."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    derivatives = [S_4567.deriv(k) for k in range(4)]
+
+    def derivative(t, k):
+        sigma = np.clip(np.atleast_1d(t) / duration, 0.0, 1.0)
+        return (start if k == 0 else 0.0) + np.outer(derivatives[k](sigma) / duration**k,
+                                                     end - start)
+
+    return Trajectory(duration, lambda t: tuple(derivative(t, k) for k in range(3)),
+                      np.array([0.0, duration]),
+                      jerk=(lambda t: derivative(t, 3)) if jerk else None)

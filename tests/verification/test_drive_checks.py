@@ -17,8 +17,9 @@ import scara_ocp
 from scara_ocp.model.drives import Drive
 from scara_ocp.verification import verification
 
-from test_verification import (RAIL_MASS, ROUNDING, S_4567, polynomial_trajectory,
-                               rail_bang_bang, rail_configuration)
+from conftest import (S_4567, polynomial_trajectory, seed_rail_bang_bang,
+                      seed_rail_configuration)
+from test_verification import RAIL_MASS, ROUNDING
 
 LEAD_RATIO = 2 * math.pi / 0.020      # motor rad per m: a 20 mm lead
 ROTOR = 1.0e-5                        # kg m², motor side
@@ -44,7 +45,7 @@ def test_envelope_binds_above_the_corner_speed(geared_seed):
     # Bang-bang on the rail, 25 m/s² for 0.1 s: a constant |τ_m|, and the motor is
     # fastest at T/2 (a sample), where the envelope is lowest.
     acceleration, duration = 25.0, 0.1
-    report = verification.verify(geared_seed, rail_bang_bang(acceleration, duration),
+    report = verification.verify(geared_seed, seed_rail_bang_bang(acceleration, duration),
                                  geared_seed.limits, simulate=False)
     torque = MOVING_MASS * acceleration / LEAD_RATIO               # N m, 0.317
     speed = LEAD_RATIO * acceleration * duration / 2               # rad/s, 392.7
@@ -74,7 +75,7 @@ def test_motor_speed_and_thermal_of_a_smooth_move(geared_seed):
     # A 4-5-6-7 rail move of Δ = 0.4 m in 0.4 s: peak speed 35/16 Δ/T = 2.1875 m/s,
     # so ω_m = 687 rad/s > 500; τ_m(t) = M Δ s''(t/T) / (T² r).
     delta, duration = 0.4, 0.4
-    start, end = rail_configuration(-0.2), rail_configuration(-0.2 + delta)
+    start, end = seed_rail_configuration(-0.2), seed_rail_configuration(-0.2 + delta)
     report = verification.verify(geared_seed, polynomial_trajectory(start, end, duration),
                                  geared_seed.limits, simulate=False)
     speed = LEAD_RATIO * 35 / 16 * delta / duration
@@ -103,7 +104,7 @@ def test_a_kind_no_drive_limits_is_not_measured(geared_seed):
     friction_only = dataclasses.replace(geared_seed.description,
                                         drives=(Drive(viscous_friction=0.5), None, None, None))
     robot = scara_ocp.Robot(friction_only)
-    move = polynomial_trajectory(rail_configuration(0.0), rail_configuration(0.1), 1.0)
+    move = polynomial_trajectory(seed_rail_configuration(0.0), seed_rail_configuration(0.1), 1.0)
     report = verification.verify(robot, move, robot.limits, simulate=False)
     assert set(report["violations"]) == set(scara_ocp.model.description.LIMIT_KINDS)
     # Only max_speed given: the speed is measured, the envelope (no peak) and thermal not.
@@ -118,7 +119,7 @@ def test_a_kind_no_drive_limits_is_not_measured(geared_seed):
 
 def test_robot_without_drives_has_no_drive_kinds():
     seed = scara_ocp.load_robot("seed")
-    move = polynomial_trajectory(rail_configuration(0.0), rail_configuration(0.1), 1.0)
+    move = polynomial_trajectory(seed_rail_configuration(0.0), seed_rail_configuration(0.1), 1.0)
     # Claiming a drive kind on a robot without drives changes nothing: it is not measured.
     report = verification.verify(seed, move, seed.limits, simulate=False,
                                  honours=("position", "effort", "envelope", "thermal"))
@@ -128,7 +129,7 @@ def test_robot_without_drives_has_no_drive_kinds():
 
 
 def test_unknown_honoured_kind_is_refused(geared_seed):
-    move = polynomial_trajectory(rail_configuration(0.0), rail_configuration(0.1), 1.0)
+    move = polynomial_trajectory(seed_rail_configuration(0.0), seed_rail_configuration(0.1), 1.0)
     with pytest.raises(ValueError, match=r"honours: expected some of position, .*, "
                                          r"envelope, motor_speed, thermal, got \['torque_rms'\]"):
         verification.verify(geared_seed, move, geared_seed.limits, simulate=False,

@@ -2,9 +2,9 @@
 replays, each against an answer computed independently of the module.
 
 Most cases use the seed robot moving its rail alone with the arm stretched along the
-rail: the rail then carries the whole moving mass, 1.2 + 0.8 + 0.7 + 0.3 = 3.0 kg with
-no payload, so its force is F = 3.0 b1'' exactly and the arm joints feel no torque, and
-torques, RMS and work have closed forms.
+rail (conftest.seed_rail_bang_bang): the rail then carries the whole moving mass, 3.0 kg
+with no payload, so its force is F = 3.0 b1'' exactly and the arm joints feel no torque,
+and torques, RMS and work have closed forms.
 """
 
 import dataclasses
@@ -14,20 +14,19 @@ import sys
 
 import numpy as np
 import pytest
-from numpy.polynomial import Polynomial
 
 import scara_ocp
 from scara_ocp.verification import verification
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
-from scara_ocp.planning.trajectory import MethodResult, Trajectory, piecewise_constant_acceleration
+from scara_ocp.planning.trajectory import MethodResult, Trajectory
+
+from conftest import (S_4567, SEED_QUILL_MASS, SEED_RAIL_MASS, polynomial_trajectory,
+                      seed_rail_bang_bang, seed_rail_configuration)
 
 NO_MUJOCO = "MuJoCo is not installed (pip install 'scara_ocp[test]')"
 
-S_4567 = Polynomial([0, 0, 0, 0, 35, -84, 70, -20])   # s(σ) of the 4-5-6-7 profile
-RAIL_MASS = 3.0                   # kg, everything the seed's rail carries
-QUILL_WEIGHT = 0.3 * 9.81         # N, the quill's weight, held by b4 at rest
-ARM_ALONG_RAIL = (math.pi / 2, 0.0)   # theta2, theta3: the arm points along world +y
-QUILL_AT_REST = 0.1               # m, b4 mid-stroke
+RAIL_MASS = SEED_RAIL_MASS
+QUILL_WEIGHT = SEED_QUILL_MASS * 9.81   # N, the quill's weight, held by b4 at rest
 
 # Rest-to-rest moves (start, end) that stay inside every limit at 1 s.
 MOVES = {
@@ -46,39 +45,6 @@ JOINT_BOUND = 3e-5                # m or rad, end joint error, both engines
 AGREEMENT_BOUND = 2e-6            # m, end tool points of CasADi and MuJoCo
 # Computed from closed forms or exactly representable samples: only rounding remains.
 ROUNDING = 1e-12
-
-
-def polynomial_trajectory(start, end, duration, jerk=True):
-    """The 4-5-6-7 move as a Trajectory, evaluated from S_4567 (not the module under test);
-    with its analytic jerk unless ``jerk`` is False."""
-    start, end = np.asarray(start, float), np.asarray(end, float)
-    derivatives = [S_4567.deriv(k) for k in range(4)]
-
-    def derivative(t, k):
-        sigma = np.clip(np.atleast_1d(t) / duration, 0.0, 1.0)
-        return (start if k == 0 else 0.0) + np.outer(derivatives[k](sigma) / duration**k,
-                                                     end - start)
-
-    return Trajectory(duration, lambda t: tuple(derivative(t, k) for k in range(3)),
-                      np.array([0.0, duration]),
-                      jerk=(lambda t: derivative(t, 3)) if jerk else None)
-
-
-def rail_configuration(b1):
-    return np.array([b1, *ARM_ALONG_RAIL, QUILL_AT_REST])
-
-
-def rail_bang_bang(acceleration, duration, start=0.0):
-    """The rail alone: +acceleration for half the duration, then −acceleration."""
-    half = duration / 2
-    distance = acceleration * half**2
-    times = np.array([0.0, half, duration])
-    q = np.array([rail_configuration(start + d) for d in (0.0, distance / 2, distance)])
-    qd = np.zeros((3, 4))
-    qd[1, 0] = acceleration * half
-    qdd = np.zeros((2, 4))
-    qdd[:, 0] = acceleration, -acceleration
-    return Trajectory(duration, piecewise_constant_acceleration(times, q, qd, qdd), times)
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +104,7 @@ def test_torque_violation_of_the_rail(seed, effort, expected, braking):
     effort_limits = np.array(seed.limits.effort)
     effort_limits[0] = effort
     limits = dataclasses.replace(seed.limits, effort=effort_limits)
-    report = verification.verify(seed, rail_bang_bang(25.0, duration), limits,
+    report = verification.verify(seed, seed_rail_bang_bang(25.0, duration), limits,
                                  simulate=False)
     worst = report["violations"]["effort"]
     assert worst["violation"] == pytest.approx(expected, abs=ROUNDING)
@@ -167,7 +133,7 @@ def test_torque_violation_of_the_rail(seed, effort, expected, braking):
     (1, 2.6, (2.6 - math.radians(140)) / math.radians(280)),
 ], ids=["b4-upper", "b4-lower-zero-bound", "theta2-upper"])
 def test_position_violation_is_scaled_by_the_range(seed, joint, target, expected):
-    start = rail_configuration(0.0)
+    start = seed_rail_configuration(0.0)
     end = start.copy()
     end[joint] = target
     report = verification.verify(seed, polynomial_trajectory(start, end, 0.5), seed.limits,
@@ -193,8 +159,8 @@ def test_limit_excess_is_signed_and_side_aware():
 def test_rms_effort_and_energy_of_the_rail_move(seed):
     # The rail alone along a 4-5-6-7 move: F(t) = 3.0 Δ s''(t/T) / T², q̇ = Δ s'(t/T) / T.
     delta, duration = 0.3, 0.5
-    start = rail_configuration(-0.1)
-    end = rail_configuration(-0.1 + delta)
+    start = seed_rail_configuration(-0.1)
+    end = seed_rail_configuration(-0.1 + delta)
     report = verification.verify(seed, polynomial_trajectory(start, end, duration),
                                  seed.limits, simulate=False)
     s1, s2, s3 = (S_4567.deriv(k) for k in (1, 2, 3))
@@ -252,47 +218,22 @@ def test_mujoco_replay_agrees_with_casadi(robot):
     assert report["notes"] == []
 
 
-def test_replay_error_is_second_order_in_the_sample_interval(seed):
-    # If the residual is the interpolation of the efforts, and not a mismatch between
-    # inverse and forward dynamics, doubling the rate quarters it. Measured 4.00;
-    # [3.5, 4.5] allows for the O(h³) remainder.
-    trajectory = inside_move(seed)
-    errors = [verification.verify(seed, trajectory, seed.limits, rate_hz=rate,
-                                  mujoco=False)["end_error_m"] for rate in (1000.0, 2000.0)]
-    assert 3.5 <= errors[0] / errors[1] <= 4.5
-
-
-def test_rk_replay_matches_cvodes(seed):
-    # Fixed-step RK4 against CVODES at 1e-14 on the same interpolated profile: measured
-    # 1e-10 rad, set by CVODES' own global error at that tolerance.
-    samples = inside_move(seed).sample(1000.0)
-    tau = seed.inverse_dynamics(samples["q"], samples["qd"], samples["qdd"])
-    runs = [verification.casadi_simulate(seed, samples["t"], tau, samples["q"][0],
-                                         samples["qd"][0], plugin)
-            for plugin in verification.PLUGINS]
-    for name in ("q", "qd"):
-        assert np.abs(runs[0][name] - runs[1][name]).max() <= 1e-8
-
-
-def test_acceleration_jumps_are_noted_and_resolved_by_the_replay(seed):
-    # The bang-bang rail's force jumps from +F to −F at T/2. Sampled at 1 kHz and
-    # interpolated linearly, the jump would cost an impulse deficit F·h and leave the
-    # rail a·h·(T/2 + h/3) = 1.258e-3 m short. The CasADi replay adds the knots to its
-    # grid and holds each side's one-sided effort, so with constant force on both sides
-    # RK4 is exact up to rounding (~1e-13 m).
+def test_acceleration_jumps_are_noted(seed):
+    # The bang-bang rail's force jumps from +F to −F at T/2 (and from and to rest at the
+    # ends); the replay resolves such jumps (tests/verification/test_replay.py), the
+    # report says where they are.
     acceleration, duration = 25.0, 0.1
-    report = verification.verify(seed, rail_bang_bang(acceleration, duration), seed.limits,
-                                 mujoco=False)
+    report = verification.verify(seed, seed_rail_bang_bang(acceleration, duration),
+                                 seed.limits, mujoco=False)
     assert any("acceleration jumps at 3 knot(s) or end(s), by up to 50"
                in note for note in report["notes"])
-    np.testing.assert_allclose(report["end_joint_error"], 0.0, atol=1e-11)
 
 
 @pytest.mark.parametrize("kind", ["345", "4567"])
 def test_smooth_segments_have_no_jump_note(seed, kind):
     # Rest-to-rest polynomial segments meet at zero acceleration: no jump at the knots,
     # although the 3-4-5's jerk is not zero there.
-    waypoints = [rail_configuration(-0.1), rail_configuration(0.1), rail_configuration(0.0)]
+    waypoints = [seed_rail_configuration(b1) for b1 in (-0.1, 0.1, 0.0)]
     result = plan_poly4567(seed, np.array(waypoints), seed.limits, kind=kind)
     assert result.ok and result.trajectory.knots.size == 3
     verification.verify_result(seed, result, seed.limits, mujoco=False)
@@ -367,19 +308,6 @@ def test_verify_rejects_bad_rate_and_trajectory(seed):
 
     with pytest.raises(ValueError, match=r"trajectory: q is not finite at t = 0.501 s"):
         verification.verify(seed, Trajectory(1.0, broken, move.knots), seed.limits)
-
-
-@pytest.mark.parametrize("arguments, message", [
-    (dict(t=[0.0, 0.0]), "t: expected .* strictly increasing"),
-    (dict(tau=np.zeros((2, 3))), r"tau: expected shape \(2, 4\)"),
-    (dict(q0=np.zeros(3)), r"q0, qd0: expected two \(4,\) arrays"),
-    (dict(plugin="euler"), "plugin: expected one of rk, cvodes"),
-], ids=["times", "tau-shape", "q0-shape", "plugin"])
-def test_casadi_simulate_rejects_bad_input(seed, arguments, message):
-    call = dict(t=[0.0, 0.01], tau=np.zeros((2, 4)), q0=np.zeros(4), qd0=np.zeros(4))
-    call.update(arguments)
-    with pytest.raises(ValueError, match=message):
-        verification.casadi_simulate(seed, **call)
 
 
 def test_limit_excess_rejects_unknown_kind():
