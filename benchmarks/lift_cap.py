@@ -58,13 +58,13 @@ def lift_table(name: str) -> None:
         if not result.ok:
             print(f"{label:>8s} {result.status}: {result.message[:90]}")
             continue
-        minimum = result.details["minimum_time_s"]
+        minimum = result.minimum_time_s
         free = minimum if cap is None else free
         z = robot.fk(result.trajectory.sample(1000.0)["q"])[0][:, 2]
         increase = f"{minimum / free - 1:15.1%}" if free else f"{'–':>15s}"
         print(f"{label:>8s} {minimum:9.6f} {result.duration:9.6f} {increase} "
               f"{1000 * (z.max() - task.clearance_z):9.1f} "
-              f"{result.details.get('smoothing', {}).get('status', '–'):>14s}")
+              f"{result.smoothing.status if result.smoothing else '–':>14s}")
 
 
 if __name__ == "__main__":

@@ -105,7 +105,7 @@ def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
         if not result.ok:
             failures.append((k, task, result.status, result.message))
         else:
-            smoothing = result.details.get("smoothing", {}).get("status")
+            smoothing = result.smoothing.status if result.smoothing else None
             if smoothing != "ok":
                 unsmoothed.append((k, smoothing))
             figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])

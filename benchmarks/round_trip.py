@@ -63,8 +63,8 @@ def table(name: str, intervals: int) -> None:
         if not result.ok:
             print(f"| {method} | {result.status} | – | – | – | {single_text} | – | – |")
             continue
-        report = verify_result(robot, result, robot.limits, task=trip, mujoco=False)
-        out, back = result.details["leg_durations_s"]
+        report = verify_result(robot, result, robot.limits, task=trip, mujoco=False).verification
+        out, back = result.leg_durations_s
         print(f"| {method} | ok | {result.duration:.4f} | {out:.4f} | {back:.4f} | "
               f"{single_text} | {report['max_limit_violation']:.2g} | "
               f"{report['end_error_m']:.1e} |")

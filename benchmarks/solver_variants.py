@@ -132,7 +132,7 @@ def variants_table(repeats: int) -> None:
         task = standard_cycle(robot, payload=payload)
         carried = task.carried_by(robot)
         base = plan_poly4567(carried, task.waypoints(robot), robot.limits)
-        segments = np.array(base.details["segment_durations_s"])
+        segments = np.array(base.segment_durations_s)
         transcription = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
                                               float(segments.sum()))
         w0 = transcription.initial_guess(base.trajectory, segments)
@@ -159,7 +159,7 @@ def solve_once(name: str, options: dict) -> None:
     robot = scara_ocp.load_robot(name)
     task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
     base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
-    segments = np.array(base.details["segment_durations_s"])
+    segments = np.array(base.segment_durations_s)
     transcription = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
                                           float(segments.sum()))
     library, _, _ = compiled_library(transcription)
@@ -176,7 +176,7 @@ def fatrop_once(name: str, tolerance: float, max_iterations: int = 1000) -> None
     robot = scara_ocp.load_robot(name)
     task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
     base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
-    segments = np.array(base.details["segment_durations_s"])
+    segments = np.array(base.segment_durations_s)
     t = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
                               float(segments.sum()))
     options = {"structure_detection": "auto", "equality": t.equality, "print_time": False,

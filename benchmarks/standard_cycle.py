@@ -90,8 +90,8 @@ def methods_table(name: str) -> None:
               f"{np.degrees(abs(yaw[-1] - yaw[0])):<8.1f} {lift:7.1f}")
     optimum = results["time_optimal"]
     if optimum.ok:
-        print(f"time_optimal: T* = {optimum.details['minimum_time_s']:.6f} s, returned "
-              f"T = {optimum.duration:.6f} s (+{optimum.duration / optimum.details['minimum_time_s'] - 1:.3%}), "
+        print(f"time_optimal: T* = {optimum.minimum_time_s:.6f} s, returned "
+              f"T = {optimum.duration:.6f} s (+{optimum.duration / optimum.minimum_time_s - 1:.3%}), "
               f"warm start {optimum.details.get('warm_start')}")
     print("honours: p position, v velocity, a acceleration, j jerk, e effort")
 

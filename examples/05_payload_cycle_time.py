@@ -48,7 +48,7 @@ for payload in PAYLOADS:
             raise SystemExit(f"{method} at {payload:g} kg failed: {result.message}")
     times.append([r.duration for r in results])
     best = results[-1]
-    phases.append(best.details["segment_durations_s"])          # rise, transfer, descent
+    phases.append(best.segment_durations_s)          # rise, transfer, descent
     print(f"payload {payload:3.1f} kg: " + ", ".join(
         f"{m} {r.duration:.4f} s" for m, r in zip(METHODS, results))
         + f" (binding: {', '.join(best.details['active_limits'])})")

@@ -15,7 +15,7 @@ import functools
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -61,12 +61,15 @@ def load_study(problem: str | Path | dict) -> Study:
 
 
 def plan_all(study: Study, robot: Robot,
-             finished: Callable[[MethodResult], None] | None = None) -> dict[str, MethodResult]:
+             finished: Callable[[MethodResult], MethodResult] | None = None
+             ) -> dict[str, MethodResult]:
     """Run every requested method (and the ones they depend on) on the study's task.
 
     Returns the results keyed by method, in the study's order; ``"ruckig"`` also adds
     ``"ruckig_torque_feasible"``. ``finished``, if given, is called with each result the
-    moment it is planned (to verify and report it while the others still run).
+    moment it is planned (to verify and report it while the others still run), and the
+    result it returns (the verified one) takes its place: the later methods see its
+    status (a baseline found beyond a limit it honours starts no OCP).
 
     Raises
     ------
@@ -84,9 +87,9 @@ def plan_all(study: Study, robot: Robot,
 
     def add(result: MethodResult) -> None:
         result = _within_duration_bound(result)
-        results[result.method] = result
         if finished is not None:
-            finished(result)
+            result = finished(result)
+        results[result.method] = result
 
     def baseline(plan, **options) -> MethodResult:
         """A pick and place as one move; a cycle leg by leg, each with its payload."""
@@ -146,9 +149,8 @@ def _outside_zones(robot: Robot, task, result: MethodResult) -> MethodResult:
     figures = clearance_figures(robot, task.keep_out, samples["t"], samples["q"])
     if figures["min_clearance_m"] >= 0.0:
         return result
-    result.status = Status.KEEP_OUT
-    result.message = f"{through_zone_message(figures)}; {result.message}"
-    return result
+    return result.with_status(Status.KEEP_OUT,
+                              f"{through_zone_message(figures)}; {result.message}")
 
 
 def _usable(result: MethodResult) -> bool:
@@ -163,7 +165,7 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
     0.3095 s from TOPP-RA on its standard cycle at N = 100)."""
     starts, seen = [], set()
     for result in results.values():
-        segments = tuple(np.round(result.details.get("segment_durations_s", ()), 9))
+        segments = tuple(np.round(result.segment_durations_s, 9))
         # Ruckig's torque-feasible plan is often the raw one: solve from it only once.
         if _usable(result) and len(segments) == 3 * len(task.legs()) and segments not in seen:
             seen.add(segments)
@@ -177,17 +179,17 @@ def _time_optimal(robot: Robot, task, limits, study: Study,
                   solved[-1].status, solved[-1].duration, solved[-1].iterations,
                   solved[-1].solve_time_s)
     best = min(solved, key=lambda r: (not r.ok, r.cost if r.ok else 0.0))
-    best.details["warm_starts"] = {start.method: (r.duration if r.ok else r.status.value)
-                                   for start, r in zip(starts, solved)}
     # The returned solve keeps its own times; the others' go to timings.json.
-    best.details["timings"] = {
+    machine_times = {
         "total_setup_time_s": sum(r.setup_time_s for r in solved),
         "total_solve_time_s": sum(r.solve_time_s for r in solved),
         "warm_starts": {start.method: {"setup_time_s": r.setup_time_s,
                                        "solve_time_s": r.solve_time_s,
                                        "iterations": r.iterations}
                         for start, r in zip(starts, solved)}}
-    return best
+    return replace(best, details={**best.details, "timings": machine_times},
+                   warm_starts={start.method: (r.duration if r.ok else r.status.value)
+                                for start, r in zip(starts, solved)})
 
 
 def _within_duration_bound(result: MethodResult) -> MethodResult:
@@ -220,7 +222,7 @@ def _no_warm_start(method: str, results: dict[str, MethodResult]) -> MethodResul
 def _best_baseline(results: dict[str, MethodResult]) -> MethodResult | None:
     """The fastest successful baseline with three segments, to warm-start the OCPs."""
     candidates = [r for r in results.values() if _usable(r)
-                  and len(r.details.get("segment_durations_s", ())) % 3 == 0]
+                  and len(r.segment_durations_s) % 3 == 0]
     return min(candidates, key=lambda r: r.duration) if candidates else None
 
 
@@ -272,10 +274,10 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
             })
             if "min_clearance_m" in v:  # a task with keep-out zones
                 entry.update(min_clearance_m=v["min_clearance_m"], clearance=v["clearance"])
-        for key in ("stop_times_s", "leg_durations_s"):  # a cycle's (StopSequence)
-            if key in result.details:
-                entry[key] = result.details[key]
-        entry["details"] = _split_timings(result.details)[0]
+        if result.leg_durations_s:  # a cycle's (StopSequence)
+            entry.update(stop_times_s=list(result.stop_times_s),
+                         leg_durations_s=list(result.leg_durations_s))
+        entry["details"] = _split_timings(result.report_details())[0]
         summary[method] = entry
     return _jsonable(summary)
 
@@ -291,7 +293,7 @@ def timings(results: dict[str, MethodResult]) -> dict[str, Any]:
     """
     table: dict[str, Any] = {}
     for method, result in results.items():
-        machine = _split_timings(result.details)[1]
+        machine = _split_timings(result.report_details())[1]
         extra = machine.pop("timings", {})
         table[method] = {
             "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
@@ -304,7 +306,7 @@ def timings(results: dict[str, MethodResult]) -> dict[str, Any]:
 def _split_timings(details: Any, path: str = "") -> tuple[Any, dict[str, Any]]:
     """``details`` without the machine-specific entries, and those entries keyed by path."""
     machine: dict[str, Any] = {}
-    if isinstance(details, dict):
+    if isinstance(details, Mapping):
         kept = {}
         for key, value in details.items():
             where = f"{path}.{key}" if path else str(key)
@@ -362,11 +364,13 @@ def run_study(problem: str | Path | dict, out: str | Path | None = None,
     check_destination(destination, force)  # at once, not after the solves
     started = time.perf_counter()
 
-    def finished(result: MethodResult) -> None:
+    def finished(result: MethodResult) -> MethodResult:
         # Measured against the real limits, ignored kinds included.
-        verify_result(robot, result, limits, ignored=study.ignored_limits, task=study.task)
+        result = verify_result(robot, result, limits, ignored=study.ignored_limits,
+                               task=study.task)
         log.info("%s", method_line(summarize(robot, {result.method: result},
                                              limits)[result.method], result.method))
+        return result
 
     results = plan_all(study, robot, finished)
     summary = {"study": study.name, "robot": robot.name, "source": study.source,
@@ -404,8 +408,7 @@ def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0,
     samples = result.trajectory.sample(rate_hz)
     schedule = None
     if task is not None:
-        schedule = task.payload_schedule(result.details.get("stop_times_s",
-                                                            [0.0] * len(task.dwells)))
+        schedule = task.payload_schedule(result.stop_times_s or [0.0] * len(task.dwells))
     pieces = payload_pieces(robot, schedule, result.duration)
     tau = efforts_along(pieces, samples["t"], samples["q"], samples["qd"], samples["qdd"])
     tool = robot.fk(samples["q"])[0]
@@ -417,7 +420,7 @@ def trajectory_csv(robot: Robot, result: MethodResult, rate_hz: float = 1000.0,
 
 
 def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]

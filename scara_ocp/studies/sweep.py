@@ -228,8 +228,8 @@ def run_task(sweep: Sweep, values: dict) -> dict:
             results = {m: results[m] for m in ("poly4567", "time_optimal", "energy_minimal")
                        if m in results}
         for method, result in results.items():
-            verify_result(robot, result, limits, ignored=study.ignored_limits,
-                          task=study.task, simulate=False, mujoco=False)
+            result = verify_result(robot, result, limits, ignored=study.ignored_limits,
+                                   task=study.task, simulate=False, mujoco=False)
             record["rows"].append(_row(record["task_id"], method, result, limits,
                                        study.weights.get("energy_minimal"), robot.description))
     except UntrustedCache:  # the machine's fault, not the task's: stop, store nothing

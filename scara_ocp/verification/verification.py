@@ -69,7 +69,7 @@ T torque–speed envelope, S motor speed, R RMS (thermal) torque)."""
 
 HONOURED_TOLERANCE = 0.01
 """The largest normalised excess over a limit a method honours that the verification
-accepts (1 %). Beyond it, :func:`verify_result` turns an ``ok`` result into
+accepts (1 %). Beyond it, :func:`verify_result` returns an ``ok`` result as
 ``limit_exceeded``: between the transcription's check points, or on a grid too coarse
 for the limits, the motion leaves a limit it claims to keep."""
 
@@ -258,8 +258,8 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
 
 
 def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any = (),
-                  task: Any = None, **options: Any) -> dict[str, Any]:
-    """Fill ``result.verification`` in place with :func:`verify` of its trajectory.
+                  task: Any = None, **options: Any) -> MethodResult:
+    """``result`` with the figures of :func:`verify` of its trajectory: a new result.
 
     The honoured kinds are ``result.honours`` less ``ignored``: the kinds a study relaxed
     for its planners (``[limits] ignore``), which no method was asked to respect, so
@@ -267,41 +267,47 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
     are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
     ``mujoco``). ``task``, if given, is the one source of the payload: each part of the
     motion is checked with the payload its leg carries (``task.payload_schedule`` at the
-    result's ``details["stop_times_s"]``). An ``ok`` result that exceeds a limit it
-    honours by more than :data:`HONOURED_TOLERANCE` gets the status ``limit_exceeded``
-    and a message saying where. A result without a trajectory is left as it is. Returns
-    ``result.verification``.
+    result's ``stop_times_s``). An ``ok`` result that exceeds a limit it honours by more
+    than :data:`HONOURED_TOLERANCE` gets the status ``limit_exceeded`` and a message
+    saying where.
+
+    Returns
+    -------
+    MethodResult
+        A copy of ``result`` whose ``verification`` holds the figures; ``result`` itself
+        is unchanged. A result without a trajectory is returned as it is.
     """
-    if result.trajectory is not None:
-        honours = [k for k in result.honours if k not in tuple(ignored)]
-        if task is not None:
-            stop_times = result.details.get("stop_times_s", [0.0] * len(task.dwells))
-            options["payloads"] = task.payload_schedule(stop_times)
-            options["keep_out"] = task.keep_out
-        result.verification = verify(robot, result.trajectory, limits, honours=honours,
-                                     **options)
-        _flag_honoured_excess(result)
-    return result.verification
+    if result.trajectory is None:
+        return result
+    honours = [k for k in result.honours if k not in tuple(ignored)]
+    if task is not None:
+        stop_times = result.stop_times_s or [0.0] * len(task.dwells)
+        options["payloads"] = task.payload_schedule(stop_times)
+        options["keep_out"] = task.keep_out
+    verified = result.with_verification(verify(robot, result.trajectory, limits,
+                                               honours=honours, **options))
+    return _flag_honoured_excess(verified)
 
 
-def _flag_honoured_excess(result: MethodResult) -> None:
-    """Status ``limit_exceeded`` for an ``ok`` result whose verification finds an honoured
-    limit beyond :data:`HONOURED_TOLERANCE`, with a message naming it."""
+def _flag_honoured_excess(result: MethodResult) -> MethodResult:
+    """``result``, or, for an ``ok`` result whose verification finds an honoured limit
+    beyond :data:`HONOURED_TOLERANCE`, the same with status ``limit_exceeded`` and a
+    message naming it."""
     report = result.verification
     excess = report["max_limit_violation"]
     if not result.ok or not excess > HONOURED_TOLERANCE:   # NaN: no honoured kind
-        return
+        return result
     kind = max(report["honours"], key=lambda k: report["violations"][k]["violation"])
     worst = report["violations"][kind]
     where = f" of {worst['joint']}" if "joint" in worst else ""
     when = f" at t = {worst['time_s']:.4g} s" if "time_s" in worst else ""
     amount = "an unbounded jerk (the acceleration jumps)" if math.isinf(excess) \
         else f"{100 * excess:.3g} % beyond its bound"
-    result.status = Status.LIMIT_EXCEEDED
-    result.message = (f"the 1 kHz verification finds the honoured {kind} limit{where} "
-                      f"exceeded{when}: {amount}, more than the "
-                      f"{100 * HONOURED_TOLERANCE:g} % accepted (a finer grid, N, checks "
-                      f"it at more points); {result.message}")
+    return result.with_status(
+        Status.LIMIT_EXCEEDED,
+        f"the 1 kHz verification finds the honoured {kind} limit{where} exceeded{when}: "
+        f"{amount}, more than the {100 * HONOURED_TOLERANCE:g} % accepted (a finer grid, "
+        f"N, checks it at more points); {result.message}")
 
 
 def summarize_violations(violations: dict[str, dict[str, Any]],

@@ -112,7 +112,7 @@ def _sampled(robot: Robot, results: dict[str, MethodResult], task=None) -> dict[
     for method, result in _successful(results).items():
         s = result.trajectory.sample(1000.0)
         schedule = None if task is None else task.payload_schedule(
-            result.details.get("stop_times_s", [0.0] * len(task.dwells)))
+            result.stop_times_s or [0.0] * len(task.dwells))
         s["tau"] = efforts_along(payload_pieces(robot, schedule, result.duration), s["t"],
                                  s["q"], s["qd"], s["qdd"])
         s["tool"] = robot.fk(s["q"])[0]

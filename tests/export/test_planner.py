@@ -82,7 +82,7 @@ def python_minimum_time(robot, task) -> float:
     result = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(time_slack=0.0),
                                  warm, scara_ocp.OcpSettings(intervals=N_TEST))
     assert result.ok, result.message
-    return result.details["minimum_time_s"]
+    return result.minimum_time_s
 
 
 def random_tasks(robot, count: int, seed: int = 3) -> list[scara_ocp.PickAndPlace]:
@@ -177,7 +177,7 @@ def check_initial_guess(robot, export, task) -> None:
     assert status == 0
     carried = task.carried_by(robot)
     warm = scara_ocp.plan_poly4567(carried, task.waypoints(robot), robot.limits)
-    segments = np.array(warm.details["segment_durations_s"])
+    segments = np.array(warm.segment_durations_s)
     assert time_scale.value == pytest.approx(segments.sum(), rel=1e-14)
     transcription = planner_transcription(robot, task, scara_ocp.OcpSettings(intervals=N_TEST),
                                           segments.sum())

@@ -53,7 +53,7 @@ def peak_ratio(values, bounds):
 
 
 def segment_starts(result):
-    return np.concatenate([[0.0], np.cumsum(result.details["segment_durations_s"])])
+    return np.concatenate([[0.0], np.cumsum(result.segment_durations_s)])
 
 
 def with_limits(limits, **scaled):
@@ -121,7 +121,7 @@ def test_poly4567_duration_is_the_shortest(robot, segment):
     waypoints = pick_and_place_waypoints(robot)
     limits = robot.limits
     result = plan_poly4567(robot, waypoints, limits)
-    duration = result.details["segment_durations_s"][segment]
+    duration = result.segment_durations_s[segment]
     kind, joint = result.details["binding_limits"][segment].split()
     j = robot.joint_names.index(joint)
     a, b = waypoints[segment], waypoints[segment + 1]
@@ -179,8 +179,8 @@ def test_toppra_is_not_slower_than_poly4567(plans):
     # limits (jerk and acceleration too), so the time-optimal one cannot be slower.
     toppra, poly = plans["toppra"], plans["poly4567"]
     assert toppra.ok and poly.ok
-    for ours, theirs in zip(toppra.details["segment_durations_s"],
-                            poly.details["segment_durations_s"]):
+    for ours, theirs in zip(toppra.segment_durations_s,
+                            poly.segment_durations_s):
         assert ours <= theirs
     assert toppra.duration <= poly.duration
 
@@ -352,8 +352,8 @@ def test_ruckig_torque_feasible_fits_and_is_not_faster(plans):
     assert np.all((factors > 0) & (factors <= 1))
     np.testing.assert_array_equal(factors < 1, raw_peaks > 1)
     assert (factors < 1).any()       # 40 % of the effort limits: the search had work to do
-    for ours, theirs in zip(feasible.details["segment_durations_s"],
-                            raw.details["segment_durations_s"]):
+    for ours, theirs in zip(feasible.segment_durations_s,
+                            raw.segment_durations_s):
         assert ours >= theirs
     assert feasible.duration > raw.duration
 
@@ -416,7 +416,7 @@ def test_toppra_acceleration_limit_binds_the_quill():
     assert result.ok, result.message
     samples = result.trajectory.sample(1000.0)
     assert peak_ratio(samples["qdd"], robot.limits.acceleration).max() <= 1 + VERIFY_TOLERANCE
-    rise = result.details["segment_durations_s"][0]
+    rise = result.segment_durations_s[0]
     assert rise == pytest.approx(2 * np.sqrt(0.025 / 10.0), rel=1e-3)
     classic = plan_toppra(robot, waypoints, robot.limits, include_acceleration=False)
     assert "acceleration" not in classic.honours

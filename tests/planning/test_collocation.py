@@ -65,8 +65,8 @@ def test_time_optimal_agrees_with_multiple_shooting(time_optimal):
     assert collocation.duration == pytest.approx(shooting.duration, rel=0.02)
     assert collocation.duration <= shooting.duration
     # The phases agree too: the rise and descent are set by the quill, the rest by the arm.
-    np.testing.assert_allclose(collocation.details["segment_durations_s"],
-                               shooting.details["segment_durations_s"], rtol=0.04)
+    np.testing.assert_allclose(collocation.segment_durations_s,
+                               shooting.segment_durations_s, rtol=0.04)
 
 
 def test_resampled_solution_holds_the_limits(seed, time_optimal):
@@ -95,7 +95,7 @@ def test_path_constraints_hold_between_the_nodes(seed, time_optimal):
     # stays at or above the clearance, to 0.1 mm between the collocation points.
     robot, task, _ = seed
     result = time_optimal["collocation"]
-    rise, transfer, _ = result.details["segment_durations_s"]
+    rise, transfer, _ = result.segment_durations_s
     samples = result.trajectory.sample(1000.0)
     t = samples["t"]
     position, _ = robot.fk(samples["q"])
@@ -157,7 +157,7 @@ def test_gantry_matches_bang_bang_closed_form(registered):
                        OcpSettings(intervals=24, transcription="collocation"))
     assert result.ok, result.message
     t_rail = 2 * math.sqrt(0.3 * 3.0 / 60.0)
-    assert result.details["segment_durations_s"][1] == pytest.approx(t_rail, rel=1e-6)
+    assert result.segment_durations_s[1] == pytest.approx(t_rail, rel=1e-6)
 
 
 @pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
@@ -201,7 +201,7 @@ def test_interpolation_passes_through_the_collocation_states(seed, time_optimal)
     transcription = build_collocation(robot, task, robot.limits, TimeOptimal(),
                                       OcpSettings(intervals=N_COMPARE),
                                       time_scale=base.duration)
-    w = transcription.initial_guess(base.trajectory, base.details["segment_durations_s"])
+    w = transcription.initial_guess(base.trajectory, base.segment_durations_s)
     values = transcription.unpack(w)
     trajectory, _ = transcription.trajectory(robot, w)
     inner = transcription.collocation_times(values["phase_durations"])

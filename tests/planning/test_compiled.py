@@ -198,7 +198,7 @@ def test_continuation_records_each_grid_once(monkeypatch):
         ok = not (settings.intervals == 400 and warm_start.method == "time_optimal")
         return MethodResult("time_optimal", "ok" if ok else "max_iterations", "stub", None,
                             0.3, settings.intervals, 0.01, 0.1,
-                            {"segment_durations_s": [0.05, 0.2, 0.05]})
+                            segment_durations_s=[0.05, 0.2, 0.05])
 
     monkeypatch.setattr(solve_module, "_solve_once", fake_solve_once)
     # time_slack = 0: the minimum-time stage alone (a stub has no trajectory to smooth).
@@ -207,10 +207,10 @@ def test_continuation_records_each_grid_once(monkeypatch):
     # The refined N = 400 solve "fails", so N = 400 is solved again from poly4567.
     assert calls == [(100, "poly4567"), (200, "time_optimal"), (400, "time_optimal"),
                      (400, "poly4567")]
-    stages = result.details["continuation"]
-    assert [(s["intervals"], s["status"]) for s in stages] == [
+    stages = result.continuation
+    assert [(s.intervals, s.status) for s in stages] == [
         (100, "ok"), (200, "ok"), (400, "max_iterations"), (400, "ok")]
-    assert result.iterations == sum(s["iterations"] for s in stages) == 1100
+    assert result.iterations == sum(s.iterations for s in stages) == 1100
     assert result.solve_time_s == pytest.approx(0.4)
 
 

@@ -55,7 +55,7 @@ def test_a_round_trip_returns_to_its_start_at_rest(fastest, torque):
         # tolerance of the gap rows (1e-9 m/s or rad/s, far below any motion's).
         np.testing.assert_allclose(qd, 0.0, atol=1e-9)
         # Continuous through the place: the legs meet in one configuration, at rest.
-        place = result.details["stop_times_s"][1]
+        place = result.stop_times_s[1]
         before, after = result.trajectory.evaluate(np.array([place - 1e-12, place]))[0]
         np.testing.assert_allclose(before, after, atol=1e-7)
         np.testing.assert_allclose(result.trajectory.evaluate(np.array([place]))[1], 0.0,
@@ -64,7 +64,7 @@ def test_a_round_trip_returns_to_its_start_at_rest(fastest, torque):
 
 def test_time_optimal_minimises_the_whole_cycle(fastest, warm):
     assert fastest.duration < warm.duration
-    legs = fastest.details["leg_durations_s"]
+    legs = fastest.leg_durations_s
     assert fastest.duration == pytest.approx(sum(legs), rel=1e-12)
     # Carrying 2 kg out is slower than returning empty.
     assert legs[0] > legs[1]
@@ -85,7 +85,7 @@ def test_the_way_back_carries_the_empty_payload(seed, trip, torque):
                             samples["q"], samples["qd"], samples["qdd"])
         return float(_trapezoid((tau**2) @ weights, t))
 
-    right = cost(trip.payload_schedule(torque.details["stop_times_s"]))
+    right = cost(trip.payload_schedule(torque.stop_times_s))
     wrong = cost(((0.0, PAYLOAD_KG),))
     print(f"cost {torque.cost:.6g}, recomputed {right:.6g}, with the part carried back "
           f"{wrong:.6g}")
@@ -109,8 +109,8 @@ def test_dwell_adds_exactly_its_time(seed, trip, fastest):
     # The same motion (the dwells are fixed rests), so the same minimum to the solver's
     # tolerance, plus exactly the two dwells.
     assert result.duration == pytest.approx(fastest.duration + 2 * DWELL_S, rel=1e-6)
-    arrival = result.details["stop_times_s"]
-    assert arrival[1] == pytest.approx(DWELL_S + fastest.details["stop_times_s"][1], rel=1e-6)
+    arrival = result.stop_times_s
+    assert arrival[1] == pytest.approx(DWELL_S + fastest.stop_times_s[1], rel=1e-6)
     q, qd, _ = result.trajectory.evaluate(np.linspace(arrival[1], arrival[1] + DWELL_S, 5))
     np.testing.assert_array_equal(qd, 0.0)
     np.testing.assert_array_equal(q, np.tile(q[0], (5, 1)))
@@ -150,5 +150,5 @@ def test_given_stop_yaws_hold_at_every_stop():
     result = scara_ocp.solve_ocp(robot, trip, robot.limits, scara_ocp.TimeOptimal(), warm,
                                  SETTINGS)
     assert result.ok, result.message
-    q = result.trajectory.evaluate(np.array(result.details["stop_times_s"]))[0]
+    q = result.trajectory.evaluate(np.array(result.stop_times_s))[0]
     np.testing.assert_allclose(np.asarray(robot.yaw(q)), 0.3, atol=1e-7)

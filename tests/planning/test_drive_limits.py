@@ -125,7 +125,7 @@ def test_time_optimal_follows_the_envelope(gantry, base, transcription):
     assert result.ok, result.message
     assert {"envelope", "motor_speed"} <= set(result.honours)
     closed_form = closed_form_transfer()
-    transfer = result.details["segment_durations_s"][1]
+    transfer = result.segment_durations_s[1]
     intervals = result.details["intervals"][1]
     # The envelope is imposed at points (multiple shooting: each interval's start and
     # middle; collocation: its start and collocation points), so the transfer may be a
@@ -164,7 +164,7 @@ def test_ruckig_torque_feasible_fits_the_envelope():
     assert report["violations"]["envelope"]["violation"] == 0.0
     assert report["violations"]["motor_speed"]["violation"] == 0.0
     # Any motion within the envelope is at best the time-optimal one.
-    assert fitted.details["segment_durations_s"][1] >= closed_form_transfer() * (1 - 1e-9)
+    assert fitted.segment_durations_s[1] >= closed_form_transfer() * (1 - 1e-9)
     assert np.abs(samples["qd"][:, 0]).max() <= RAIL_DRIVE.max_speed / LEAD_RATIO * (1 + 1e-9)
 
 
@@ -177,8 +177,7 @@ def drive_cycle():
     robot = scara_ocp.load_robot("irb910sc_drives", payload_mass=3.0)
     task = PickAndPlace((0.35, -0.15, 0.05), (0.35, 0.15, 0.05), lift=0.025, payload=3.0)
     poly = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    verify_result(robot, poly, robot.limits, simulate=False)
-    return robot, task, poly
+    return robot, task, verify_result(robot, poly, robot.limits, simulate=False)
 
 
 def test_copper_loss_weights_by_hand(drive_cycle):
@@ -216,7 +215,7 @@ def test_energy_minimal_minimises_the_electrical_energy(drive_cycle, transcripti
     result = solve_ocp(robot, task, robot.limits, EnergyMinimal(poly.duration), poly,
                        OcpSettings(intervals=20, transcription=transcription))
     assert result.ok, result.message
-    report = verify_result(robot, result, robot.limits, simulate=False)
+    report = verify_result(robot, result, robot.limits, simulate=False).verification
     # Its cost is the electrical energy of its motion, recomputed on the 1 kHz
     # resampling: the transcription integrates the power at its nodes (multiple
     # shooting: trapezoid over 20 intervals; measured 1.5 % apart) or collocation points.
@@ -269,7 +268,7 @@ def test_time_optimal_keeps_the_rms_motor_torque_within_rated():
     assert "thermal" in result.honours
     closed_form = thermal_closed_form()
     assert closed_form == pytest.approx(0.514, abs=1e-3)
-    transfer = result.details["segment_durations_s"][1]
+    transfer = result.segment_durations_s[1]
     intervals = result.details["intervals"][1]
     # The rises (about 1 ms each, the rail at rest) add to the cycle the RMS is over,
     # which lets the transfer be shorter by about a quarter of that; the force's ramp at
@@ -302,7 +301,7 @@ def test_ruckig_torque_feasible_slows_until_the_cycle_rms_fits():
     assert report["violations"]["thermal"]["value"] >= 0.99 * THERMAL_DRIVE.rated_torque
     # No motion does better than the closed form, with the rail at rest during the rise
     # and the descent (T_rd) counted in the cycle: 12 M² d² / T³ ≤ F_r² (T + T_rd).
-    rise, transfer, descent = fitted.details["segment_durations_s"]
+    rise, transfer, descent = fitted.segment_durations_s
     force = LEAD_RATIO * THERMAL_DRIVE.rated_torque
     low, high = 1e-3, 10.0
     for _ in range(200):
@@ -337,7 +336,7 @@ def test_poly4567_stretches_until_the_drive_limits_hold(drive):
                     honours=result.honours)
     assert report["max_limit_violation"] == 0.0
     assert report["violations"][drive]["joint"] == "rail"
-    transfer = result.details["segment_durations_s"][1]
+    transfer = result.segment_durations_s[1]
     if drive == "envelope":
         assert result.details["binding_limits"][1] == "envelope rail"
         # Stretched to within the bisection's 1e-3 of where the envelope is reached (the
@@ -410,7 +409,7 @@ def test_poly4567_times_friction_exactly():
     gantry = viscous_gantry()
     poly = plan_poly4567(gantry, TASK.waypoints(gantry), gantry.limits)
     assert poly.ok, poly.message
-    transfer = poly.details["segment_durations_s"][1]
+    transfer = poly.segment_durations_s[1]
     assert transfer == pytest.approx(polynomial_with_friction(), rel=1e-6)
     assert "effort rail" in poly.details["binding_limits"][1]
 
@@ -424,7 +423,7 @@ def test_toppra_bounds_friction_and_nears_the_bang_bang_optimum():
     gantry = viscous_gantry()
     topp = plan_toppra(gantry, TASK.waypoints(gantry), gantry.limits)
     assert topp.ok, topp.message
-    transfer, optimum = topp.details["segment_durations_s"][1], bang_bang_with_friction()
+    transfer, optimum = topp.segment_durations_s[1], bang_bang_with_friction()
     assert optimum * (1 - 1e-6) <= transfer <= 1.01 * optimum
     report = verify(gantry, topp.trajectory, gantry.limits, simulate=False,
                     honours=topp.honours)
@@ -444,7 +443,7 @@ def test_toppra_follows_the_envelope_to_its_closed_form():
     topp = plan_toppra(gantry, TASK.waypoints(gantry), gantry.limits)
     assert topp.ok, topp.message
     assert "envelope" in topp.honours
-    transfer, optimum = topp.details["segment_durations_s"][1], closed_form_transfer()
+    transfer, optimum = topp.segment_durations_s[1], closed_form_transfer()
     assert optimum * (1 - 1e-6) <= transfer <= 1.005 * optimum
     report = verify(gantry, topp.trajectory, gantry.limits, simulate=False,
                     honours=topp.honours)

@@ -94,7 +94,8 @@ def test_the_straight_transfer_hits_the_column(around):
 def test_the_ocp_goes_around_the_column(around):
     robot, task, _, result = around
     assert result.ok, result.message
-    report = scara_ocp.verify_result(robot, result, robot.limits, task=task, mujoco=False)
+    report = scara_ocp.verify_result(robot, result, robot.limits, task=task,
+                                     mujoco=False).verification
     # Outside on the 1 kHz resampling, not only at the nodes, where it keeps 5 mm.
     assert report["min_clearance_m"] >= 0.0, report["clearance"]
     samples = result.trajectory.sample(1000.0)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.planning.baselines.legs import cycle_times, plan_legs
+from scara_ocp.planning.baselines.legs import plan_legs
+from scara_ocp.planning.trajectory import cycle_times
 from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.standard_cycle import standard_cycle
@@ -45,7 +46,7 @@ def test_a_round_trip_returns_to_its_start_at_rest(planned, name):
     # rounding of its own end (1e-12 m or rad).
     np.testing.assert_allclose(q[1], q[0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(qd, 0.0, atol=1e-12)
-    arrival = result.details["stop_times_s"]
+    arrival = result.stop_times_s
     assert arrival[0] == 0.0 and arrival[-1] == pytest.approx(result.duration, abs=1e-12)
     assert result.details["leg_payloads_kg"] == [2.0, 0.0]
     # At rest at the place too (to rounding of each method's own end).
@@ -60,9 +61,9 @@ def test_each_leg_is_the_baseline_with_its_payload(seed, trip, planned, name):
     for k, leg in enumerate(trip.legs()):
         alone = PLANNERS[name](seed.with_payload(leg.payload), waypoints[3 * k:3 * k + 4],
                                seed.limits)
-        assert result.details["leg_durations_s"][k] == alone.duration
+        assert result.leg_durations_s[k] == alone.duration
     # The part makes the way out slower than the way back for effort-aware methods.
-    out, back = result.details["leg_durations_s"]
+    out, back = result.leg_durations_s
     if "effort" in result.honours:
         assert out > back
 
@@ -77,9 +78,9 @@ def test_dwell_adds_exactly_its_time(seed, trip, planned):
     plain = planned["poly4567"]
     # Two dwells: the cycle is longer by exactly their sum (to rounding of the sums).
     assert result.duration == pytest.approx(plain.duration + 2 * DWELL_S, abs=1e-12)
-    assert result.details["leg_durations_s"] == plain.details["leg_durations_s"]
-    arrival = result.details["stop_times_s"]
-    assert arrival[1] == pytest.approx(DWELL_S + plain.details["stop_times_s"][1], abs=1e-12)
+    assert result.leg_durations_s == plain.leg_durations_s
+    arrival = result.stop_times_s
+    assert arrival[1] == pytest.approx(DWELL_S + plain.stop_times_s[1], abs=1e-12)
     # At rest, at the stop, during each dwell.
     for start in (0.0, arrival[1]):
         q, qd, qdd = result.trajectory.evaluate(np.linspace(start, start + DWELL_S, 11))
@@ -105,10 +106,10 @@ def test_the_way_back_is_verified_with_the_empty_payload(seed, trip, planned):
     result = planned["poly4567"]
     samples = result.trajectory.sample(1000.0)
     t = samples["t"]
-    schedule = trip.payload_schedule(result.details["stop_times_s"])
+    schedule = trip.payload_schedule(result.stop_times_s)
     tau = efforts_along(payload_pieces(seed, schedule, result.duration), t, samples["q"],
                         samples["qd"], samples["qdd"])
-    back = t >= result.details["stop_times_s"][1]
+    back = t >= result.stop_times_s[1]
     # The same model, each leg loaded as it is: equal to rounding.
     empty, loaded = seed.with_payload(0.0), seed.with_payload(2.0)
     np.testing.assert_allclose(tau[back], empty.inverse_dynamics(
@@ -133,7 +134,7 @@ def test_the_way_back_is_verified_with_the_empty_payload(seed, trip, planned):
 def test_the_replay_follows_each_legs_payload(seed, trip, planned):
     result = planned["poly4567"]
     report = verify_result(seed.with_payload(2.0), result, seed.limits, task=trip,
-                           mujoco=False)
+                           mujoco=False).verification
     # The open-loop replay of the cycle, piece by piece, stays on the plan (1e-5 m: the
     # 1 kHz effort interpolation over a 1.6 s cycle) ...
     assert report["max_tool_deviation_m"] < 1e-5
@@ -141,7 +142,7 @@ def test_the_replay_follows_each_legs_payload(seed, trip, planned):
     # The effort figures are those of each leg's payload: the peak of the quill is the
     # loaded way out's (the empty way back's alone is lower).
     alone = verify_result(seed.with_payload(0.0), planned["poly4567"], seed.limits,
-                          mujoco=False, simulate=False)
+                          mujoco=False, simulate=False).verification
     assert report["peak_effort_ratio"][3] > alone["peak_effort_ratio"][3]
 
 

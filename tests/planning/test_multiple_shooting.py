@@ -73,7 +73,7 @@ def test_gantry_matches_bang_bang_closed_form(gantry, intervals):
     t_rail = 2 * math.sqrt(0.3 * 3.0 / 60.0)
     transfer_intervals = result.details["intervals"][1]
     assert result.ok, result.message
-    transfer = result.details["segment_durations_s"][1]
+    transfer = result.segment_durations_s[1]
     assert t_rail * (1 - 1e-6) <= transfer <= t_rail + 1.1 * transfer / transfer_intervals
     assert transfer <= result.duration <= transfer + 2e-3
 
@@ -90,7 +90,7 @@ def test_acceleration_limited_closed_form():
     assert result.ok, result.message
     closed_form = 2 * math.sqrt(0.3 / 5.0)
     transfer_intervals = result.details["intervals"][1]
-    transfer = result.details["segment_durations_s"][1]
+    transfer = result.segment_durations_s[1]
     assert closed_form * (1 - 1e-6) <= transfer <= closed_form + 1.1 * transfer / transfer_intervals
     assert "acceleration rail" in result.details["active_limits"]
 
@@ -124,7 +124,7 @@ def test_jerk_limited_closed_form_equals_ruckig():
     assert result.details["intervals"][1] % 6 == 0
     # 1e-6: the regularisation ε·∫(τ/τ_max)² shifts T by far less (τ ≈ 15/60 of the
     # limit on the rail only), plus IPOPT's tolerance 1e-8.
-    assert result.details["segment_durations_s"][1] == pytest.approx(closed_form, rel=1e-6)
+    assert result.segment_durations_s[1] == pytest.approx(closed_form, rel=1e-6)
 
 
 def test_time_optimal_beats_the_baselines(seed_case):
@@ -207,7 +207,7 @@ def test_an_ignored_limit_is_no_bound(seed_case):
     result = solve_ocp(robot, task, free, TimeOptimal(time_slack=0.0), base,
                        OcpSettings(intervals=N_TEST))
     assert result.ok, result.message
-    assert result.duration < optimum.details["minimum_time_s"]
+    assert result.duration < optimum.minimum_time_s
     assert np.all(np.abs(result.trajectory.sample(1000.0)["qdd"])
                   <= robot.limits.magnitude("acceleration") * (1 + 1e-6))
 
@@ -273,7 +273,7 @@ def test_yaw_travel_bound_is_what_limits_the_fixed_time_swing(standard_methods):
 
 def test_path_constraints_hold(seed_case):
     robot, task, _, optimum = seed_case
-    rise, transfer, _ = optimum.details["segment_durations_s"]
+    rise, transfer, _ = optimum.segment_durations_s
     samples = optimum.trajectory.sample(1000.0)
     tool = robot.fk(samples["q"])[0]
     t = samples["t"]

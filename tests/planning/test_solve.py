@@ -33,9 +33,9 @@ def test_smoothing_stage_keeps_the_time_and_calms_the_efforts(seed_case, seed_fa
     # Stage 2 keeps T within (1 + δ)·T*, reports T*, and its efforts do not chatter:
     # the target is a total variation of τ/τ_max of at most 6 per joint.
     robot, _, _, smoothed = seed_case
-    minimum = smoothed.details["minimum_time_s"]
+    minimum = smoothed.minimum_time_s
     assert minimum == pytest.approx(seed_fastest.duration, rel=1e-9)
-    assert smoothed.details["smoothing"]["status"] == "ok"
+    assert smoothed.smoothing.status == "ok"
     # 1e-7: IPOPT holds the scaled duration row to its tolerance (1e-8).
     assert minimum * (1 - 1e-7) <= smoothed.duration <= minimum * (1 + 0.005) * (1 + 1e-7)
     samples = smoothed.trajectory.sample(1000.0)
@@ -78,9 +78,9 @@ def test_fine_grids_are_reached_by_continuation(seed_case):
     settings = OcpSettings(intervals=200)
     fine = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base, settings)
     assert fine.ok, fine.message
-    stages = fine.details["continuation"]
-    assert [s["intervals"] for s in stages] == [100, 200]
-    assert all(s["status"] == "ok" for s in stages)
-    assert fine.iterations == sum(s["iterations"] for s in stages)
+    stages = fine.continuation
+    assert [s.intervals for s in stages] == [100, 200]
+    assert all(s.status == "ok" for s in stages)
+    assert fine.iterations == sum(s.iterations for s in stages)
     assert 0.45550 <= fine.duration <= 0.45580
 

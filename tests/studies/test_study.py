@@ -142,7 +142,7 @@ def test_at_each_stop_the_quill_holds_its_link_and_that_stops_payload(cycle_csv)
     robot, result, columns = cycle_csv
     link_mass = robot.description.links[3].mass
     g_z = robot.description.gravity[2]
-    for k, (arrival, stop) in enumerate(zip(result.details["stop_times_s"], CYCLE["stops"])):
+    for k, (arrival, stop) in enumerate(zip(result.stop_times_s, CYCLE["stops"])):
         row = int(np.argmin(np.abs(columns["t"] - (arrival + DWELL_S / 2))))
         assert np.all(np.abs(columns["qd_b4"][row]) <= 1e-12), k
         efforts = [columns[f"tau_{name}"][row] for name in robot.joint_names]
@@ -153,7 +153,7 @@ def test_at_each_stop_the_quill_holds_its_link_and_that_stops_payload(cycle_csv)
 def test_at_each_stop_the_tool_is_at_the_stop(cycle_csv):
     # The task's own positions (IK then FK: 1e-9 m covers both).
     _, result, columns = cycle_csv
-    for arrival, stop in zip(result.details["stop_times_s"], CYCLE["stops"]):
+    for arrival, stop in zip(result.stop_times_s, CYCLE["stops"]):
         row = int(np.argmin(np.abs(columns["t"] - (arrival + DWELL_S / 2))))
         tool = [columns[axis][row] for axis in ("tool_x", "tool_y", "tool_z")]
         np.testing.assert_allclose(tool, stop["position"], rtol=0, atol=1e-9)
@@ -162,7 +162,7 @@ def test_at_each_stop_the_tool_is_at_the_stop(cycle_csv):
 def test_the_csv_spans_the_whole_cycle_at_1_khz_or_finer(cycle_csv):
     # Three legs and three dwells: the duration is the last stop's arrival plus its dwell.
     _, result, columns = cycle_csv
-    end = result.details["stop_times_s"][-1] + DWELL_S
+    end = result.stop_times_s[-1] + DWELL_S
     assert math.isclose(result.duration, end, rel_tol=1e-12)
     assert columns["t"][0] == 0.0
     assert math.isclose(columns["t"][-1], result.duration, rel_tol=0, abs_tol=1e-12)

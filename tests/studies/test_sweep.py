@@ -77,7 +77,7 @@ def test_row_loss_is_the_solved_winding_loss_with_asymmetric_effort_limits():
     result = solve_ocp(robot, task, limits, EnergyMinimal(duration=poly.duration), poly,
                        OcpSettings(intervals=30))
     assert result.ok, result.message
-    verify_result(robot, result, limits, simulate=False, mujoco=False)
+    result = verify_result(robot, result, limits, simulate=False, mujoco=False)
     row = _row("asymmetric", "energy_minimal", result, limits, None)
     assert row["loss_J"] + row["energy_J"] == pytest.approx(result.cost, rel=0.02)
     assert row["rms_effort_ratio"] == result.verification["rms_effort_ratio"]
@@ -92,7 +92,7 @@ def test_row_of_a_robot_with_motor_constants_reports_its_copper_loss():
     robot = load_robot("irb910sc_drives", payload_mass=3.0)
     task = standard_cycle(robot, payload=3.0)
     poly = plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    verify_result(robot, poly, robot.limits, simulate=False, mujoco=False)
+    poly = verify_result(robot, poly, robot.limits, simulate=False, mujoco=False)
     v = poly.verification
     ratios = np.array([80.0, 50.0, 314.16, 12.0])           # irb910sc_drives.toml
     constants = np.array([0.51, 0.42, 0.42, 0.38])
@@ -110,7 +110,7 @@ def test_row_of_a_robot_with_motor_constants_reports_its_copper_loss():
     seed = load_robot("seed", payload_mass=0.5)
     seed_poly = plan_poly4567(seed, standard_cycle(seed, payload=0.5).waypoints(seed),
                               seed.limits)
-    verify_result(seed, seed_poly, seed.limits, simulate=False, mujoco=False)
+    seed_poly = verify_result(seed, seed_poly, seed.limits, simulate=False, mujoco=False)
     assert _row("seed", "poly4567", seed_poly, seed.limits, None,
                 seed.description)["electrical_energy_J"] is None
 

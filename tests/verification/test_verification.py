@@ -18,7 +18,7 @@ import pytest
 import scara_ocp
 from scara_ocp.verification import verification
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
-from scara_ocp.planning.trajectory import MethodResult, Trajectory
+from scara_ocp.planning.trajectory import MethodResult, Status, Trajectory
 
 from conftest import (S_4567, SEED_QUILL_MASS, SEED_RAIL_MASS, polynomial_trajectory,
                       seed_rail_bang_bang, seed_rail_configuration)
@@ -236,7 +236,7 @@ def test_smooth_segments_have_no_jump_note(seed, kind):
     waypoints = [seed_rail_configuration(b1) for b1 in (-0.1, 0.1, 0.0)]
     result = plan_poly4567(seed, np.array(waypoints), seed.limits, kind=kind)
     assert result.ok and result.trajectory.knots.size == 3
-    verification.verify_result(seed, result, seed.limits, mujoco=False)
+    result = verification.verify_result(seed, result, seed.limits, mujoco=False)
     assert result.verification["notes"] == ["MuJoCo simulation skipped (mujoco=False)"]
     assert result.verification["max_limit_violation"] <= 1e-9   # the baseline rides its limits
 
@@ -262,15 +262,19 @@ def test_missing_mujoco_is_skipped_with_a_note(seed, monkeypatch):
     assert "pip install" in report["notes"][0]
 
 
-def test_verify_result_fills_the_result_in_place(seed):
+def test_verify_result_returns_a_new_result_and_leaves_the_input_unchanged(seed):
     trajectory = inside_move(seed)
-    result = MethodResult("poly4567", "ok", "", trajectory)
-    returned = verification.verify_result(seed, result, seed.limits, simulate=False)
-    assert returned is result.verification
-    assert result.verification["duration_s"] == 1.0
-    assert result.verification["joint_names"] == ["b1", "theta2", "theta3", "b4"]
+    result = MethodResult("poly4567", "ok", "", trajectory, segment_durations_s=[1.0])
+    verified = verification.verify_result(seed, result, seed.limits, simulate=False)
+    assert verified is not result and result.verification == {}
+    assert verified.verification["duration_s"] == 1.0
+    assert verified.verification["joint_names"] == ["b1", "theta2", "theta3", "b4"]
+    # Everything else is the input's.
+    assert verified.trajectory is trajectory and verified.status is Status.OK
+    assert verified.segment_durations_s == result.segment_durations_s == (1.0,)
     failed = MethodResult("time_optimal", "infeasible", "no solution")
-    assert verification.verify_result(seed, failed, seed.limits) == {}
+    assert verification.verify_result(seed, failed, seed.limits) is failed
+    assert failed.verification == {}
 
 
 # --------------------------------------------------------------------------- errors
@@ -492,11 +496,12 @@ def test_an_honoured_limit_exceeded_beyond_the_tolerance_is_not_ok(seed):
     planned on it stays ``ok``."""
     robot, waypoints = seed, scara_ocp.standard_cycle(seed).waypoints(seed)
     planned = plan_poly4567(robot, waypoints, robot.limits)
-    verification.verify_result(robot, planned, robot.limits, simulate=False)
+    planned = verification.verify_result(robot, planned, robot.limits, simulate=False)
     assert planned.ok, planned.message
     tighter = dataclasses.replace(robot.limits, effort=0.5 * robot.limits.effort)
-    again = plan_poly4567(robot, waypoints, robot.limits)
-    verification.verify_result(robot, again, tighter, simulate=False)
+    planned_again = plan_poly4567(robot, waypoints, robot.limits)
+    again = verification.verify_result(robot, planned_again, tighter, simulate=False)
+    assert planned_again.ok and planned_again.verification == {}   # the input stays as made
     assert again.status is scara_ocp.Status.LIMIT_EXCEEDED
     assert again.verification["max_limit_violation"] > verification.HONOURED_TOLERANCE
     assert re.match(r"the 1 kHz verification finds the honoured effort limit of \w+ exceeded "

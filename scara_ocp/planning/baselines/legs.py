@@ -22,30 +22,6 @@ Planner = Callable[[Robot, np.ndarray, Limits], MethodResult]
 """``plan(robot, waypoints (4, n), limits) -> MethodResult``, e.g. ``plan_poly4567``."""
 
 
-def cycle_times(leg_durations: Any, dwells: Any) -> dict[str, list[float]]:
-    """When the robot arrives at and leaves each stop, s.
-
-    Parameters
-    ----------
-    leg_durations : (L,) array_like
-        s, the motion of each leg.
-    dwells : (L + 1,) array_like
-        s at rest at each stop.
-
-    Returns
-    -------
-    dict
-        ``stop_times_s`` (L + 1,): the arrival at each stop, the first being 0;
-        ``departure_times_s`` (L,): when each leg starts (its stop's arrival plus dwell);
-        ``cycle_time_s``: the last arrival plus the last dwell.
-    """
-    legs, dwells = np.asarray(leg_durations, float), np.asarray(dwells, float)
-    arrivals = np.concatenate([[0.0], np.cumsum(legs + dwells[:-1])])
-    return {"stop_times_s": arrivals.tolist(),
-            "departure_times_s": (arrivals[:-1] + dwells[:-1]).tolist(),
-            "cycle_time_s": float(arrivals[-1] + dwells[-1])}
-
-
 def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
               waypoints: np.ndarray | None = None) -> MethodResult:
     """Plan ``task`` leg by leg with ``plan`` and join the legs into one cycle.
@@ -65,11 +41,11 @@ def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
     Returns
     -------
     MethodResult
-        The planner's method and honoured kinds; ``cost`` the cycle time (s). Its
-        ``details`` hold ``segment_durations_s`` (3 per leg: rise, transfer, descent),
-        ``leg_durations_s`` (L,), ``dwells_s`` (L + 1,), ``stop_times_s`` (L + 1,, the
-        arrival at each stop, the first 0), ``leg_payloads_kg`` (L,) and ``legs``, each
-        leg's own details and message. The first leg that fails makes the whole fail,
+        The planner's method and honoured kinds; ``cost`` the cycle time (s);
+        ``segment_durations_s`` (3 per leg: rise, transfer, descent), ``leg_durations_s``
+        (L,), ``dwells_s`` (L + 1,) and so ``stop_times_s`` (L + 1,, the arrival at each
+        stop, the first 0). Its ``details`` hold ``leg_payloads_kg`` (L,) and ``legs``,
+        each leg's own details and message. The first leg that fails makes the whole fail,
         with its status and ``"leg k: ..."`` in front of its message.
     """
     started = time.perf_counter()
@@ -95,15 +71,10 @@ def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
     if dwells[-1] > 0:
         pieces.append(at_rest(waypoints[-1], dwells[-1]))
     trajectory = concatenate(pieces)
-    leg_durations = [r.duration for r in results]
-    times = cycle_times(leg_durations, dwells)
     first = results[0]
     details = {
-        "segment_durations_s": [d for r in results for d in r.details["segment_durations_s"]],
-        "leg_durations_s": leg_durations, "dwells_s": list(dwells),
-        "stop_times_s": times["stop_times_s"],
         "leg_payloads_kg": [leg.payload for leg in legs],
-        "legs": [{"message": r.message, **r.details} for r in results],
+        "legs": [{"message": r.message, **r.report_details()} for r in results],
     }
     message = "; ".join(f"leg {k} ({leg.payload:g} kg): {r.duration:.4f} s"
                         for k, (leg, r) in enumerate(zip(legs, results)))
@@ -113,7 +84,9 @@ def plan_legs(plan: Planner, robot: Robot, task: Any, limits: Limits,
                         iterations=sum(r.iterations for r in results),
                         setup_time_s=sum(r.setup_time_s for r in results),
                         solve_time_s=time.perf_counter() - started, details=details,
-                        honours=per_leg_honours(first.honours))
+                        honours=per_leg_honours(first.honours),
+                        segment_durations_s=[d for r in results for d in r.segment_durations_s],
+                        leg_durations_s=[r.duration for r in results], dwells_s=dwells)
 
 
 def per_leg_honours(honours: tuple[str, ...]) -> tuple[str, ...]:

@@ -152,8 +152,8 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
                   kind: str = "4567") -> MethodResult:
     """Plan the seed's polynomial motion through ``waypoints`` (M, n), stopping at each.
 
-    Returns a :class:`MethodResult` whose ``details`` hold each segment's duration and
-    binding limit.
+    Returns a :class:`MethodResult` with each segment's duration
+    (``segment_durations_s``) and its binding limit (``details["binding_limits"]``).
     """
     started = time.perf_counter()
     waypoints = np.asarray(waypoints, dtype=float)
@@ -205,13 +205,14 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
     trajectory = concatenate(segments)
     elapsed = time.perf_counter() - started
     message = "segments " + ", ".join(f"{d:.4f} s ({b})" for d, b in zip(durations, bindings))
-    details = {"segment_durations_s": durations, "binding_limits": bindings}
+    details = {"binding_limits": bindings}
     if "thermal" in present:
         details["thermal_stretch"] = thermal
         if thermal > 1.0:
             message += f"; all stretched {thermal:.4g}x for the thermal limit"
     return MethodResult(f"poly{kind}", "ok", message, trajectory, cost=trajectory.duration,
-                        solve_time_s=elapsed, honours=honours, details=details)
+                        solve_time_s=elapsed, honours=honours, details=details,
+                        segment_durations_s=durations)
 
 
 def _segment(a: np.ndarray, b: np.ndarray, duration: float, kind: str) -> Trajectory:

@@ -73,7 +73,7 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
         ``method="ruckig"`` or ``"ruckig_torque_feasible"``. ``trajectory.evaluate`` is
         Ruckig's own ``Trajectory.at_time`` (exact q, q̇, q̈), ``trajectory.jerk`` the
         constant jerk of each profile phase (Ruckig's ``profile.j``); ``knots`` are the
-        profiles' phase boundaries. ``details`` hold per-segment durations, the raw motion's peak
+        profiles' phase boundaries; ``segment_durations_s`` the segments'. ``details`` hold the raw motion's peak
         |τ|/τ_max per joint (τ_max: the bound on τ's side; 1 kHz resampling plus the
         knots) and, with ``torque_feasible``, the factor
         of each segment. ``status`` is ``"infeasible"`` when no factor fits the effort
@@ -162,7 +162,6 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
         message += (f"; peak effort {raw_peak[j]:.3g} x the limit at {robot.joint_names[j]}"
                     + (" (exceeds it)" if raw_peak[j] > 1.0 else ""))
     details: dict[str, Any] = {
-        "segment_durations_s": durations,
         "raw_segment_durations_s": raw_durations,
         "raw_peak_effort_ratio": raw_peak.tolist(),
         "raw_segment_peak_effort_ratio": raw_ratios,
@@ -176,7 +175,7 @@ def plan_ruckig(robot: Robot, waypoints: np.ndarray, limits: Limits,
             details["thermal_factor"] = thermal_factor
     return MethodResult(method, "ok", message, trajectory, cost=trajectory.duration,
                         iterations=calculations, solve_time_s=elapsed, details=details,
-                        honours=honours)
+                        honours=honours, segment_durations_s=durations)
 
 
 def _calculate(start: np.ndarray, end: np.ndarray,

@@ -101,7 +101,7 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
         acceleration interpolation (exact q, q̇, q̈), ``trajectory.jerk`` its exact
         derivative between grid points; ``knots`` are the grid points' times.
         ``honours`` is :data:`HONOURS` (without acceleration if not included).
-        ``details`` hold per-segment durations, grid sizes, refinement attempts, limit
+        ``segment_durations_s`` the segments'; ``details`` hold grid sizes, refinement attempts, limit
         scalings, toppra times and the final 1 kHz check. ``status`` is ``"infeasible"``
         (with a diagnosis) when TOPP-RA finds no parametrisation, ``"not_verified"`` when
         refinement cannot bring the resampled peaks within tolerance.
@@ -160,7 +160,6 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
     if refined:
         message += f"; refined segment(s) {refined} after the resampled check"
     details = {
-        "segment_durations_s": durations,
         "gridpoints": [r["gridpoints"] for r in reports],
         "constraints": list(kinds),
         "segments": reports,
@@ -171,7 +170,7 @@ def plan_toppra(robot: Robot, waypoints: np.ndarray, limits: Limits,
     return MethodResult("toppra", "ok", message, trajectory, cost=trajectory.duration,
                         iterations=sum(len(r["attempts"]) for r in reports),
                         setup_time_s=setup_time, solve_time_s=elapsed - setup_time,
-                        details=details, honours=honours)
+                        details=details, honours=honours, segment_durations_s=durations)
 
 
 def _plan_segment(robot: Robot, start: np.ndarray, end: np.ndarray, limits: Limits,

@@ -34,9 +34,9 @@ import numpy as np
 from ...errors import InvalidSetting
 from ...model.description import Limits
 from ...model.robot import Robot
-from ..baselines.legs import cycle_times
 from ..task import StopSequence
-from ..trajectory import MethodResult, Trajectory, at_rest, concatenate, time_scaled, window
+from ..trajectory import (MethodResult, Trajectory, at_rest, concatenate, cycle_times,
+                          time_scaled, window)
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings
@@ -124,7 +124,7 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
         A fixed or bounded ``duration`` is the whole cycle's, dwells included, s.
     warm_start : MethodResult
         A cycle planned leg by leg (:func:`scara_ocp.planning.baselines.legs.plan_legs`)
-        or a solved cycle: ``details`` with ``segment_durations_s`` (3 per leg); its legs'
+        or a solved cycle: ``segment_durations_s`` holds 3 per leg; its legs'
         motions are time-scaled to a fixed duration.
     settings : OcpSettings
         ``solver`` must be ``"ipopt"``; each leg gets :func:`leg_settings`.
@@ -145,7 +145,7 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
                              f"got {settings.solver!r}")
     legs, dwells = task.legs(), np.asarray(task.dwells, dtype=float)
     count = len(legs)
-    segments = np.asarray(warm_start.details["segment_durations_s"], dtype=float)
+    segments = np.asarray(warm_start.segment_durations_s, dtype=float)
     if segments.size != 3 * count:
         raise ValueError(f"warm_start: expected a cycle of {count} legs with three segments "
                          f"each, got {segments.size} segments")
@@ -181,12 +181,11 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
 
 def smoothing_end_yaws(robot: Robot, result: MethodResult, count: int) -> list:
     """Per leg, the unwrapped yaws (rad) at its start and end in a solved cycle."""
-    departures = cycle_times(result.details["leg_durations_s"],
-                             result.details["dwells_s"])["departure_times_s"]
+    departures = cycle_times(result.leg_durations_s, result.dwells_s)["departure_times_s"]
     yaws = []
     for k in range(count):
         start = departures[k]
-        end = start + result.details["leg_durations_s"][k]
+        end = start + result.leg_durations_s[k]
         q = result.trajectory.evaluate(np.array([start, end]))[0]
         yaws.append(tuple(float(v) for v in yaw_values(robot, q)))
     return yaws

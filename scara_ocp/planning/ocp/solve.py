@@ -19,9 +19,9 @@ from ...model.description import Limits
 from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
-from ..trajectory import MethodResult, time_scaled
+from ..trajectory import ContinuationStage, MethodResult, SmoothingStage, time_scaled
 from .compiled import solver_options
-from ..baselines.legs import cycle_times, per_leg_honours
+from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
@@ -58,7 +58,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     objective : TimeOptimal, TorqueMinimal or EnergyMinimal
         A fixed duration is the whole cycle's, dwells included, s.
     warm_start : MethodResult
-        A successful baseline with ``details["segment_durations_s"]`` (rise, transfer,
+        A successful baseline with ``segment_durations_s`` (rise, transfer,
         descent; three per leg for a cycle, planned by
         :func:`scara_ocp.planning.baselines.legs.plan_legs`); its trajectory is
         time-scaled to a fixed duration when needed.
@@ -77,7 +77,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
         result = _solve_stage(robot, task, limits, objective, warm_start, settings,
                               minimum_duration)
     if objective.minimises_time and result.ok:
-        result.details["minimum_time_s"] = result.duration
+        result = replace(result, minimum_time_s=result.duration)
         if objective.time_slack > 0 and transcription_of(settings).smooths:
             result = _smooth(robot, task, limits, objective, result, settings)
     return result
@@ -98,7 +98,7 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
     """Stage 2 of ``time_optimal``: the smoothest motion with ``T ≤ (1 + δ)·T*``.
 
     Starts from the stage-1 optimum on the same grid, its end yaws fixed. If it fails,
-    the stage-1 optimum is returned, and ``details["smoothing"]`` says why.
+    the stage-1 optimum is returned, and its ``smoothing`` says why.
     """
     minimum = fastest.duration
     if is_cycle(task):
@@ -112,27 +112,26 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         smooth = _solve_once(robot, task, limits,
                              SmoothTimeOptimal((1.0 + objective.time_slack) * minimum),
                              fastest, settings, None, end_yaws)
-    stage = {"time_slack": objective.time_slack, "status": smooth.status.value,
-             "iterations": smooth.iterations}
     if not smooth.ok:
-        fastest.details["smoothing"] = {**stage, "message": smooth.message}
-        fastest.message += f"; the smoothing stage failed ({smooth.status}), kept the fastest"
-        return fastest
-    smooth.details["minimum_time_s"] = minimum
+        return replace(fastest, smoothing=SmoothingStage(
+            objective.time_slack, smooth.status, smooth.iterations, message=smooth.message),
+            message=f"{fastest.message}; the smoothing stage failed ({smooth.status}), "
+                    f"kept the fastest")
+    # How the minimum time was reached: the baseline it started from, its continuation.
+    details = {**smooth.details, "warm_start": fastest.details["warm_start"]}
     # MethodResult.cost stays stage 1's objective (s, about T*): callers that pick the
     # best of several warm starts compare minimum times, not smoothing costs.
-    smooth.details["smoothing"] = {**stage, "cost": smooth.cost}
-    smooth.cost = fastest.cost
-    for key in ("continuation", "warm_start"):  # how the minimum time was reached
-        if key in fastest.details:
-            smooth.details[key] = fastest.details[key]
-    smooth.iterations += fastest.iterations
-    smooth.setup_time_s += fastest.setup_time_s
-    smooth.solve_time_s += fastest.solve_time_s
-    smooth.message = (f"minimum time {minimum:.6g} s ({fastest.message}); smoothed within "
-                      f"{100 * objective.time_slack:.3g} % to {smooth.duration:.6g} s in "
-                      f"{stage['iterations']} iterations")
-    return smooth
+    return replace(
+        smooth, cost=fastest.cost, details=details, minimum_time_s=minimum,
+        smoothing=SmoothingStage(objective.time_slack, smooth.status, smooth.iterations,
+                                 cost=smooth.cost),
+        continuation=fastest.continuation,
+        iterations=smooth.iterations + fastest.iterations,
+        setup_time_s=smooth.setup_time_s + fastest.setup_time_s,
+        solve_time_s=smooth.solve_time_s + fastest.solve_time_s,
+        message=(f"minimum time {minimum:.6g} s ({fastest.message}); smoothed within "
+                 f"{100 * objective.time_slack:.3g} % to {smooth.duration:.6g} s in "
+                 f"{smooth.iterations} iterations"))
 
 
 def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
@@ -148,38 +147,38 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
     coarse = _solve_stage(robot, task, limits, objective, warm_start,
                           replace(settings, intervals=settings.intervals // 2),
                           minimum_duration, end_yaws)
-    stages = list(coarse.details.get("continuation") or [
-        {"intervals": settings.intervals // 2, "start": warm_start.method,
-         "status": coarse.status.value, "iterations": coarse.iterations}])
+    stages = list(coarse.continuation or [
+        ContinuationStage(settings.intervals // 2, warm_start.method, coarse.status,
+                          coarse.iterations)])
     attempts = [coarse]
     fine = None
     if coarse.ok:
         fine = _solve_once(robot, task, limits, objective, coarse, settings,
                            minimum_duration, end_yaws)
-        stages.append({"intervals": settings.intervals, "start": "the coarse optimum",
-                       "status": fine.status.value, "iterations": fine.iterations})
+        stages.append(ContinuationStage(settings.intervals, "the coarse optimum", fine.status,
+                                        fine.iterations))
     if fine is None or not fine.ok:
         if fine is not None:
             attempts.append(fine)
         fine = _solve_once(robot, task, limits, objective, warm_start, settings,
                            minimum_duration, end_yaws)
-        stages.append({"intervals": settings.intervals, "start": warm_start.method,
-                       "status": fine.status.value, "iterations": fine.iterations})
-    fine.details["continuation"] = stages
+        stages.append(ContinuationStage(settings.intervals, warm_start.method, fine.status,
+                                        fine.iterations))
     # Report the whole effort, not only the last solve.
-    for attempt in attempts:
-        fine.iterations += attempt.iterations
-        fine.setup_time_s += attempt.setup_time_s
-        fine.solve_time_s += attempt.solve_time_s
-    grids = ", ".join(str(stage["intervals"]) for stage in stages)
-    fine.message += f" ({fine.iterations} iterations in all, over the solves at N = {grids})"
-    return fine
+    iterations = fine.iterations + sum(attempt.iterations for attempt in attempts)
+    grids = ", ".join(str(stage.intervals) for stage in stages)
+    return replace(
+        fine, continuation=tuple(stages), iterations=iterations,
+        setup_time_s=fine.setup_time_s + sum(attempt.setup_time_s for attempt in attempts),
+        solve_time_s=fine.solve_time_s + sum(attempt.solve_time_s for attempt in attempts),
+        message=f"{fine.message} ({iterations} iterations in all, over the solves at "
+                f"N = {grids})")
 
 
 def _solve_once(robot, task, limits, objective, warm_start, settings,
                 minimum_duration, end_yaws=None) -> MethodResult:
     started = time.perf_counter()
-    segments = np.asarray(warm_start.details["segment_durations_s"], dtype=float)
+    segments = np.asarray(warm_start.segment_durations_s, dtype=float)
     if segments.size != 3:
         raise ValueError("warm_start: expected a baseline with three segments "
                          "(rise, transfer, descent)")
@@ -216,7 +215,6 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     status = _status(settings.solver, stats, worst)
     trajectory, phase_durations = transcription.trajectory(robot, w)
     details = {
-        "segment_durations_s": phase_durations.tolist(),
         "intervals": list(transcription.phases),
         "solver": settings.solver, "transcription": settings.transcription,
         "return_status": str(stats.get("return_status", stats.get("success"))),
@@ -233,10 +231,12 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         message = (f"{settings.solver} converged in {iterations} iterations; binding: "
                    + (", ".join(details["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
-                            setup_time, solve_time, details, honours=transcription.honours)
+                            setup_time, solve_time, details, honours=transcription.honours,
+                            segment_durations_s=phase_durations)
     message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, honours=transcription.honours)
+                        setup_time, solve_time, details, honours=transcription.honours,
+                        segment_durations_s=phase_durations)
 
 
 def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_duration,
@@ -263,10 +263,9 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
     trajectory, phase_durations = cycle.trajectory(w)
     legs = task.legs()
     motions = [float(d.sum()) for d in phase_durations]
+    durations = {"segment_durations_s": np.concatenate(phase_durations),
+                 "leg_durations_s": motions, "dwells_s": cycle.dwells}
     details = {
-        "segment_durations_s": np.concatenate(phase_durations).tolist(),
-        "leg_durations_s": motions, "dwells_s": cycle.dwells.tolist(),
-        "stop_times_s": cycle_times(motions, cycle.dwells)["stop_times_s"],
         "leg_payloads_kg": [leg.payload for leg in legs],
         "intervals": [list(t.phases) for t, _ in cycle.legs],
         "solver": "ipopt", "transcription": settings.transcription,
@@ -285,10 +284,10 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
                    + (f", dwells {sum(task.dwells):.4g} s" if any(task.dwells) else "")
                    + "; binding: " + (", ".join(details["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
-                            setup_time, solve_time, details, honours=honours)
+                            setup_time, solve_time, details, honours=honours, **durations)
     message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, honours=honours)
+                        setup_time, solve_time, details, honours=honours, **durations)
 
 
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
