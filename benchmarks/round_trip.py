@@ -63,7 +63,8 @@ def table(name: str, intervals: int) -> None:
         if not result.ok:
             print(f"| {method} | {result.status} | – | – | – | {single_text} | – | – |")
             continue
-        report = verify_result(robot, result, robot.limits, task=trip, mujoco=False).verification
+        result = verify_result(robot, result, robot.limits, task=trip, mujoco=False)
+        report = result.verification
         out, back = result.leg_durations_s
         print(f"| {method} | ok | {result.duration:.4f} | {out:.4f} | {back:.4f} | "
               f"{single_text} | {report['max_limit_violation']:.2g} | "

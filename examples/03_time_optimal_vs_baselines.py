@@ -49,7 +49,8 @@ for method, result in results.items():
     if not result.ok:
         print(f"{method:13s} {result.status}: {result.message}")
         continue
-    check = verify_result(robot, result, limits, simulate=False).verification
+    result = verify_result(robot, result, limits, simulate=False)   # a new, verified result
+    check = result.verification
     peaks = " / ".join(f"{p:.2f}" for p in check["peak_effort_ratio"])
     # A kind the method does not honour is reported beside, not hidden: TOPP-RA's
     # acceleration jumps at its grid points (unbounded jerk), Ruckig ignores the efforts.
