@@ -1,6 +1,6 @@
 """Tests of scara_ocp/planning/baselines/legs.py: a cycle planned leg by leg, each leg with
-its own payload, joined with the dwells; and the cycle's payload in the verification
-(scara_ocp/verification/payloads.py)."""
+its own payload, joined with the dwells (the cycle's payload in the verification is
+tests/verification/test_payloads.py)."""
 
 import functools
 
@@ -13,8 +13,6 @@ from scara_ocp.planning.trajectory import cycle_times
 from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.standard_cycle import standard_cycle
-from scara_ocp.verification.payloads import efforts_along, payload_pieces
-from scara_ocp.verification.verification import verify_result
 
 PLANNERS = {"poly4567": scara_ocp.plan_poly4567, "toppra": plan_toppra, "ruckig": plan_ruckig,
             "ruckig_torque_feasible": functools.partial(plan_ruckig, torque_feasible=True)}
@@ -100,50 +98,6 @@ def test_two_stops_plan_as_todays_pick_and_place(seed, name):
     t = np.linspace(0.0, today.duration, 101)
     for ours, theirs in zip(legged.trajectory.evaluate(t), today.trajectory.evaluate(t)):
         np.testing.assert_array_equal(ours, theirs)
-
-
-def test_the_way_back_is_verified_with_the_empty_payload(seed, trip, planned):
-    result = planned["poly4567"]
-    samples = result.trajectory.sample(1000.0)
-    t = samples["t"]
-    schedule = trip.payload_schedule(result.stop_times_s)
-    tau = efforts_along(payload_pieces(seed, schedule, result.duration), t, samples["q"],
-                        samples["qd"], samples["qdd"])
-    back = t >= result.stop_times_s[1]
-    # The same model, each leg loaded as it is: equal to rounding.
-    empty, loaded = seed.with_payload(0.0), seed.with_payload(2.0)
-    np.testing.assert_allclose(tau[back], empty.inverse_dynamics(
-        samples["q"][back], samples["qd"][back], samples["qdd"][back]), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(tau[~back], loaded.inverse_dynamics(
-        samples["q"][~back], samples["qd"][~back], samples["qdd"][~back]), rtol=0, atol=1e-12)
-    # At rest at the pick the quill holds the 2 kg part: exactly 2 kg · g more (closed form).
-    gravity = 9.81
-    assert abs(tau[0, 3] - empty.inverse_dynamics(samples["q"][0], samples["qd"][0],
-                                                  samples["qdd"][0])[3]) \
-        == pytest.approx(2.0 * gravity, rel=1e-12)
-    # And an independent engine agrees on the way back with the empty payload (Pinocchio's
-    # RNEA, to 1e-9 of the largest effort; tests/model/test_engines.py allows 1e-8).
-    pinocchio = pytest.importorskip("pinocchio", reason="Pinocchio is the reference engine")
-    del pinocchio
-    from scara_ocp.model.engines import pinocchio_inverse_dynamics
-    reference = pinocchio_inverse_dynamics(empty, samples["q"][back], samples["qd"][back],
-                                           samples["qdd"][back])
-    assert np.abs(tau[back] - reference).max() <= 1e-9 * np.abs(reference).max()
-
-
-def test_the_replay_follows_each_legs_payload(seed, trip, planned):
-    result = planned["poly4567"]
-    report = verify_result(seed.with_payload(2.0), result, seed.limits, task=trip,
-                           mujoco=False).verification
-    # The open-loop replay of the cycle, piece by piece, stays on the plan (1e-5 m: the
-    # 1 kHz effort interpolation over a 1.6 s cycle) ...
-    assert report["max_tool_deviation_m"] < 1e-5
-    assert any("pieces, one per payload" in note for note in report["notes"])
-    # The effort figures are those of each leg's payload: the peak of the quill is the
-    # loaded way out's (the empty way back's alone is lower).
-    alone = verify_result(seed.with_payload(0.0), planned["poly4567"], seed.limits,
-                          mujoco=False, simulate=False).verification
-    assert report["peak_effort_ratio"][3] > alone["peak_effort_ratio"][3]
 
 
 def test_cycle_times():

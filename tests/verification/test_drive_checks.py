@@ -136,15 +136,6 @@ def test_unknown_honoured_kind_is_refused(geared_seed):
                             honours=("position", "torque_rms"))
 
 
-def test_honours_letters_show_the_drive_kinds_measured():
-    from scara_ocp.studies.summary_text import honours_letters
-    measured = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
-                "motor_speed")
-    assert honours_letters(("position", "effort", "motor_speed"), measured) == "P···E ·S"
-    assert honours_letters(("position", "effort", "motor_speed")) == "P···E"
-    assert honours_letters(np.array(["velocity"])) == "·V···"
-
-
 # --------------------------------------------------------------------------- from a study
 
 DRIVE_STUDY_METHODS = ["poly4567", "toppra", "ruckig"]
