@@ -25,7 +25,8 @@ from .planning.keep_out import Box, Cylinder
 from .planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
 from .planning.standard_cycle import standard_cycle
 from .planning.task import PickAndPlace, Stop, StopSequence
-from .planning.trajectory import MethodResult, Status, Trajectory
+from .planning.result import MethodResult, Status
+from .planning.trajectory import Trajectory
 from .studies.study import run_study
 from .studies.sweep import run_sweep
 from .verification.verification import verify, verify_result

@@ -1,11 +1,11 @@
-"""Trajectories and method results: what every planner returns.
+"""Trajectories: the motion every planner returns, as a function of time.
 
 A :class:`Trajectory` can be evaluated at any time through the method's *own*
 interpolation (piecewise polynomials, splines, ...), so verification resamples exactly
-what the method produced, up to the jerk. A :class:`MethodResult` wraps a trajectory
-with the solver's status and statistics, its phase and stop durations as fields; it is
-immutable, and a later step (the verification) returns a new one. Nothing here plans or
-verifies.
+what the method produced, up to the jerk. Here too: joining trajectories end to end, a
+window of one, one time-scaled, a dwell at rest and a cycle's stop times. The result a
+planner returns around its trajectory (status, message, durations, ...) is
+:class:`scara_ocp.planning.result.MethodResult`. Nothing here plans or verifies.
 
 The jerk convention: ``Trajectory.jerk(t)`` is the derivative of the acceleration where
 it exists, i.e. on each open piece between knots (at a knot, the piece to its right). An
@@ -17,10 +17,8 @@ jerk values but found by comparing the one-sided accelerations at the knots, as
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from enum import Enum
-from types import MappingProxyType
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
@@ -174,112 +172,6 @@ def concatenate(segments: list[Trajectory]) -> Trajectory:
     knots = np.unique(np.concatenate([s.knots + s0 for s, s0 in zip(segments, starts)]))
     return Trajectory(float(starts[-1]), evaluate, knots, jerk=jerk)
 
-
-class Status(str, Enum):
-    """How a planning method ended: :attr:`MethodResult.status`.
-
-    A ``str`` subclass, so ``result.status == "ok"`` holds, ``f"{status}"`` is the bare
-    code and ``summary.json`` stores it as a string.
-    """
-
-    OK = "ok"
-    """A trajectory that the method stands behind (the verification may still flag it)."""
-    INFEASIBLE = "infeasible"
-    """No motion meets the limits: the solver's verdict, or a baseline that cannot fit."""
-    MAX_ITERATIONS = "max_iterations"
-    """The solver stopped at its iteration cap (``[solver] max_iterations``)."""
-    RESTORATION_FAILED = "restoration_failed"
-    """IPOPT's feasibility restoration failed: usually a task at the edge of the limits."""
-    TIME_LIMIT = "time_limit"
-    """The solver stopped at its CPU-time cap."""
-    SOLVER_ERROR = "solver_error"
-    """The solver or library raised, or reported a failure with no finer code."""
-    POSITION_LIMIT = "position_limit"
-    """A Ruckig profile leaves a joint's position range between its waypoints."""
-    NOT_VERIFIED = "not_verified"
-    """TOPP-RA returned a parametrisation that fails its own 1 kHz re-check."""
-    TOO_LONG = "too_long"
-    """A fixed-duration OCP asked for a duration the study refuses (see the message)."""
-    NO_WARM_START = "no_warm_start"
-    """An OCP that no baseline could start: every baseline failed."""
-    KEEP_OUT = "keep_out"
-    """A baseline whose motion enters a keep-out zone of the task (the message says where);
-    the motion is kept, and still warm-starts the OCPs."""
-    LIMIT_EXCEEDED = "limit_exceeded"
-    """The 1 kHz verification finds a limit the method honours exceeded by more than
-    :data:`scara_ocp.verification.verification.HONOURED_TOLERANCE` (the message says which,
-    where and by how much); the motion is kept for inspection."""
-
-    __str__ = str.__str__
-    __format__ = str.__format__
-
-
-@dataclass(frozen=True)
-class SmoothingStage:
-    """How stage 2 of ``time_optimal`` went: :attr:`MethodResult.smoothing`.
-
-    Attributes
-    ----------
-    time_slack : float
-        δ, the fraction of the minimum time the smoothing may add (1).
-    status : Status
-        The smoothing solve's status.
-    iterations : int
-        Its solver iterations.
-    cost : float or None
-        Its objective (the smoothness cost) when it succeeded, else None.
-    message : str or None
-        Its message when it failed (the stage-1 optimum is returned then), else None.
-    """
-
-    time_slack: float
-    status: Status
-    iterations: int
-    cost: float | None = None
-    message: str | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "status", Status(self.status))
-
-    def as_dict(self) -> dict[str, Any]:
-        """The stage as ``summary.json`` writes it (``cost`` or ``message``, not both)."""
-        record: dict[str, Any] = {"time_slack": self.time_slack, "status": self.status.value,
-                                  "iterations": self.iterations}
-        if self.cost is not None:
-            record["cost"] = self.cost
-        if self.message is not None:
-            record["message"] = self.message
-        return record
-
-
-@dataclass(frozen=True)
-class ContinuationStage:
-    """One solve of a grid continuation: an item of :attr:`MethodResult.continuation`.
-
-    Attributes
-    ----------
-    intervals : int
-        N of this solve.
-    start : str
-        What it started from: a baseline's method or ``"the coarse optimum"``.
-    status : Status
-    iterations : int
-    """
-
-    intervals: int
-    start: str
-    status: Status
-    iterations: int
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "status", Status(self.status))
-
-    def as_dict(self) -> dict[str, Any]:
-        """The stage as ``summary.json`` writes it."""
-        return {"intervals": self.intervals, "start": self.start,
-                "status": self.status.value, "iterations": self.iterations}
-
-
 def cycle_times(leg_durations: Any, dwells: Any) -> dict[str, list[float]]:
     """When the robot arrives at and leaves each stop of a cycle, s.
 
@@ -302,185 +194,6 @@ def cycle_times(leg_durations: Any, dwells: Any) -> dict[str, list[float]]:
     return {"stop_times_s": arrivals.tolist(),
             "departure_times_s": (arrivals[:-1] + dwells[:-1]).tolist(),
             "cycle_time_s": float(arrivals[-1] + dwells[-1])}
-
-
-@dataclass(frozen=True)
-class MethodResult:
-    """What a planning method returns (baseline or OCP); immutable.
-
-    A later step that adds to a result (the verification, a status it finds) makes a new
-    one: :meth:`with_verification`, :meth:`with_status` or :func:`dataclasses.replace`.
-
-    Attributes
-    ----------
-    method : str
-        ``"poly4567"``, ``"toppra"``, ``"ruckig"``, ``"time_optimal"``, ...
-    status : Status
-        :attr:`Status.OK` on success, otherwise the failure's code; a string is
-        converted, and one that is not a :class:`Status` value is refused.
-    message : str
-        A readable account of what happened; for failures, a diagnosis.
-    trajectory : Trajectory or None
-        None when the method produced nothing usable.
-    cost : float
-        The objective value (s for time-optimal), NaN when not applicable.
-    iterations : int
-        Solver iterations (0 for closed-form methods).
-    setup_time_s, solve_time_s : float
-        Wall-clock set-up and solve times, s.
-    segment_durations_s : tuple of float
-        s, the duration of each phase of the motion: rise, transfer, descent (three per
-        leg of a cycle); empty when the method has none to report.
-    leg_durations_s : tuple of float
-        s, the motion of each leg of a cycle (L,), dwells excluded; empty for a single move.
-    dwells_s : tuple of float
-        s at rest at each stop of a cycle (L + 1,); empty for a single move.
-    minimum_time_s : float or None
-        The minimum time T* of ``time_optimal`` (s), before any smoothing; else None.
-    smoothing : SmoothingStage or None
-        How ``time_optimal``'s smoothing stage went, when it ran.
-    continuation : tuple of ContinuationStage
-        Each solve of a grid continuation, coarsest first; empty when solved directly.
-    warm_starts : mapping
-        Per baseline the OCP was started from, the duration it reached (s) or its failure
-        status; empty unless the study tried several.
-    details : mapping
-        Read-only method-specific extras (binding limits, scaling factors, solver
-        return status, grid sizes, ...), written to ``summary.json`` as they are.
-    honours : tuple of str
-        The limit kinds (a subset of ``scara_ocp.model.description.LIMIT_KINDS``: position,
-        velocity, acceleration, jerk, effort; and, for a robot with drives, of
-        ``scara_ocp.model.drives.DRIVE_KINDS``: envelope, motor_speed, thermal) that the
-        method is built to respect. The verification measures every kind; a violation of
-        a kind not listed here is reported, not hidden, and does not count as the
-        method's failure.
-    verification : mapping
-        Read-only; empty until :func:`scara_ocp.verification.verification.verify_result`
-        returns a result with the figures of :func:`~scara_ocp.verification.verification.verify`.
-    """
-
-    method: str
-    status: Status
-    message: str
-    trajectory: Trajectory | None = None
-    cost: float = math.nan
-    iterations: int = 0
-    setup_time_s: float = 0.0
-    solve_time_s: float = 0.0
-    details: Mapping[str, Any] = field(default_factory=dict)
-    honours: tuple[str, ...] = ()
-    verification: Mapping[str, Any] = field(default_factory=dict)
-    segment_durations_s: tuple[float, ...] = ()
-    leg_durations_s: tuple[float, ...] = ()
-    dwells_s: tuple[float, ...] = ()
-    minimum_time_s: float | None = None
-    smoothing: SmoothingStage | None = None
-    continuation: tuple[ContinuationStage, ...] = ()
-    warm_starts: Mapping[str, float | str] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        try:
-            status = Status(self.status)
-        except ValueError:
-            raise ValueError(f"{self.method}: status {self.status!r}: expected one of "
-                             f"{', '.join(s.value for s in Status)}") from None
-        # Copies, so that no one holding the input can change the result afterwards.
-        normalised = {
-            "status": status,
-            "details": MappingProxyType(dict(self.details)),
-            "verification": MappingProxyType(dict(self.verification)),
-            "warm_starts": MappingProxyType(dict(self.warm_starts)),
-            "honours": tuple(self.honours),
-            "continuation": tuple(self.continuation),
-        }
-        for name in ("segment_durations_s", "leg_durations_s", "dwells_s"):
-            normalised[name] = tuple(float(d) for d in getattr(self, name))
-        legs = len(normalised["leg_durations_s"])
-        stops = legs + 1 if legs else 0
-        if len(normalised["dwells_s"]) != stops:
-            raise ValueError(f"{self.method}: dwells_s: expected one per stop of its "
-                             f"{legs} legs ({stops}), got {len(normalised['dwells_s'])}")
-        for name, value in normalised.items():
-            object.__setattr__(self, name, value)
-
-    def with_verification(self, report: Mapping[str, Any]) -> MethodResult:
-        """The same result with ``report`` (:func:`~scara_ocp.verification.verification.verify`'s
-        figures) as its :attr:`verification`."""
-        return replace(self, verification=report)
-
-    def with_status(self, status: Status | str, message: str) -> MethodResult:
-        """The same motion with another status and message (e.g. a check that fails)."""
-        return replace(self, status=status, message=message)
-
-    @property
-    def ok(self) -> bool:
-        """True when :attr:`status` is :attr:`Status.OK`."""
-        return self.status is Status.OK
-
-    @property
-    def stop_times_s(self) -> tuple[float, ...]:
-        """s, the arrival at each stop of a cycle (L + 1,), the first 0; empty for a single
-        move. From :attr:`leg_durations_s` and :attr:`dwells_s` (:func:`cycle_times`)."""
-        if not self.leg_durations_s:
-            return ()
-        return tuple(cycle_times(self.leg_durations_s, self.dwells_s)["stop_times_s"])
-
-    def report_details(self) -> dict[str, Any]:
-        """Every fact of the result besides its headline fields, as one plain dict:
-        ``summary.json``'s ``details``, in its order (the phase and stop durations, the
-        extras, then how an OCP reached its optimum)."""
-        record: dict[str, Any] = {}
-        if self.segment_durations_s:
-            record["segment_durations_s"] = list(self.segment_durations_s)
-        if self.leg_durations_s:
-            record.update(leg_durations_s=list(self.leg_durations_s),
-                          dwells_s=list(self.dwells_s), stop_times_s=list(self.stop_times_s))
-        record.update(self.details)
-        if self.minimum_time_s is not None:
-            record["minimum_time_s"] = self.minimum_time_s
-        if self.smoothing is not None:
-            record["smoothing"] = self.smoothing.as_dict()
-        if self.continuation:
-            record["continuation"] = [stage.as_dict() for stage in self.continuation]
-        if self.warm_starts:
-            record["warm_starts"] = dict(self.warm_starts)
-        return record
-
-    @property
-    def duration(self) -> float:
-        """Cycle time, s (NaN without a trajectory)."""
-        return self.trajectory.duration if self.trajectory is not None else math.nan
-
-    @property
-    def t(self) -> np.ndarray:
-        """(M,) the method's own time grid (OCP nodes, segment or spline knots), s."""
-        return self._require().knots
-
-    @property
-    def q(self) -> np.ndarray:
-        """(M, n) positions on the time grid, m or rad."""
-        return self._require().evaluate(self.t)[0]
-
-    @property
-    def qd(self) -> np.ndarray:
-        """(M, n) velocities on the time grid, m/s or rad/s."""
-        return self._require().evaluate(self.t)[1]
-
-    @property
-    def qdd(self) -> np.ndarray:
-        """(M, n) accelerations on the time grid (held values at OCP nodes), SI."""
-        return self._require().evaluate(self.t)[2]
-
-    @property
-    def tau(self) -> np.ndarray | None:
-        """(M, n) efforts on the time grid as the method computed them, N or N·m."""
-        return self._require().tau
-
-    def _require(self) -> Trajectory:
-        if self.trajectory is None:
-            raise ValueError(f"{self.method}: no trajectory (status {self.status}: "
-                             f"{self.message})")
-        return self.trajectory
 
 
 def at_rest(q: np.ndarray, duration: float) -> Trajectory:

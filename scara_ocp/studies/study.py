@@ -29,7 +29,7 @@ from .problem_file import Study, parse_problem, read_problem_file
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.task import is_cycle
-from ..planning.trajectory import MethodResult, Status
+from ..planning.result import MethodResult, Status
 from ..units import column, trajectory_columns, units_table
 from ..verification.clearance import clearance_figures, through_zone_message
 from ..verification.payloads import efforts_along, payload_pieces

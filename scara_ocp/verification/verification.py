@@ -39,7 +39,8 @@ import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits
 from ..model.drives import DRIVE_KINDS
-from ..planning.trajectory import MethodResult, Status, Trajectory
+from ..planning.result import MethodResult, Status
+from ..planning.trajectory import Trajectory
 from .jerk import acceleration_jumps, jerk_jump_fields, jerk_samples
 from .clearance import clearance_figures
 from .drive_checks import drive_violations, electrical_figures

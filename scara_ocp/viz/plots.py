@@ -16,7 +16,7 @@ import numpy as np
 from ..model.description import Limits
 from ..results_io import save_figure
 from ..model.robot import Robot
-from ..planning.trajectory import MethodResult
+from ..planning.result import MethodResult
 
 COLORS = {"poly4567": "tab:gray", "toppra": "tab:green", "ruckig": "tab:olive",
           "ruckig_torque_feasible": "tab:cyan", "time_optimal": "tab:red",

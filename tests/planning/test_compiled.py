@@ -188,7 +188,7 @@ def test_continuation_records_each_grid_once(monkeypatch):
     # N = 400 → solved at 100, then 200, then 400; a stub stands in for IPOPT so that
     # the bookkeeping is checked without the cost of three real solves.
     from scara_ocp.planning.ocp import solve as solve_module
-    from scara_ocp.planning.trajectory import MethodResult
+    from scara_ocp.planning.result import MethodResult
     robot, task, base = _seed()
     calls = []
 

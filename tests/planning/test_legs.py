@@ -9,7 +9,6 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.baselines.legs import plan_legs
-from scara_ocp.planning.trajectory import cycle_times
 from scara_ocp.planning.baselines.ruckig_segments import plan_ruckig
 from scara_ocp.planning.baselines.toppra_path import plan_toppra
 from scara_ocp.planning.standard_cycle import standard_cycle
@@ -98,9 +97,3 @@ def test_two_stops_plan_as_todays_pick_and_place(seed, name):
     t = np.linspace(0.0, today.duration, 101)
     for ours, theirs in zip(legged.trajectory.evaluate(t), today.trajectory.evaluate(t)):
         np.testing.assert_array_equal(ours, theirs)
-
-
-def test_cycle_times():
-    times = cycle_times([0.5, 0.25], [0.1, 0.2, 0.05])
-    assert times == {"stop_times_s": [0.0, 0.6, 1.05], "departure_times_s": [0.1, 0.8],
-                     "cycle_time_s": 1.1}

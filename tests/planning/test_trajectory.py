@@ -1,13 +1,9 @@
-"""planning/trajectory.py: the exact piecewise evaluators, concatenation and MethodResult."""
-
-import dataclasses
-import json
+"""planning/trajectory.py: the exact piecewise evaluators, concatenation, a cycle's times."""
 
 import numpy as np
-import pytest
 
-from scara_ocp import MethodResult, Status, Trajectory
-from scara_ocp.planning.trajectory import (ContinuationStage, SmoothingStage, concatenate,
+from scara_ocp import Trajectory
+from scara_ocp.planning.trajectory import (concatenate, cycle_times,
                                            piecewise_constant_acceleration,
                                            piecewise_constant_jerk)
 
@@ -58,92 +54,7 @@ def test_concatenation_shifts_each_piece_and_keeps_the_jerk():
     np.testing.assert_array_equal(joined.jerk(np.array([0.5, 1.5]))[:, 0], [1.0, 1.0])
 
 
-def test_status_is_an_enum_that_reads_and_stores_as_its_code():
-    result = MethodResult("poly4567", "ok", "")
-    assert result.status is Status.OK and result.ok
-    assert result.status == "ok" and f"{result.status}" == "ok" and str(result.status) == "ok"
-    assert json.dumps({"status": result.status}) == '{"status": "ok"}'
-    failed = MethodResult("time_optimal", Status.MAX_ITERATIONS, "stopped at 3000")
-    assert not failed.ok and failed.status.value == "max_iterations"
-
-
-def test_an_unknown_status_is_refused_with_the_valid_codes():
-    with pytest.raises(ValueError, match=r"time_optimal: status 'fine': expected one of ok, "
-                                         r"infeasible, max_iterations"):
-        MethodResult("time_optimal", "fine", "")
-
-
-def test_a_result_without_trajectory_says_why_when_asked_for_samples():
-    result = MethodResult("toppra", "infeasible", "no parametrisation at s = 0.4")
-    assert np.isnan(result.duration)
-    with pytest.raises(ValueError, match=r"toppra: no trajectory \(status infeasible: "
-                                         r"no parametrisation at s = 0\.4\)"):
-        result.q
-
-
-def test_a_result_cannot_be_changed_after_it_is_made():
-    result = MethodResult("poly4567", "ok", "planned", segment_durations_s=[0.1, 0.3, 0.1],
-                          details={"binding_limits": ["jerk b4"]})
-    for name, value in (("status", Status.LIMIT_EXCEEDED), ("message", "changed"),
-                        ("segment_durations_s", (1.0,)), ("verification", {})):
-        with pytest.raises(dataclasses.FrozenInstanceError):
-            setattr(result, name, value)
-    with pytest.raises(TypeError):   # the extras are a read-only mapping
-        result.details["binding_limits"] = []
-    with pytest.raises(TypeError):
-        result.verification["max_limit_violation"] = 0.0
-
-
-def test_a_result_copies_what_it_is_given():
-    """A dict or list the caller keeps and changes later does not change the result."""
-    durations, details = [0.1, 0.3, 0.1], {"binding_limits": ["jerk b4"]}
-    result = MethodResult("poly4567", "ok", "", segment_durations_s=durations, details=details)
-    durations.append(1.0)
-    details["added"] = True
-    assert result.segment_durations_s == (0.1, 0.3, 0.1)
-    assert dict(result.details) == {"binding_limits": ["jerk b4"]}
-
-
-def test_a_change_is_a_new_result_and_the_old_one_stays():
-    result = MethodResult("toppra", "ok", "segments 0.1 s", segment_durations_s=[0.1])
-    flagged = result.with_status(Status.KEEP_OUT, "enters zone 0; segments 0.1 s")
-    assert flagged.status is Status.KEEP_OUT and flagged.message.startswith("enters zone 0")
-    assert result.status is Status.OK and result.message == "segments 0.1 s"
-    assert flagged.segment_durations_s == result.segment_durations_s
-    verified = result.with_verification({"max_limit_violation": 0.0})
-    assert verified.verification == {"max_limit_violation": 0.0} and result.verification == {}
-    with pytest.raises(ValueError, match="toppra: status 'fine'"):
-        result.with_status("fine", "")
-
-
-def test_a_cycles_stop_times_follow_from_its_legs_and_dwells():
-    """Arrivals: 0, then each leg's motion and the dwell before it (by hand: 0.5 + 0.1,
-    then 0.25 + 0.2 more)."""
-    result = MethodResult("poly4567", "ok", "", leg_durations_s=[0.5, 0.25],
-                          dwells_s=[0.1, 0.2, 0.05])
-    assert result.stop_times_s == pytest.approx((0.0, 0.6, 1.05), abs=1e-15)
-    assert MethodResult("poly4567", "ok", "").stop_times_s == ()
-    with pytest.raises(ValueError, match=r"poly4567: dwells_s: expected one per stop of its "
-                                         r"2 legs \(3\), got 2"):
-        MethodResult("poly4567", "ok", "", leg_durations_s=[0.5, 0.25], dwells_s=[0.1, 0.2])
-
-
-def test_the_reported_details_keep_summary_jsons_order():
-    """Phase and stop durations first, then the extras, then how an OCP got there."""
-    result = MethodResult(
-        "time_optimal", "ok", "", segment_durations_s=[0.1, 0.2, 0.1],
-        leg_durations_s=[0.4], dwells_s=[0.0, 0.0], details={"solver": "ipopt"},
-        minimum_time_s=0.4,
-        smoothing=SmoothingStage(0.005, "ok", 91, cost=3.5),
-        continuation=[ContinuationStage(50, "poly4567", "ok", 40)],
-        warm_starts={"poly4567": 0.4})
-    record = result.report_details()
-    assert list(record) == ["segment_durations_s", "leg_durations_s", "dwells_s",
-                            "stop_times_s", "solver", "minimum_time_s", "smoothing",
-                            "continuation", "warm_starts"]
-    assert record["smoothing"] == {"time_slack": 0.005, "status": "ok", "iterations": 91,
-                                   "cost": 3.5}
-    assert record["continuation"] == [{"intervals": 50, "start": "poly4567", "status": "ok",
-                                       "iterations": 40}]
-    assert json.loads(json.dumps(record))["stop_times_s"] == [0.0, 0.4]
-    assert list(MethodResult("poly4567", "ok", "").report_details()) == []
+def test_cycle_times():
+    times = cycle_times([0.5, 0.25], [0.1, 0.2, 0.05])
+    assert times == {"stop_times_s": [0.0, 0.6, 1.05], "departure_times_s": [0.1, 0.8],
+                     "cycle_time_s": 1.1}

@@ -18,7 +18,8 @@ import pytest
 import scara_ocp
 from scara_ocp.verification import verification
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
-from scara_ocp.planning.trajectory import MethodResult, Status, Trajectory
+from scara_ocp.planning.result import MethodResult, Status
+from scara_ocp.planning.trajectory import Trajectory
 
 from conftest import (S_4567, SEED_QUILL_MASS, SEED_RAIL_MASS, polynomial_trajectory,
                       seed_rail_bang_bang, seed_rail_configuration)

@@ -13,7 +13,8 @@ import scara_ocp  # noqa: E402
 from scara_ocp.viz.plots import (SAME_PATH_M, bars_figure, identical_trajectories,  # noqa: E402
                              joints_figure, same_paths, workspace_figure)
 from scara_ocp.planning.polynomials import JointPolynomial  # noqa: E402
-from scara_ocp.planning.trajectory import MethodResult, Trajectory  # noqa: E402
+from scara_ocp.planning.result import MethodResult  # noqa: E402
+from scara_ocp.planning.trajectory import Trajectory  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,8 @@ import numpy as np
 
 from ...model.description import Limits
 from ...model.robot import Robot
-from ..trajectory import MethodResult, at_rest, concatenate
+from ..result import MethodResult
+from ..trajectory import at_rest, concatenate
 
 Planner = Callable[[Robot, np.ndarray, Limits], MethodResult]
 """``plan(robot, waypoints (4, n), limits) -> MethodResult``, e.g. ``plan_poly4567``."""

@@ -38,7 +38,8 @@ from ...model.description import Limits
 from ...model.drives import drive_kinds, drive_limits, limited_kinds
 from ..polynomials import PEAKS, JointPolynomial, profile
 from ...model.robot import Robot
-from ..trajectory import MethodResult, PiecewiseEvaluator, Trajectory, concatenate
+from ..result import MethodResult
+from ..trajectory import PiecewiseEvaluator, Trajectory, concatenate
 
 PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
 HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",

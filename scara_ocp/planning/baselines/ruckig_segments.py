@@ -36,7 +36,8 @@ from ...model.description import Limits
 from ...model.drives import drive_kinds, drive_limits, limited_kinds
 from ...errors import SolverFailed
 from ...model.robot import Robot
-from ..trajectory import MethodResult, Trajectory, concatenate
+from ..result import MethodResult
+from ..trajectory import Trajectory, concatenate
 from .limit_check import check_limits, checked_waypoints
 
 FACTOR_TOLERANCE = 1e-3      # relative width of the bisection bracket on the factor

@@ -45,7 +45,8 @@ import numpy as np
 from ...model import drives
 from ...model.description import Limits
 from ...model.robot import Robot
-from ..trajectory import MethodResult, Trajectory, concatenate
+from ..result import MethodResult
+from ..trajectory import Trajectory, concatenate
 from .limit_check import check_limits, check_summary, checked_waypoints
 from .toppra_torque import path_speed_limit, torque_constraint
 

@@ -35,8 +35,9 @@ from ...errors import InvalidSetting
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import StopSequence
-from ..trajectory import (MethodResult, Trajectory, at_rest, concatenate, cycle_times,
-                          time_scaled, window)
+from ..result import MethodResult
+from ..trajectory import (Trajectory, at_rest, concatenate, cycle_times, time_scaled,
+                          window)
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings

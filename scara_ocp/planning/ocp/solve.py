@@ -1,6 +1,6 @@
 """Solve a transcribed pick-and-place OCP with IPOPT or fatrop, warm-started.
 
-Returns a :class:`~scara_ocp.planning.trajectory.MethodResult` in every case: a solver failure
+Returns a :class:`~scara_ocp.planning.result.MethodResult` in every case: a solver failure
 is a status with a diagnosis (the constraints violated most at the returned point, the
 limits that bind, a longer duration to try), never an exception and never a silently
 wrong trajectory.
@@ -19,7 +19,8 @@ from ...model.description import Limits
 from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
-from ..trajectory import ContinuationStage, MethodResult, SmoothingStage, time_scaled
+from ..result import ContinuationStage, MethodResult, SmoothingStage
+from ..trajectory import time_scaled
 from .compiled import solver_options
 from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
