@@ -1,5 +1,6 @@
 """Tests of scara_ocp/model/ik/inverse_kinematics.py: the closed form, the numerical IK and
-their errors."""
+their errors, through robot.ik (the layout detection and the closed form on a layout are
+tests/model/test_scara_layout.py)."""
 
 import copy
 import functools
@@ -96,52 +97,6 @@ def joint_error(robot, q, expected):
     revolute = np.array(robot.joint_types) == "R"
     difference[revolute] = wrap(difference[revolute])
     return np.abs(difference).max()
-
-
-# --------------------------------------------------------------------------- layouts
-
-
-def test_seed_layout_is_the_rail_scara():
-    layout = InverseKinematics(builtin("seed")).layout
-    assert (layout.rail, layout.shoulder, layout.elbow, layout.quill, layout.wrist) == \
-        (0, 1, 2, 3, None)
-    # Exact to rounding: the geometry is read off FK evaluations.
-    np.testing.assert_allclose(layout.link_lengths, (0.4, 0.25), atol=1e-12)
-    np.testing.assert_allclose(layout.rail_direction, (0.0, 1.0), atol=1e-12)
-    np.testing.assert_allclose(layout.shoulder_origin, (0.0, 0.0), atol=1e-12)
-    np.testing.assert_allclose(layout.angle_offsets, 0.0, atol=1e-12)
-    assert layout.angle_signs == ((0, 1, 0, 0), (0, 1, 1, 0), (0, 1, 1, 0))
-    assert (layout.z_offset, layout.z_sign) == pytest.approx((0.2511, -1.0), abs=1e-12)
-
-
-def test_irb910sc_layout_has_a_wrist_and_no_rail():
-    layout = InverseKinematics(builtin("irb910sc")).layout
-    assert (layout.shoulder, layout.elbow, layout.quill, layout.wrist, layout.rail) == \
-        (0, 1, 2, 3, None)
-    np.testing.assert_allclose(layout.link_lengths, (0.4, 0.25), atol=1e-12)
-    assert layout.angle_signs == ((1, 0, 0, 0), (1, 1, 0, 0), (1, 1, 0, 1))
-    assert (layout.z_offset, layout.z_sign) == pytest.approx((0.2, -1.0), abs=1e-12)
-
-
-def test_rotated_and_reversed_chains_are_still_planar():
-    rotated = InverseKinematics(variant("seed rotated 30 deg about z")).layout
-    np.testing.assert_allclose(rotated.rail_direction, (-0.5, math.sqrt(3) / 2), atol=1e-12)
-    reversed_ = InverseKinematics(variant("irb910sc axis2 reversed")).layout
-    assert reversed_.angle_signs[1] == (1, -1, 0, 0)
-    assert reversed_.angle_offsets[1] == pytest.approx(math.radians(17.0), abs=1e-12)
-
-
-@pytest.mark.parametrize("name, reason", [
-    ("seed pitched 10 deg", "joint theta2: revolute axis is not vertical"),
-    ("irb910sc alpha2 = 5 deg", "joint axis3: prismatic axis is neither vertical"),
-], ids=["tilted base", "tilted quill"])
-def test_tilted_chains_are_not_planar(name, reason):
-    robot = variant(name)
-    solver = InverseKinematics(robot)
-    assert solver.layout is None
-    assert solver.layout_reason.startswith(reason)
-    with pytest.raises(NotPlanarScara, match="is not a planar SCARA"):
-        robot.ik(robot.fk(np.zeros(4) + 0.05)[0], method="closed_form")
 
 
 # --------------------------------------------------------------------------- FK∘IK
