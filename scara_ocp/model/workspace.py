@@ -43,10 +43,14 @@ class Reach:
     reachable: np.ndarray
 
     def contains(self, x: float, y: float) -> bool:
-        """Whether the map's cell under (x, y) (m) is reachable."""
-        i = int(np.searchsorted(self.x - self.cell / 2, x, side="right")) - 1
-        j = int(np.searchsorted(self.y - self.cell / 2, y, side="right")) - 1
-        return 0 <= i < self.x.size and 0 <= j < self.y.size and bool(self.reachable[j, i])
+        """Whether the map's cell under (x, y) (m) is reachable; False off the map."""
+        half = self.cell / 2
+        i = int(np.searchsorted(self.x - half, x, side="right")) - 1
+        j = int(np.searchsorted(self.y - half, y, side="right")) - 1
+        # Beyond the last cell's far edge, searchsorted still gives the last cell.
+        on_map = (0 <= i < self.x.size and 0 <= j < self.y.size
+                  and x < self.x[-1] + half and y < self.y[-1] + half)
+        return bool(on_map and self.reachable[j, i])
 
     @property
     def cell(self) -> float:
