@@ -28,7 +28,7 @@ from scara_ocp import Limits, RobotFileError, load_robot, parse_robot, read_robo
 from scara_ocp.model.description import (_JOINT_KEYS, _LINK_KEYS, _PAYLOAD_KEYS, _TOP_KEYS,
                                          PLAUSIBLE_CHAIN_LENGTH_M, chain_length,
                                          rpy_to_matrix)
-from scara_ocp.model.drives import DRIVE_KEYS, COULOMB_WIDTH, Drive
+from scara_ocp.model.drives import DRIVE_KEYS
 from scara_ocp.model.robot import BUILTIN_ROBOTS, builtin_robot_path
 
 from conftest import documented_toml_example
@@ -521,55 +521,12 @@ def test_every_field_is_documented():
 
 
 # --------------------------------------------------------------------------- drives
-
-
-def test_drive_table_is_si_whatever_the_units():
-    """A drive is never converted: the seed file is in mm and deg, its drive stays SI."""
-    data = seed_data()
-    drive = {"gear_ratio": 80, "rotor_inertia": 3.0e-5, "viscous_friction": 0.05,
-             "coulomb_friction": 0.2, "peak_torque": 0.64, "rated_torque": 0.32,
-             "max_speed": 500.0, "corner_speed": 300.0, "torque_constant": 0.5,
-             "resistance": 1.2}
-    data["joints"][1]["drive"] = drive
-    d = parse_robot(data, source="seed+drive")
-    assert d.drives[1] == Drive(**{**drive, "gear_ratio": 80.0})
-    assert d.drive(0) is None and d.drive(2) is None and d.has_drives
-    assert d.drives[1].coulomb_width == COULOMB_WIDTH
-    assert d.drives[1].reflected_inertia == pytest.approx(80.0**2 * 3.0e-5, rel=1e-15)
-
-
-def test_drive_fields_are_optional():
-    d = parse_robot(one_joint_robot(drive={}), source="one")
-    assert d.drives == (Drive(),)
-    assert (d.drives[0].gear_ratio, d.drives[0].rotor_inertia) == (1.0, 0.0)
-    assert math.isinf(d.drives[0].peak_torque) and d.drives[0].torque_constant is None
+# (the [joints.drive] table itself: tests/model/test_drive_table.py)
 
 
 def test_drive_free_robot_has_no_drives():
     d = read_robot_file(builtin_robot_path("seed"))
     assert d.drives == () and not d.has_drives and d.drive(3) is None
-
-
-@pytest.mark.parametrize("ratio", [-50.0, 0.5], ids=["reversed", "step-up"])
-def test_gear_ratio_may_be_any_nonzero_number(ratio):
-    d = parse_robot(one_joint_robot(drive={"gear_ratio": ratio}), source="one")
-    assert d.drives[0].gear_ratio == ratio
-
-
-def test_max_speed_alone_gives_a_flat_envelope():
-    d = parse_robot(one_joint_robot(drive={"max_speed": 400.0}), source="one")
-    assert d.drives[0].corner_speed == d.drives[0].max_speed == 400.0
-
-
-@pytest.mark.parametrize("field, value, message", [
-    ("coulomb_width", 0.0, r"coulomb_width: expected a number > 0, got 0\.0"),
-    ("peak_torque", float("nan"), r"peak_torque: expected a finite number, got nan"),
-    ("torque_constant", -0.5, r"torque_constant: expected a number > 0, got -0\.5"),
-    ("max_speed", True, r"max_speed: expected a number, got True"),
-], ids=["zero-width", "nan-peak", "negative-kt", "bool-speed"])
-def test_bad_drive_field_is_named(field, value, message):
-    with pytest.raises(RobotFileError, match=r"^one: joints\[0\]\.drive\." + message):
-        parse_robot(one_joint_robot(drive={field: value}), source="one")
 
 
 def test_irb910sc_drives_is_irb910sc_with_drives():
