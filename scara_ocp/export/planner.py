@@ -40,8 +40,12 @@ import numpy as np
 from ..errors import ScaraOcpError
 from ..model.ik.inverse_kinematics import _BISECTIONS, _RAIL_GRID
 from ..model.ik.scara_layout import _GEOMETRY_TOL, _LIMIT_TOL, _REACH_TOL, detect_planar_scara
+from ..model.drives import (drive_kinds, drive_limits, drives_of,
+                             rated_torque_ratios_squared, thermal_joints)
 from ..model.robot import Robot
-from ..planning.baselines.poly4567 import PROFILE_SAMPLES
+from ..planning.baselines.limit_check import MIN_VERIFY_SAMPLES, VERIFY_RATE_HZ
+from ..planning.baselines.poly4567 import (DURATION_TOLERANCE, MAX_DOUBLINGS, PROFILE_SAMPLES,
+                                           STRETCH_TOLERANCE)
 from ..planning.ocp.compiled import solver_options
 from ..planning.ocp.path_constraints import YAW_STEPS, yaw_steps
 from ..planning.ocp.problem import OcpSettings
@@ -52,7 +56,8 @@ from ..planning.standard_cycle import standard_cycle
 from ..planning.task import FLOOR_Z
 from ..results_io import atomic_folder, atomic_write_text
 from .export_c import _check_prefix
-from .task_dependence import FEATURES, VECTORS, AffineVector, planner_transcription, task_dependence
+from .task_dependence import (FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS, AffineVector,
+                              planner_transcription, task_dependence)
 
 PROFILE = "4567"  # the initial guess's polynomial family (plan_poly4567's default)
 _UNITS = {"position": ("m", "rad"), "velocity": ("m/s", "rad/s"),
@@ -129,25 +134,29 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     if not isinstance(robot, Robot):
         raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
     prefix = _check_prefix(robot.name if prefix is None else prefix, prefix is None)
-    if robot.description.has_drives:
-        # The NLP would bound the drives (issue 14), but the C initial guess is the
-        # rigid-body poly4567 one: its effort bound has no friction.
-        raise ScaraOcpError(f"export-planner: {robot.name} has drives ([joints.drive]); the "
-                            f"C planner does not model them yet: export a robot without "
-                            f"drives")
     settings = OcpSettings(intervals=intervals)
     layout = detect_planar_scara(robot)
     casadi_dir = _casadi_dir()
-    dependence = task_dependence(robot, settings)
-    transcription = planner_transcription(robot, standard_cycle(robot, payload=0.0), settings,
-                                          time_scale=1.0)
+    dependence = {"": task_dependence(robot, settings),
+                  "SMOOTH_": task_dependence(robot, settings, smoothing=True)}
+    cycle = standard_cycle(robot, payload=0.0)
+    transcription = planner_transcription(robot, cycle, settings, time_scale=1.0)
+    smoothing = planner_transcription(robot, cycle, settings, time_scale=1.0,
+                                      end_yaws=(0.0, 0.0))
     check_layout(transcription)
+    check_layout(smoothing)
+    if smoothing.lbx.size != transcription.lbx.size:
+        raise ScaraOcpError(f"export-planner: the smoothing stage's NLP has "
+                            f"{smoothing.lbx.size} variables, stage 1's "
+                            f"{transcription.lbx.size}; the C planner shares their layout")
     destination = Path(out_dir)
     fields = _fields(robot, prefix, settings, transcription, casadi_dir)
     with atomic_folder(destination, force=force) as staging:
         _write_nlp(robot, prefix, settings, transcription, staging)
+        _write_solver(f"{prefix}_smooth_nlp", f"{prefix}_plan_smooth_solver", settings,
+                      smoothing, staging)
         texts = {f"{prefix}_planner_data.h": _data_header(robot, layout, transcription,
-                                                         dependence, prefix),
+                                                         smoothing, dependence, prefix),
                  f"{prefix}_planner.h": _template("planner.h", fields),
                  f"{prefix}_planner.c": _template("planner.c", fields),
                  "plan.c": _template("plan.c", fields),
@@ -163,8 +172,8 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
 def LAYOUT(n: int) -> dict[str, int]:  # noqa: N802 (a table, named like its C macros)
     """Where the C planner puts each quantity in a stage's state and control."""
     return {"STATE_Q": 0, "STATE_QD": n, "STATE_QDD": 2 * n, "STATE_DURATIONS": 3 * n,
-            "STATE_YAWS": 3 * n + 3, "STATE_TRAVEL": 3 * n + 5, "CONTROL_JERK": 0,
-            "CONTROL_YAW_STEPS": n}
+            "STATE_YAWS": 3 * n + 3, "STATE_TRAVEL": 3 * n + 5, "STATE_THERMAL": 3 * n + 6,
+            "CONTROL_JERK": 0, "CONTROL_YAW_STEPS": n}
 
 
 def check_layout(transcription) -> None:
@@ -201,8 +210,10 @@ def check_layout(transcription) -> None:
                      for k in range(transcription.intervals)]) * scales["jerk"]
     if not np.allclose(nodes["jerk"], jerk, rtol=1e-12):
         problems.append("jerk")
-    if transcription.state_size != 3 * n + 6:
-        problems.append(f"state size {transcription.state_size} (expected {3 * n + 6})")
+    thermal = len(thermal_joints(transcription.robot.description))
+    if transcription.state_size != 3 * n + 6 + thermal:
+        problems.append(f"state size {transcription.state_size} (expected "
+                        f"{3 * n + 6 + thermal})")
     if transcription.control_size != n + YAW_STEPS:
         problems.append(f"control size {transcription.control_size} (expected "
                         f"{n + YAW_STEPS})")
@@ -223,27 +234,58 @@ def _casadi_dir() -> Path:
 
 def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
                folder: Path) -> None:
-    """CasADi's C of the NLP's solver and of the inverse dynamics, with a status accessor."""
-    solver = ca.nlpsol(f"{prefix}_plan_solver", "ipopt", transcription.symbolic(),
-                       solver_options(settings))
-    source = robot.parametric_functions["inverse_dynamics"]
-    inputs = source.sx_in()
-    dynamics = ca.Function(f"{prefix}_plan_inverse_dynamics", inputs,
-                           [ca.densify(o) for o in source.call(inputs)], source.name_in(),
-                           source.name_out(), {"cse": True})
+    """CasADi's C of stage 1's solver and of the small functions the C guess calls."""
+    n = robot.n_joints
+    q, qd, qdd, jerk = (ca.SX.sym(name, n) for name in ("q", "qd", "qdd", "jerk"))
+    h, mass = ca.SX.sym("h"), ca.SX.sym("payload_mass")
+    dynamics = robot.parametric_functions["inverse_dynamics"]
+    friction = robot.parametric_functions["friction"]
     # The initial guess's yaw-step slacks (Transcription.pack), from the library's formula.
-    q, qd, qdd, jerk = (ca.SX.sym(name, robot.n_joints) for name in ("q", "qd", "qdd", "jerk"))
-    h = ca.SX.sym("h")
     steps = ca.Function(f"{prefix}_plan_yaw_steps", [q, qd, qdd, jerk, h],
                         [ca.densify(yaw_steps(robot, q, qd, qdd, jerk, h))],
                         ["q", "qd", "qdd", "jerk", "h"], ["steps"], {"cse": True})
-    generator = ca.CodeGenerator(f"{prefix}_nlp.c", {"with_header": True,
-                                                     "casadi_real": "double"})
+    functions = [_dense(f"{prefix}_plan_inverse_dynamics", dynamics),
+                 _dense(f"{prefix}_plan_friction", friction), steps,
+                 _thermal_step(robot, f"{prefix}_plan_thermal_step", q, qd, qdd, jerk, h, mass)]
+    _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription, folder,
+                  functions)
+
+
+def _dense(name: str, source: ca.Function) -> ca.Function:
+    inputs = source.sx_in()
+    return ca.Function(name, inputs, [ca.densify(o) for o in source.call(inputs)],
+                       source.name_in(), source.name_out(), {"cse": True})
+
+
+def _thermal_step(robot: Robot, name: str, q, qd, qdd, jerk, h, mass) -> ca.Function:
+    """One interval's increase of the thermal states times t_s: Simpson's rule on
+    ``(τ_m/τ_rated)²`` at its start, middle and end, as the NLP's stage function and
+    ``Transcription.pack`` sum it (zero rows for a robot without rated torques)."""
+    dynamics = robot.parametric_functions["inverse_dynamics"]
+    middle = (q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk,
+              qd + h / 2 * qdd + h**2 / 8 * jerk, qdd + h / 2 * jerk)
+    end = (q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk, qd + h * qdd + h**2 / 2 * jerk,
+           qdd + h * jerk)
+    ratios = [ca.vertcat(*rated_torque_ratios_squared(robot.description,
+                                                      dynamics(*state, mass)))
+              for state in ((q, qd, qdd), middle, end)]
+    step = h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) if ratios[0].numel() \
+        else ca.SX(1, 1)
+    return ca.Function(name, [q, qd, qdd, jerk, h, mass], [ca.densify(step)],
+                       ["q", "qd", "qdd", "jerk", "h", "payload_mass"], ["step"], {"cse": True})
+
+
+def _write_solver(stem: str, name: str, settings: OcpSettings, transcription, folder: Path,
+                  functions: tuple = ()) -> None:
+    """``<stem>.c`` and ``.h``: CasADi's C of the transcription's IPOPT solver (and of
+    ``functions``), with an accessor of IPOPT's status appended."""
+    solver = ca.nlpsol(name, "ipopt", transcription.symbolic(), solver_options(settings))
+    generator = ca.CodeGenerator(f"{stem}.c", {"with_header": True, "casadi_real": "double"})
     generator.add(solver)
-    generator.add(dynamics)
-    generator.add(steps)
+    for function in functions:
+        generator.add(function)
     generator.generate(str(folder) + "/")
-    path = folder / f"{prefix}_nlp.c"
+    path = folder / f"{stem}.c"
     text = path.read_text()
     memories = re.findall(r"static struct casadi_ipopt_data (\w+)\[CASADI_MAX_NUM_THREADS\];",
                           text)
@@ -255,9 +297,9 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
                 " * IPOPT's signatures, used or not: the one warning silenced here. */\n"
                 "#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n")
     accessor = (f"\n/* Added by scara_ocp's export-planner: IPOPT's ApplicationReturnStatus "
-                f"of the last solve\n * in a memory slot of {prefix}_plan_solver. */\n"
-                f"int {prefix}_plan_solver_return_status(int memory);\n"
-                f"int {prefix}_plan_solver_return_status(int memory) {{\n"
+                f"of the last solve\n * in a memory slot of {name}. */\n"
+                f"int {name}_return_status(int memory);\n"
+                f"int {name}_return_status(int memory) {{\n"
                 f"  return (int) {memories[0]}[memory].status;\n}}\n")
     atomic_write_text(path, preamble + text + accessor)
 
@@ -270,6 +312,7 @@ def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
     return {"prefix": prefix, "PREFIX": prefix.upper(), "robot": robot.name,
             "N": str(settings.intervals), "n": str(robot.n_joints),
             "nx": str(transcription.lbx.size), "casadi_version": ca.__version__,
+            "time_slack": _c_number(TIME_SLACK),
             "casadi_dir": str(casadi_dir),
             "joints": ", ".join(f"{name} [{_UNITS['position'][t == 'R']}]"
                                 for name, t in zip(robot.joint_names, robot.joint_types)),
@@ -306,9 +349,12 @@ def _matrix(values: np.ndarray) -> str:
                            for row in np.atleast_2d(values)) + "}"
 
 
-def _data_header(robot: Robot, layout, transcription, dependence: dict[str, AffineVector],
-                 prefix: str) -> str:
-    n, limits = robot.n_joints, robot.limits
+def _data_header(robot: Robot, layout, transcription, smoothing,
+                 dependence: dict[str, dict[str, AffineVector]], prefix: str) -> str:
+    n = robot.n_joints
+    # The limits the poly4567 guess plans against: the joints' own, tightened by the
+    # drives (plan_poly4567 does the same; a robot without drives keeps its own).
+    limits = drive_limits(robot.description, robot.limits)
     offsets, start = {}, 0
     for block, size in parameter_layout(n):
         offsets[block] = start
@@ -325,6 +371,8 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
         f"/* The NLP (multiple_shooting.Transcription): sizes and each stage's layout. */",
         f"#define N_VARIABLES {transcription.lbx.size}",
         f"#define N_ROWS {transcription.lbg.size}",
+        f"#define N_SMOOTH_ROWS {smoothing.lbg.size}  /* the smoothing stage's (same variables) */",
+        f"#define N_ROWS_MAX {max(transcription.lbg.size, smoothing.lbg.size)}",
         f"#define N_PARAMETERS {transcription.parameters.size}",
         f"#define STATE_SIZE {transcription.state_size}",
         f"#define CONTROL_SIZE {transcription.control_size}",
@@ -353,6 +401,7 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
           f"{_array(limits.magnitude(kind))};" for kind in ("velocity", "acceleration", "jerk")),
         f"static const int JOINT_REVOLUTE[{n}] = "
         f"{{{', '.join('1' if t == 'R' else '0' for t in robot.joint_types)}}};", "",
+        *_drive_lines(robot),
         f"/* The planar-SCARA layout (model/ik/scara_layout.py): {layout} */",
         f"#define IK_SHOULDER {layout.shoulder}", f"#define IK_ELBOW {layout.elbow}",
         f"#define IK_WRIST {index(layout.wrist)}", f"#define IK_QUILL {layout.quill}",
@@ -373,14 +422,17 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
         f"/* The NLP's bounds and parameters: constant + sum of coefficient * feature, the",
         f" * features being {', '.join(FEATURES)}. */",
         f"#define N_FEATURES {len(FEATURES)}",
+        f"/* The smoothing stage's (SMOOTH_*): the same features, its time scale the minimum",
+        f" * time T*, and the end yaws it fixes: {', '.join(SMOOTHING_FEATURES[len(FEATURES):])}",
+        f" * (rad); its duration row keeps T <= (1 + TIME_SLACK) T*. */",
+        f"#define N_SMOOTHING_FEATURES {len(SMOOTHING_FEATURES)}",
+        f"#define TIME_SLACK {_c_number(TIME_SLACK)}",
         f"struct {prefix}_term {{ int entry; int feature; double coefficient; }};",
     ]
-    sizes = {"lbx": "N_VARIABLES", "ubx": "N_VARIABLES", "lbg": "N_ROWS", "ubg": "N_ROWS",
-             "p": "N_PARAMETERS"}
-    for name in VECTORS:
-        vector, label = dependence[name], name.upper()
+    for stage, name in ((stage, name) for stage in dependence for name in VECTORS):
+        vector, label = dependence[stage][name], stage + name.upper()
         terms = vector.terms or ((0, 0, 0.0),)
-        lines.append(f"static const double {label}_CONSTANT[{sizes[name]}] = "
+        lines.append(f"static const double {label}_CONSTANT[{vector.constant.size}] = "
                      f"{_array(vector.constant)};")
         lines.append(f"#define {label}_TERM_COUNT {len(vector.terms)}")
         lines.append(f"static const struct {prefix}_term {label}_TERMS[] = {{\n  "
@@ -388,6 +440,29 @@ def _data_header(robot: Robot, layout, transcription, dependence: dict[str, Affi
                      + "\n};")
     lines += ["", "#endif", ""]
     return "\n".join(lines)
+
+
+def _drive_lines(robot: Robot) -> list[str]:
+    """The drive data of the guess's friction, envelope and thermal stretches (SI, motor
+    side; plan_poly4567): none but HAS_* 0 for a robot without drives."""
+    description, n = robot.description, robot.n_joints
+    present = drive_kinds(description)
+    lines = ["/* The drives (model/drives.py), motor side, SI. */",
+             f"#define HAS_FRICTION {int(description.has_drives)}",
+             f"#define HAS_ENVELOPE {int('envelope' in present)}",
+             f"#define HAS_THERMAL {int('thermal' in present)}",
+             f"#define THERMAL_COUNT {len(thermal_joints(description))}",
+             f"#define VERIFY_RATE_HZ {_c_number(VERIFY_RATE_HZ)}",
+             f"#define MIN_VERIFY_SAMPLES {MIN_VERIFY_SAMPLES}",
+             f"#define STRETCH_TOLERANCE {_c_number(STRETCH_TOLERANCE)}",
+             f"#define MAX_DOUBLINGS {MAX_DOUBLINGS}",
+             f"#define DURATION_TOLERANCE {_c_number(DURATION_TOLERANCE)}"]
+    if description.has_drives:
+        drives = drives_of(description)
+        for field in ("gear_ratio", "peak_torque", "corner_speed", "max_speed", "rated_torque"):
+            lines.append(f"static const double DRIVE_{field.upper()}[{n}] = "
+                         f"{_array([getattr(d, field) for d in drives])};")
+    return lines + [""]
 
 
 __all__ = ["LAYOUT", "PlannerExport", "check_layout", "export_planner"]

@@ -23,13 +23,18 @@ import numpy as np
 from ..errors import ScaraOcpError
 from ..model.robot import Robot
 from ..planning.ocp.multiple_shooting import Transcription, build_multiple_shooting
-from ..planning.ocp.problem import OcpSettings, TimeOptimal
+from ..planning.ocp.problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from ..planning.task import PickAndPlace
 
 FEATURES = ("one", "pick_x", "pick_y", "pick_z", "place_x", "place_y", "place_z", "lift",
             "clearance_z", "payload", "time_scale", "inverse_time_scale")
-"""The task features every entry is an affine function of, in the C planner's order:
-m (pick, place, lift, clearance_z = max(pick_z, place_z) + lift), kg, s and 1/s."""
+"""The task features every entry of stage 1 is an affine function of, in the C planner's
+order: m (pick, place, lift, clearance_z = max(pick_z, place_z) + lift), kg, s and 1/s."""
+SMOOTHING_FEATURES = FEATURES + ("pick_yaw", "place_yaw")
+"""Those of the smoothing stage (stage 2): the same, its time scale the minimum time T*,
+and the end yaws it fixes (rad, those of stage 1's end configurations)."""
+TIME_SLACK = TimeOptimal().time_slack
+"""δ of the exported smoothing stage, ``T ≤ (1 + δ)·T*``: ``time_optimal``'s default."""
 VECTORS = ("lbx", "ubx", "lbg", "ubg", "p")
 """The numbers the C planner computes: the variable and row bounds and the parameters."""
 FIT_PROBES = 24  # random tasks fitted on (twice the features: an overdetermined fit)
@@ -61,24 +66,38 @@ class AffineVector:
         return values
 
 
-def task_features(task: PickAndPlace, time_scale: float) -> np.ndarray:
-    """(len(FEATURES),) the features of a task planned with ``time_scale`` (s)."""
-    return np.array([1.0, *task.pick, *task.place, task.lift, task.clearance_z,
-                     task.payload, time_scale, 1.0 / time_scale])
+def task_features(task: PickAndPlace, time_scale: float,
+                  end_yaws: tuple[float, float] | None = None) -> np.ndarray:
+    """The features of a task planned with ``time_scale`` (s): (len(FEATURES),), or
+    (len(SMOOTHING_FEATURES),) with the smoothing stage's ``end_yaws`` (rad)."""
+    features = [1.0, *task.pick, *task.place, task.lift, task.clearance_z, task.payload,
+                time_scale, 1.0 / time_scale]
+    return np.array(features + ([] if end_yaws is None else list(end_yaws)))
 
 
 def planner_transcription(robot: Robot, task: PickAndPlace, settings: OcpSettings,
-                          time_scale: float) -> Transcription:
-    """The library's stage-1 time-optimal transcription of a task with free end yaws,
-    as :func:`scara_ocp.planning.ocp.solve.solve_ocp` builds it (the robot carries the
-    task's payload, the limits are the robot's own)."""
+                          time_scale: float,
+                          end_yaws: tuple[float, float] | None = None) -> Transcription:
+    """The library's transcription of a task as :func:`scara_ocp.planning.ocp.solve.solve_ocp`
+    builds it (the robot carries the task's payload, the limits are the robot's own).
+
+    Without ``end_yaws``: stage 1 of ``time_optimal``, the minimum time, end yaws free.
+    With them (rad): its smoothing stage, ``T ≤ (1 + TIME_SLACK)·time_scale`` with those
+    end yaws fixed, ``time_scale`` being stage 1's minimum time T* (as ``solve_ocp``'s
+    smoothing stage scales it: its warm start is the stage-1 optimum).
+    """
     carried = task.carried_by(robot)
-    return build_multiple_shooting(carried, task, carried.limits, TimeOptimal(time_slack=0.0),
-                                   settings, time_scale=time_scale, end_yaws=(None, None))
+    if end_yaws is None:
+        return build_multiple_shooting(carried, task, carried.limits,
+                                       TimeOptimal(time_slack=0.0), settings,
+                                       time_scale=time_scale, end_yaws=(None, None))
+    return build_multiple_shooting(carried, task, carried.limits,
+                                   SmoothTimeOptimal((1.0 + TIME_SLACK) * time_scale), settings,
+                                   time_scale=time_scale, end_yaws=tuple(end_yaws))
 
 
-def task_dependence(robot: Robot, settings: OcpSettings,
-                    seed: int = 0) -> dict[str, AffineVector]:
+def task_dependence(robot: Robot, settings: OcpSettings, seed: int = 0,
+                    smoothing: bool = False) -> dict[str, AffineVector]:
     """Each of :data:`VECTORS` as an affine function of :data:`FEATURES`, checked.
 
     Parameters
@@ -88,6 +107,8 @@ def task_dependence(robot: Robot, settings: OcpSettings,
         Its ``intervals`` fix the NLP's sizes.
     seed : int
         Seed of the random probe tasks (the result is deterministic).
+    smoothing : bool
+        The smoothing stage's vectors, of :data:`SMOOTHING_FEATURES`, instead of stage 1's.
 
     Raises
     ------
@@ -99,12 +120,14 @@ def task_dependence(robot: Robot, settings: OcpSettings,
     # A few payloads, each robot built once (building one takes ~0.1 s): with the other
     # features random, four values keep the payload's column independent.
     carriers = [robot.with_payload(float(m)) for m in rng.uniform(0.0, 5.0, PAYLOADS)]
-    probes = [_probe(carriers[k % PAYLOADS], settings, rng)
+    probes = [_probe(carriers[k % PAYLOADS], settings, rng, smoothing)
               for k in range(FIT_PROBES + CHECK_PROBES)]
     features = np.array([f for f, _ in probes])
     reference = probes[0][1]
     values = {name: np.array([_vector(t, name) for _, t in probes]) for name in VECTORS}
-    fitted = {name: _fit(name, features[:FIT_PROBES], values[name][:FIT_PROBES], reference)
+    names = SMOOTHING_FEATURES if smoothing else FEATURES
+    fitted = {name: _fit(name, features[:FIT_PROBES], values[name][:FIT_PROBES], reference,
+                         names)
               for name in VECTORS}
     for lower, upper in (("lbx", "ubx"), ("lbg", "ubg")):
         # Where the bounds are equal for every task (a fixed value), the upper one is the
@@ -119,7 +142,7 @@ def task_dependence(robot: Robot, settings: OcpSettings,
                 error = np.where(np.isfinite(v), error, 0.0) / np.maximum(1.0, np.abs(v))
                 if np.max(error, initial=0.0) > RELATIVE_TOLERANCE:
                     _refuse(name, int(np.argmax(error)), reference,
-                            f"not an affine function of {', '.join(FEATURES[1:])} (off by "
+                            f"not an affine function of {', '.join(names[1:])} (off by "
                             f"{np.max(error):.2g} relative on a check task)")
     return fitted
 
@@ -132,17 +155,18 @@ def _same_where(vector: AffineVector, source: AffineVector, mask: np.ndarray) ->
     return AffineVector(constant, tuple(sorted(terms)))
 
 
-def _probe(carrier: Robot, settings: OcpSettings,
-           rng: np.random.Generator) -> tuple[np.ndarray, Transcription]:
+def _probe(carrier: Robot, settings: OcpSettings, rng: np.random.Generator,
+           smoothing: bool = False) -> tuple[np.ndarray, Transcription]:
     """A random task carried by ``carrier`` (need not be reachable: the bounds are built
-    without IK)."""
+    without IK), with random end yaws for the smoothing stage."""
     pick = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     place = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     task = PickAndPlace(tuple(pick), tuple(place), lift=float(rng.uniform(0.005, 0.2)),
                         payload=carrier.payload.mass)
     time_scale = float(rng.uniform(0.1, 5.0))
-    return task_features(task, time_scale), planner_transcription(carrier, task, settings,
-                                                                  time_scale)
+    yaws = tuple(float(v) for v in rng.uniform(-4.0, 4.0, 2)) if smoothing else None
+    return (task_features(task, time_scale, yaws),
+            planner_transcription(carrier, task, settings, time_scale, yaws))
 
 
 def _vector(transcription: Transcription, name: str) -> np.ndarray:
@@ -150,8 +174,8 @@ def _vector(transcription: Transcription, name: str) -> np.ndarray:
                       dtype=float)
 
 
-def _fit(name: str, features: np.ndarray, values: np.ndarray,
-         reference: Transcription) -> AffineVector:
+def _fit(name: str, features: np.ndarray, values: np.ndarray, reference: Transcription,
+         names: tuple[str, ...] = FEATURES) -> AffineVector:
     constant = values[0].copy()
     terms = []
     infinite = ~np.isfinite(values)
@@ -171,7 +195,7 @@ def _fit(name: str, features: np.ndarray, values: np.ndarray,
         for column, entry in enumerate(varying):
             constant[entry] = coefficients[0, column] if keep[0, column] else 0.0
             terms += [(int(entry), int(f), float(coefficients[f, column]))
-                      for f in range(1, len(FEATURES)) if keep[f, column]]
+                      for f in range(1, len(names)) if keep[f, column]]
     fitted = AffineVector(constant, tuple(terms))
     for f, v in zip(features, values):
         with np.errstate(invalid="ignore"):  # inf - inf where an entry is infinite
@@ -179,7 +203,7 @@ def _fit(name: str, features: np.ndarray, values: np.ndarray,
         error /= np.maximum(1.0, np.abs(v))
         if np.max(error, initial=0.0) > RELATIVE_TOLERANCE:
             _refuse(name, int(np.argmax(error)), reference,
-                    f"not an affine function of {', '.join(FEATURES[1:])} (off by "
+                    f"not an affine function of {', '.join(names[1:])} (off by "
                     f"{np.max(error):.2g} relative)")
     return fitted
 
@@ -209,5 +233,6 @@ def _where(name: str, entry: int, transcription: Transcription) -> str:
     return f"control entry {offset - transcription.state_size} of stage {node}"
 
 
-__all__ = ["AffineVector", "CHECK_PROBES", "FEATURES", "FIT_PROBES", "VECTORS",
+__all__ = ["AffineVector", "CHECK_PROBES", "FEATURES", "FIT_PROBES", "SMOOTHING_FEATURES",
+           "TIME_SLACK", "VECTORS",
            "planner_transcription", "task_dependence", "task_features"]

@@ -10,23 +10,29 @@ LDLIBS = -L$(CASADI_DIR) -lipopt -Wl,-rpath,$(CASADI_DIR) -lm
 
 all: plan lib@prefix@_planner.so
 
-# The CasADi-generated NLP: about 10 s to compile at -O1, whatever the number of intervals.
+OBJECTS = @prefix@_planner.o @prefix@_nlp.o @prefix@_smooth_nlp.o
+
+# The CasADi-generated NLPs (stage 1 and the smoothing stage): about 10 s each to compile
+# at -O1, whatever the number of intervals (make -j2 builds them side by side).
 @prefix@_nlp.o: @prefix@_nlp.c @prefix@_nlp.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
 
-@prefix@_planner.o: @prefix@_planner.c @prefix@_planner.h @prefix@_planner_data.h @prefix@_nlp.h
+@prefix@_smooth_nlp.o: @prefix@_smooth_nlp.c @prefix@_smooth_nlp.h
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
+
+@prefix@_planner.o: @prefix@_planner.c @prefix@_planner.h @prefix@_planner_data.h @prefix@_nlp.h @prefix@_smooth_nlp.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
 
 plan.o: plan.c @prefix@_planner.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -c $< -o $@
 
-plan: plan.o @prefix@_planner.o @prefix@_nlp.o
+plan: plan.o $(OBJECTS)
 	$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
 
-lib@prefix@_planner.so: @prefix@_planner.o @prefix@_nlp.o
+lib@prefix@_planner.so: $(OBJECTS)
 	$(CC) -shared $(CFLAGS) $^ -o $@ $(LDLIBS)
 
 clean:
-	rm -f plan plan.o @prefix@_planner.o @prefix@_nlp.o lib@prefix@_planner.so
+	rm -f plan plan.o $(OBJECTS) lib@prefix@_planner.so
 
 .PHONY: all clean

@@ -1,9 +1,10 @@
 /* plan: plan one pick and place with @prefix@_plan and print the result.
  *
- *   ./plan pick_x pick_y pick_z place_x place_y place_z lift payload [--csv]
+ *   ./plan pick_x pick_y pick_z place_x place_y place_z lift payload [--csv] [--minimum-time]
  *
  * m, m, kg. With --csv the samples come first, one row per node, with units in the
- * header. The last line is always "duration_s status solve_ms". Exit code: the status.
+ * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
+ * is always "duration_s status solve_ms". Exit code: the status.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -32,10 +33,12 @@ int main(int argc, char **argv)
                                         "place_z", "lift", "payload"};
   static @prefix@_plan_result result;
   double values[8];
-  int csv = 0, given = 0, k, j, m, status;
+  int csv = 0, fastest = 0, given = 0, k, j, m, status;
   for (k = 1; k < argc; ++k) {
     if (strcmp(argv[k], "--csv") == 0) {
       csv = 1;
+    } else if (strcmp(argv[k], "--minimum-time") == 0) {
+      fastest = 1;
     } else if (given < 8) {
       if (number(argv[k], FIELDS[given], &values[given]) != 0) return 1;
       ++given;
@@ -46,10 +49,11 @@ int main(int argc, char **argv)
   }
   if (given != 8) {
     fprintf(stderr, "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
-                    "[--csv]   (m, m, kg)\n");
+                    "[--csv] [--minimum-time]   (m, m, kg)\n");
     return 1;
   }
-  status = @prefix@_plan(values, values + 3, values[6], values[7], &result);
+  status = fastest ? @prefix@_plan_minimum_time(values, values + 3, values[6], values[7], &result)
+                   : @prefix@_plan(values, values + 3, values[6], values[7], &result);
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
   } else if (csv) {

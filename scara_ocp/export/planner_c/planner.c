@@ -11,9 +11,13 @@
  *   4. the NLP's bounds and parameters, affine in the task's features (the maps were
  *      read off the library's own transcription at export time, @prefix@_planner_data.h);
  *   5. the initial guess sampled from the baseline on the NLP's grid, and IPOPT on the
- *      CasADi-generated NLP (@prefix@_nlp.c);
- *   6. the nodes' t, q, qd, qdd, the intervals' jerk and the efforts from the solution.
- * This is stage 1 of scara_ocp's time_optimal (the minimum time T*), not its smoothing stage.
+ *      CasADi-generated NLP (@prefix@_nlp.c): stage 1 of time_optimal, the minimum time T*;
+ *   6. unless only T* is asked for, the smoothing stage (solve.py's _smooth): the
+ *      smoothest motion with T <= (1 + TIME_SLACK) T*, the end yaws fixed, from the
+ *      stage-1 optimum (@prefix@_smooth_nlp.c); if it fails, the stage-1 motion is kept;
+ *   7. the nodes' t, q, qd, qdd, the intervals' jerk and the efforts from the solution.
+ * With drives, step 3 is plan_poly4567's with friction: the limits tightened by the drives,
+ * the effort bound by bisection, the envelope and thermal stretches on a 1 kHz resampling.
  */
 #include <math.h>
 #include <stdio.h>
@@ -25,11 +29,14 @@
 
 #include "@prefix@_planner.h"
 #include "@prefix@_nlp.h"
+#include "@prefix@_smooth_nlp.h"
 #include "@prefix@_planner_data.h"
 
-/* Appended to @prefix@_nlp.c by the export: IPOPT's ApplicationReturnStatus of the last
- * solve in a memory slot (CasADi's generated solver keeps it there, unexported). */
+/* Appended to @prefix@_nlp.c and @prefix@_smooth_nlp.c by the export: IPOPT's
+ * ApplicationReturnStatus of the last solve in a memory slot (CasADi's generated solver
+ * keeps it there, unexported). */
 int @prefix@_plan_solver_return_status(int memory);
+int @prefix@_plan_smooth_solver_return_status(int memory);
 
 #define NJ @PREFIX@_N_JOINTS
 #define NI @PREFIX@_N_INTERVALS
@@ -333,6 +340,29 @@ static int waypoints_on_branch(const double points[4][3], int branch, double way
   return 0;
 }
 
+/* ------------------------------------------------------------------ generated functions */
+
+struct work {
+  const double **arg;
+  double **res, *w;
+  casadi_int *iw;
+};
+
+static void dynamics(struct work *work, const double *q, const double *qd, const double *qdd,
+                     double payload, double *tau)
+{
+  work->arg[0] = q; work->arg[1] = qd; work->arg[2] = qdd; work->arg[3] = &payload;
+  work->res[0] = tau;
+  @prefix@_plan_inverse_dynamics(work->arg, work->res, work->iw, work->w, 0);
+}
+
+static void friction(struct work *work, const double *qd, double payload, double *tau)
+{
+  work->arg[0] = qd; work->arg[1] = &payload;
+  work->res[0] = tau;
+  @prefix@_plan_friction(work->arg, work->res, work->iw, work->w, 0);
+}
+
 /* ------------------------------------------------------------------ the poly4567 guess */
 
 static double profile(double tau, int order)  /* s(tau) and its derivatives, tau clipped */
@@ -350,16 +380,71 @@ static double profile(double tau, int order)  /* s(tau) and its derivatives, tau
   return value;
 }
 
+/* JointPolynomial.evaluate: q, qd, qdd of the move start -> end lasting duration, at t. */
+static void polynomial(const double start[NJ], const double end[NJ], double duration, double t,
+                       double q[NJ], double qd[NJ], double qdd[NJ])
+{
+  double sigma = t / duration, s0 = profile(sigma, 0), s1 = profile(sigma, 1) / duration;
+  double s2 = profile(sigma, 2) / (duration * duration);
+  int j;
+  for (j = 0; j < NJ; ++j) {
+    double step = end[j] - start[j];
+    q[j] = start[j] + s0 * step;
+    qd[j] = s1 * step;
+    qdd[j] = s2 * step;
+  }
+}
+
+/* The efforts' largest excess beyond their limits at duration T, with friction
+ * (poly4567._friction_duration's excess): A / T^2 + g + friction(qd_1 / T). */
+static double effort_excess(double duration, const double *dynamic, const double *gravity,
+                            const double *velocity, double payload, struct work *work)
+{
+  double worst = -INFINITY, qd[NJ], tau_f[NJ];
+  int s, j;
+  for (s = 0; s < PROFILE_SAMPLES; ++s) {
+    for (j = 0; j < NJ; ++j) qd[j] = velocity[s * NJ + j] / duration;
+    friction(work, qd, payload, tau_f);
+    for (j = 0; j < NJ; ++j) {
+      double tau = dynamic[s * NJ + j] / (duration * duration) + gravity[s * NJ + j] + tau_f[j];
+      worst = fmax(worst, fmax(tau - EFFORT_LIMIT[j][1], EFFORT_LIMIT[j][0] - tau));
+    }
+  }
+  return worst;
+}
+
+/* poly4567._friction_duration: the shortest duration >= shortest whose efforts with
+ * friction fit, by doubling and bisection; -3 when none up to 2^MAX_DOUBLINGS does. */
+static double friction_duration(double shortest, const double *dynamic, const double *gravity,
+                                const double *velocity, double payload, struct work *work)
+{
+  double low = shortest, high = 2.0 * shortest;
+  int k;
+  if (effort_excess(shortest, dynamic, gravity, velocity, payload, work) <= 0.0) return shortest;
+  for (k = 0; k < MAX_DOUBLINGS; ++k) {
+    if (effort_excess(high, dynamic, gravity, velocity, payload, work) <= 0.0) break;
+    low = high;
+    high = 2.0 * high;
+  }
+  if (k == MAX_DOUBLINGS) return -3.0;
+  while (high - low > DURATION_TOLERANCE * low) {
+    double middle = 0.5 * (low + high);
+    if (effort_excess(middle, dynamic, gravity, velocity, payload, work) <= 0.0) high = middle;
+    else low = middle;
+  }
+  return high;
+}
+
 /* poly4567.shortest_duration: 0 when the segment does not move, -1 if gravity alone
- * exceeds an effort limit on it. */
+ * exceeds an effort limit on it, -2 out of memory, -3 if no duration keeps the efforts
+ * with the drives' friction within their limits. */
 static double shortest_duration(const double start[NJ], const double end[NJ], double payload,
-                                double *work_w, casadi_int *work_iw, const double **work_arg,
-                                double **work_res)
+                                struct work *work)
 {
   double delta[NJ], step[NJ], duration = 0.0, largest = 0.0, per_joint[NJ];
-  double *gravity, *dynamic;
+  double *gravity, *dynamic, *velocity;
   const double *limit_of[3] = {VELOCITY_MAGNITUDE, ACCELERATION_MAGNITUDE, JERK_MAGNITUDE};
-  int j, s, order, moves = 0;
+  int j, s, order, moves = 0, rubs = 0;
   for (j = 0; j < NJ; ++j) {
     step[j] = end[j] - start[j];
     delta[j] = fabs(step[j]);
@@ -371,33 +456,39 @@ static double shortest_duration(const double start[NJ], const double end[NJ], do
     for (j = 0; j < NJ; ++j) bound = fmax(bound, delta[j] * PROFILE_PEAK[order - 1] / limit_of[order - 1][j]);
     duration = fmax(duration, pow(bound, 1.0 / order));
   }
-  gravity = malloc(sizeof(double) * 2 * PROFILE_SAMPLES * NJ);
+  gravity = malloc(sizeof(double) * 3 * PROFILE_SAMPLES * NJ);
   if (gravity == NULL) return -2.0;
   dynamic = gravity + PROFILE_SAMPLES * NJ;
+  velocity = dynamic + PROFILE_SAMPLES * NJ;
   for (s = 0; s < PROFILE_SAMPLES; ++s) {
-    double sigma = (double) s / (PROFILE_SAMPLES - 1), q[NJ], qd[NJ], qdd[NJ], zero[NJ];
-    double s0 = profile(sigma, 0), s1 = profile(sigma, 1), s2 = profile(sigma, 2);
+    double sigma = (double) s / (PROFILE_SAMPLES - 1), q[NJ], qdd[NJ], zero[NJ], tau_f[NJ];
+    double *qd = velocity + s * NJ, s0 = profile(sigma, 0), s1 = profile(sigma, 1),
+           s2 = profile(sigma, 2);
     for (j = 0; j < NJ; ++j) {
       q[j] = start[j] + s0 * step[j];
       qd[j] = s1 * step[j];
       qdd[j] = s2 * step[j];
       zero[j] = 0.0;
     }
-    work_arg[0] = q; work_arg[1] = zero; work_arg[2] = zero; work_arg[3] = &payload;
-    work_res[0] = gravity + s * NJ;
-    @prefix@_plan_inverse_dynamics(work_arg, work_res, work_iw, work_w, 0);
-    work_arg[1] = qd; work_arg[2] = qdd;
-    work_res[0] = dynamic + s * NJ;
-    @prefix@_plan_inverse_dynamics(work_arg, work_res, work_iw, work_w, 0);
+    dynamics(work, q, zero, zero, payload, gravity + s * NJ);
+    dynamics(work, q, qd, qdd, payload, dynamic + s * NJ);
+    friction(work, qd, payload, tau_f);  /* at T = 1 s; 0 without drives */
     for (j = 0; j < NJ; ++j) {
       double g = gravity[s * NJ + j];
       if (g > EFFORT_LIMIT[j][1] || g < EFFORT_LIMIT[j][0]) {
         free(gravity);
         return -1.0;
       }
-      dynamic[s * NJ + j] -= g;
+      if (tau_f[j] != 0.0) rubs = 1;
+      dynamic[s * NJ + j] = dynamic[s * NJ + j] - g - tau_f[j];
       largest = fmax(largest, fabs(dynamic[s * NJ + j]));
     }
+  }
+  if (rubs) {
+    /* Friction is not of the A / T^2 + g form: bisection on T, not the closed form. */
+    duration = friction_duration(duration, dynamic, gravity, velocity, payload, work);
+    free(gravity);
+    return duration;
   }
   for (j = 0; j < NJ; ++j) per_joint[j] = INFINITY;
   for (s = 0; s < PROFILE_SAMPLES; ++s) {
@@ -419,6 +510,159 @@ static double shortest_duration(const double start[NJ], const double end[NJ], do
   return duration;
 }
 
+/* ------------------------------------------------------------------ the drives' stretches */
+
+#if HAS_ENVELOPE || HAS_THERMAL
+/* limit_check.check_limits's resampling: the uniform samples of a duration. */
+static int sample_count(double duration)
+{
+  int count = (int) ceil(duration * VERIFY_RATE_HZ) + 1;
+  return count > MIN_VERIFY_SAMPLES ? count : MIN_VERIFY_SAMPLES;
+}
+
+/* poly4567._shortest_stretch: the smallest factor >= 1 that fits, to STRETCH_TOLERANCE
+ * relative; -1 beyond 2^MAX_DOUBLINGS. */
+struct stretch {
+  const double (*waypoints)[NJ];
+  const double *durations;
+  int first, count;  /* the segments checked together */
+  double payload;
+  struct work *work;
+};
+
+static double shortest_stretch(int (*fits)(const struct stretch *, double),
+                               const struct stretch *stretch)
+{
+  double low = 1.0, high = 2.0;
+  int k;
+  if (fits(stretch, 1.0)) return 1.0;
+  for (k = 0; k < MAX_DOUBLINGS; ++k) {
+    if (fits(stretch, high)) break;
+    low = high;
+    high = 2.0 * high;
+  }
+  if (k == MAX_DOUBLINGS) return -1.0;
+  while (high - low > STRETCH_TOLERANCE * low) {
+    double middle = 0.5 * (low + high);
+    if (fits(stretch, middle)) high = middle;
+    else low = middle;
+  }
+  return high;
+}
+#endif
+
+#if HAS_ENVELOPE
+/* drives.torque_envelope: the motor's peak torque, falling above the corner speed. */
+static double torque_envelope(int j, double speed)
+{
+  double peak = DRIVE_PEAK_TORQUE[j], corner = DRIVE_CORNER_SPEED[j], top = DRIVE_MAX_SPEED[j];
+  double envelope = peak;
+  speed = fabs(speed);
+  if (isfinite(top)) {
+    if (speed > corner && corner < top) envelope = peak * (top - speed) / (top - corner);
+    if (speed >= top) envelope = 0.0;
+  }
+  return envelope;
+}
+
+/* Whether one segment, stretched by factor, keeps its motor torques within the envelope
+ * on the 1 kHz resampling (poly4567._fits with "envelope"). */
+static int envelope_fits(const struct stretch *stretch, double factor)
+{
+  const double *start = stretch->waypoints[stretch->first], *end = stretch->waypoints[stretch->first + 1];
+  double duration = factor * stretch->durations[stretch->first], q[NJ], qd[NJ], qdd[NJ], tau[NJ];
+  int count = sample_count(duration), i, j;
+  for (i = 0; i < count; ++i) {
+    double t = i == count - 1 ? duration : i * (duration / (count - 1));  /* numpy.linspace */
+    polynomial(start, end, duration, t, q, qd, qdd);
+    dynamics(stretch->work, q, qd, qdd, stretch->payload, tau);
+    for (j = 0; j < NJ; ++j) {
+      double torque = tau[j] / DRIVE_GEAR_RATIO[j], speed = qd[j] * DRIVE_GEAR_RATIO[j];
+      if (!isfinite(DRIVE_PEAK_TORQUE[j])) continue;
+      if (1.0 + (fabs(torque) - torque_envelope(j, speed)) / DRIVE_PEAK_TORQUE[j] > 1.0) return 0;
+    }
+  }
+  return 1;
+}
+#endif
+
+#if HAS_THERMAL
+/* Whether the segments, each stretched by factor and joined, keep every RMS motor torque
+ * (the cycle repeated back to back) within its rated torque on the 1 kHz resampling and
+ * the joins (poly4567._fits with "thermal", drives.rms_motor_torque). */
+static int thermal_fits(const struct stretch *stretch, double factor)
+{
+  double starts[4], total, step, previous = 0.0, torque[NJ], squares[NJ], q[NJ], qd[NJ], qdd[NJ];
+  double tau[NJ], last[NJ];
+  int count, i = 0, knot = 0, have = 0, k, j;
+  starts[0] = 0.0;
+  for (k = 0; k < stretch->count; ++k) starts[k + 1] = starts[k] + factor * stretch->durations[k];
+  total = starts[stretch->count];
+  count = sample_count(total);
+  step = total / (count - 1);
+  for (j = 0; j < NJ; ++j) squares[j] = 0.0;
+  while (i < count || knot <= stretch->count) {  /* numpy.union1d of the grid and the joins */
+    double uniform = i < count ? (i == count - 1 ? total : i * step) : INFINITY;
+    double join = knot <= stretch->count ? starts[knot] : INFINITY, t;
+    int segment = 0;
+    if (uniform < join) { t = uniform; ++i; }
+    else if (join < uniform) { t = join; ++knot; }
+    else { t = uniform; ++i; ++knot; }
+    while (segment + 1 < stretch->count && starts[segment + 1] <= t) ++segment;
+    polynomial(stretch->waypoints[segment], stretch->waypoints[segment + 1],
+               factor * stretch->durations[segment], t - starts[segment], q, qd, qdd);
+    dynamics(stretch->work, q, qd, qdd, stretch->payload, tau);
+    for (j = 0; j < NJ; ++j) {
+      torque[j] = tau[j] / DRIVE_GEAR_RATIO[j];
+      if (have) squares[j] += (t - previous) * (last[j] * last[j] + last[j] * torque[j] + torque[j] * torque[j]) / 3.0;
+      last[j] = torque[j];
+    }
+    previous = t;
+    have = 1;
+  }
+  for (j = 0; j < NJ; ++j) {
+    if (isfinite(DRIVE_RATED_TORQUE[j]) && sqrt(squares[j] / total) / DRIVE_RATED_TORQUE[j] > 1.0)
+      return 0;
+  }
+  return 1;
+}
+#endif
+
+/* plan_poly4567's segment durations through the four via points: each segment's
+ * shortest, stretched for the drive envelope, then all for the thermal limit. 0, or -1
+ * with out's status and message set. */
+static int segment_durations(const double waypoints[4][NJ], double payload, struct work *work,
+                             double segments[3], @prefix@_plan_result *out)
+{
+  int k;
+  for (k = 0; k < 3; ++k) {
+    segments[k] = shortest_duration(waypoints[k], waypoints[k + 1], payload, work);
+    if (segments[k] == -2.0) { say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory"); return -1; }
+    if (segments[k] == -1.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "payload: gravity alone exceeds an effort limit on the way"); return -1; }
+    if (segments[k] == -3.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "payload: no duration keeps the efforts with the drives' friction within their limits"); return -1; }
+    if (segments[k] == 0.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "pick, place, lift: a segment of the motion does not move"); return -1; }
+#if HAS_ENVELOPE
+    {
+      struct stretch stretch = {waypoints, segments, k, 1, payload, work};
+      double factor = shortest_stretch(envelope_fits, &stretch);
+      if (factor < 0.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "payload: no stretch of the guess brings the motor torques within the envelope"); return -1; }
+      if (factor > 1.0) segments[k] *= factor;
+    }
+#endif
+  }
+#if HAS_THERMAL
+  {
+    struct stretch stretch = {waypoints, segments, 0, 3, payload, work};
+    double factor = shortest_stretch(thermal_fits, &stretch);
+    if (factor < 0.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "payload: no stretch of the guess brings the RMS motor torques within their rated torques"); return -1; }
+    for (k = 0; k < 3; ++k) segments[k] *= factor;
+  }
+#endif
+  return 0;
+}
+
+/* ------------------------------------------------------------------ the NLP's numbers */
+
 /* The NLP's node times: three uniform phases (multiple_shooting.node_times). */
 static void node_times(const double phase_durations[3], double t[NI + 1])
 {
@@ -432,27 +676,122 @@ static void node_times(const double phase_durations[3], double t[NI + 1])
 }
 
 static void affine(const double *constant, const struct @prefix@_term *terms, int count,
-                   int size, const double features[N_FEATURES], double *values)
+                   int size, const double *features, double *values)
 {
   int k;
   memcpy(values, constant, sizeof(double) * size);
   for (k = 0; k < count; ++k) values[terms[k].entry] += terms[k].coefficient * features[terms[k].feature];
 }
 
-/* ------------------------------------------------------------------ the API */
-
+/* One stage's NLP: its time scale (s), bounds, parameters and initial guess. */
 struct problem {
   double time_scale;
-  double lbx[N_VARIABLES], ubx[N_VARIABLES], lbg[N_ROWS], ubg[N_ROWS], p[N_PARAMETERS];
+  int rows;  /* N_ROWS or N_SMOOTH_ROWS */
+  double lbx[N_VARIABLES], ubx[N_VARIABLES], lbg[N_ROWS_MAX], ubg[N_ROWS_MAX], p[N_PARAMETERS];
   double w0[N_VARIABLES];
 };
+
+/* The task's features (task_dependence.task_features); yaws NULL for stage 1. */
+static void task_features(const double pick[3], const double place[3], double lift,
+                          double payload, double time_scale, const double *yaws,
+                          double features[N_SMOOTHING_FEATURES])
+{
+  int k;
+  features[0] = 1.0;
+  for (k = 0; k < 3; ++k) {
+    features[1 + k] = pick[k];
+    features[4 + k] = place[k];
+  }
+  features[7] = lift;
+  features[8] = fmax(pick[2], place[2]) + lift;
+  features[9] = payload;
+  features[10] = time_scale;
+  features[11] = 1.0 / time_scale;
+  features[12] = yaws != NULL ? yaws[0] : 0.0;
+  features[13] = yaws != NULL ? yaws[1] : 0.0;
+}
+
+static void stage_one_numbers(const double *features, struct problem *problem)
+{
+  problem->rows = N_ROWS;
+  affine(LBX_CONSTANT, LBX_TERMS, LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
+  affine(UBX_CONSTANT, UBX_TERMS, UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
+  affine(LBG_CONSTANT, LBG_TERMS, LBG_TERM_COUNT, N_ROWS, features, problem->lbg);
+  affine(UBG_CONSTANT, UBG_TERMS, UBG_TERM_COUNT, N_ROWS, features, problem->ubg);
+  affine(P_CONSTANT, P_TERMS, P_TERM_COUNT, N_PARAMETERS, features, problem->p);
+}
+
+static void smoothing_numbers(const double *features, struct problem *problem)
+{
+  problem->rows = N_SMOOTH_ROWS;
+  affine(SMOOTH_LBX_CONSTANT, SMOOTH_LBX_TERMS, SMOOTH_LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
+  affine(SMOOTH_UBX_CONSTANT, SMOOTH_UBX_TERMS, SMOOTH_UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
+  affine(SMOOTH_LBG_CONSTANT, SMOOTH_LBG_TERMS, SMOOTH_LBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->lbg);
+  affine(SMOOTH_UBG_CONSTANT, SMOOTH_UBG_TERMS, SMOOTH_UBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->ubg);
+  affine(SMOOTH_P_CONSTANT, SMOOTH_P_TERMS, SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, problem->p);
+}
+
+/* Transcription.pack: the scaled variables from the nodes' physical values, with the
+ * jerk on each interval the difference of its accelerations (Transcription.initial_guess),
+ * the yaw-step slacks the steps' magnitudes and the travel their running sum, and the
+ * thermal states the running Simpson sums of (tau_m / tau_rated)^2 over the time scale. */
+static void pack(struct problem *problem, const double t[NI + 1], const double q[][NJ],
+                 const double qd[][NJ], const double qdd[][NJ],
+                 const double phase_durations[3], const double yaws[2], double payload,
+                 struct work *work)
+{
+  double travel = 0.0, heat[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
+  int k, j;
+  for (j = 0; j < THERMAL_COUNT; ++j) heat[j] = 0.0;
+  for (k = 0; k <= NI; ++k) {
+    double *state = problem->w0 + k * (STATE_SIZE + CONTROL_SIZE);
+    for (j = 0; j < NJ; ++j) {
+      state[STATE_Q + j] = q[k][j];
+      state[STATE_QD + j] = qd[k][j] / problem->p[P_VELOCITY_SCALE + j];
+      state[STATE_QDD + j] = qdd[k][j] / problem->p[P_ACCELERATION_SCALE + j];
+    }
+    for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = phase_durations[j] / problem->time_scale;
+    state[STATE_YAWS] = yaws[0];
+    state[STATE_YAWS + 1] = yaws[1];
+    state[STATE_TRAVEL] = travel;
+    for (j = 0; j < THERMAL_COUNT; ++j) state[STATE_THERMAL + j] = heat[j];
+    if (k < NI) {
+      double *control = state + STATE_SIZE, jerk[NJ], steps[YAW_STEP_COUNT], h = t[k + 1] - t[k],
+             interval_travel = 0.0, loads[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
+      for (j = 0; j < CONTROL_SIZE; ++j) control[j] = 0.0;
+      for (j = 0; j < NJ; ++j) {
+        jerk[j] = (qdd[k + 1][j] - qdd[k][j]) / h;
+        control[CONTROL_JERK + j] = jerk[j] / problem->p[P_JERK_SCALE + j];
+      }
+      work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
+      work->arg[3] = jerk; work->arg[4] = &h;
+      work->res[0] = steps;
+      @prefix@_plan_yaw_steps(work->arg, work->res, work->iw, work->w, 0);
+      for (j = 0; j < YAW_STEP_COUNT; ++j) {
+        control[CONTROL_YAW_STEPS + j] = fabs(steps[j]);
+        interval_travel += fabs(steps[j]);
+      }
+      travel += interval_travel;
+      if (THERMAL_COUNT > 0) {
+        work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
+        work->arg[3] = jerk; work->arg[4] = &h; work->arg[5] = &payload;
+        work->res[0] = loads;
+        @prefix@_plan_thermal_step(work->arg, work->res, work->iw, work->w, 0);
+        for (j = 0; j < THERMAL_COUNT; ++j) heat[j] += loads[j] / problem->time_scale;
+      }
+    }
+  }
+  for (k = 0; k < N_VARIABLES; ++k) problem->w0[k] = clip(problem->w0[k], problem->lbx[k], problem->ubx[k]);
+}
+
+/* ------------------------------------------------------------------ the API */
 
 static int check_task(const double pick[3], const double place[3], double lift, double payload,
                       @prefix@_plan_result *out)
 {
   int k;
-  if (pick == NULL || place == NULL || out == NULL) {
-    if (out != NULL) say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick, place: expected two arrays of 3 coordinates (m), got NULL");
+  if (pick == NULL || place == NULL) {
+    say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick, place: expected two arrays of 3 coordinates (m), got NULL");
     return -1;
   }
   for (k = 0; k < 3; ++k) {
@@ -471,30 +810,27 @@ static int check_task(const double pick[3], const double place[3], double lift, 
   return 0;
 }
 
-struct work {
-  const double **arg;
-  double **res, *w;
-  casadi_int *iw;
-};
+typedef int (*work_size)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
 
 static int work_alloc(struct work *work)
 {
-  casadi_int sz_arg, sz_res, sz_iw, sz_w, a, r, i, ww;
-  @prefix@_plan_solver_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  @prefix@_plan_inverse_dynamics_work(&a, &r, &i, &ww);
-  if (a > sz_arg) sz_arg = a;
-  if (r > sz_res) sz_res = r;
-  if (i > sz_iw) sz_iw = i;
-  if (ww > sz_w) sz_w = ww;
-  @prefix@_plan_yaw_steps_work(&a, &r, &i, &ww);
-  if (a > sz_arg) sz_arg = a;
-  if (r > sz_res) sz_res = r;
-  if (i > sz_iw) sz_iw = i;
-  if (ww > sz_w) sz_w = ww;
+  static const work_size SIZES[6] = {
+    @prefix@_plan_solver_work, @prefix@_plan_smooth_solver_work,
+    @prefix@_plan_inverse_dynamics_work, @prefix@_plan_friction_work,
+    @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work};
+  casadi_int sz_arg = 0, sz_res = 0, sz_iw = 1, sz_w = 1, a, r, i, ww;
+  int k;
+  for (k = 0; k < 6; ++k) {
+    SIZES[k](&a, &r, &i, &ww);
+    if (a > sz_arg) sz_arg = a;
+    if (r > sz_res) sz_res = r;
+    if (i > sz_iw) sz_iw = i;
+    if (ww > sz_w) sz_w = ww;
+  }
   work->arg = malloc(sizeof(double *) * (size_t) sz_arg);
   work->res = malloc(sizeof(double *) * (size_t) sz_res);
-  work->iw = malloc(sizeof(casadi_int) * (size_t) (sz_iw > 0 ? sz_iw : 1));
-  work->w = malloc(sizeof(double) * (size_t) (sz_w > 0 ? sz_w : 1));
+  work->iw = malloc(sizeof(casadi_int) * (size_t) sz_iw);
+  work->w = malloc(sizeof(double) * (size_t) sz_w);
   return work->arg && work->res && work->iw && work->w ? 0 : -1;
 }
 
@@ -506,23 +842,21 @@ static void work_free(struct work *work)
   free(work->w);
 }
 
-/* Steps 1-5 without the solve: the problem's numbers and the initial guess. */
+/* Steps 1-5 without the solve: stage 1's numbers and its initial guess. */
 static int set_up(const double pick[3], const double place[3], double lift, double payload,
                   struct problem *problem, struct work *work, @prefix@_plan_result *out)
 {
-  double points[4][3], waypoints[4][NJ], segments[3], features[N_FEATURES];
+  double points[4][3], waypoints[4][NJ], segments[3], features[N_SMOOTHING_FEATURES], yaws[2];
   double t[NI + 1], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ], starts[4];
-  double clearance, velocity_scale[NJ], acceleration_scale[NJ], jerk_scale[NJ], time_scale;
-  int k, j, branch, found = -1;
+  int k, branch, found = -1;
   if (check_task(pick, place, lift, payload, out) != 0) return -1;
-  clearance = fmax(pick[2], place[2]) + lift;
   for (k = 0; k < 3; ++k) {
     points[0][k] = pick[k];
     points[1][k] = pick[k];
     points[2][k] = place[k];
     points[3][k] = place[k];
   }
-  points[1][2] = points[2][2] = clearance;
+  points[1][2] = points[2][2] = fmax(pick[2], place[2]) + lift;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
     int failed = waypoints_on_branch((const double (*)[3]) points, branch, waypoints);
     if (found < 0) found = failed;  /* report the +1 branch's failure, as the library */
@@ -536,92 +870,25 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
     out->status = @PREFIX@_PLAN_UNREACHABLE;
     return -1;
   }
-  for (k = 0; k < 3; ++k) {
-    segments[k] = shortest_duration(waypoints[k], waypoints[k + 1], payload, work->w, work->iw,
-                                    work->arg, work->res);
-    if (segments[k] == -2.0) { say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory"); return -1; }
-    if (segments[k] < 0.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "payload: gravity alone exceeds an effort limit on the way"); return -1; }
-    if (segments[k] == 0.0) { say(out, @PREFIX@_PLAN_NO_GUESS, "pick, place, lift: a segment of the motion does not move"); return -1; }
-  }
-  time_scale = segments[0] + segments[1] + segments[2];
-  problem->time_scale = time_scale;
-  out->guess_duration_s = time_scale;
-  features[0] = 1.0;
-  for (k = 0; k < 3; ++k) {
-    features[1 + k] = pick[k];
-    features[4 + k] = place[k];
-  }
-  features[7] = lift;
-  features[8] = clearance;
-  features[9] = payload;
-  features[10] = time_scale;
-  features[11] = 1.0 / time_scale;
-  affine(LBX_CONSTANT, LBX_TERMS, LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
-  affine(UBX_CONSTANT, UBX_TERMS, UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
-  affine(LBG_CONSTANT, LBG_TERMS, LBG_TERM_COUNT, N_ROWS, features, problem->lbg);
-  affine(UBG_CONSTANT, UBG_TERMS, UBG_TERM_COUNT, N_ROWS, features, problem->ubg);
-  affine(P_CONSTANT, P_TERMS, P_TERM_COUNT, N_PARAMETERS, features, problem->p);
-  for (j = 0; j < NJ; ++j) {
-    velocity_scale[j] = problem->p[P_VELOCITY_SCALE + j];
-    acceleration_scale[j] = problem->p[P_ACCELERATION_SCALE + j];
-    jerk_scale[j] = problem->p[P_JERK_SCALE + j];
-  }
+  if (segment_durations((const double (*)[NJ]) waypoints, payload, work, segments, out) != 0) return -1;
+  problem->time_scale = segments[0] + segments[1] + segments[2];
+  out->guess_duration_s = problem->time_scale;
+  task_features(pick, place, lift, payload, problem->time_scale, NULL, features);
+  stage_one_numbers(features, problem);
   /* The baseline on the NLP's grid (Transcription.initial_guess, plan_poly4567). */
   node_times(segments, t);
   starts[0] = 0.0;
   for (k = 0; k < 3; ++k) starts[k + 1] = starts[k] + segments[k];
   for (k = 0; k <= NI; ++k) {
     int segment = 0;
-    double local, s0, s1, s2;
     while (segment < 2 && starts[segment + 1] <= t[k]) ++segment;
-    local = (t[k] - starts[segment]) / segments[segment];
-    s0 = profile(local, 0);
-    s1 = profile(local, 1) / segments[segment];
-    s2 = profile(local, 2) / (segments[segment] * segments[segment]);
-    for (j = 0; j < NJ; ++j) {
-      double step = waypoints[segment + 1][j] - waypoints[segment][j];
-      q[k][j] = waypoints[segment][j] + s0 * step;
-      qd[k][j] = s1 * step;
-      qdd[k][j] = s2 * step;
-    }
+    polynomial(waypoints[segment], waypoints[segment + 1], segments[segment],
+               t[k] - starts[segment], q[k], qd[k], qdd[k]);
   }
-  {
-    /* Transcription.pack: the yaw-step slacks are the steps' magnitudes, the travel
-     * their running sum. */
-    double yaw_pick = tool_yaw(q[0]), yaw_place = tool_yaw(q[NI]), travel = 0.0;
-    for (k = 0; k <= NI; ++k) {
-      double *state = problem->w0 + k * (STATE_SIZE + CONTROL_SIZE);
-      for (j = 0; j < NJ; ++j) {
-        state[STATE_Q + j] = q[k][j];
-        state[STATE_QD + j] = qd[k][j] / velocity_scale[j];
-        state[STATE_QDD + j] = qdd[k][j] / acceleration_scale[j];
-      }
-      for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = segments[j] / time_scale;
-      state[STATE_YAWS] = yaw_pick;
-      state[STATE_YAWS + 1] = yaw_place;
-      state[STATE_TRAVEL] = travel;
-      if (k < NI) {
-        double *control = state + STATE_SIZE, jerk[NJ], steps[YAW_STEP_COUNT], h = t[k + 1] - t[k],
-               interval_travel;
-        for (j = 0; j < CONTROL_SIZE; ++j) control[j] = 0.0;
-        for (j = 0; j < NJ; ++j) {
-          jerk[j] = (qdd[k + 1][j] - qdd[k][j]) / h;
-          control[CONTROL_JERK + j] = jerk[j] / jerk_scale[j];
-        }
-        work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
-        work->arg[3] = jerk; work->arg[4] = &h;
-        work->res[0] = steps;
-        @prefix@_plan_yaw_steps(work->arg, work->res, work->iw, work->w, 0);
-        interval_travel = 0.0;
-        for (j = 0; j < YAW_STEP_COUNT; ++j) {
-          control[CONTROL_YAW_STEPS + j] = fabs(steps[j]);
-          interval_travel += fabs(steps[j]);
-        }
-        travel += interval_travel;
-      }
-    }
-    for (k = 0; k < N_VARIABLES; ++k) problem->w0[k] = clip(problem->w0[k], problem->lbx[k], problem->ubx[k]);
-  }
+  yaws[0] = tool_yaw(q[0]);
+  yaws[1] = tool_yaw(q[NI]);
+  pack(problem, t, (const double (*)[NJ]) q, (const double (*)[NJ]) qd,
+       (const double (*)[NJ]) qdd, segments, yaws, payload, work);
   return 0;
 }
 
@@ -629,12 +896,15 @@ int @prefix@_initial_guess(const double pick[3], const double place[3], double l
                            double payload, double w[@PREFIX@_N_VARIABLES], double *time_scale,
                            @prefix@_plan_result *out)
 {
-  struct problem *problem = malloc(sizeof *problem);
+  struct problem *problem;
   struct work work = {0, 0, 0, 0};
   int status;
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);
-  if (problem == NULL || work_alloc(&work) != 0) {
+  problem = malloc(sizeof *problem);
+  if (w == NULL || time_scale == NULL) {
+    say(out, @PREFIX@_PLAN_INVALID_INPUT, "w, time_scale: expected two arrays to fill, got NULL");
+  } else if (problem == NULL || work_alloc(&work) != 0) {
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
   } else if (set_up(pick, place, lift, payload, problem, &work, out) == 0) {
     memcpy(w, problem->w0, sizeof problem->w0);
@@ -654,48 +924,87 @@ static double seconds_now(void)
   return (double) now.tv_sec + 1e-9 * (double) now.tv_nsec;
 }
 
-int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
-                  @prefix@_plan_result *out)
+/* A generated solver: the function, its memory and IPOPT's status of a memory slot. */
+struct solver {
+  int (*solve)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+  int (*checkout)(void);
+  void (*release)(int);
+  int (*return_status)(int);
+};
+
+static const struct solver STAGE_ONE = {
+  @prefix@_plan_solver, @prefix@_plan_solver_checkout, @prefix@_plan_solver_release,
+  @prefix@_plan_solver_return_status};
+static const struct solver SMOOTHING = {
+  @prefix@_plan_smooth_solver, @prefix@_plan_smooth_solver_checkout,
+  @prefix@_plan_smooth_solver_release, @prefix@_plan_smooth_solver_return_status};
+
+/* What one solve gave: a status of @prefix@_plan_status, with a message. */
+struct outcome {
+  int status, ipopt, evaluated;  /* evaluated: the solver ran and its functions evaluated */
+  double seconds, violation, cost;
+  char message[120];
+};
+
+/* Solve one stage from problem->w0 into x (scaled variables); the status as
+ * solve.py's _status: IPOPT's, and infeasible beyond FEASIBILITY_TOLERANCE. */
+static void solve(const struct solver *solver, const struct problem *problem, struct work *work,
+                  double *x, double *g, struct outcome *outcome)
 {
-  struct problem *problem;
-  struct work work = {0, 0, 0, 0};
-  double *x = NULL, *g = NULL, f = 0.0, started, violation = 0.0;
-  int memory, k, j, ipopt;
-  if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
-  memset(out, 0, sizeof *out);
-  problem = malloc(sizeof *problem);
-  x = malloc(sizeof(double) * N_VARIABLES);
-  g = malloc(sizeof(double) * N_ROWS);
-  if (problem == NULL || x == NULL || g == NULL || work_alloc(&work) != 0) {
-    say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
-    goto done;
-  }
-  if (set_up(pick, place, lift, payload, problem, &work, out) != 0) goto done;
-  memory = @prefix@_plan_solver_checkout();
+  double started;
+  int memory = solver->checkout(), failed, k;
+  memset(outcome, 0, sizeof *outcome);
   if (memory < 0) {
-    say(out, @PREFIX@_PLAN_BUSY, "the solver is in use by another thread (build with -DCASADI_MAX_NUM_THREADS=k for k at once)");
-    goto done;
+    outcome->status = @PREFIX@_PLAN_BUSY;
+    snprintf(outcome->message, sizeof outcome->message, "the solver is in use by another thread (build with -DCASADI_MAX_NUM_THREADS=k for k at once)");
+    return;
   }
-  work.arg[0] = problem->w0; work.arg[1] = problem->p;
-  work.arg[2] = problem->lbx; work.arg[3] = problem->ubx;
-  work.arg[4] = problem->lbg; work.arg[5] = problem->ubg;
-  work.arg[6] = NULL; work.arg[7] = NULL;
-  work.res[0] = x; work.res[1] = &f; work.res[2] = g;
-  work.res[3] = NULL; work.res[4] = NULL; work.res[5] = NULL;
+  work->arg[0] = problem->w0; work->arg[1] = problem->p;
+  work->arg[2] = problem->lbx; work->arg[3] = problem->ubx;
+  work->arg[4] = problem->lbg; work->arg[5] = problem->ubg;
+  work->arg[6] = NULL; work->arg[7] = NULL;
+  work->res[0] = x; work->res[1] = &outcome->cost; work->res[2] = g;
+  work->res[3] = NULL; work->res[4] = NULL; work->res[5] = NULL;
   started = seconds_now();
-  k = @prefix@_plan_solver(work.arg, work.res, work.iw, work.w, memory);
-  out->solve_time_s = seconds_now() - started;
-  ipopt = @prefix@_plan_solver_return_status(memory);
-  @prefix@_plan_solver_release(memory);
-  out->solver_return_status = ipopt;
-  if (k != 0) { say(out, @PREFIX@_PLAN_SOLVER_FAILED, "the NLP's functions failed to evaluate"); goto done; }
-  for (k = 0; k < N_ROWS; ++k) {
-    if (isfinite(problem->lbg[k])) violation = fmax(violation, problem->lbg[k] - g[k]);
-    if (isfinite(problem->ubg[k])) violation = fmax(violation, g[k] - problem->ubg[k]);
+  failed = solver->solve(work->arg, work->res, work->iw, work->w, memory);
+  outcome->seconds = seconds_now() - started;
+  outcome->ipopt = solver->return_status(memory);
+  solver->release(memory);
+  outcome->evaluated = !failed;
+  if (failed) {
+    outcome->status = @PREFIX@_PLAN_SOLVER_FAILED;
+    snprintf(outcome->message, sizeof outcome->message, "the NLP's functions failed to evaluate");
+    return;
   }
-  out->max_constraint_violation = violation;
-  out->cost = f;
-  /* The solution's nodes (Transcription.unpack) and efforts. */
+  for (k = 0; k < problem->rows; ++k) {
+    if (isfinite(problem->lbg[k])) outcome->violation = fmax(outcome->violation, problem->lbg[k] - g[k]);
+    if (isfinite(problem->ubg[k])) outcome->violation = fmax(outcome->violation, g[k] - problem->ubg[k]);
+  }
+  if (outcome->ipopt == Solve_Succeeded || outcome->ipopt == Solved_To_Acceptable_Level) {
+    if (outcome->violation > FEASIBILITY_TOLERANCE) {
+      outcome->status = @PREFIX@_PLAN_INFEASIBLE;
+      snprintf(outcome->message, sizeof outcome->message, "IPOPT converged but a row is violated by %.2g (scaled)", outcome->violation);
+    } else {
+      outcome->status = @PREFIX@_PLAN_OK;
+      snprintf(outcome->message, sizeof outcome->message, "IPOPT converged");
+    }
+  } else if (outcome->ipopt == Maximum_Iterations_Exceeded) {
+    outcome->status = @PREFIX@_PLAN_MAX_ITERATIONS;
+    snprintf(outcome->message, sizeof outcome->message, "IPOPT stopped at its iteration limit");
+  } else if (outcome->ipopt == Infeasible_Problem_Detected) {
+    outcome->status = @PREFIX@_PLAN_INFEASIBLE;
+    snprintf(outcome->message, sizeof outcome->message, "IPOPT found the problem locally infeasible");
+  } else {
+    outcome->status = @PREFIX@_PLAN_SOLVER_FAILED;
+    snprintf(outcome->message, sizeof outcome->message, "IPOPT failed (ApplicationReturnStatus %d)", outcome->ipopt);
+  }
+}
+
+/* Transcription.unpack and the efforts: the solution's nodes into out. */
+static void unpack(const double *x, const struct problem *problem, double payload,
+                   struct work *work, @prefix@_plan_result *out)
+{
+  int k, j;
   for (k = 0; k < 3; ++k) out->phase_durations_s[k] = x[STATE_DURATIONS + k] * problem->time_scale;
   node_times(out->phase_durations_s, out->t);
   out->duration_s = out->t[NI];
@@ -707,33 +1016,108 @@ int @prefix@_plan(const double pick[3], const double place[3], double lift, doub
       out->qdd[k][j] = state[STATE_QDD + j] * problem->p[P_ACCELERATION_SCALE + j];
       if (k < NI) out->jerk[k][j] = state[STATE_SIZE + CONTROL_JERK + j] * problem->p[P_JERK_SCALE + j];
     }
-    work.arg[0] = out->q[k]; work.arg[1] = out->qd[k]; work.arg[2] = out->qdd[k];
-    work.arg[3] = &payload;
-    work.res[0] = out->tau[k];
-    @prefix@_plan_inverse_dynamics(work.arg, work.res, work.iw, work.w, 0);
+    dynamics(work, out->q[k], out->qd[k], out->qdd[k], payload, out->tau[k]);
   }
-  if (ipopt == Solve_Succeeded || ipopt == Solved_To_Acceptable_Level) {
-    if (violation > FEASIBILITY_TOLERANCE) {
-      snprintf(out->message, sizeof out->message, "IPOPT converged but a row is violated by %.2g (scaled)", violation);
-      out->status = @PREFIX@_PLAN_INFEASIBLE;
-    } else {
-      snprintf(out->message, sizeof out->message, "IPOPT converged: minimum time %.6g s", out->duration_s);
-      out->status = @PREFIX@_PLAN_OK;
-    }
-  } else if (ipopt == Maximum_Iterations_Exceeded) {
-    say(out, @PREFIX@_PLAN_MAX_ITERATIONS, "IPOPT stopped at its iteration limit");
-  } else if (ipopt == Infeasible_Problem_Detected) {
-    say(out, @PREFIX@_PLAN_INFEASIBLE, "IPOPT found the problem locally infeasible");
-  } else {
-    snprintf(out->message, sizeof out->message, "IPOPT failed (ApplicationReturnStatus %d)", ipopt);
-    out->status = @PREFIX@_PLAN_SOLVER_FAILED;
+}
+
+/* The smoothing stage's problem from stage 1's solution in out (solve.py's _smooth):
+ * its time scale T*, the end yaws of T*'s end configurations fixed, and the guess the
+ * stage-1 motion sampled on the same grid (the last node is its final cubic's end). */
+static void smoothing_problem(const double pick[3], const double place[3], double lift,
+                              double payload, const @prefix@_plan_result *out,
+                              struct problem *problem, struct work *work)
+{
+  double features[N_SMOOTHING_FEATURES], yaws[2], dt = out->t[NI] - out->t[NI - 1];
+  double q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ];
+  int j;
+  memcpy(q, out->q, sizeof q);
+  memcpy(qd, out->qd, sizeof qd);
+  memcpy(qdd, out->qdd, sizeof qdd);
+  for (j = 0; j < NJ; ++j) {  /* trajectory.piecewise_constant_jerk at the last node */
+    const double *a = out->q[NI - 1], *v = out->qd[NI - 1], *c = out->qdd[NI - 1], *u = out->jerk[NI - 1];
+    q[NI][j] = a[j] + v[j] * dt + c[j] * (dt * dt) / 2 + u[j] * pow(dt, 3.0) / 6;
+    qd[NI][j] = v[j] + c[j] * dt + u[j] * (dt * dt) / 2;
+    qdd[NI][j] = c[j] + u[j] * dt;
   }
+  problem->time_scale = out->phase_durations_s[0] + out->phase_durations_s[1] + out->phase_durations_s[2];
+  yaws[0] = tool_yaw(q[0]);
+  yaws[1] = tool_yaw(q[NI]);
+  task_features(pick, place, lift, payload, problem->time_scale, yaws, features);
+  smoothing_numbers(features, problem);
+  pack(problem, out->t, (const double (*)[NJ]) q, (const double (*)[NJ]) qd,
+       (const double (*)[NJ]) qdd, out->phase_durations_s, yaws, payload, work);
+}
+
+static int plan(const double pick[3], const double place[3], double lift, double payload,
+                int smooth, @prefix@_plan_result *out)
+{
+  struct problem *problem;
+  struct work work = {0, 0, 0, 0};
+  struct outcome outcome;
+  double *x = NULL, *g = NULL;
+  if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
+  memset(out, 0, sizeof *out);
+  problem = malloc(sizeof *problem);
+  x = malloc(sizeof(double) * N_VARIABLES);
+  g = malloc(sizeof(double) * N_ROWS_MAX);
+  if (problem == NULL || x == NULL || g == NULL || work_alloc(&work) != 0) {
+    say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
+    goto done;
+  }
+  if (set_up(pick, place, lift, payload, problem, &work, out) != 0) goto done;
+  solve(&STAGE_ONE, problem, &work, x, g, &outcome);
+  out->solve_time_s = outcome.seconds;
+  out->solver_return_status = outcome.ipopt;
+  out->max_constraint_violation = outcome.violation;
+  out->cost = outcome.cost;
+  if (!outcome.evaluated) {
+    say(out, outcome.status, outcome.message);
+    goto done;
+  }
+  unpack(x, problem, payload, &work, out);
+  out->minimum_time_s = out->duration_s;
+  if (outcome.status != @PREFIX@_PLAN_OK) {
+    say(out, outcome.status, outcome.message);
+    goto done;
+  }
+  snprintf(out->message, sizeof out->message, "IPOPT converged: minimum time %.6g s", out->minimum_time_s);
+  out->status = @PREFIX@_PLAN_OK;
+  if (!smooth) goto done;
+  smoothing_problem(pick, place, lift, payload, out, problem, &work);
+  solve(&SMOOTHING, problem, &work, x, g, &outcome);
+  out->solve_time_s += outcome.seconds;
+  out->smoothing_status = outcome.status;
+  out->smoothing_return_status = outcome.ipopt;
+  if (outcome.status != @PREFIX@_PLAN_OK) {
+    /* As the library: the fastest motion is kept, and the message says why. */
+    snprintf(out->message, sizeof out->message, "minimum time %.6g s; the smoothing stage failed (%s: %s), kept the fastest",
+             out->minimum_time_s, @prefix@_plan_status_name(outcome.status), outcome.message);
+    goto done;
+  }
+  unpack(x, problem, payload, &work, out);
+  out->smoothed = 1;
+  out->max_constraint_violation = outcome.violation;
+  out->smoothing_cost = outcome.cost;
+  snprintf(out->message, sizeof out->message, "minimum time %.6g s; smoothed within %.3g %% to %.6g s",
+           out->minimum_time_s, 100.0 * TIME_SLACK, out->duration_s);
 done:
   work_free(&work);
   free(problem);
   free(x);
   free(g);
   return out->status;
+}
+
+int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
+                  @prefix@_plan_result *result)
+{
+  return plan(pick, place, lift, payload, 1, result);
+}
+
+int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
+                               double payload, @prefix@_plan_result *result)
+{
+  return plan(pick, place, lift, payload, 0, result);
 }
 
 const char *@prefix@_plan_status_name(int status)

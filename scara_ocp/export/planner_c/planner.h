@@ -1,17 +1,21 @@
 /* @prefix@_planner.h: time-optimal pick-and-place planning for @robot@, in plain C.
  *
  * Written by scara_ocp's export-planner (@N@ intervals, CasADi @casadi_version@, IPOPT).
- * Link @prefix@_planner.o, @prefix@_nlp.o and IPOPT (see the Makefile); no Python.
+ * Link @prefix@_planner.o, @prefix@_nlp.o, @prefix@_smooth_nlp.o and IPOPT (see the
+ * Makefile); no Python.
  *
  *   @prefix@_plan_result result;
  *   int status = @prefix@_plan(pick, place, lift, payload, &result);
  *
  * plans a rest-to-rest pick and place: rise vertically by `lift` at `pick`, transfer at
- * or above max(pick z, place z) + lift, descend vertically to `place`, in the least time
- * the joint limits allow (position, velocity, acceleration and jerk at every instant,
- * effort at the start and middle of every interval and the final node, as the Python
- * library). The tool yaw is free at both ends. This is stage 1 of scara_ocp's
- * time_optimal: the minimum time T*, without the smoothing stage that follows it there.
+ * or above max(pick z, place z) + lift, descend vertically to `place`, nearly in the
+ * least time the limits allow (position, velocity, acceleration and jerk at every instant,
+ * effort at the start and middle of every interval and the final node, and a robot's
+ * drive limits: envelope, motor speed, thermal RMS torque, as the Python library). It is
+ * scara_ocp's time_optimal: stage 1 finds the minimum time T* (the tool yaw free at both
+ * ends), stage 2 the smoothest motion within T <= (1 + time slack) T* (its end yaws those
+ * of stage 1). @prefix@_plan_minimum_time stops after stage 1 (faster; its motion may
+ * chatter between effort limits).
  *
  * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
  * Joints, in this order: @joints@.
@@ -35,7 +39,7 @@ enum @prefix@_plan_status {
   @PREFIX@_PLAN_OK = 0,             /* a minimum-time motion within every limit */
   @PREFIX@_PLAN_INVALID_INPUT = 1,  /* NaN, a non-positive lift, a negative payload, ... */
   @PREFIX@_PLAN_UNREACHABLE = 2,    /* a via point out of reach or beyond a joint range */
-  @PREFIX@_PLAN_NO_GUESS = 3,       /* no poly4567 start (gravity exceeds an effort limit) */
+  @PREFIX@_PLAN_NO_GUESS = 3,       /* no poly4567 start (gravity or friction exceeds an effort limit) */
   @PREFIX@_PLAN_SOLVER_FAILED = 4,  /* IPOPT failed (result->solver_return_status says how) */
   @PREFIX@_PLAN_INFEASIBLE = 5,     /* no motion within the limits was found */
   @PREFIX@_PLAN_MAX_ITERATIONS = 6, /* IPOPT stopped at its iteration limit */
@@ -43,16 +47,23 @@ enum @prefix@_plan_status {
   @PREFIX@_PLAN_BUSY = 8            /* every solver memory slot is in use */
 };
 
+#define @PREFIX@_TIME_SLACK @time_slack@  /* stage 2's T <= (1 + this) T* */
+
 typedef struct {
   int status;                    /* enum @prefix@_plan_status */
   char message[200];             /* one line: what happened, naming the bad field */
-  double duration_s;             /* s, the motion's duration T* */
+  double duration_s;             /* s, the returned motion's duration */
+  double minimum_time_s;         /* s, stage 1's minimum time T* */
   double phase_durations_s[3];   /* s, the rise, the transfer and the descent */
   double guess_duration_s;       /* s, the poly4567 start's duration */
-  double solve_time_s;           /* s, wall-clock time inside IPOPT */
-  int solver_return_status;      /* IPOPT's ApplicationReturnStatus */
-  double max_constraint_violation;  /* largest row violation, scaled units */
-  double cost;                   /* the NLP's objective: T plus a tiny effort term, s */
+  double solve_time_s;           /* s, wall-clock time inside IPOPT, both stages */
+  int solver_return_status;      /* stage 1's IPOPT ApplicationReturnStatus */
+  int smoothed;                  /* 1: the motion is stage 2's; 0: stage 1's (T*) */
+  int smoothing_status;          /* stage 2's status (enum above), when it ran */
+  int smoothing_return_status;   /* stage 2's IPOPT ApplicationReturnStatus */
+  double max_constraint_violation;  /* the returned motion's largest row violation, scaled */
+  double cost;                   /* stage 1's objective: T plus a tiny effort term, s */
+  double smoothing_cost;         /* stage 2's objective (effort rate and lift), when smoothed */
   /* The samples: the NLP's nodes. Between nodes the jerk is constant, so q is the cubic
    * through (q, qd, qdd) at t[k] with jerk[k]: exact, not an interpolation. */
   double t[@PREFIX@_N_SAMPLES];                         /* s */
@@ -63,11 +74,17 @@ typedef struct {
   double jerk[@PREFIX@_N_INTERVALS][@PREFIX@_N_JOINTS]; /* m/s^3 or rad/s^3, per interval */
 } @prefix@_plan_result;
 
-/* Plan one pick and place. pick, place: (3,) m, world frame; lift: m, > 0; payload: kg,
- * >= 0 (its CoM and inertia are the robot file's). Returns result->status: 0 when the
- * motion is planned, otherwise nonzero with result->message saying why. */
+/* Plan one pick and place (both stages). pick, place: (3,) m, world frame; lift: m, > 0;
+ * payload: kg, >= 0 (its CoM and inertia are the robot file's). Returns result->status:
+ * 0 when the motion is planned, otherwise nonzero with result->message saying why. If
+ * stage 2 fails, the status is still 0 with stage 1's motion (result->smoothed == 0,
+ * result->smoothing_status and the message say why), as in the library. */
 int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
                   @prefix@_plan_result *result);
+
+/* Stage 1 only: the minimum-time motion T* (result->smoothed == 0). Same arguments. */
+int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
+                               double payload, @prefix@_plan_result *result);
 
 /* The NLP's initial guess (scaled variables, @PREFIX@_N_VARIABLES) and time scale (s, the
  * poly4567 duration) for a task, without solving; returns a status as @prefix@_plan. */
