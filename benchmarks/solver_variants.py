@@ -108,8 +108,9 @@ class CPlanner:
 
     def run_once(self) -> None:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        run = subprocess.run([str(self.export.program), *self.arguments], capture_output=True,
-                             text=True, env={})
+        # --minimum-time: stage 1 only, the problem every other row solves.
+        run = subprocess.run([str(self.export.program), *self.arguments, "--minimum-time"],
+                             capture_output=True, text=True, env={})
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         self.output = run.stdout.split()
         self.wall.append(float(self.output[2]) / 1e3)

@@ -165,7 +165,7 @@ def _command_export_planner(args: argparse.Namespace) -> int:
     _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
     cycle = standard_cycle(robot)
     task = " ".join(f"{v:g}" for v in (*cycle.pick, *cycle.place, cycle.lift, cycle.payload))
-    _log.info("build with: make -C %s (about 10-20 s), then, for the standard cycle: "
+    _log.info("build with: make -j2 -C %s (about 20-40 s), then, for the standard cycle: "
               "%s/plan %s", out, out, task)
     return 0
 
@@ -372,7 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     planner = commands.add_parser(
         "export-planner", parents=[talk],
-        help="write the time-optimal planner as standalone C (IPOPT, header, Makefile, plan)")
+        help="write the time-optimal planner (both stages) as standalone C (IPOPT, header, "
+             "Makefile, plan)")
     _robot_argument(planner)
     _output_arguments(planner, "results/export-planner/<robot>")
     planner.add_argument("--N", type=int, default=100,

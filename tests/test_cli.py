@@ -542,10 +542,11 @@ def test_export_planner_writes_the_c_planner(tmp_path):
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith("irb910sc_plan: time-optimal pick and place for irb910sc, "
                                  "N = 12, ")
-    assert "build with: make -C planner" in run.stdout
+    assert "build with: make -j2 -C planner" in run.stdout
     assert sorted(p.name for p in (tmp_path / "planner").iterdir() if p.name[0] != ".") == [
         "Makefile", "irb910sc_nlp.c", "irb910sc_nlp.h", "irb910sc_planner.c",
-        "irb910sc_planner.h", "irb910sc_planner_data.h", "plan.c"]
+        "irb910sc_planner.h", "irb910sc_planner_data.h", "irb910sc_smooth_nlp.c",
+        "irb910sc_smooth_nlp.h", "plan.c"]
 
 
 def test_forces_does_not_overwrite_without_force(tmp_path):

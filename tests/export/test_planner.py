@@ -1,12 +1,15 @@
 """Tests of scara_ocp.export.planner: the C time-optimal planner against the Python library.
 
-Each built-in robot's planner is exported at N = 20 and built once (a few seconds: the
-CasADi-generated NLP is compiled at -O0, with warnings as errors), in a module-scoped
-fixture. The example program ``plan`` then runs in an empty environment (no PATH, no
-PYTHONPATH: no Python), and its durations are compared with the library's
-``time_optimal`` minimum time from the same poly4567 guess, on the standard cycle and on
-random reachable tasks with random payloads; its samples are verified by the Python
-verification; bad input must give a non-zero status and a one-line message.
+Each built-in robot's planner (the seed, the irb910sc, and the irb910sc with drives) is
+exported at N = 20 and built once (its two CasADi-generated NLPs, stage 1 and the
+smoothing stage, are compiled at -O0 side by side, with warnings as errors), in a
+module-scoped fixture. The example program ``plan`` then runs in an empty environment
+(no PATH, no PYTHONPATH: no Python), and its durations are compared with the library's
+``time_optimal`` from the same poly4567 guess: the returned (smoothed) duration, and
+with ``--minimum-time`` the minimum time T*, on the standard cycle and on random
+reachable tasks with random payloads; its samples are verified by the Python
+verification (the drive kinds too); bad input must give a non-zero status and a
+one-line message, through ``plan`` and through both C functions.
 """
 
 from __future__ import annotations
@@ -23,13 +26,17 @@ import scara_ocp
 from conftest import make_robot
 from scara_ocp.errors import NotPlanarScara, ScaraOcpError
 from scara_ocp.export.planner import check_layout, export_planner
-from scara_ocp.export.task_dependence import (FEATURES, _fit, planner_transcription,
-                                              task_features)
+from scara_ocp.export.task_dependence import (FEATURES, TIME_SLACK, _fit,
+                                              planner_transcription, task_features)
+from scara_ocp.planning.ocp.solve import FEASIBILITY_TOLERANCE
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.results_io import read_csv_columns
 
 N_TEST = 20
-RANDOM_TASKS = 10  # per robot, besides the standard cycle (the issue's number)
+ROBOTS = ["seed", "irb910sc", "irb910sc_drives"]
+# Per robot, besides the standard cycle: the issue's 10, and a few with drives (their
+# Python solves are the slowest; the drive terms are the same for every task).
+RANDOM_TASKS = {"seed": 10, "irb910sc": 10, "irb910sc_drives": 3}
 COMPILER = os.environ.get("CC", "cc")
 MISSING = [tool for tool in (COMPILER, "make") if shutil.which(tool) is None]
 needs_compiler = pytest.mark.skipif(
@@ -48,7 +55,7 @@ VIOLATION_TOLERANCE = 0.01
 NEAR_THE_RAIL = {"seed": scara_ocp.PickAndPlace((0.08, 0.0, 0.1), (0.08, 0.3, 0.1))}
 
 
-@pytest.fixture(scope="module", params=["seed", "irb910sc"])
+@pytest.fixture(scope="module", params=ROBOTS)
 def planner(request, tmp_path_factory):
     robot = scara_ocp.load_robot(request.param)
     if MISSING:
@@ -57,7 +64,7 @@ def planner(request, tmp_path_factory):
     export = export_planner(robot, folder, intervals=N_TEST)
     # -O0: the NLP compiles in ~3 s instead of ~13 s at the Makefile's -O1 (same results;
     # benchmarks/solvers.py builds at -O1 with -Werror and times it).
-    build = subprocess.run(["make", "-C", str(folder), f"CC={COMPILER}", "CFLAGS=-O0",
+    build = subprocess.run(["make", "-j2", "-C", str(folder), f"CC={COMPILER}", "CFLAGS=-O0",
                             "WARNINGS=-Wall -Wextra -Werror"],
                            capture_output=True, text=True, timeout=600)
     assert build.returncode == 0, build.stderr[-2000:]
@@ -76,13 +83,16 @@ def run_raw(export, *arguments: str) -> subprocess.CompletedProcess:
                           env={}, timeout=120)
 
 
-def python_minimum_time(robot, task) -> float:
-    """The library's time_optimal stage 1 from poly4567, at the planner's N."""
+def python_time_optimal(robot, task) -> tuple[float, float]:
+    """The library's time_optimal from poly4567 at the planner's N: (its returned duration,
+    the minimum time T* of its stage 1), s."""
     warm = scara_ocp.plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
-    result = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(time_slack=0.0),
-                                 warm, scara_ocp.OcpSettings(intervals=N_TEST))
+    result = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(), warm,
+                                 scara_ocp.OcpSettings(intervals=N_TEST))
     assert result.ok, result.message
-    return result.minimum_time_s
+    assert result.smoothing is not None and result.smoothing.status.value == "ok", \
+        result.message
+    return result.duration, result.minimum_time_s
 
 
 def random_tasks(robot, count: int, seed: int = 3) -> list[scara_ocp.PickAndPlace]:
@@ -115,25 +125,32 @@ def parse(run: subprocess.CompletedProcess, tmp_path) -> tuple[float, int, dict]
 
 
 @needs_compiler
-def test_duration_equals_python_minimum_time(planner, tmp_path):
+def test_durations_equal_python_time_optimal(planner, tmp_path):
     robot, export = planner
-    tasks = [scara_ocp.standard_cycle(robot)] + random_tasks(robot, RANDOM_TASKS)
+    tasks = [scara_ocp.standard_cycle(robot)] + random_tasks(robot, RANDOM_TASKS[robot.name])
     if robot.name in NEAR_THE_RAIL:
         tasks.append(NEAR_THE_RAIL[robot.name])
     for k, task in enumerate(tasks):
-        run = run_plan(export, task)
-        assert run.returncode == 0, f"task {k}: {run.stderr}"
-        duration, status, _ = parse(run, tmp_path)
-        assert status == 0
-        assert duration == pytest.approx(python_minimum_time(robot, task), rel=DURATION_RTOL), \
+        smoothed, fastest = run_plan(export, task), run_plan(export, task, "--minimum-time")
+        assert smoothed.returncode == 0 and fastest.returncode == 0, \
+            f"task {k}: {smoothed.stderr} {fastest.stderr}"
+        duration, minimum = parse(smoothed, tmp_path)[0], parse(fastest, tmp_path)[0]
+        expected_duration, expected_minimum = python_time_optimal(robot, task)
+        assert minimum == pytest.approx(expected_minimum, rel=DURATION_RTOL), f"task {k}: {task}"
+        assert duration == pytest.approx(expected_duration, rel=DURATION_RTOL), \
             f"task {k}: {task}"
+        # Stage 2 keeps within its bound, T / T* <= 1 + δ, to the solver's row tolerance.
+        assert 1.0 - FEASIBILITY_TOLERANCE <= duration / minimum \
+            <= 1.0 + TIME_SLACK + FEASIBILITY_TOLERANCE
 
 
 @needs_compiler
-def test_samples_pass_the_python_verification(planner, tmp_path):
+@pytest.mark.parametrize("stages", ["both", "minimum_time"])
+def test_samples_pass_the_python_verification(planner, tmp_path, stages):
     robot, export = planner
     task = random_tasks(robot, 1, seed=11)[0]
-    run = run_plan(export, task, "--csv")
+    run = run_plan(export, task, "--csv", *(["--minimum-time"] if stages == "minimum_time"
+                                            else []))
     assert run.returncode == 0, run.stderr
     duration, _, columns = parse(run, tmp_path)
     names = robot.joint_names
@@ -150,6 +167,8 @@ def test_samples_pass_the_python_verification(planner, tmp_path):
     trajectory = Trajectory(float(t[-1]), piecewise_constant_jerk(t, q, qd, qdd, jerk), t, tau)
     report = scara_ocp.verify(carried, trajectory, robot.limits, simulate=False, mujoco=False)
     assert report["max_limit_violation"] <= VIOLATION_TOLERANCE, report["violations"]
+    if robot.description.has_drives:  # the drive kinds are verified too
+        assert {"envelope", "motor_speed", "thermal"} <= set(report["honours"])
     position = carried.fk(q[[0, -1]])[0]
     np.testing.assert_allclose(position, [task.pick, task.place], atol=1e-6)
 
@@ -220,15 +239,45 @@ def bad_arguments(case: str, robot) -> list[str]:
 
 
 @needs_compiler
+@pytest.mark.parametrize("stages", ["both", "minimum_time"])
 @pytest.mark.parametrize("case", list(BAD_INPUTS), ids=list(BAD_INPUTS))
-def test_bad_input_returns_a_status_and_one_line(planner, case):
+def test_bad_input_returns_a_status_and_one_line(planner, case, stages):
     robot, export = planner
-    run = run_raw(export, *bad_arguments(case, robot))
+    run = run_raw(export, *bad_arguments(case, robot),
+                  *(["--minimum-time"] if stages == "minimum_time" else []))
     _, status, needle = BAD_INPUTS[case]
     assert run.returncode == status  # a status, not a signal (negative) or a crash
     assert len(run.stderr.strip().splitlines()) == 1 and needle in run.stderr, run.stderr
     if needle not in ("pick_y", "usage"):  # refused by the planner, not by plan's parser
         assert run.stdout.strip().split()[1] == str(status)
+
+
+@needs_compiler
+@pytest.mark.parametrize("function", ["plan", "plan_minimum_time", "initial_guess"])
+def test_null_pointers_return_invalid_input(planner, function):
+    # The C API called with NULL where an array belongs: status 1 (invalid input), and
+    # with a result to fill, a message naming the argument; never a crash.
+    _, export = planner
+    library = ctypes.CDLL(str(export.shared_library))
+    entry = library[f"{export.prefix}_{function}"]
+    vector = ctypes.c_double * 3
+    pick, place = vector(0.4, -0.1, 0.1), vector(0.4, 0.1, 0.1)
+    lift, payload = ctypes.c_double(0.025), ctypes.c_double(0.0)
+    result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct
+    if function == "initial_guess":
+        w, scale = np.zeros(export.variables), ctypes.c_double()
+        pointer = w.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        calls = {"pick, place": (None, place, lift, payload, pointer, ctypes.byref(scale), result),
+                 "w, time_scale": (pick, place, lift, payload, None, None, result),
+                 None: (pick, place, lift, payload, pointer, ctypes.byref(scale), None)}
+    else:
+        calls = {"pick, place": (pick, None, lift, payload, result),
+                 None: (pick, place, lift, payload, None)}
+    for needle, arguments in calls.items():
+        assert entry(*arguments) == 1
+        if needle is not None:
+            message = ctypes.string_at(ctypes.addressof(result) + ctypes.sizeof(ctypes.c_int))
+            assert needle.encode() in message, message
 
 
 def test_affine_fit_refuses_a_term_it_cannot_compute():
@@ -248,12 +297,6 @@ def test_affine_fit_refuses_a_term_it_cannot_compute():
     fitted = _fit("lbg", features, values, reference)
     assert fitted.evaluate(task_features(task, 0.8))[0] == pytest.approx(
         2.0 * task.pick[0] - 0.5 / 0.8, rel=1e-12)
-
-
-def test_refuses_a_robot_with_drives(tmp_path):
-    with pytest.raises(ScaraOcpError, match=r"irb910sc_drives has drives \(\[joints.drive\]\); "
-                                            r"the C planner does not model them yet"):
-        export_planner(scara_ocp.load_robot("irb910sc_drives"), tmp_path / "d", intervals=12)
 
 
 def test_refuses_a_robot_without_closed_form_ik(tmp_path):
