@@ -321,8 +321,17 @@ def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
             "acceleration_units": units("acceleration"), "effort_units": units("effort")}
 
 
+PLANNER_PARTS = {"inverse_kinematics": "planner_ik.c", "initial_guess": "planner_guess.c",
+                 "nlp_numbers": "planner_numbers.c"}
+"""The parts of planner.c, each written in where planner.c names it (one C file, so
+that the data header's tables are defined once)."""
+
+
 def _template(name: str, fields: dict[str, str]) -> str:
     text = resources.files("scara_ocp.export").joinpath("planner_c", name).read_text()
+    if name == "planner.c":
+        fields = {**fields, **{key: _template(part, fields).rstrip("\n")
+                               for key, part in PLANNER_PARTS.items()}}
     text = re.sub(r"@(\w+)@", lambda match: fields[match.group(1)], text)
     return text
 

@@ -124,24 +124,57 @@ def parse(run: subprocess.CompletedProcess, tmp_path) -> tuple[float, int, dict]
     return float(duration), int(status), columns
 
 
+class ResultHead(ctypes.Structure):
+    """The first fields of ``<prefix>_plan_result`` (<prefix>_planner.h), in its order."""
+
+    _fields_ = [("status", ctypes.c_int), ("message", ctypes.c_char * 200),
+                ("duration_s", ctypes.c_double), ("minimum_time_s", ctypes.c_double)]
+
+
+def plan_in_c(export, task, function: str = "plan") -> ResultHead:
+    """``<prefix>_<function>`` through the shared library: one call gives T and T*."""
+    library = ctypes.CDLL(str(export.shared_library))
+    result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct
+    vector = ctypes.c_double * 3
+    status = library[f"{export.prefix}_{function}"](
+        vector(*task.pick), vector(*task.place), ctypes.c_double(task.lift),
+        ctypes.c_double(task.payload), result)
+    head = ResultHead.from_buffer_copy(result.raw[:ctypes.sizeof(ResultHead)])
+    assert status == head.status
+    return head
+
+
 @needs_compiler
-def test_durations_equal_python_time_optimal(planner, tmp_path):
+def test_durations_equal_python_time_optimal(planner):
     robot, export = planner
     tasks = [scara_ocp.standard_cycle(robot)] + random_tasks(robot, RANDOM_TASKS[robot.name])
     if robot.name in NEAR_THE_RAIL:
         tasks.append(NEAR_THE_RAIL[robot.name])
     for k, task in enumerate(tasks):
-        smoothed, fastest = run_plan(export, task), run_plan(export, task, "--minimum-time")
-        assert smoothed.returncode == 0 and fastest.returncode == 0, \
-            f"task {k}: {smoothed.stderr} {fastest.stderr}"
-        duration, minimum = parse(smoothed, tmp_path)[0], parse(fastest, tmp_path)[0]
+        result = plan_in_c(export, task)
+        assert result.status == 0, f"task {k}: {result.message}"
         expected_duration, expected_minimum = python_time_optimal(robot, task)
-        assert minimum == pytest.approx(expected_minimum, rel=DURATION_RTOL), f"task {k}: {task}"
-        assert duration == pytest.approx(expected_duration, rel=DURATION_RTOL), \
+        assert result.minimum_time_s == pytest.approx(expected_minimum, rel=DURATION_RTOL), \
+            f"task {k}: {task}"
+        assert result.duration_s == pytest.approx(expected_duration, rel=DURATION_RTOL), \
             f"task {k}: {task}"
         # Stage 2 keeps within its bound, T / T* <= 1 + δ, to the solver's row tolerance.
-        assert 1.0 - FEASIBILITY_TOLERANCE <= duration / minimum \
+        assert 1.0 - FEASIBILITY_TOLERANCE <= result.duration_s / result.minimum_time_s \
             <= 1.0 + TIME_SLACK + FEASIBILITY_TOLERANCE
+
+
+@needs_compiler
+def test_plan_minimum_time_is_stage_one(planner, tmp_path):
+    # plan --minimum-time (<prefix>_plan_minimum_time, no Python in the process) returns
+    # the minimum time T* that the two-stage plan reports, and its motion.
+    robot, export = planner
+    task = scara_ocp.standard_cycle(robot)
+    run = run_plan(export, task, "--minimum-time")
+    assert run.returncode == 0, run.stderr
+    both = plan_in_c(export, task)
+    assert parse(run, tmp_path)[0] == pytest.approx(both.minimum_time_s, rel=1e-12)
+    assert plan_in_c(export, task, "plan_minimum_time").duration_s == pytest.approx(
+        both.minimum_time_s, rel=1e-12)
 
 
 @needs_compiler

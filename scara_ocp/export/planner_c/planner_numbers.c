@@ -1,0 +1,125 @@
+/* The NLP's numbers: bounds, parameters and the packed guess, part of @prefix@_planner.c
+ * (scara_ocp/export/planner_c/planner_numbers.c). */
+
+/* ------------------------------------------------------------------ the NLP's numbers */
+
+/* The NLP's node times: three uniform phases (multiple_shooting.node_times). */
+static void node_times(const double phase_durations[3], double t[NI + 1])
+{
+  double start = 0.0;
+  int phase, k, node = 1;
+  t[0] = 0.0;
+  for (phase = 0; phase < 3; ++phase) {
+    for (k = 1; k <= PHASES[phase]; ++k) t[node++] = start + phase_durations[phase] * k / PHASES[phase];
+    start += phase_durations[phase];
+  }
+}
+
+static void affine(const double *constant, const struct @prefix@_term *terms, int count,
+                   int size, const double *features, double *values)
+{
+  int k;
+  memcpy(values, constant, sizeof(double) * size);
+  for (k = 0; k < count; ++k) values[terms[k].entry] += terms[k].coefficient * features[terms[k].feature];
+}
+
+/* One stage's NLP: its time scale (s), bounds, parameters and initial guess. */
+struct problem {
+  double time_scale;
+  int rows;  /* N_ROWS or N_SMOOTH_ROWS */
+  double lbx[N_VARIABLES], ubx[N_VARIABLES], lbg[N_ROWS_MAX], ubg[N_ROWS_MAX], p[N_PARAMETERS];
+  double w0[N_VARIABLES];
+};
+
+/* The task's features (task_dependence.task_features); yaws NULL for stage 1. */
+static void task_features(const double pick[3], const double place[3], double lift,
+                          double payload, double time_scale, const double *yaws,
+                          double features[N_SMOOTHING_FEATURES])
+{
+  int k;
+  features[0] = 1.0;
+  for (k = 0; k < 3; ++k) {
+    features[1 + k] = pick[k];
+    features[4 + k] = place[k];
+  }
+  features[7] = lift;
+  features[8] = fmax(pick[2], place[2]) + lift;
+  features[9] = payload;
+  features[10] = time_scale;
+  features[11] = 1.0 / time_scale;
+  features[12] = yaws != NULL ? yaws[0] : 0.0;
+  features[13] = yaws != NULL ? yaws[1] : 0.0;
+}
+
+static void stage_one_numbers(const double *features, struct problem *problem)
+{
+  problem->rows = N_ROWS;
+  affine(LBX_CONSTANT, LBX_TERMS, LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
+  affine(UBX_CONSTANT, UBX_TERMS, UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
+  affine(LBG_CONSTANT, LBG_TERMS, LBG_TERM_COUNT, N_ROWS, features, problem->lbg);
+  affine(UBG_CONSTANT, UBG_TERMS, UBG_TERM_COUNT, N_ROWS, features, problem->ubg);
+  affine(P_CONSTANT, P_TERMS, P_TERM_COUNT, N_PARAMETERS, features, problem->p);
+}
+
+static void smoothing_numbers(const double *features, struct problem *problem)
+{
+  problem->rows = N_SMOOTH_ROWS;
+  affine(SMOOTH_LBX_CONSTANT, SMOOTH_LBX_TERMS, SMOOTH_LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
+  affine(SMOOTH_UBX_CONSTANT, SMOOTH_UBX_TERMS, SMOOTH_UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
+  affine(SMOOTH_LBG_CONSTANT, SMOOTH_LBG_TERMS, SMOOTH_LBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->lbg);
+  affine(SMOOTH_UBG_CONSTANT, SMOOTH_UBG_TERMS, SMOOTH_UBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->ubg);
+  affine(SMOOTH_P_CONSTANT, SMOOTH_P_TERMS, SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, problem->p);
+}
+
+/* Transcription.pack: the scaled variables from the nodes' physical values, with the
+ * jerk on each interval the difference of its accelerations (Transcription.initial_guess),
+ * the yaw-step slacks the steps' magnitudes and the travel their running sum, and the
+ * thermal states the running Simpson sums of (tau_m / tau_rated)^2 over the time scale. */
+static void pack(struct problem *problem, const double t[NI + 1], const double q[][NJ],
+                 const double qd[][NJ], const double qdd[][NJ],
+                 const double phase_durations[3], const double yaws[2], double payload,
+                 struct work *work)
+{
+  double travel = 0.0, heat[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
+  int k, j;
+  for (j = 0; j < THERMAL_COUNT; ++j) heat[j] = 0.0;
+  for (k = 0; k <= NI; ++k) {
+    double *state = problem->w0 + k * (STATE_SIZE + CONTROL_SIZE);
+    for (j = 0; j < NJ; ++j) {
+      state[STATE_Q + j] = q[k][j];
+      state[STATE_QD + j] = qd[k][j] / problem->p[P_VELOCITY_SCALE + j];
+      state[STATE_QDD + j] = qdd[k][j] / problem->p[P_ACCELERATION_SCALE + j];
+    }
+    for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = phase_durations[j] / problem->time_scale;
+    state[STATE_YAWS] = yaws[0];
+    state[STATE_YAWS + 1] = yaws[1];
+    state[STATE_TRAVEL] = travel;
+    for (j = 0; j < THERMAL_COUNT; ++j) state[STATE_THERMAL + j] = heat[j];
+    if (k < NI) {
+      double *control = state + STATE_SIZE, jerk[NJ], steps[YAW_STEP_COUNT], h = t[k + 1] - t[k],
+             interval_travel = 0.0, loads[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
+      for (j = 0; j < CONTROL_SIZE; ++j) control[j] = 0.0;
+      for (j = 0; j < NJ; ++j) {
+        jerk[j] = (qdd[k + 1][j] - qdd[k][j]) / h;
+        control[CONTROL_JERK + j] = jerk[j] / problem->p[P_JERK_SCALE + j];
+      }
+      work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
+      work->arg[3] = jerk; work->arg[4] = &h;
+      work->res[0] = steps;
+      @prefix@_plan_yaw_steps(work->arg, work->res, work->iw, work->w, 0);
+      for (j = 0; j < YAW_STEP_COUNT; ++j) {
+        control[CONTROL_YAW_STEPS + j] = fabs(steps[j]);
+        interval_travel += fabs(steps[j]);
+      }
+      travel += interval_travel;
+      if (THERMAL_COUNT > 0) {
+        work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
+        work->arg[3] = jerk; work->arg[4] = &h; work->arg[5] = &payload;
+        work->res[0] = loads;
+        @prefix@_plan_thermal_step(work->arg, work->res, work->iw, work->w, 0);
+        for (j = 0; j < THERMAL_COUNT; ++j) heat[j] += loads[j] / problem->time_scale;
+      }
+    }
+  }
+  for (k = 0; k < N_VARIABLES; ++k) problem->w0[k] = clip(problem->w0[k], problem->lbx[k], problem->ubx[k]);
+}
