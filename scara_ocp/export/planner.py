@@ -6,24 +6,30 @@ the CasADi wheel (its path found now, set as the rpath), so that neither needs P
 
 ``<prefix>_planner.h``
     The API: ``int <prefix>_plan(const double pick[3], const double place[3], double lift,
-    double payload, <prefix>_plan_result *out)``, the result struct and the status codes.
+    double payload, <prefix>_plan_result *out)`` (both stages of ``time_optimal``),
+    ``<prefix>_plan_minimum_time`` (stage 1 only), the result struct and the status codes.
 ``<prefix>_planner.c``
-    The closed-form IK, the poly4567 initial guess, the bounds, the solver call and the
-    unpacking (hand-written, ``scara_ocp/export/planner_c/planner.c``).
+    The closed-form IK, the poly4567 initial guess (with a robot's drives), the bounds,
+    the solver calls and the unpacking (hand-written, ``scara_ocp/export/planner_c/``).
 ``<prefix>_planner_data.h``
-    The numbers: limits, the IK layout, the NLP's sizes and layout, and its bounds and
-    parameters as affine maps of the task (:mod:`scara_ocp.export.task_dependence`).
+    The numbers: limits, drives, the IK layout, the NLPs' sizes and layout, and their
+    bounds and parameters as affine maps of the task (:mod:`scara_ocp.export.task_dependence`).
 ``<prefix>_nlp.c``, ``<prefix>_nlp.h``
-    CasADi's C of the library's own multiple-shooting NLP (its mapped stage functions,
-    derivatives and IPOPT call) and of the inverse dynamics.
+    CasADi's C of the library's own multiple-shooting NLP of stage 1 (its mapped stage
+    functions, derivatives and IPOPT call) and of the small functions the guess calls
+    (inverse dynamics, friction, yaw steps, thermal step).
+``<prefix>_smooth_nlp.c``, ``<prefix>_smooth_nlp.h``
+    The same for the smoothing stage's NLP (``T ≤ (1 + δ)·T*``, end yaws fixed).
 ``plan.c``, ``Makefile``
 
-The NLP is the library's, built by
+The NLPs are the library's, built by
 :func:`~scara_ocp.planning.ocp.multiple_shooting.build_multiple_shooting` with the solver
 options of :func:`~scara_ocp.planning.ocp.compiled.solver_options`: a change to the
-formulation flows into the next export. The planner solves stage 1 of ``time_optimal``
-(the minimum time T*), not the smoothing stage after it, and leaves the tool yaw free at
-both ends. This module writes text and runs no compiler.
+formulation flows into the next export. As ``time_optimal``, the planner leaves the tool
+yaw free at both ends in stage 1 and smooths the motion from the stage-1 optimum in
+stage 2 (:func:`scara_ocp.planning.ocp.solve.solve_ocp`'s ``_smooth``). Whole cycles
+(stop sequences), keep-out zones and given end yaws are not exported. This module writes
+text and runs no compiler.
 """
 
 from __future__ import annotations
@@ -103,7 +109,10 @@ class PlannerExport:
 
 def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
                    prefix: str | None = None, force: bool = False) -> PlannerExport:
-    """Write the robot's time-optimal planner as C: NLP, solver call, IK, guess, Makefile.
+    """Write the robot's time-optimal planner as C: NLPs, solver calls, IK, guess, Makefile.
+
+    The planner plans one pick and place (``time_optimal``'s two stages, or stage 1
+    alone); a whole cycle of stops is not exported yet (plan it in Python).
 
     Parameters
     ----------
@@ -126,10 +135,10 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     InvalidSetting
         If ``intervals`` is out of range.
     ScaraOcpError
-        If the robot has drives (their friction is not in the C guess), the prefix is
-        not a C identifier, ``out_dir`` exists without ``force``, the
-        CasADi wheel has no IPOPT headers and library, or the NLP's bounds depend on the
-        task in a way the C planner cannot compute (the message names the rows).
+        If the prefix is not a C identifier, ``out_dir`` exists without ``force``, the
+        CasADi wheel has no IPOPT headers and library, an NLP's stage layout is not the
+        one the C guess fills, or the NLPs' bounds depend on the task in a way the C
+        planner cannot compute (the message names the rows).
     """
     if not isinstance(robot, Robot):
         raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
