@@ -63,7 +63,7 @@ def main() -> None:
                                        robot.limits)
         result = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(), warm,
                                      scara_ocp.OcpSettings(intervals=args.N))
-        minimum, duration = result.details["minimum_time_s"], result.duration
+        minimum, duration = result.minimum_time_s, result.duration
         c_minimum, c_duration = fastest[0][0], both[0][0]
         print(f"{name:16s} {exported:8.1f} {built:7.1f} {c_minimum:10.6f} {minimum:10.6f} "
               f"{c_minimum / minimum - 1:8.1e} {c_duration:10.6f} {duration:10.6f} "
