@@ -27,7 +27,7 @@ from ..errors import UnreachableError
 from ..model.robot import Robot
 from .keep_out import zones_as_dict
 from .short_way import short_way
-from .via_points import check_zones, on_a_branch, reachable_yaw
+from .via_points import check_zones, on_a_branch, reachable_yaw, three_coordinates
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
 YAW_TOLERANCE = math.radians(20.0)
@@ -71,8 +71,8 @@ class PickAndPlace:
     def __post_init__(self):
         check_zones(self, {"pick": self.pick, "place": self.place})
         for label in ("pick", "place"):
-            value = np.asarray(getattr(self, label), dtype=float)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
+            value = three_coordinates(getattr(self, label))
+            if value is None:
                 raise ValueError(f"{label}: expected 3 finite coordinates (m), "
                                  f"got {getattr(self, label)!r}")
             object.__setattr__(self, label, tuple(float(v) for v in value))
@@ -234,8 +234,8 @@ class Stop:
     payload: float = 0.0
 
     def __post_init__(self):
-        value = np.asarray(self.position, dtype=float)
-        if value.shape != (3,) or not np.all(np.isfinite(value)):
+        value = three_coordinates(self.position)
+        if value is None:
             raise ValueError(f"position: expected 3 finite coordinates (m), "
                              f"got {self.position!r}")
         object.__setattr__(self, "position", tuple(float(v) for v in value))

@@ -20,6 +20,16 @@ from ..model.robot import Robot
 from .keep_out import Box, Cylinder, body_part, clearances
 
 
+def three_coordinates(value: Any) -> np.ndarray | None:
+    """``value`` as a (3,) float array (m), or None if it is not three finite numbers (a
+    string among them included, which numpy would refuse with a message of its own)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return array if array.shape == (3,) and np.all(np.isfinite(array)) else None
+
+
 def check_zones(task: Any, points: dict[str, Any]) -> None:
     """Normalise ``task.keep_out`` to a tuple of zones; refuse one that contains a point.
 
@@ -41,9 +51,10 @@ def check_zones(task: Any, points: dict[str, Any]) -> None:
         if not isinstance(zone, (Cylinder, Box)):
             raise ValueError(f"keep_out[{k}]: expected a Cylinder or a Box, got {zone!r}")
         for label, point in points.items():
-            if np.asarray(point, dtype=float).shape == (3,) and zone.contains(point):
+            point = three_coordinates(point)
+            if point is not None and zone.contains(point):
                 raise ValueError(f"keep_out[{k}]: the {zone.describe()} contains {label} at "
-                                 f"{list(point)} m")
+                                 f"{point.tolist()} m")
     object.__setattr__(task, "keep_out", zones)
 
 
