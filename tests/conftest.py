@@ -13,6 +13,8 @@ from scara_ocp.model.drives import Drive
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_acceleration
 
 ROBOT_NAMES = ("seed", "irb910sc")
+DESK_SCARA = Path(__file__).resolve().parents[1] / "examples" / "data" / "desk_scara.toml"
+"""The example robot file of a robot without a documented standard cycle (R-R-P-R)."""
 
 
 @pytest.fixture(scope="session", params=ROBOT_NAMES, ids=ROBOT_NAMES)

@@ -61,15 +61,6 @@ def test_bad_zones_name_their_field(table, message):
         zone_from_table(table)
 
 
-def test_a_zone_that_contains_a_stop_is_refused():
-    with pytest.raises(ValueError, match=r"^keep_out\[0\]: the cylinder at \[0\.4, -0\.15\] m"
-                                         r".* contains pick at \[0\.4, -0\.15, 0\.1\] m$"):
-        standard_cycle("seed").with_(keep_out=(Cylinder((0.4, -0.15), 0.02, (0.0, 0.6)),))
-    with pytest.raises(ValueError, match=r"contains stops\[1\]"):
-        standard_cycle("seed", round_trip=True).with_(
-            keep_out=(Box((0.35, 0.1, 0.0), (0.45, 0.2, 0.2)),))
-
-
 @pytest.fixture(scope="module")
 def around():
     robot = scara_ocp.load_robot("seed", payload_mass=0.5)

@@ -21,6 +21,8 @@ from scara_ocp.results_io import read_csv_columns  # noqa: E402
 from scara_ocp.viz.animation import (animate, effort_bars, frame_times, read_summary,  # noqa: E402
                                  read_track, sample_indices, side_by_side)
 
+from conftest import DESK_SCARA  # noqa: E402
+
 PROBLEM = Path(__file__).resolve().parents[2] / "problems" / "seed_standard_cycle.toml"
 METHODS = ("poly4567", "time_optimal")
 
@@ -113,9 +115,6 @@ def test_auto_format_follows_ffmpeg(study_dir, tmp_path):
     else:
         with pytest.raises(scara_ocp.ScaraOcpError, match="mp4: needs ffmpeg"):
             animate(study_dir, out=tmp_path, video="mp4")
-
-
-DESK_SCARA = Path(__file__).resolve().parents[2] / "examples" / "data" / "desk_scara.toml"
 
 
 def test_animate_a_custom_robot(tmp_path):
