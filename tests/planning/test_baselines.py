@@ -2,9 +2,10 @@
 
 Every check is independent of the method under test: closed forms of single-joint
 moves, limits re-checked on a uniform 1 kHz (or denser) resampling with our inverse
-dynamics, toppra's own torque constraint, and the methods against each other. The
-waypoints are joint configurations chosen inside the limits (no IK): pick, the pick
-with the quill raised 25 mm, the place with the quill raised, the place.
+dynamics, and the methods against each other (TOPP-RA's torque rows against toppra's
+own constraint: tests/planning/test_toppra_torque.py). The waypoints are joint
+configurations chosen inside the limits (no IK): pick, the pick with the quill raised
+25 mm, the place with the quill raised, the place.
 """
 
 import dataclasses
@@ -219,25 +220,6 @@ def test_toppra_rail_bang_bang_closed_form(payload):
     d, force, mass = abs(end[j] - start[j]), limits.magnitude("effort")[j], 3.0 + payload
     acceleration = min(force / mass, limits.magnitude("acceleration")[j])
     assert result.duration == pytest.approx(2 * np.sqrt(d / acceleration), rel=1e-4)
-
-
-@needs_toppra
-def test_toppra_batched_torque_constraint_matches_toppra(robot):
-    # Our batched coefficients equal toppra's own per-point JointTorqueConstraint.
-    import toppra
-    import toppra.constraint as constraint
-    from scara_ocp.planning.baselines.toppra_torque import torque_constraint
-    waypoints = pick_and_place_waypoints(robot)
-    path = toppra.SplineInterpolator([0.0, 1.0], waypoints[1:3])
-    grid = np.linspace(0.0, 1.0, 21)
-    scheme = constraint.DiscretizationType.Interpolation
-    reference = constraint.JointTorqueConstraint(
-        robot.inverse_dynamics, robot.limits.effort, np.zeros(robot.n_joints), scheme)
-    ours = torque_constraint(robot, robot.limits.effort, scheme,
-                                      waypoints[2] - waypoints[1], np.ones(grid.size))
-    for expected, got in zip(reference.compute_constraint_params(path, grid)[:5],
-                             ours.compute_constraint_params(path, grid)[:5]):
-        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
 
 
 @needs_toppra
