@@ -1,6 +1,6 @@
-"""Tests of scara_ocp/planning/keep_out.py and planning/ocp/keep_out_rows.py: the zones'
-distances against closed forms, their validation, and an OCP that goes around a column
-which the straight transfer goes through."""
+"""Tests of scara_ocp/planning/keep_out.py: the zones' distances against closed forms, their
+validation, the links' geometry, and a straight transfer through a column (the OCP that
+goes around it: tests/planning/test_keep_out_rows.py)."""
 
 import math
 
@@ -62,37 +62,20 @@ def test_bad_zones_name_their_field(table, message):
 
 
 @pytest.fixture(scope="module")
-def around():
+def straight():
     robot = scara_ocp.load_robot("seed", payload_mass=0.5)
     task = standard_cycle(robot, payload=0.5).with_(keep_out=(COLUMN,))
-    straight = scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
-    result = scara_ocp.solve_ocp(robot, task, robot.limits,
-                                 scara_ocp.TimeOptimal(time_slack=0.0), straight,
-                                 scara_ocp.OcpSettings(intervals=20))
-    return robot, task, straight, result
+    return robot, task, scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
 
 
-def test_the_straight_transfer_hits_the_column(around):
-    robot, task, straight, _ = around
+def test_the_straight_transfer_hits_the_column(straight):
+    robot, task, straight = straight
     samples = straight.trajectory.sample(1000.0)
     figures = clearance_figures(robot, task.keep_out, samples["t"], samples["q"])
     # The forearm (θ3's link, 30 mm radius) passes through the column's axis side: the
     # tool runs along x = 0.40 m, 40 mm from the axis, i.e. on the column's surface.
     assert figures["min_clearance_m"] == pytest.approx(-0.03, abs=1e-9)
     assert figures["clearance"]["part"] == "link theta3"
-
-
-def test_the_ocp_goes_around_the_column(around):
-    robot, task, _, result = around
-    assert result.ok, result.message
-    report = scara_ocp.verify_result(robot, result, robot.limits, task=task,
-                                     mujoco=False).verification
-    # Outside on the 1 kHz resampling, not only at the nodes, where it keeps 5 mm.
-    assert report["min_clearance_m"] >= 0.0, report["clearance"]
-    samples = result.trajectory.sample(1000.0)
-    values = clearance_figures(robot, task.keep_out, result.t, result.q)
-    assert values["min_clearance_m"] >= 0.005 - 1e-7   # the margin, to IPOPT's tolerance
-    assert robot.fk(samples["q"])[0][:, 0].min() < 0.40   # it moved in, towards the base
 
 
 def test_link_radius_comes_from_the_robot_file(tmp_path):

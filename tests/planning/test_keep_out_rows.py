@@ -1,0 +1,107 @@
+"""Tests of scara_ocp/planning/ocp/keep_out_rows.py: the clearance rows appended to a
+hand-built stand-in of a transcription (three nodes of the seed's joint positions), read
+back against the numeric clearances of planning/keep_out.py, and an OCP that goes around a
+column the straight transfer goes through."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import scara_ocp
+from scara_ocp.planning.keep_out import Box, Cylinder, clearances
+from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M, add_keep_out_rows
+from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.verification.clearance import clearance_figures
+
+COLUMN = Cylinder((0.44, 0.0), 0.04, (0.0, 0.6))   # m: where the seed's transfer passes
+ZONES = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
+NODES = np.array([[-0.1, 0.3, 1.2, 0.15], [0.0, 0.0, 0.5, 0.10], [0.1, -0.4, 1.6, 0.05]])
+
+
+class StandIn:
+    """What the rows need of a transcription: its NLP, row bounds and groups, and where
+    node k's joint positions are (here w = [q_0, q_1, q_2], one existing row)."""
+
+    def __init__(self, symbolic=False):
+        w = ca.SX.sym("w", NODES.size)
+        nlp = {"x": w, "f": ca.sumsqr(w), "g": w[0]}
+        self.intervals = NODES.shape[0] - 1
+        self.lbg, self.ubg = np.array([-1.0]), np.array([1.0])
+        self.equality = [False]
+        self.constraint_groups = [("existing", 0, slice(0, 1))]
+        if symbolic:       # a compiled transcription: its NLP must be rebuilt symbolically
+            self.nlp = None
+            self.symbolic = lambda: nlp
+        else:
+            self.nlp = nlp
+
+    def positions_at(self, w, k):
+        return w[4 * k:4 * k + 4]
+
+
+@pytest.fixture(scope="module")
+def seed():
+    return scara_ocp.load_robot("seed")
+
+
+@pytest.mark.parametrize("symbolic", [False, True], ids=["nlp", "symbolic"])
+def test_rows_at_every_node_are_the_clearances(seed, symbolic):
+    transcription = StandIn(symbolic)
+    add_keep_out_rows(transcription, seed, ZONES)
+    g = ca.Function("g", [transcription.nlp["x"]], [transcription.nlp["g"]])
+    values = np.array(g(NODES.ravel())).ravel()
+    groups = transcription.constraint_groups
+    assert groups[0] == ("existing", 0, slice(0, 1))
+    assert [(name, node) for name, node, _ in groups[1:]] == [("keep-out", k) for k in range(3)]
+    # Contiguous, one block per node, bounded below by the margin and above by nothing.
+    assert groups[1][2].start == 1 and groups[-1][2].stop == values.size
+    assert all(a[2].stop == b[2].start for a, b in zip(groups[1:], groups[2:]))
+    assert transcription.lbg.tolist() == [-1.0] + [KEEP_OUT_MARGIN_M] * (values.size - 1)
+    assert transcription.ubg[0] == 1.0 and np.all(np.isinf(transcription.ubg[1:]))
+    assert transcription.equality == [False] * values.size
+    assert values[0] == NODES[0, 0]                       # the existing row is kept
+    # Each node's smallest row is the numeric clearance of its configuration (2e-6 m:
+    # the rows' smoothing ε of the cylinder's distance).
+    numeric = clearances(ZONES, seed.link_vertices(NODES), seed.description.link_radius)
+    for k, (_, _, rows) in enumerate(groups[1:]):
+        assert values[rows].min() == pytest.approx(numeric[k].min(), abs=2e-6)
+
+
+def test_no_zones_leave_the_transcription_alone(seed):
+    transcription = StandIn()
+    nlp, lbg = transcription.nlp, transcription.lbg
+    add_keep_out_rows(transcription, seed, ())
+    assert transcription.nlp is nlp and transcription.lbg is lbg
+    assert transcription.constraint_groups == [("existing", 0, slice(0, 1))]
+
+
+def test_the_margin_is_the_lower_bound(seed):
+    transcription = StandIn()
+    add_keep_out_rows(transcription, seed, ZONES, margin=0.02)
+    assert set(transcription.lbg[1:].tolist()) == {0.02}
+
+
+@pytest.fixture(scope="module")
+def around():
+    robot = scara_ocp.load_robot("seed", payload_mass=0.5)
+    task = standard_cycle(robot, payload=0.5).with_(keep_out=(COLUMN,))
+    straight = scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    result = scara_ocp.solve_ocp(robot, task, robot.limits,
+                                 scara_ocp.TimeOptimal(time_slack=0.0), straight,
+                                 scara_ocp.OcpSettings(intervals=20))
+    return robot, task, straight, result
+
+
+def test_the_ocp_goes_around_the_column(around):
+    robot, task, _, result = around
+    assert result.ok, result.message
+    report = scara_ocp.verify_result(robot, result, robot.limits, task=task,
+                                     mujoco=False).verification
+    # Outside on the 1 kHz resampling, not only at the nodes, where it keeps 5 mm.
+    assert report["min_clearance_m"] >= 0.0, report["clearance"]
+    samples = result.trajectory.sample(1000.0)
+    values = clearance_figures(robot, task.keep_out, result.t, result.q)
+    assert values["min_clearance_m"] >= 0.005 - 1e-7   # the margin, to IPOPT's tolerance
+    assert robot.fk(samples["q"])[0][:, 0].min() < 0.40   # it moved in, towards the base
+
+
