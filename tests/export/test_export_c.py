@@ -239,18 +239,7 @@ def test_plain_signature_of_the_inverse_dynamics(tmp_path):
 
 
 # --------------------------------------------------------------------------- counts
-
-
-def test_operation_count_of_a_known_function():
-    x, y = ca.SX.sym("x"), ca.SX.sym("y")
-    shared = ca.sin(x) * y
-    function = ca.Function("f", [x, y], [shared + x / y, shared - 3.0 * ca.sqrt(y)],
-                           {"cse": True})
-    count = operation_count(function)
-    # sin, sqrt; the shared product and 3·sqrt; the division; + and −.
-    assert (count.additions, count.multiplications, count.divisions, count.elementary) == \
-        (2, 2, 1, 2)
-    assert count.operations == 7 and count.instructions == function.n_instructions()
+# (operation_count on hand-written functions: tests/export/test_functions.py)
 
 
 def test_every_function_reports_its_count(tmp_path):
@@ -262,12 +251,6 @@ def test_every_function_reports_its_count(tmp_path):
         assert exported_function.symbol in export.report()
     dynamics = export.function("inverse_dynamics").operations
     assert 0 < dynamics.operations < dynamics.instructions
-
-
-def test_operation_count_rejects_an_mx_function():
-    x = ca.MX.sym("x")
-    with pytest.raises(TypeError, match="expected an SX function, got MXFunction"):
-        operation_count(ca.Function("f", [x], [2 * x]))
 
 
 # --------------------------------------------------------------------------- errors
