@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+from dataclasses import replace
 import shutil
 import subprocess
 
@@ -62,14 +63,56 @@ def planner(request, tmp_path_factory):
         pytest.skip(f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
     folder = tmp_path_factory.mktemp("planner") / request.param
     export = export_planner(robot, folder, intervals=N_TEST)
-    # -O0: the NLP compiles in ~3 s instead of ~13 s at the Makefile's -O1 (same results;
-    # benchmarks/solvers.py builds at -O1 with -Werror and times it).
-    build = subprocess.run(["make", "-j2", "-C", str(folder), f"CC={COMPILER}", "CFLAGS=-O0",
-                            "WARNINGS=-Wall -Wextra -Werror"],
-                           capture_output=True, text=True, timeout=600)
-    assert build.returncode == 0, build.stderr[-2000:]
-    assert "warning" not in build.stderr.lower(), build.stderr[-2000:]
+    build(export)
     return robot, export
+
+
+def build(export) -> None:
+    # -O0: the NLPs compile in a few seconds each instead of ~13 s at the Makefile's -O1
+    # (same results; benchmarks/c_planner.py builds at -O1 with -Werror and times it).
+    run = subprocess.run(["make", "-j2", "-C", str(export.directory), f"CC={COMPILER}",
+                          "CFLAGS=-O0", "WARNINGS=-Wall -Wextra -Werror"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "warning" not in run.stderr.lower(), run.stderr[-2000:]
+
+
+# The irb910sc_drives with weaker drives (corner speed 5 % of the maximum, 20 % of the
+# peak and rated torques): its poly4567 guess is stretched on axis 1 for the envelope and
+# as a whole for the thermal limit (1.14x on the standard cycle with 3 kg), which no task
+# of the shipped drives needs (none of 300 random ones).
+WEAK_DRIVES = {"corner_speed": 0.05, "peak_torque": 0.2, "rated_torque": 0.2}
+
+
+@pytest.fixture(scope="module")
+def weak_drives_planner(tmp_path_factory):
+    if MISSING:
+        pytest.skip(f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
+    description = scara_ocp.load_robot("irb910sc_drives").description
+    drives = tuple(replace(d, corner_speed=WEAK_DRIVES["corner_speed"] * d.max_speed,
+                           peak_torque=WEAK_DRIVES["peak_torque"] * d.peak_torque,
+                           rated_torque=WEAK_DRIVES["rated_torque"] * d.rated_torque)
+                   for d in description.drives)
+    robot = scara_ocp.Robot(replace(description, drives=drives))
+    export = export_planner(robot, tmp_path_factory.mktemp("planner") / "weak",
+                            intervals=N_TEST, prefix="weak")
+    build(export)
+    return robot, export
+
+
+@needs_compiler
+def test_the_drive_stretches_of_the_guess_equal_the_library(weak_drives_planner):
+    robot, export = weak_drives_planner
+    task = scara_ocp.standard_cycle(robot, payload=3.0)
+    warm = scara_ocp.plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
+    assert "envelope axis1" in warm.message and warm.details["thermal_stretch"] > 1.0, \
+        warm.message  # the case this robot is for
+    check_initial_guess(robot, export, task)
+    result = plan_in_c(export, task)
+    expected_duration, expected_minimum = python_time_optimal(robot, task)
+    assert result.status == 0, result.message
+    assert result.minimum_time_s == pytest.approx(expected_minimum, rel=DURATION_RTOL)
+    assert result.duration_s == pytest.approx(expected_duration, rel=DURATION_RTOL)
 
 
 def run_plan(export, task: scara_ocp.PickAndPlace, *extra: str) -> subprocess.CompletedProcess:
