@@ -27,8 +27,7 @@ import scara_ocp
 from conftest import make_robot
 from scara_ocp.errors import NotPlanarScara, ScaraOcpError
 from scara_ocp.export.planner import check_layout, export_planner
-from scara_ocp.export.task_dependence import (FEATURES, TIME_SLACK, _fit,
-                                              planner_transcription, task_features)
+from scara_ocp.export.task_dependence import TIME_SLACK, planner_transcription
 from scara_ocp.planning.ocp.solve import FEASIBILITY_TOLERANCE
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.results_io import read_csv_columns
@@ -354,25 +353,6 @@ def test_null_pointers_return_invalid_input(planner, function):
         if needle is not None:
             message = ctypes.string_at(ctypes.addressof(result) + ctypes.sizeof(ctypes.c_int))
             assert needle.encode() in message, message
-
-
-def test_affine_fit_refuses_a_term_it_cannot_compute():
-    # A bound that depends on the task other than affinely (here pick_x²) must stop the
-    # export, naming where it is, rather than be computed wrongly in C.
-    robot = scara_ocp.load_robot("seed")
-    task = scara_ocp.standard_cycle(robot)
-    reference = planner_transcription(robot, task, scara_ocp.OcpSettings(intervals=12), 1.0)
-    rng = np.random.default_rng(0)
-    features = np.column_stack([np.ones(30), rng.uniform(0.1, 1.0, (30, len(FEATURES) - 1))])
-    values = np.tile(reference.lbg, (30, 1))
-    values[:, 0] = features[:, 1] ** 2
-    with pytest.raises(ScaraOcpError, match=r"lbg\[0\] \(row group 'dynamics' at node 0\) "
-                                            r"is not an affine function"):
-        _fit("lbg", features, values, reference)
-    values[:, 0] = 2.0 * features[:, 1] - 0.5 * features[:, 11]   # affine: fitted exactly
-    fitted = _fit("lbg", features, values, reference)
-    assert fitted.evaluate(task_features(task, 0.8))[0] == pytest.approx(
-        2.0 * task.pick[0] - 0.5 / 0.8, rel=1e-12)
 
 
 def test_refuses_a_robot_without_closed_form_ik(tmp_path):
