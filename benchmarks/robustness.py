@@ -1,6 +1,6 @@
 """Convergence of the time-optimal OCP on random reachable pick-and-place tasks.
 
-    python benchmarks/robustness.py [--tasks K] [--compile]
+    python benchmarks/robustness.py [--tasks K] [--compile] [--solvers ipopt,fatrop]
 
 For each built-in robot, K = 50 random tasks drawn with numpy default_rng(2026): a random
 joint configuration within the position limits for the pick and another for the place,
@@ -16,7 +16,9 @@ Yaw is free at both ends; payload 0.5 kg on the seed, 3 kg on the irb910sc. Each
 is solved time-optimally with the default settings (N = 100, IPOPT, multiple shooting),
 warm-started from poly4567; ``--compile`` uses the compiled NLP instead
 (``OcpSettings(compile=True)``, the same problem, compiled once per robot before the
-timed solves). Prints the convergence rate, median and worst solve time, every
+timed solves). ``--solvers`` names the solvers (``OcpSettings.solver``) to compare: each
+task is solved by each in turn, so that a change of the machine's load hits them all, and
+each gets its own table. Prints the convergence rate, median and worst solve time, every
 failure with its status and message, the tasks whose smoothing stage (stage 2 of
 time_optimal) failed, so that the stage-1 optimum was kept, and the worst yaw travel
 beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``).
@@ -89,33 +91,52 @@ def random_tasks(robot, count: int, rng: np.random.Generator):
     return tasks, rejected
 
 
-def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
+def robot_table(name: str, count: int, settings: OcpSettings | list[OcpSettings]) -> dict:
+    """One table per settings (one per solver), the tasks solved by each in turn."""
+    runs = [settings] if isinstance(settings, OcpSettings) else list(settings)
     robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
     rng = np.random.default_rng(SEED)
     tasks, rejected = random_tasks(robot, count, rng)
-    times, iterations, failures, unsmoothed, yaw_excess = [], [], [], [], []
+    records = [([], [], [], [], []) for _ in runs]
     for k, (task, waypoints) in enumerate(tasks):
         base = plan_poly4567(robot, waypoints, robot.limits)
-        if not base.ok:
-            failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
-            continue
-        result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
-        times.append(result.solve_time_s)
-        iterations.append(result.iterations)
-        if not result.ok:
-            failures.append((k, task, result.status, result.message))
-        else:
-            smoothing = result.smoothing.status if result.smoothing else None
-            if smoothing != "ok":
-                unsmoothed.append((k, smoothing))
-            figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])
-            yaw_excess.append(figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"]))
-        print(f"  {name} task {k:2d}: {result.status:15s} iter {result.iterations:4d} "
-              f"solve {result.solve_time_s:7.3f} s  T {result.duration if result.ok else float('nan'):.4f}",
-              file=sys.stderr, flush=True)
+        for run, record in zip(runs, records):
+            _solve_task(name, robot, k, task, base, run, *record)
+    return [_print_table(name, count, run, rejected, tasks, *record)
+            for run, record in zip(runs, records)][0]
+
+
+def _solve_task(name, robot, k, task, base, settings, times, iterations, failures,
+                unsmoothed, yaw_excess) -> None:
+    if not base.ok:
+        failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
+        return
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    times.append(result.solve_time_s)
+    iterations.append(result.iterations)
+    if not result.ok:
+        failures.append((k, task, result.status, result.message))
+    else:
+        smoothing = result.smoothing.status if result.smoothing else None
+        if smoothing != "ok":
+            unsmoothed.append((k, smoothing))
+        figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])
+        yaw_excess.append(figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"]))
+    print(f"  {name} task {k:2d} {settings.solver:6s}: {result.status:15s} "
+          f"iter {result.iterations:4d} solve {result.solve_time_s:7.3f} s  "
+          f"T {result.duration if result.ok else float('nan'):.6f} "
+          f"T* {result.minimum_time_s or float('nan'):.6f} by {result.details.get('solver')}"
+          # Stage 1's solver, in the smoothed result's message ("minimum time ... (fatrop ...").
+          + (", T* by fatrop" if "(fatrop converged" in result.message else "")
+          + (f" ({result.details['fallback']})" if "fallback" in result.details else ""),
+          file=sys.stderr, flush=True)
+
+
+def _print_table(name, count, settings, rejected, tasks, times, iterations, failures,
+                 unsmoothed, yaw_excess) -> dict:
     converged = count - len(failures)
     print(f"\n{name}: {count} random tasks (rng {SEED}), payload {PAYLOADS[name]} kg, "
-          f"time_optimal, N = 100, IPOPT, multiple shooting"
+          f"time_optimal, N = 100, {settings.solver}, multiple shooting"
           f"{' (compiled)' if settings.compile else ''}, warm start poly4567")
     print("rejected while drawing: " + (", ".join(f"{v} {k}" for k, v in rejected.items())
                                         or "none"))
@@ -139,6 +160,9 @@ def robot_table(name: str, count: int, settings: OcpSettings) -> dict:
 
 if __name__ == "__main__":
     count = int(sys.argv[sys.argv.index("--tasks") + 1]) if "--tasks" in sys.argv else 50
-    settings = OcpSettings(compile="--compile" in sys.argv)
+    solvers = sys.argv[sys.argv.index("--solvers") + 1].split(",") \
+        if "--solvers" in sys.argv else ["ipopt"]
+    settings = [OcpSettings(compile="--compile" in sys.argv, solver=solver)
+                for solver in solvers]
     for robot_name in PAYLOADS:
         robot_table(robot_name, count, settings)

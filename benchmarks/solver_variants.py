@@ -7,7 +7,8 @@
     python benchmarks/solver_variants.py --fatrop
 
 (solvers.py calls :func:`variants_table`.) ``--fatrop``: fatrop on the same NLP, from the
-same guess, at tol 1e-8 and 1e-6, on both robots (about 8 minutes). ``--once`` solves one variant once, for an
+same guess, under the library's barrier schedule and three others, against IPOPT, on both
+robots, uncompiled (about 5 minutes). ``--once`` solves one variant once, for an
 instruction count of IPOPT's solve that the machine's load does not change (the wall and
 CPU times of the table do change with it). For each built-in robot's standard cycle
 (payloads as in solvers.py) at N = 100: the library's time-optimal stage-1 NLP, compiled
@@ -45,6 +46,7 @@ import scara_ocp
 from scara_ocp.export.planner import export_planner
 from scara_ocp.export.task_dependence import planner_transcription
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
+from scara_ocp.planning.ocp import compiled
 from scara_ocp.planning.ocp.compiled import compiled_library, solver_options
 from scara_ocp.planning.ocp.problem import OcpSettings
 from scara_ocp.planning.standard_cycle import standard_cycle
@@ -171,30 +173,51 @@ def solve_once(name: str, options: dict) -> None:
     print(status, iterations, duration)
 
 
-def fatrop_once(name: str, tolerance: float, max_iterations: int = 1000) -> None:
-    """fatrop on the same stage-1 NLP (structure detected from the MX graph), from
-    poly4567; prints success, iterations, wall time, T* and the largest row violation."""
-    robot = scara_ocp.load_robot(name)
-    task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
-    base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
-    segments = np.array(base.segment_durations_s)
-    t = planner_transcription(robot, task, OcpSettings(intervals=INTERVALS),
-                              float(segments.sum()))
-    options = {"structure_detection": "auto", "equality": t.equality, "print_time": False,
-               "fatrop": {"tol": tolerance, "max_iter": max_iterations, "print_level": 0,
-                          "mu_init": 1e-1}}
-    solver = ca.nlpsol("fatrop", "fatrop", t.symbolic(), options)
-    started = time.perf_counter()
-    solution = solver(x0=t.initial_guess(base.trajectory, segments), p=t.parameters,
-                      lbx=t.lbx, ubx=t.ubx, lbg=t.lbg, ubg=t.ubg)
-    wall = time.perf_counter() - started
-    stats = solver.stats()
-    g = np.array(solution["g"]).ravel()
-    excess = np.maximum(t.lbg - g, g - t.ubg)
-    print(name, tolerance, "converged" if stats.get("success") else "not converged",
-          stats.get("iter_count"), f"{wall:.1f} s",
-          f"T = {float(t.unpack(np.array(solution['x']).ravel())['t'][-1]):.6f} s",
-          f"violation {np.max(np.where(np.isfinite(excess), excess, 0.0)):.1e}")
+FATROP_ROWS = {
+    "ipopt (library options)": None,
+    "fatrop (library schedule)": compiled.FATROP_MULTIPLE_SHOOTING,
+    "fatrop mu_init 0.1 (before)": {"mu_init": 1e-1},
+    "fatrop mu_init 1e-2": {"mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
+    "fatrop mu_init 1e-3": {"mu_init": 1e-3, "mu_superlinear_decrease_power": 1.2},
+}
+
+
+def fatrop_table(max_iterations: int = 1000) -> None:
+    """fatrop against IPOPT on the same stage-1 NLP (uncompiled: the symbolic MX graph,
+    fatrop's stage structure detected from it), from poly4567, on both robots: iterations,
+    wall time, T* and its relative difference from IPOPT's, the largest row violation."""
+    print(f"N = {INTERVALS}, standard cycles, time-optimal stage 1 from poly4567, "
+          f"uncompiled, tol 1e-8, at most {max_iterations} iterations")
+    print(f"{'robot':9s} {'solver':30s} {'status':14s} {'iter':>5s} {'wall s':>7s} "
+          f"{'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s}")
+    settings = OcpSettings(intervals=INTERVALS, max_iterations=max_iterations)
+    for name in ("seed", "irb910sc"):
+        robot = scara_ocp.load_robot(name)
+        task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
+        base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
+        segments = np.array(base.segment_durations_s)
+        t = planner_transcription(robot, task, settings, float(segments.sum()))
+        w0 = t.initial_guess(base.trajectory, segments)
+        reference = None
+        for label, schedule in FATROP_ROWS.items():
+            if schedule is None:
+                solver = ca.nlpsol("ipopt", "ipopt", t.symbolic(), solver_options(settings))
+            else:
+                solver = ca.nlpsol("fatrop", "fatrop", t.symbolic(),
+                                   compiled.fatrop_options(settings, t.equality, schedule))
+            started = time.perf_counter()
+            solution = solver(x0=w0, p=t.parameters, lbx=t.lbx, ubx=t.ubx, lbg=t.lbg,
+                              ubg=t.ubg)
+            wall = time.perf_counter() - started
+            stats = solver.stats()
+            g = np.array(solution["g"]).ravel()
+            excess = np.maximum(t.lbg - g, g - t.ubg)
+            duration = float(t.unpack(np.array(solution["x"]).ravel())["t"][-1])
+            reference = duration if reference is None else reference
+            status = "converged" if stats.get("success") else "not converged"
+            print(f"{name:9s} {label:30s} {status:14s} {stats.get('iter_count'):5d} "
+                  f"{wall:7.1f} {duration:10.6f} {(duration - reference) / reference:9.1e} "
+                  f"{np.max(np.where(np.isfinite(excess), excess, 0.0)):9.1e}", flush=True)
 
 
 if __name__ == "__main__":
@@ -203,9 +226,7 @@ if __name__ == "__main__":
     if len(sys.argv) == 4 and sys.argv[1] == "--once":
         solve_once(sys.argv[2], json.loads(sys.argv[3]))
     elif len(sys.argv) == 2 and sys.argv[1] == "--fatrop":
-        for robot_name in ("seed", "irb910sc"):
-            for tol in (1e-8, 1e-6):
-                fatrop_once(robot_name, tol)
+        fatrop_table()
     else:
         sys.exit("usage: python benchmarks/solver_variants.py --once ROBOT OPTIONS_JSON | "
                  "--fatrop (the table: python benchmarks/solvers.py --variants)")

@@ -114,8 +114,7 @@ BAD_FILES = {
     # [solver]
     "zero_intervals": r"solver\.N: expected an integer from 12 to 1000, got 0$",
     "intervals_float": r"solver\.N: expected an integer from 12 to 1000, got 20\.5$",
-    "unknown_solver": r"solver\.solver: expected one of ipopt, fatrop, got 'snopt'$",
-    "fatrop_with_multiple_shooting": r"solver\.solver: fatrop needs transcription = \"collocation\"",
+    "unknown_solver": r"solver\.solver: expected one of ipopt, fatrop, auto, got 'snopt'$",
     "unknown_transcription": r"solver\.transcription: expected one of .*multiple_shooting.*, "
                              r"got 'pseudospectral'$",
     "tolerance_too_large": r"solver\.tolerance: expected a number in \(0, 1\), got 2\.0$",

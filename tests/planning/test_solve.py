@@ -1,16 +1,20 @@
 """Tests of scara_ocp.planning.ocp.solve: solve_ocp's payload from the task, the smoothing
 stage of time_optimal, a duration too short for the task, the solver a transcription
-takes, and the continuation to fine grids.
+takes ("auto": fatrop, IPOPT when fatrop fails), and the continuation to fine grids.
 
 The time-optimal solutions of the seed's standard cycle (``seed_case``, ``seed_fastest``)
 are the session fixtures of conftest.py.
 """
 
+import re
+from dataclasses import replace
+
+import casadi as ca
 import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
+from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, compiled, solve_ocp
 
 from conftest import OCP_TEST_INTERVALS as N_TEST
 
@@ -66,6 +70,49 @@ def test_fatrop_matches_ipopt_on_collocation(seed_case):
     assert all(r.ok for r in results.values()), [r.message for r in results.values()]
     assert results["fatrop"].details["solver"] == "fatrop"
     assert results["fatrop"].duration == pytest.approx(results["ipopt"].duration, rel=1e-5)
+
+
+@pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
+def test_auto_keeps_fatrops_minimum_time_when_it_converges(seed_case, seed_fastest):
+    # fatrop on the multiple-shooting NLP (its stage structure detected) reaches IPOPT's
+    # minimum time: both stop at tolerance 1e-8 on the scaled optimality conditions, and
+    # at N = 40 and 100 their durations agreed to 2e-6 (benchmarks/README.md), so 1e-5.
+    robot, task, base, _ = seed_case
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_TEST, solver="auto"))
+    assert result.ok, result.message
+    assert result.details["solver"] == "fatrop"
+    assert "fallback" not in result.details
+    assert result.duration == pytest.approx(seed_fastest.duration, rel=1e-5)
+
+
+@pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
+def test_auto_falls_back_on_ipopt_and_says_why(seed_case, seed_fastest, monkeypatch):
+    # fatrop made to fail for real: three iterations are far too few from poly4567. IPOPT
+    # then solves the same NLP from the same warm start, so it takes the very same steps
+    # as the IPOPT-only solve (1e-9 s allows for the order of floating-point sums), and
+    # the result counts both solvers' iterations.
+    monkeypatch.setitem(compiled.FATROP_MULTIPLE_SHOOTING, "max_iter", 3)
+    robot, task, base, _ = seed_case
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_TEST, solver="auto"))
+    assert result.ok, result.message
+    assert result.details["solver"] == "ipopt"
+    assert re.fullmatch(r"fatrop stopped with \S+ \(solver_error\) after \d+ iterations",
+                        result.details["fallback"]), result.details["fallback"]
+    assert result.details["fallback"] in result.message
+    assert result.duration == pytest.approx(seed_fastest.duration, abs=1e-9)
+    assert result.iterations > seed_fastest.iterations
+
+
+def test_fatrop_refuses_keep_out_rows(seed_case):
+    # Keep-out rows are appended after the stages, outside the structure fatrop needs.
+    robot, task, base, _ = seed_case
+    fenced = replace(task, keep_out=(scara_ocp.Cylinder((10.0, 10.0), 0.05, (0.0, 0.1)),))
+    with pytest.raises(scara_ocp.InvalidSetting, match=r'solver: fatrop cannot take keep-out '
+                                                       r'rows .*use "ipopt" or "auto"$'):
+        solve_ocp(robot, fenced, robot.limits, TimeOptimal(), base,
+                  OcpSettings(intervals=N_TEST, solver="fatrop"))
 
 
 def test_fine_grids_are_reached_by_continuation(seed_case):

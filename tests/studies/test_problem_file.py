@@ -107,11 +107,6 @@ def test_every_field_is_read():
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_transcription_and_solver_is_accepted(transcription, solver):
     data = changed("solver", {"transcription": transcription, "solver": solver})
-    if (solver, transcription) == ("fatrop", "multiple_shooting"):
-        # The one unsupported pair: refused with the field named.
-        with pytest.raises(ProblemFileError, match=r"solver\.solver: fatrop needs"):
-            parse_problem(data)
-        return
     settings = parse_problem(data).settings
     assert (settings.transcription, settings.solver) == (transcription, solver)
 
@@ -329,7 +324,7 @@ BAD_VALUES = {
     "transcription": ("solver.transcription", "direct", r"solver\.transcription: expected one "
                                                         r"of .*, got 'direct'"),
     "solver": ("solver.solver", "snopt", r"solver\.solver: expected one of ipopt, fatrop, "
-                                         r"got 'snopt'"),
+                                         r"auto, got 'snopt'"),
     "tolerance_one": ("solver.tolerance", 1, r"solver\.tolerance: expected a number in "
                                              r"\(0, 1\), got 1\.0"),
     "tolerance_negative": ("solver.tolerance", -1e-6, r"solver\.tolerance: expected a number "
@@ -367,7 +362,6 @@ SETTINGS_REFUSED = {
     "solver": {"solver": "snopt"}, "tolerance": {"tolerance": 0.0},
     "tolerance_string": {"tolerance": "1e-8"}, "max_iterations": {"max_iterations": 0},
     "jerk_limit": {"jerk_limit": "yes"}, "compile": {"compile": 1},
-    "fatrop_multiple_shooting": {"solver": "fatrop"},
     "jerk_limit_collocation": {"transcription": "collocation", "jerk_limit": True},
     "compile_collocation": {"transcription": "collocation", "compile": True},
 }

@@ -106,8 +106,39 @@ def solver_options(settings: OcpSettings) -> dict:
             "print_time": settings.verbose}
 
 
+FATROP_MULTIPLE_SHOOTING = {"mu_init": 3e-3, "mu_superlinear_decrease_power": 1.2}
+"""fatrop's barrier schedule on the multiple-shooting NLP. Its default (μ₀ = 0.1, then
+μ ← min(0.2 μ, μ^1.5)) drove μ to its floor while the seed's iterate was still 1e-3 s
+above T*, where fatrop crept for hundreds of iterations under a large regularisation;
+with μ₀ = 3e-3 and the power 1.2 the seed's standard cycle converges in 60 iterations and
+the irb910sc's in 51 (benchmarks/README.md, ``solver_variants.py --fatrop``)."""
+FATROP_COLLOCATION = {"mu_init": 1e-1}
+"""fatrop's barrier schedule on the collocation NLP, measured there (docs/ocp.md)."""
+
+
+def fatrop_options(settings: OcpSettings, equality, schedule: dict) -> dict:
+    """``casadi.nlpsol`` options for fatrop, its stage structure detected from the NLP.
+
+    Parameters
+    ----------
+    settings : OcpSettings
+    equality : (m,) sequence of bool
+        Which rows are equalities.
+    schedule : dict
+        The barrier options of the transcription (:data:`FATROP_MULTIPLE_SHOOTING`,
+        :data:`FATROP_COLLOCATION`).
+    """
+    return {"structure_detection": "auto", "equality": [bool(e) for e in equality],
+            "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
+                       "print_level": 5 if settings.verbose else 0, **schedule},
+            "print_time": settings.verbose, "debug": False}
+
+
 def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
-    """The IPOPT solver of a multiple-shooting transcription, and how it was obtained.
+    """The solver of a multiple-shooting transcription, and how it was obtained.
+
+    IPOPT, compiled when ``settings.compile``; fatrop (``settings.solver == "fatrop"``)
+    on the symbolic NLP, its stage structure detected (not compiled).
 
     Parameters
     ----------
@@ -123,14 +154,20 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
         "symbolic"), ``compile_time_s`` and, when compiling was asked for and failed,
         ``compile_error``.
     """
-    options = solver_options(settings)
+    fatrop = settings.solver == "fatrop"
+    options = fatrop_options(settings, transcription.equality, FATROP_MULTIPLE_SHOOTING) \
+        if fatrop else solver_options(settings)
     key = (transcription.structure.fingerprint(), repr(sorted(_flatten(options))),
-           settings.compile)
+           settings.compile and not fatrop)
     if key in _SOLVERS:
         solver, first = _SOLVERS[key]
         return solver, {**first, "source": "process", "compile_time_s": 0.0}
     info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
     solver = None
+    if fatrop:
+        solver = ca.nlpsol("ocp", "fatrop", transcription.symbolic(), options)
+        _SOLVERS[key] = (solver, info)
+        return solver, dict(info)
     if settings.compile:
         try:
             library, source, seconds = compiled_library(transcription)
@@ -293,5 +330,6 @@ def _flatten(options: dict, prefix: str = ""):
             yield prefix + name, value
 
 
-__all__ = ["CACHE_ENV", "COMPILER_FLAGS", "cache_directory", "clear_process_cache",
-           "compiled_library", "shooting_solver", "solver_options"]
+__all__ = ["CACHE_ENV", "COMPILER_FLAGS", "FATROP_COLLOCATION", "FATROP_MULTIPLE_SHOOTING",
+           "cache_directory", "clear_process_cache", "compiled_library", "fatrop_options",
+           "shooting_solver", "solver_options"]

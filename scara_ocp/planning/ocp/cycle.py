@@ -136,12 +136,12 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
     Raises
     ------
     InvalidSetting
-        If ``settings.solver`` is not IPOPT.
+        If ``settings.solver`` is fatrop (``"auto"`` solves a cycle with IPOPT).
     ValueError
         If the warm start is not a cycle of as many legs, or a fixed duration leaves no
         time to move after the dwells.
     """
-    if settings.solver != "ipopt":
+    if settings.solver == "fatrop":  # "auto" takes IPOPT here
         raise InvalidSetting("solver", f'a cycle of several legs is solved with "ipopt" only, '
                              f"got {settings.solver!r}")
     legs, dwells = task.legs(), np.asarray(task.dwells, dtype=float)

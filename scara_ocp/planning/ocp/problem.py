@@ -17,7 +17,7 @@ from ...errors import InvalidSetting
 from ...input_bounds import MAX_INTERVALS, MAX_ITERATIONS, short_repr
 
 TRANSCRIPTIONS = ("multiple_shooting", "collocation")
-SOLVERS = ("ipopt", "fatrop")
+SOLVERS = ("ipopt", "fatrop", "auto")
 WINDING_LOSS_AT_LIMIT_W = 50.0
 """EnergyMinimal's default winding loss at the effort limit, W (typical of 200–400 W servos)."""
 
@@ -244,7 +244,12 @@ class OcpSettings:
         ``"multiple_shooting"``: exact integration of piecewise-constant jerks,
         efforts from the inverse dynamics. ``"collocation"``: Radau collocation (degree 3)
         of the forward dynamics with piecewise-constant efforts as the controls.
-    solver : {"ipopt", "fatrop"}
+    solver : {"ipopt", "fatrop", "auto"}
+        ``"auto"``: fatrop first, and IPOPT from the same warm start if fatrop fails;
+        keep-out rows, cycles of several legs and the smoothing stage of
+        ``time_optimal`` go to IPOPT directly. The result's ``details["solver"]`` names
+        the solver that produced it and ``details["fallback"]`` says why fatrop's answer
+        was not kept (docs/ocp.md, "Solvers").
     tolerance : float
         Solver convergence tolerance.
     max_iterations : int
@@ -312,12 +317,6 @@ class OcpSettings:
                                      f"({reason}), got true")
         if not isinstance(self.verbose, bool):
             raise InvalidSetting("verbose", f"expected true or false, got {self.verbose!r}")
-        if self.solver == "fatrop" and not collocation:
-            # Measured here: fatrop stalls for hundreds of iterations on the
-            # multiple-shooting time-optimal NLP while it converges on collocation.
-            raise InvalidSetting("solver", 'fatrop needs transcription = "collocation" (it does '
-                                 'not converge on the multiple-shooting NLP here), '
-                                 f"got {self.transcription!r}")
         if not isinstance(self.continuation, bool):
             raise InvalidSetting("continuation", f"expected true or false, "
                                  f"got {self.continuation!r}")

@@ -1,5 +1,8 @@
 """Solve a transcribed pick-and-place OCP with IPOPT or fatrop, warm-started.
 
+``OcpSettings(solver="auto")`` tries fatrop first and falls back on IPOPT, from the
+same warm start, when fatrop fails or cannot take the NLP (see :func:`_solvers_to_try`).
+
 Returns a :class:`~scara_ocp.planning.result.MethodResult` in every case: a solver failure
 is a status with a diagnosis (the constraints violated most at the returned point, the
 limits that bind, a longer duration to try), never an exception and never a silently
@@ -15,6 +18,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
+from ...errors import InvalidSetting
 from ...model.description import Limits
 from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
@@ -26,7 +30,7 @@ from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
-from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
+from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal, objective_kind
 from .transcription import transcription_of
 
 IPOPT_STATUS = {
@@ -196,28 +200,46 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     stretch = target / baseline_duration
     w0 = transcription.initial_guess(time_scaled(warm_start.trajectory, stretch),
                                      segments * stretch)
-    # Keep-out rows are added after the build: no cached solver has them.
-    solver, solver_info = method.solver(transcription, settings, augmented=bool(task.keep_out))
-    setup_time = time.perf_counter() - started
-
-    started = time.perf_counter()
     arguments = {"x0": w0, "lbx": transcription.lbx, "ubx": transcription.ubx,
                  "lbg": transcription.lbg, "ubg": transcription.ubg}
     if getattr(transcription, "parameters", None) is not None:
         arguments["p"] = transcription.parameters
-    solution = solver(**arguments)
-    solve_time = time.perf_counter() - started
-    stats = solver.stats()
+    setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
+    attempts, skipped = _solvers_to_try(settings, task, objective)
+    for name in attempts:
+        # Keep-out rows are added after the build: no cached solver has them.
+        solver, solver_info = method.solver(transcription, replace(settings, solver=name),
+                                            augmented=bool(task.keep_out))
+        setup_time += time.perf_counter() - started
+        started = time.perf_counter()
+        try:
+            solution = solver(**arguments)
+        except RuntimeError as error:  # a solver's exception: the next one may still solve
+            if name == attempts[-1]:
+                raise
+            fallback = f"{name} raised: {(str(error).strip().splitlines() or ['?'])[-1][:200]}"
+            solve_time += time.perf_counter() - started
+            started = time.perf_counter()
+            continue
+        solve_time += time.perf_counter() - started
+        stats = solver.stats()
+        g = np.array(solution["g"]).ravel()
+        violation = _violations(transcription, g)
+        worst = max(violation.values(), default=0.0)
+        status = _status(name, stats, worst)
+        if status == "ok" or name == attempts[-1]:
+            break
+        spent_iterations += int(stats.get("iter_count", -1))
+        fallback = (f"{name} stopped with {stats.get('return_status', stats.get('success'))} "
+                    f"({status}) after {int(stats.get('iter_count', -1))} iterations")
+        started = time.perf_counter()
+    fallback = fallback or skipped
     w = np.array(solution["x"]).ravel()
-    g = np.array(solution["g"]).ravel()
-    violation = _violations(transcription, g)
-    worst_group = max(violation, key=violation.get) if violation else None
-    worst = violation.get(worst_group, 0.0) if worst_group else 0.0
-    status = _status(settings.solver, stats, worst)
     trajectory, phase_durations = transcription.trajectory(robot, w)
     details = {
         "intervals": list(transcription.phases),
-        "solver": settings.solver, "transcription": settings.transcription,
+        "solver": name, "transcription": settings.transcription,
+        **({"fallback": fallback} if fallback else {}),
         "return_status": str(stats.get("return_status", stats.get("success"))),
         "max_constraint_violation": worst,
         "variables": int(transcription.lbx.size),
@@ -227,10 +249,12 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "active_limits": _active_limits(robot, transcription, g, w),
     }
     cost = float(solution["f"])
-    iterations = int(stats.get("iter_count", -1))
+    # The whole effort, a failed fatrop attempt included (its own count is in the message).
+    iterations = int(stats.get("iter_count", -1)) + spent_iterations
     if status == "ok":
-        message = (f"{settings.solver} converged in {iterations} iterations; binding: "
-                   + (", ".join(details["active_limits"]) or "none"))
+        message = (f"{name} converged in {int(stats.get('iter_count', -1))} iterations"
+                   + (f" ({fallback}: IPOPT from the same warm start)" if fallback else "")
+                   + "; binding: " + (", ".join(details["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
                             setup_time, solve_time, details, honours=transcription.honours,
                             segment_durations_s=phase_durations)
@@ -238,6 +262,32 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, honours=transcription.honours,
                         segment_durations_s=phase_durations)
+
+
+def _solvers_to_try(settings: OcpSettings, task,
+                    objective) -> tuple[tuple[str, ...], str | None]:
+    """The solvers to run in turn on one leg's NLP, and why fatrop is skipped (or None).
+
+    ``"auto"`` is fatrop, then IPOPT if fatrop fails; fatrop needs each row to depend on
+    one stage, so keep-out rows (appended after the stages, every node's in one block)
+    leave IPOPT alone, and so does the smoothing stage of ``time_optimal``, on which
+    fatrop did not converge (benchmarks/README.md, robustness.py).
+
+    Raises
+    ------
+    InvalidSetting
+        ``solver = "fatrop"`` on a task with keep-out zones.
+    """
+    if settings.solver == "ipopt" or (settings.solver == "fatrop" and not task.keep_out):
+        return (settings.solver,), None
+    if settings.solver == "fatrop":
+        raise InvalidSetting("solver", "fatrop cannot take keep-out rows (they lie outside "
+                             'its stage structure): use "ipopt" or "auto"')
+    if task.keep_out:
+        return ("ipopt",), "keep-out rows lie outside the stage structure fatrop needs"
+    if objective_kind(objective) == "smooth_time_optimal":
+        return ("ipopt",), "fatrop does not converge on the smoothing stage"
+    return ("fatrop", "ipopt"), None
 
 
 def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_duration,
@@ -270,6 +320,8 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
         "leg_payloads_kg": [leg.payload for leg in legs],
         "intervals": [list(t.phases) for t, _ in cycle.legs],
         "solver": "ipopt", "transcription": settings.transcription,
+        **({"fallback": "a cycle of several legs is solved with IPOPT only"}
+           if settings.solver == "auto" else {}),
         "return_status": str(stats.get("return_status")),
         "max_constraint_violation": worst,
         "variables": int(cycle.bounds["lbx"].size),

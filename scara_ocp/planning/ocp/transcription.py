@@ -15,7 +15,7 @@ from typing import Any
 import casadi as ca
 
 from .collocation import build_collocation
-from .compiled import shooting_solver, solver_options
+from .compiled import FATROP_COLLOCATION, fatrop_options, shooting_solver, solver_options
 from .multiple_shooting import build_multiple_shooting
 from .problem import TRANSCRIPTIONS as NAMES, OcpSettings
 
@@ -80,7 +80,8 @@ def _symbolic() -> dict:
 
 class MultipleShooting(Transcription):
     """Exact cubic intervals (jerk the control), efforts from the inverse dynamics; IPOPT,
-    compiled and cached when :attr:`OcpSettings.compile` (:mod:`.compiled`)."""
+    compiled and cached when :attr:`OcpSettings.compile` (:mod:`.compiled`), or fatrop
+    with its stage structure detected (cached, not compiled)."""
 
     name, smooths, continues = "multiple_shooting", True, True
 
@@ -107,10 +108,7 @@ class Collocation(Transcription):
     def solver(self, nlp, settings, augmented=False):
         if settings.solver == "ipopt":
             return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings)), _symbolic()
-        options = {"structure_detection": "auto", "equality": nlp.equality,
-                   "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
-                              "print_level": 5 if settings.verbose else 0, "mu_init": 1e-1},
-                   "print_time": settings.verbose, "debug": False}
+        options = fatrop_options(settings, nlp.equality, FATROP_COLLOCATION)
         return ca.nlpsol("ocp", "fatrop", nlp.nlp, options), _symbolic()
 
 
