@@ -179,6 +179,20 @@ def test_seed_without_a_rail_puts_the_shoulder_at_the_targets_foot(layouts):
     assert q[2] == pytest.approx(math.acos(cos_elbow), abs=ROUNDING)
 
 
+@pytest.mark.parametrize("name", ["seed", "irb910sc"])
+def test_closed_form_reproduces_forward_kinematics(layouts, name):
+    # On each configuration's own branch, with its yaw: FK of the solution is the target
+    # (rounding, ~1e-15 m, except near the stretched arm: 1e-9 m allows for that).
+    robot = builtin(name)
+    lower, upper = robot.limits.position.T
+    for q in np.random.default_rng(5).uniform(lower, upper, (20, robot.n_joints)):
+        target, phi = robot.fk(q)[0], float(robot.yaw(q))
+        solution = closed_form(name, layouts, target, phi, layouts[name].branch_of(q))
+        np.testing.assert_allclose(robot.fk(solution)[0], target, rtol=0, atol=1e-9)
+        assert math.remainder(float(robot.yaw(solution)) - phi, 2 * math.pi) == \
+            pytest.approx(0.0, abs=1e-9)
+
+
 @pytest.mark.parametrize("value, lower, upper, reference, expected", [
     (6.0, -7.0, 7.0, 0.0, 6.0 - 2 * math.pi),     # both fit: the one closest to 0
     (6.0, -7.0, 7.0, 5.0, 6.0),                   # ... or to another reference
