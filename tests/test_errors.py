@@ -31,7 +31,8 @@ def test_the_hierarchy_is_the_documented_one():
                                                                             built_in), name
 
 
-@pytest.mark.parametrize("name", sorted(BUILT_INS) + ["ScaraOcpError"])
+@pytest.mark.parametrize("name", sorted(BUILT_INS) + ["ScaraOcpError"],
+                         ids=sorted(BUILT_INS) + ["ScaraOcpError"])
 def test_every_error_is_in_the_public_api(name):
     assert getattr(scara_ocp, name) is getattr(errors, name) and name in scara_ocp.__all__
 

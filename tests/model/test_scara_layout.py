@@ -179,7 +179,7 @@ def test_seed_without_a_rail_puts_the_shoulder_at_the_targets_foot(layouts):
     assert q[2] == pytest.approx(math.acos(cos_elbow), abs=ROUNDING)
 
 
-@pytest.mark.parametrize("name", ["seed", "irb910sc"])
+@pytest.mark.parametrize("name", ["seed", "irb910sc"], ids=["seed", "irb910sc"])
 def test_closed_form_reproduces_forward_kinematics(layouts, name):
     # On each configuration's own branch, with its yaw: FK of the solution is the target
     # (rounding, ~1e-15 m, except near the stretched arm: 1e-9 m allows for that).
