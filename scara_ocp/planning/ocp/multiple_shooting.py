@@ -42,8 +42,8 @@ from ...model.drives import (drive_limits, envelope_joints, limited_kinds,
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
-from .path_constraints import (YAW_STEPS, horizontal_joints, linear_yaw, tool_rows, yaw_band,
-                               yaw_steps, yaw_values)
+from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
+                               yaw_values)
 from .problem import OcpSettings, objective_kind
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
@@ -258,13 +258,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
 
     still = horizontal_joints(robot)
     rise_end, descent_start = phases[0], phases[0] + phases[1]
-    # A yaw that only the still joints turn (the seed's) is still too in the rise and the
-    # descent: its steps there are zero, and their slack rows (σ ≥ ±0) would be
-    # linearly dependent where σ reaches zero.
-    yaw = linear_yaw(robot)
-    yaw_held = still is not None and yaw is not None and not np.any(yaw[1][~still])
-    lbx, ubx = _variable_bounds(structure, limits, scales, time_scale, end_yaws, still,
-                                yaw_held)
+    lbx, ubx = _variable_bounds(structure, limits, scales, time_scale, end_yaws, still)
     tau_lower, tau_upper = limits.effort[:, 0] / tau_scale, limits.effort[:, 1] / tau_scale
     bounds = RowBounds()
     for k in range(total):
@@ -283,9 +277,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
             elif role == "yaw band":
                 bounds.add("yaw band", k, -tolerance, tolerance)
             elif role == "yaw steps":
-                held = yaw_held and (k < rise_end or k >= descent_start)
-                bounds.add("yaw steps", k, np.full(size, -INF if held else 0.0),
-                           np.full(size, INF))
+                bounds.add("yaw steps", k, np.zeros(size), np.full(size, INF))
             elif role == "position":
                 lower = np.tile(limits.position[:, 0], 2)
                 upper = np.tile(limits.position[:, 1], 2)
@@ -333,8 +325,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
 
 def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
                      time_scale: float, end_yaws,
-                     still: np.ndarray | None,
-                     yaw_held: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                     still: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of every stage's state and control.
 
     At rest at both ends: no velocity, and no acceleration where the jerk is bounded
@@ -345,8 +336,6 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
     Their velocities and accelerations on the inner nodes follow from the gap rows and
     are not fixed again: fixing them too gave two rows per joint and interval for its
     one jerk, a rank-deficient Jacobian on which fatrop never converged (IPOPT coped).
-    With ``yaw_held`` (a yaw only the still joints turn) the yaw-step slacks of those
-    intervals are zero.
     """
     n, phases = structure.n, structure.phases
     lower = np.full(structure.state_size, -INF)
@@ -396,8 +385,6 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
         interval_lower, interval_upper = control_lower.copy(), control_upper.copy()
         if still is not None and (k < rise_end or k >= descent_start):
             interval_lower[:n][still] = interval_upper[:n][still] = 0.0
-            if yaw_held:
-                interval_lower[n:n + YAW_STEPS] = interval_upper[n:n + YAW_STEPS] = 0.0
         lower_parts.append(np.concatenate([state_lower[k], interval_lower]))
         upper_parts.append(np.concatenate([state_upper[k], interval_upper]))
     return (np.concatenate(lower_parts + [state_lower[total]]),
