@@ -257,7 +257,6 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
                                  for name, size in parameter_layout(n)]).astype(float)
 
     still = horizontal_joints(robot)
-    rise_end, descent_start = phases[0], phases[0] + phases[1]
     lbx, ubx = _variable_bounds(structure, limits, scales, time_scale, end_yaws, still)
     tau_lower, tau_upper = limits.effort[:, 0] / tau_scale, limits.effort[:, 1] / tau_scale
     bounds = RowBounds()
@@ -279,16 +278,8 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
             elif role == "yaw steps":
                 bounds.add("yaw steps", k, np.zeros(size), np.full(size, INF))
             elif role == "position":
-                lower = np.tile(limits.position[:, 0], 2)
-                upper = np.tile(limits.position[:, 1], 2)
-                if still is not None:
-                    # Where a still joint is at rest the control point is its node value:
-                    # the row would repeat the node bound, and break LICQ where that binds
-                    # (the seed's rail at its end stop in the descent).
-                    held = np.concatenate([still & (k <= rise_end or k >= descent_start),
-                                           still & (k < rise_end or k >= descent_start - 1)])
-                    lower[held], upper[held] = -INF, INF
-                bounds.add("position", k, lower, upper)
+                bounds.add("position", k, np.tile(limits.position[:, 0], 2),
+                           np.tile(limits.position[:, 1], 2))
             elif role == "velocity":
                 bounds.add("velocity", k, limits.velocity[:, 0] / scales["velocity"],
                            limits.velocity[:, 1] / scales["velocity"])
@@ -359,10 +350,6 @@ def _variable_bounds(structure: ShootingStructure, limits: Limits, scales: dict,
             resting |= bounded_jerk
             if still is not None:
                 resting |= still
-        elif still is not None and (k <= rise_end or k >= descent_start):
-            # A still joint keeps its end node's position: bounding it again here would
-            # repeat that bound, and break LICQ where it binds.
-            node_lower[:n][still], node_upper[:n][still] = -INF, INF
         node_lower[2 * n:3 * n][resting] = node_upper[2 * n:3 * n][resting] = 0.0
         node_lower[3 * n + 6:] = 0.0   # the thermal loads (none without rated torques)
         if k == 0:
