@@ -76,7 +76,7 @@ def test_fatrop_matches_ipopt_on_collocation(seed_case):
 def test_auto_keeps_fatrops_minimum_time_when_it_converges(seed_case, seed_fastest):
     # fatrop on the multiple-shooting NLP (its stage structure detected) reaches IPOPT's
     # minimum time: both stop at tolerance 1e-8 on the scaled optimality conditions, and
-    # at N = 40 and 100 their durations agreed to 2e-6 (benchmarks/README.md), so 1e-5.
+    # their durations agreed to 4e-6 at N = 100 (benchmarks/README.md), so 1e-5.
     robot, task, base, _ = seed_case
     result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
                        OcpSettings(intervals=N_TEST, solver="auto"))

@@ -110,7 +110,7 @@ FATROP_MULTIPLE_SHOOTING = {"mu_init": 3e-3, "mu_superlinear_decrease_power": 1.
 """fatrop's barrier schedule on the multiple-shooting NLP. Its default (μ₀ = 0.1, then
 μ ← min(0.2 μ, μ^1.5)) drove μ to its floor while the seed's iterate was still 1e-3 s
 above T*, where fatrop crept for hundreds of iterations under a large regularisation;
-with μ₀ = 3e-3 and the power 1.2 the seed's standard cycle converges in 60 iterations and
+with μ₀ = 3e-3 and the power 1.2 the seed's standard cycle converges in 88 iterations and
 the irb910sc's in 51 (benchmarks/README.md, ``solver_variants.py --fatrop``)."""
 FATROP_COLLOCATION = {"mu_init": 1e-1}
 """fatrop's barrier schedule on the collocation NLP, measured there (docs/ocp.md)."""
