@@ -92,7 +92,7 @@ def methods_table(name: str) -> None:
     if optimum.ok:
         print(f"time_optimal: T* = {optimum.minimum_time_s:.6f} s, returned "
               f"T = {optimum.duration:.6f} s (+{optimum.duration / optimum.minimum_time_s - 1:.3%}), "
-              f"warm start {optimum.details.get('warm_start')}")
+              f"warm start {optimum.warm_start}")
     print("honours: p position, v velocity, a acceleration, j jerk, e effort")
 
 

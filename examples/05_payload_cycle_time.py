@@ -51,7 +51,7 @@ for payload in PAYLOADS:
     phases.append(best.segment_durations_s)          # rise, transfer, descent
     print(f"payload {payload:3.1f} kg: " + ", ".join(
         f"{m} {r.duration:.4f} s" for m, r in zip(METHODS, results))
-        + f" (binding: {', '.join(best.details['active_limits'])})")
+        + f" (binding: {', '.join(best.active_limits)})")
 times = np.array(times)
 print(f"from {PAYLOADS[0]:g} to {PAYLOADS[-1]:g} kg the cycle grows by " + ", ".join(
     f"{100 * (times[-1, k] / times[0, k] - 1):.0f} % ({m})" for k, m in enumerate(METHODS)))

@@ -156,6 +156,12 @@ class MethodResult:
         s, the motion of each leg of a cycle (L,), dwells excluded; empty for a single move.
     dwells_s : tuple of float
         s at rest at each stop of a cycle (L + 1,); empty for a single move.
+    warm_start : str or None
+        The baseline an OCP was started from (its method); None for a baseline.
+    active_limits : tuple of str or None
+        The limits an OCP's solution reaches (to 99.9 %), sorted, e.g.
+        ``"effort theta2"``; None for a baseline (whose own account, if it has one, is in
+        ``details``).
     minimum_time_s : float or None
         The minimum time T* of ``time_optimal`` (s), before any smoothing; else None.
     smoothing : SmoothingStage or None
@@ -194,6 +200,8 @@ class MethodResult:
     segment_durations_s: tuple[float, ...] = ()
     leg_durations_s: tuple[float, ...] = ()
     dwells_s: tuple[float, ...] = ()
+    warm_start: str | None = None
+    active_limits: tuple[str, ...] | None = None
     minimum_time_s: float | None = None
     smoothing: SmoothingStage | None = None
     continuation: tuple[ContinuationStage, ...] = ()
@@ -213,6 +221,7 @@ class MethodResult:
             "warm_starts": MappingProxyType(dict(self.warm_starts)),
             "honours": tuple(self.honours),
             "continuation": tuple(self.continuation),
+            "active_limits": None if self.active_limits is None else tuple(self.active_limits),
         }
         for name in ("segment_durations_s", "leg_durations_s", "dwells_s"):
             normalised[name] = tuple(float(d) for d in getattr(self, name))
@@ -257,6 +266,10 @@ class MethodResult:
             record.update(leg_durations_s=list(self.leg_durations_s),
                           dwells_s=list(self.dwells_s), stop_times_s=list(self.stop_times_s))
         record.update(self.details)
+        if self.warm_start is not None:
+            record["warm_start"] = self.warm_start
+        if self.active_limits is not None:
+            record["active_limits"] = list(self.active_limits)
         if self.minimum_time_s is not None:
             record["minimum_time_s"] = self.minimum_time_s
         if self.smoothing is not None:

@@ -299,7 +299,7 @@ def timings(results: dict[str, MethodResult]) -> dict[str, Any]:
             "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
             "total_solve_time_s": extra.pop("total_solve_time_s", result.solve_time_s),
             "total_setup_time_s": extra.pop("total_setup_time_s", result.setup_time_s),
-            "warm_start": result.details.get("warm_start"), **extra, "details": machine}
+            "warm_start": result.warm_start, **extra, "details": machine}
     return _jsonable(table)
 
 

@@ -135,7 +135,7 @@ def test_time_optimal_follows_the_envelope(gantry, base, transcription):
     # intervals), 1.05 intervals (multiple shooting) and 0.5 (collocation).
     assert closed_form * (1 - 0.02) <= transfer <= closed_form + 1.5 * transfer / intervals
     assert any(limit.startswith(("envelope rail", "peak torque rail"))
-               for limit in result.details["active_limits"]), result.details["active_limits"]
+               for limit in result.active_limits), result.active_limits
     # On the 1 kHz resampling: the envelope binds, exceeded only between its points.
     report = verify(gantry, result.trajectory, gantry.limits, simulate=False,
                     honours=result.honours)
@@ -282,7 +282,7 @@ def test_time_optimal_keeps_the_rms_motor_torque_within_rated():
     # verification's 1 kHz interpolant differs by O(h²): within 0.1 % of the rated.
     assert thermal["value"] == pytest.approx(THERMAL_DRIVE.rated_torque, rel=1e-3)
     assert thermal["violation"] <= 1e-3            # measured 0 (4e-5 below rated)
-    assert "thermal rail" in result.details["active_limits"]
+    assert "thermal rail" in result.active_limits
 
 
 def test_ruckig_torque_feasible_slows_until_the_cycle_rms_fits():

@@ -92,7 +92,7 @@ def test_acceleration_limited_closed_form():
     transfer_intervals = result.details["intervals"][1]
     transfer = result.segment_durations_s[1]
     assert closed_form * (1 - 1e-6) <= transfer <= closed_form + 1.1 * transfer / transfer_intervals
-    assert "acceleration rail" in result.details["active_limits"]
+    assert "acceleration rail" in result.active_limits
 
 
 def test_jerk_limited_closed_form_equals_ruckig():

@@ -86,14 +86,15 @@ def test_the_reported_details_keep_summary_jsons_order():
     result = MethodResult(
         "time_optimal", "ok", "", segment_durations_s=[0.1, 0.2, 0.1],
         leg_durations_s=[0.4], dwells_s=[0.0, 0.0], details={"solver": "ipopt"},
-        minimum_time_s=0.4,
+        warm_start="poly4567", active_limits=[], minimum_time_s=0.4,
         smoothing=SmoothingStage(0.005, "ok", 91, cost=3.5),
         continuation=[ContinuationStage(50, "poly4567", "ok", 40)],
         warm_starts={"poly4567": 0.4})
     record = result.report_details()
     assert list(record) == ["segment_durations_s", "leg_durations_s", "dwells_s",
-                            "stop_times_s", "solver", "minimum_time_s", "smoothing",
-                            "continuation", "warm_starts"]
+                            "stop_times_s", "solver", "warm_start", "active_limits",
+                            "minimum_time_s", "smoothing", "continuation", "warm_starts"]
+    assert record["active_limits"] == []     # an OCP that reached none says so
     assert record["smoothing"] == {"time_slack": 0.005, "status": "ok", "iterations": 91,
                                    "cost": 3.5}
     assert record["continuation"] == [{"intervals": 50, "start": "poly4567", "status": "ok",

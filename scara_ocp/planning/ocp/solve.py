@@ -122,12 +122,12 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
             objective.time_slack, smooth.status, smooth.iterations, message=smooth.message),
             message=f"{fastest.message}; the smoothing stage failed ({smooth.status}), "
                     f"kept the fastest")
-    # How the minimum time was reached: the baseline it started from, its continuation.
-    details = {**smooth.details, "warm_start": fastest.details["warm_start"]}
     # MethodResult.cost stays stage 1's objective (s, about T*): callers that pick the
-    # best of several warm starts compare minimum times, not smoothing costs.
+    # best of several warm starts compare minimum times, not smoothing costs. How the
+    # minimum time was reached (the baseline it started from, its continuation) is
+    # stage 1's.
     return replace(
-        smooth, cost=fastest.cost, details=details, minimum_time_s=minimum,
+        smooth, cost=fastest.cost, warm_start=fastest.warm_start, minimum_time_s=minimum,
         smoothing=SmoothingStage(objective.time_slack, smooth.status, smooth.iterations,
                                  cost=smooth.cost),
         continuation=fastest.continuation,
@@ -245,23 +245,22 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "variables": int(transcription.lbx.size),
         "constraints": int(transcription.lbg.size),
         **solver_info,
-        "warm_start": warm_start.method,
-        "active_limits": _active_limits(robot, transcription, g, w),
     }
+    active = _active_limits(robot, transcription, g, w)
     cost = float(solution["f"])
     # The whole effort, a failed fatrop attempt included (its own count is in the message).
     iterations = int(stats.get("iter_count", -1)) + spent_iterations
+    facts = {"honours": transcription.honours, "segment_durations_s": phase_durations,
+             "warm_start": warm_start.method, "active_limits": active}
     if status == "ok":
         message = (f"{name} converged in {int(stats.get('iter_count', -1))} iterations"
                    + (f" ({fallback}: IPOPT from the same warm start)" if fallback else "")
-                   + "; binding: " + (", ".join(details["active_limits"]) or "none"))
+                   + "; binding: " + (", ".join(active) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
-                            setup_time, solve_time, details, honours=transcription.honours,
-                            segment_durations_s=phase_durations)
-    message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
+                            setup_time, solve_time, details, **facts)
+    message = _diagnosis(objective, status, details, active, violation, minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, honours=transcription.honours,
-                        segment_durations_s=phase_durations)
+                        setup_time, solve_time, details, **facts)
 
 
 def _solvers_to_try(settings: OcpSettings, task,
@@ -314,8 +313,9 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
     trajectory, phase_durations = cycle.trajectory(w)
     legs = task.legs()
     motions = [float(d.sum()) for d in phase_durations]
-    durations = {"segment_durations_s": np.concatenate(phase_durations),
-                 "leg_durations_s": motions, "dwells_s": cycle.dwells}
+    facts = {"honours": honours, "segment_durations_s": np.concatenate(phase_durations),
+             "leg_durations_s": motions, "dwells_s": cycle.dwells,
+             "warm_start": warm_start.method, "active_limits": sorted(active)}
     details = {
         "leg_payloads_kg": [leg.payload for leg in legs],
         "intervals": [list(t.phases) for t, _ in cycle.legs],
@@ -327,7 +327,6 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
         "variables": int(cycle.bounds["lbx"].size),
         "constraints": int(cycle.bounds["lbg"].size),
         "compiled": False, "source": "symbolic", "compile_time_s": 0.0,
-        "warm_start": warm_start.method, "active_limits": sorted(active),
     }
     cost = float(solution["f"])
     iterations = int(stats.get("iter_count", -1))
@@ -335,12 +334,13 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
         message = (f"ipopt converged in {iterations} iterations over {len(legs)} legs ("
                    + ", ".join(f"{m:.4f} s" for m in motions) + ")"
                    + (f", dwells {sum(task.dwells):.4g} s" if any(task.dwells) else "")
-                   + "; binding: " + (", ".join(details["active_limits"]) or "none"))
+                   + "; binding: " + (", ".join(facts["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
-                            setup_time, solve_time, details, honours=honours, **durations)
-    message = _diagnosis(objective, status, details, violation, minimum_duration, stats)
+                            setup_time, solve_time, details, **facts)
+    message = _diagnosis(objective, status, details, facts["active_limits"], violation,
+                         minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, honours=honours, **durations)
+                        setup_time, solve_time, details, **facts)
 
 
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
@@ -404,15 +404,15 @@ def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) ->
     return sorted(active)
 
 
-def _diagnosis(objective, status: str, details: dict, violation: dict[str, float],
-               minimum_duration: float | None, stats: dict) -> str:
+def _diagnosis(objective, status: str, details: dict, active: list[str],
+               violation: dict[str, float], minimum_duration: float | None) -> str:
     ranked = sorted(((v, k) for k, v in violation.items() if v > FEASIBILITY_TOLERANCE),
                     reverse=True)[:3]
     parts = [f"{details['solver']} stopped with {details['return_status']} ({status})"]
     if ranked:
         parts.append("most violated: " + ", ".join(f"{k} by {v:.2g}" for v, k in ranked))
-    if details["active_limits"]:
-        parts.append("at their limits: " + ", ".join(details["active_limits"]))
+    if active:
+        parts.append("at their limits: " + ", ".join(active))
     if not objective.minimises_time and minimum_duration is not None \
             and objective.duration < minimum_duration:
         parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
