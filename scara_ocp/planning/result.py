@@ -10,7 +10,7 @@ a new result. Nothing here plans or verifies.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from enum import Enum
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -213,6 +213,14 @@ class MethodResult:
         except ValueError:
             raise ValueError(f"{self.method}: status {self.status!r}: expected one of "
                              f"{', '.join(s.value for s in Status)}") from None
+        # A fact with a field of its own is never also a detail (two sources).
+        if "stop_times_s" in self.details:
+            raise ValueError(f"{self.method}: details: stop_times_s is not a detail: it "
+                             f"follows from leg_durations_s=... and dwells_s=...")
+        typed = sorted(set(self.details) & {f.name for f in fields(self)})
+        if typed:
+            raise ValueError(f"{self.method}: details: {typed[0]} is a field of "
+                             f"MethodResult, not a detail: pass it as {typed[0]}=...")
         # Copies, so that no one holding the input can change the result afterwards.
         normalised = {
             "status": status,

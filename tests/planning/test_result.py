@@ -69,6 +69,17 @@ def test_a_change_is_a_new_result_and_the_old_one_stays():
         result.with_status("fine", "")
 
 
+def test_a_typed_fact_in_the_details_is_refused_with_the_field_to_use():
+    """The old place of the phase durations: refused, not silently left empty."""
+    with pytest.raises(ValueError, match=r"poly4567: details: segment_durations_s is a "
+                                         r"field of MethodResult, not a detail: pass it as "
+                                         r"segment_durations_s=\.\.\."):
+        MethodResult("poly4567", "ok", "", details={"segment_durations_s": [0.1]})
+    with pytest.raises(ValueError, match=r"details: stop_times_s is not a detail: it follows "
+                                         r"from leg_durations_s=\.\.\. and dwells_s="):
+        MethodResult("poly4567", "ok", "", details={"stop_times_s": [0.0, 0.5]})
+
+
 def test_a_cycles_stop_times_follow_from_its_legs_and_dwells():
     """Arrivals: 0, then each leg's motion and the dwell before it (by hand: 0.5 + 0.1,
     then 0.25 + 0.2 more)."""
