@@ -10,10 +10,10 @@ a new result. Nothing here plans or verifies.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields, replace
 from enum import Enum
-from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -57,6 +57,50 @@ class Status(str, Enum):
 
     __str__ = str.__str__
     __format__ = str.__format__
+
+
+class FrozenMapping(Mapping):
+    """A read-only mapping, all the way down: :attr:`MethodResult.details` and
+    :attr:`MethodResult.verification`.
+
+    Made from a copy of its input: a nested mapping becomes a :class:`FrozenMapping`, a
+    list or tuple a tuple (its items frozen the same way) and an array a read-only copy.
+    Unlike :class:`types.MappingProxyType` it can be copied and pickled (a result sent
+    through :mod:`multiprocessing`); it equals a dict with the same items.
+    """
+
+    __slots__ = ("_items",)
+
+    def __init__(self, items: Mapping[str, Any] = ()) -> None:
+        self._items = {key: _frozen(value) for key, value in dict(items).items()}
+
+    def __getitem__(self, key: str) -> Any:
+        return self._items[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._items!r})"
+
+    def __reduce__(self):
+        # Pickle and copy.deepcopy rebuild it from its items, frozen again.
+        return type(self), (self._items,)
+
+
+def _frozen(value: Any) -> Any:
+    """``value`` made read-only for a :class:`FrozenMapping`."""
+    if isinstance(value, Mapping):
+        return FrozenMapping(value)
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(item) for item in value)
+    if isinstance(value, np.ndarray):
+        value = value.copy()
+        value.flags.writeable = False
+    return value
 
 
 @dataclass(frozen=True)
@@ -168,12 +212,13 @@ class MethodResult:
         How ``time_optimal``'s smoothing stage went, when it ran.
     continuation : tuple of ContinuationStage
         Each solve of a grid continuation, coarsest first; empty when solved directly.
-    warm_starts : mapping
+    warm_starts : FrozenMapping
         Per baseline the OCP was started from, the duration it reached (s) or its failure
         status; empty unless the study tried several.
-    details : mapping
-        Read-only method-specific extras (binding limits, scaling factors, solver
-        return status, grid sizes, ...), written to ``summary.json`` as they are.
+    details : FrozenMapping
+        Method-specific extras (binding limits, scaling factors, solver return status,
+        grid sizes, ...), written to ``summary.json`` as they are; read-only all the way
+        down (a list given becomes a tuple).
     honours : tuple of str
         The limit kinds (a subset of ``scara_ocp.model.description.LIMIT_KINDS``: position,
         velocity, acceleration, jerk, effort; and, for a robot with drives, of
@@ -181,8 +226,8 @@ class MethodResult:
         method is built to respect. The verification measures every kind; a violation of
         a kind not listed here is reported, not hidden, and does not count as the
         method's failure.
-    verification : mapping
-        Read-only; empty until :func:`scara_ocp.verification.verification.verify_result`
+    verification : FrozenMapping
+        Read-only like ``details``; empty until :func:`scara_ocp.verification.verification.verify_result`
         returns a result with the figures of :func:`~scara_ocp.verification.verification.verify`.
     """
 
@@ -224,9 +269,9 @@ class MethodResult:
         # Copies, so that no one holding the input can change the result afterwards.
         normalised = {
             "status": status,
-            "details": MappingProxyType(dict(self.details)),
-            "verification": MappingProxyType(dict(self.verification)),
-            "warm_starts": MappingProxyType(dict(self.warm_starts)),
+            "details": FrozenMapping(self.details),
+            "verification": FrozenMapping(self.verification),
+            "warm_starts": FrozenMapping(self.warm_starts),
             "honours": tuple(self.honours),
             "continuation": tuple(self.continuation),
             "active_limits": None if self.active_limits is None else tuple(self.active_limits),

@@ -294,7 +294,7 @@ def timings(results: dict[str, MethodResult]) -> dict[str, Any]:
     table: dict[str, Any] = {}
     for method, result in results.items():
         machine = _split_timings(result.report_details())[1]
-        extra = machine.pop("timings", {})
+        extra = dict(machine.pop("timings", {}))   # a copy to take from: details are read-only
         table[method] = {
             "setup_time_s": result.setup_time_s, "solve_time_s": result.solve_time_s,
             "total_solve_time_s": extra.pop("total_solve_time_s", result.solve_time_s),

@@ -45,7 +45,7 @@ def test_a_round_trip_returns_to_its_start_at_rest(planned, name):
     np.testing.assert_allclose(qd, 0.0, atol=1e-12)
     arrival = result.stop_times_s
     assert arrival[0] == 0.0 and arrival[-1] == pytest.approx(result.duration, abs=1e-12)
-    assert result.details["leg_payloads_kg"] == [2.0, 0.0]
+    assert result.details["leg_payloads_kg"] == (2.0, 0.0)
     # At rest at the place too (to rounding of each method's own end).
     _, qd_stop, _ = result.trajectory.evaluate(np.array([arrival[1]]))
     np.testing.assert_allclose(qd_stop, 0.0, atol=1e-9)

@@ -55,5 +55,5 @@ def test_poly4567_velocity_bound_closed_form(key):
     robot, j, start, end = single_joint_case(key)
     result = plan_poly4567(robot, np.array([start, end]), robot.limits)
     d, v = abs(end[j] - start[j]), robot.limits.magnitude("velocity")[j]
-    assert result.details["binding_limits"] == [f"velocity {robot.joint_names[j]}"]
+    assert result.details["binding_limits"] == (f"velocity {robot.joint_names[j]}",)
     assert result.duration == pytest.approx(35 / 16 * d / v, rel=1e-12)

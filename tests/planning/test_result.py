@@ -1,8 +1,10 @@
 """planning/result.py: MethodResult, its status codes, its typed fields and that it
 cannot be changed after it is made."""
 
+import copy
 import dataclasses
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -47,6 +49,40 @@ def test_a_result_cannot_be_changed_after_it_is_made():
         result.verification["max_limit_violation"] = 0.0
 
 
+def test_the_extras_are_read_only_all_the_way_down():
+    result = MethodResult("poly4567", "ok", "", details={"binding_limits": ["jerk b4"]},
+                          verification={"violations": {"effort": {"violation": 0.0}},
+                                        "peak_effort_ratio": np.array([0.5, 0.9])})
+    assert result.details["binding_limits"] == ("jerk b4",)   # a list becomes a tuple
+    with pytest.raises(AttributeError, match="'tuple' object has no attribute 'append'"):
+        result.details["binding_limits"].append("x")
+    with pytest.raises(TypeError, match="does not support item assignment"):
+        result.verification["violations"]["effort"]["violation"] = 123.0
+    with pytest.raises(ValueError, match="read-only"):
+        result.verification["peak_effort_ratio"][0] = 0.0
+    # Its own copy: an array the caller keeps writing does not reach it.
+    assert result.verification["peak_effort_ratio"][0] == 0.5
+
+
+@pytest.mark.parametrize("copy_of", [copy.deepcopy, lambda r: pickle.loads(pickle.dumps(r))],
+                         ids=["deepcopy", "pickle"])
+def test_a_result_can_be_copied_and_pickled_and_stays_read_only(copy_of):
+    result = MethodResult("time_optimal", "ok", "", cost=0.8, details={"intervals": [4, 12, 4]},
+                          verification={"violations": {"effort": {"violation": 0.0}}},
+                          warm_starts={"poly4567": 0.8})
+    copied = copy_of(result)
+    assert copied == result and copied.details is not result.details
+    with pytest.raises(TypeError, match="does not support item assignment"):
+        copied.verification["violations"]["effort"]["violation"] = 1.0
+
+
+def test_asdict_gives_the_extras_as_they_are():
+    result = MethodResult("poly4567", "ok", "", details={"binding_limits": ["jerk b4"]})
+    record = dataclasses.asdict(result)
+    assert record["details"] == {"binding_limits": ("jerk b4",)}
+    assert json.loads(json.dumps(dict(record["details"]))) == {"binding_limits": ["jerk b4"]}
+
+
 def test_a_result_copies_what_it_is_given():
     """A dict or list the caller keeps and changes later does not change the result."""
     durations, details = [0.1, 0.3, 0.1], {"binding_limits": ["jerk b4"]}
@@ -54,7 +90,7 @@ def test_a_result_copies_what_it_is_given():
     durations.append(1.0)
     details["added"] = True
     assert result.segment_durations_s == (0.1, 0.3, 0.1)
-    assert dict(result.details) == {"binding_limits": ["jerk b4"]}
+    assert dict(result.details) == {"binding_limits": ("jerk b4",)}
 
 
 def test_a_change_is_a_new_result_and_the_old_one_stays():
