@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import RobotFileError
+from ..errors import InvalidArgument, RobotFileError
 from ..input_bounds import MAX_JOINTS
 from .drive_table import Drive, parse_drive
 from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
@@ -441,14 +441,13 @@ class Limits:
 
         Raises
         ------
-        ValueError
-            If a kind is not one of :data:`LIMIT_KINDS`.
+        InvalidArgument
+            (a ``ValueError``) If a kind is not one of :data:`LIMIT_KINDS`.
         """
         kinds = tuple(kinds)
-        unknown = [k for k in kinds if k not in LIMIT_KINDS]
-        if unknown:
-            raise ValueError(f"kinds: expected some of {', '.join(LIMIT_KINDS)}, "
-                             f"got {unknown!r}")
+        for k, kind in enumerate(kinds):
+            if (reason := unknown_limit_kind(kind)) is not None:
+                raise InvalidArgument(f"kinds[{k}]: {reason}")
         arrays = {}
         for name in LIMIT_KINDS:
             array = np.array(getattr(self, name), dtype=float)
@@ -465,3 +464,14 @@ class Limits:
 
 
 LIMIT_KINDS = ("position", "velocity", "acceleration", "jerk", "effort")
+
+
+def unknown_limit_kind(kind: Any) -> str | None:
+    """Why ``kind`` is not one of :data:`LIMIT_KINDS`, or None when it is.
+
+    The one rule for naming a kind to lift or ignore: :meth:`Limits.relaxed`, a study's
+    ``[limits] ignore`` and ``verify_result(..., ignored=...)``.
+    """
+    if kind in LIMIT_KINDS:
+        return None
+    return f"unknown limit kind {kind!r} (expected one of {', '.join(LIMIT_KINDS)})"

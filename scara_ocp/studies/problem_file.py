@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..model.description import LIMIT_KINDS, Limits
+from ..model.description import LIMIT_KINDS, Limits, unknown_limit_kind
 from ..errors import InvalidSetting, ProblemFileError
 from ..input_bounds import MAX_DURATION_S, magnitude_problem, short_repr
 from ..toml_io import read_toml
@@ -364,9 +364,8 @@ def _limits(check: _Checker, table: dict) -> tuple[dict, tuple[str, ...]]:
         check.fail("limits.ignore", f"expected a list of limit kinds "
                    f"({', '.join(LIMIT_KINDS)}), got {ignore!r}")
     for k, kind in enumerate(ignore):
-        if kind not in LIMIT_KINDS:
-            check.fail(f"limits.ignore[{k}]", f"unknown limit kind {kind!r} (expected one "
-                       f"of {', '.join(LIMIT_KINDS)})")
+        if (reason := unknown_limit_kind(kind)) is not None:
+            check.fail(f"limits.ignore[{k}]", reason)
     if len(set(ignore)) != len(ignore):
         check.fail("limits.ignore", f"a kind is listed twice: {ignore!r}")
     for kind, joints in table.items():

@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.description import LIMIT_KINDS, Limits
+from ..errors import InvalidArgument
+from ..model.description import LIMIT_KINDS, Limits, unknown_limit_kind
 from ..model.drives import DRIVE_KINDS
 from ..planning.result import MethodResult, Status
 from ..planning.trajectory import Trajectory
@@ -277,10 +278,20 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
     MethodResult
         A copy of ``result`` whose ``verification`` holds the figures; ``result`` itself
         is unchanged. A result without a trajectory is returned as it is.
+
+    Raises
+    ------
+    InvalidArgument
+        If a kind in ``ignored`` is not one of ``LIMIT_KINDS`` (the rule of ``[limits]
+        ignore``: :func:`scara_ocp.model.description.unknown_limit_kind`).
     """
+    ignored = tuple(ignored)
+    for k, kind in enumerate(ignored):
+        if (reason := unknown_limit_kind(kind)) is not None:
+            raise InvalidArgument(f"ignored[{k}]: {reason}")
     if result.trajectory is None:
         return result
-    honours = [k for k in result.honours if k not in tuple(ignored)]
+    honours = [k for k in result.honours if k not in ignored]
     if task is not None:
         stop_times = result.stop_times_s or [0.0] * len(task.dwells)
         options["payloads"] = task.payload_schedule(stop_times)

@@ -238,7 +238,7 @@ def test_smooth_segments_have_no_jump_note(seed, kind):
     result = plan_poly4567(seed, np.array(waypoints), seed.limits, kind=kind)
     assert result.ok and result.trajectory.knots.size == 3
     result = verification.verify_result(seed, result, seed.limits, mujoco=False)
-    assert result.verification["notes"] == ["MuJoCo simulation skipped (mujoco=False)"]
+    assert result.verification["notes"] == ("MuJoCo simulation skipped (mujoco=False)",)
     assert result.verification["max_limit_violation"] <= 1e-9   # the baseline rides its limits
 
 
@@ -269,7 +269,7 @@ def test_verify_result_returns_a_new_result_and_leaves_the_input_unchanged(seed)
     verified = verification.verify_result(seed, result, seed.limits, simulate=False)
     assert verified is not result and result.verification == {}
     assert verified.verification["duration_s"] == 1.0
-    assert verified.verification["joint_names"] == ["b1", "theta2", "theta3", "b4"]
+    assert verified.verification["joint_names"] == ("b1", "theta2", "theta3", "b4")
     # Everything else is the input's.
     assert verified.trajectory is trajectory and verified.status is Status.OK
     assert verified.segment_durations_s == result.segment_durations_s == (1.0,)
@@ -279,6 +279,18 @@ def test_verify_result_returns_a_new_result_and_leaves_the_input_unchanged(seed)
 
 
 # --------------------------------------------------------------------------- errors
+
+def test_verify_result_refuses_an_unknown_ignored_kind(seed):
+    """The rule of a study's ``[limits] ignore`` (model.description.unknown_limit_kind)."""
+    result = MethodResult("poly4567", "ok", "", inside_move(seed))
+    with pytest.raises(scara_ocp.InvalidArgument,
+                       match=r"^ignored\[1\]: unknown limit kind 'jerkk' \(expected one of "
+                             r"position, velocity, acceleration, jerk, effort\)$"):
+        verification.verify_result(seed, result, seed.limits, ignored=("effort", "jerkk"))
+    failed = MethodResult("time_optimal", "infeasible", "no solution")
+    with pytest.raises(scara_ocp.InvalidArgument, match="unknown limit kind 'jerkk'"):
+        verification.verify_result(seed, failed, seed.limits, ignored=["jerkk"])
+
 
 
 def _replace_row(limits, kind, row):
