@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import scara_ocp
+from scara_ocp import InvalidArgument
 from scara_ocp.model.drives import Drive
 from scara_ocp.planning.baselines.limit_check import (check_limits, check_summary,
                                                       checked_waypoints)
@@ -153,7 +154,7 @@ def test_refusals(seed, kinds, limits_change, message):
     ([[0.1] * 4] * 3, "waypoints: expected at least two different configurations"),
 ], ids=["one-row", "wrong-width", "nan", "all-the-same"])
 def test_checked_waypoints_refusals(waypoints, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(InvalidArgument, match=message):
         checked_waypoints(waypoints, 4)
 
 

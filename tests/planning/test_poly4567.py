@@ -4,6 +4,7 @@ that keeps every limit on a 1 kHz resampling, and their closed forms."""
 import numpy as np
 import pytest
 
+from scara_ocp import InvalidArgument
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.polynomials import JointPolynomial
 
@@ -57,3 +58,15 @@ def test_poly4567_velocity_bound_closed_form(key):
     d, v = abs(end[j] - start[j]), robot.limits.magnitude("velocity")[j]
     assert result.details["binding_limits"] == (f"velocity {robot.joint_names[j]}",)
     assert result.duration == pytest.approx(35 / 16 * d / v, rel=1e-12)
+
+
+@pytest.mark.parametrize("waypoints, message", [
+    (np.zeros((3, 3)), r"^waypoints: expected an array of shape \(M >= 2, 4\), got \(3, 3\)$"),
+    (np.zeros(4), r"^waypoints: expected an array of shape \(M >= 2, 4\), got \(4,\)$"),
+    ([[0.0] * 4, [0.1] * 3], r"^waypoints: expected an array of shape \(M >= 2, 4\) of numbers"),
+    (np.full((3, 4), 0.1), r"^waypoints: expected at least two different configurations"),
+], ids=["three-joints", "one-row", "ragged", "all-the-same"])
+def test_poly4567_refuses_bad_waypoints_with_the_shared_check(robot, waypoints, message):
+    """The check toppra and ruckig share (limit_check.checked_waypoints), not numpy's error."""
+    with pytest.raises(InvalidArgument, match=message):
+        plan_poly4567(robot, waypoints, robot.limits)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import InvalidArgument
 from ...model import drives
 from ...model.description import Limits
 from ...model.robot import Robot
@@ -136,14 +137,22 @@ def check_summary(check: LimitCheck, robot: Robot) -> dict[str, Any]:
 
 
 def checked_waypoints(waypoints: Any, n_joints: int) -> np.ndarray:
-    """(M, n) float array of finite waypoints with at least two different rows."""
-    array = np.asarray(waypoints, dtype=float)
+    """(M, n) float array of finite waypoints with at least two different rows.
+
+    The one check of every baseline's ``waypoints`` (poly4567, TOPP-RA, Ruckig); raises
+    :class:`~scara_ocp.errors.InvalidArgument` (a ``ValueError``) naming what is wrong.
+    """
+    try:
+        array = np.asarray(waypoints, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidArgument(f"waypoints: expected an array of shape (M >= 2, {n_joints}) "
+                              f"of numbers, got {waypoints!r:.80}") from None
     if array.ndim != 2 or array.shape[0] < 2 or array.shape[1] != n_joints:
-        raise ValueError(f"waypoints: expected an array of shape (M >= 2, {n_joints}), "
-                         f"got {array.shape}")
+        raise InvalidArgument(f"waypoints: expected an array of shape (M >= 2, {n_joints}), "
+                              f"got {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError("waypoints: expected finite joint values, got NaN or inf")
+        raise InvalidArgument("waypoints: expected finite joint values, got NaN or inf")
     if np.all(array == array[0]):
-        raise ValueError("waypoints: expected at least two different configurations, "
-                         "got the same one throughout")
+        raise InvalidArgument("waypoints: expected at least two different configurations, "
+                              "got the same one throughout")
     return array

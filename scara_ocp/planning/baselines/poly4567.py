@@ -40,6 +40,7 @@ from ..polynomials import PEAKS, JointPolynomial, profile
 from ...model.robot import Robot
 from ..result import MethodResult
 from ..trajectory import PiecewiseEvaluator, Trajectory, concatenate
+from .limit_check import checked_waypoints
 
 PROFILE_SAMPLES = 4001  # normalised-time samples for the effort bound
 HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
@@ -155,9 +156,12 @@ def plan_poly4567(robot: Robot, waypoints: np.ndarray, limits: Limits,
 
     Returns a :class:`MethodResult` with each segment's duration
     (``segment_durations_s``) and its binding limit (``details["binding_limits"]``).
+    Waypoints of the wrong shape, not finite or all the same raise
+    :class:`~scara_ocp.errors.InvalidArgument` (the baselines' shared
+    :func:`~scara_ocp.planning.baselines.limit_check.checked_waypoints`).
     """
     started = time.perf_counter()
-    waypoints = np.asarray(waypoints, dtype=float)
+    waypoints = checked_waypoints(waypoints, robot.n_joints)
     limits = drive_limits(robot.description, limits)
     honours = limited_kinds(robot.description, HONOURS)
     segments, durations, bindings = [], [], []
