@@ -42,6 +42,34 @@ def solve_naive(robot: scara_ocp.Robot, task: scara_ocp.PickAndPlace,
         (3,) of the phases (s, the last iterate if the solve failed), q and qd
         (n, N + 1) at the nodes, tau (n, N).
     """
+    start = time.perf_counter()
+    opti, durations, q, qd, tau = build_naive(robot, task, intervals)
+    build_s = time.perf_counter() - start
+
+    start = time.perf_counter()
+    try:
+        solution = opti.solve()
+        value = solution.value
+    except RuntimeError:
+        value = opti.debug.value
+    solve_s = time.perf_counter() - start
+    stats = opti.stats()
+    return {"status": stats["return_status"], "build_s": build_s, "solve_s": solve_s,
+            "iterations": int(stats["iter_count"]), "durations": np.atleast_1d(value(durations)),
+            "q": value(q), "qd": value(qd), "tau": value(tau)}
+
+
+def build_naive(robot: scara_ocp.Robot, task: scara_ocp.PickAndPlace, intervals: int):
+    """The naive ``casadi.Opti`` problem, its initial guess and solver set.
+
+    Returns
+    -------
+    opti : casadi.Opti
+        ``opti.solve()`` solves it (from the same guess each time).
+    durations, q, qd, tau : casadi.MX
+        The phase durations (3,), s; the node positions and velocities (n, N + 1); the
+        efforts held on each interval (n, N).
+    """
     n, limits = robot.n_joints, robot.limits
     phases = OcpSettings(intervals=intervals).phase_intervals()
     forward_dynamics = robot.functions["forward_dynamics"]
@@ -49,7 +77,6 @@ def solve_naive(robot: scara_ocp.Robot, task: scara_ocp.PickAndPlace,
     pick, place, clearance = np.array(task.pick), np.array(task.place), task.clearance_z
     end_rise, end_transfer = phases[0], phases[0] + phases[1]
 
-    start = time.perf_counter()
     opti = ca.Opti()
     durations = opti.variable(3)
     x = opti.variable(2 * n, intervals + 1)
@@ -104,19 +131,7 @@ def solve_naive(robot: scara_ocp.Robot, task: scara_ocp.PickAndPlace,
     opti.set_initial(tau, 0)
     opti.set_initial(durations, GUESS_DURATIONS)
     opti.solver("ipopt", {"print_time": False}, IPOPT_OPTIONS)
-    build_s = time.perf_counter() - start
-
-    start = time.perf_counter()
-    try:
-        solution = opti.solve()
-        value = solution.value
-    except RuntimeError:
-        value = opti.debug.value
-    solve_s = time.perf_counter() - start
-    stats = opti.stats()
-    return {"status": stats["return_status"], "build_s": build_s, "solve_s": solve_s,
-            "iterations": int(stats["iter_count"]), "durations": np.atleast_1d(value(durations)),
-            "q": value(q), "qd": value(qd), "tau": value(tau)}
+    return opti, durations, q, qd, tau
 
 
 def main() -> None:

@@ -20,8 +20,11 @@ timed solves). ``--solvers`` names the solvers (``OcpSettings.solver``) to compa
 task is solved by each in turn, so that a change of the machine's load hits them all, and
 each gets its own table. Prints the convergence rate, median and worst solve time, every
 failure with its status and message, the tasks whose smoothing stage (stage 2 of
-time_optimal) failed, so that the stage-1 optimum was kept, and the worst yaw travel
-beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``).
+time_optimal) failed, so that the stage-1 optimum was kept, the worst yaw travel
+beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``) and, per
+honoured limit kind, the worst excess over the limit on that resampling
+(:func:`scara_ocp.verification.verification.verify`, a fraction of the limit). Each
+task's line on stderr gives its T (stage 2) and T* (stage 1).
 
 Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
 """
@@ -38,7 +41,7 @@ import scara_ocp
 from scara_ocp import PickAndPlace, UnreachableError
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
-from scara_ocp.verification.verification import travel_figures
+from scara_ocp.verification.verification import travel_figures, verify
 
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 SEED = 2026
@@ -97,7 +100,7 @@ def robot_table(name: str, count: int, settings: OcpSettings | list[OcpSettings]
     robot = scara_ocp.load_robot(name, payload_mass=PAYLOADS[name])
     rng = np.random.default_rng(SEED)
     tasks, rejected = random_tasks(robot, count, rng)
-    records = [([], [], [], [], []) for _ in runs]
+    records = [([], [], [], [], [], {}) for _ in runs]
     for k, (task, waypoints) in enumerate(tasks):
         base = plan_poly4567(robot, waypoints, robot.limits)
         for run, record in zip(runs, records):
@@ -107,7 +110,7 @@ def robot_table(name: str, count: int, settings: OcpSettings | list[OcpSettings]
 
 
 def _solve_task(name, robot, k, task, base, settings, times, iterations, failures,
-                unsmoothed, yaw_excess) -> None:
+                unsmoothed, yaw_excess, excess) -> None:
     if not base.ok:
         failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
         return
@@ -122,6 +125,10 @@ def _solve_task(name, robot, k, task, base, settings, times, iterations, failure
             unsmoothed.append((k, smoothing))
         figures = travel_figures(robot, result.trajectory.sample(1000.0)["q"])
         yaw_excess.append(figures["yaw_travel_rad"] - abs(figures["net_yaw_change_rad"]))
+        report = verify(robot, result.trajectory, robot.limits, simulate=False,
+                        honours=result.honours)
+        for kind in report["honours"]:   # the worst excess over the limit at 1 kHz
+            excess[kind] = max(excess.get(kind, 0.0), report["violations"][kind]["violation"])
     print(f"  {name} task {k:2d} {settings.solver:6s}: {result.status:15s} "
           f"iter {result.iterations:4d} solve {result.solve_time_s:7.3f} s  "
           f"T {result.duration if result.ok else float('nan'):.6f} "
@@ -133,7 +140,7 @@ def _solve_task(name, robot, k, task, base, settings, times, iterations, failure
 
 
 def _print_table(name, count, settings, rejected, tasks, times, iterations, failures,
-                 unsmoothed, yaw_excess) -> dict:
+                 unsmoothed, yaw_excess, excess) -> dict:
     converged = count - len(failures)
     print(f"\n{name}: {count} random tasks (rng {SEED}), payload {PAYLOADS[name]} kg, "
           f"time_optimal, N = 100, {settings.solver}, multiple shooting"
@@ -150,6 +157,9 @@ def _print_table(name, count, settings, rejected, tasks, times, iterations, fail
     if yaw_excess:
         print(f"yaw travel beyond the net change: worst {max(yaw_excess):.4f} rad "
               f"(tolerance {tasks[0][0].yaw_tolerance:.4f} rad)")
+    if excess:
+        print("worst 1 kHz excess over an honoured limit: "
+              + ", ".join(f"{kind} {value:.2e}" for kind, value in excess.items()))
     if failures:
         print("failures:")
     for k, task, status, message in failures:

@@ -1,4 +1,4 @@
-"""IPOPT option variants and the exported C planner on the same NLP, in one table.
+"""IPOPT option variants, the exported C planner and the peer tools' formulations, in one table.
 
     python benchmarks/solvers.py --variants [--repeats K]
     valgrind --tool=callgrind --collect-atstart=no '--toggle-collect=*OptimizeTNLP*' \
@@ -15,21 +15,30 @@ CPU times of the table do change with it). For each built-in robot's standard cy
 to C as ``OcpSettings(compile=True)`` does, solved from the poly4567 guess with IPOPT
 under each option variant (the library's options plus the variant's), K times each,
 then the exported C planner (``scara-ocp export-planner``, built at -O1 with -Werror)
-run K times on the same task, without Python. The rows take turns, so that a change of
-the (shared) machine's load hits them all. Printed per row: the median wall-clock and CPU
-time of a solve, iterations, status, the minimum time T* and its relative difference from the first row's
-(an option may change the path to the optimum, never the optimum), and the largest row
-violation.
+run K times on the same task, without Python; then the same task written by hand with
+``casadi.Opti`` (naive_reference.py: torques as controls, RK4, no acceleration or jerk
+limits, so its T is not comparable) and with rockit (rockit_reference.py, every limit on
+its node grid; skipped with a note when rockit is not installed), each built once and
+solved K times from its own guess. The rows take turns, so that a change of the (shared)
+machine's load hits them all. Printed per row: the median wall-clock and CPU time of a
+solve, iterations, status, the minimum time T* and its relative difference from the first
+row's (an option may change the path to the optimum, never the optimum), the largest row
+violation of the library's NLP and the worst excess over a limit on a 1 kHz resampling
+(:func:`scara_ocp.verification.verification.verify`; "–" where the row's motion is not
+resampled).
 
 The variants change only how IPOPT solves its linear systems and how often:
 ``mumps_scaling`` (MUMPS' own scaling of the KKT matrix, 77 = automatic, 0 = none),
 ``mumps_permuting_scaling`` (7 = automatic, 0 = none), ``min_refinement_steps`` (iterative
 refinement steps always taken, 1 by default) and ``fast_step_computation`` (skip the
-residual check of each step).
+residual check of each step) and ``neg_curv_test_tol`` (IPOPT 3.14's inertia-free
+curvature test: a factorization with the wrong inertia is kept when the step has
+positive curvature, instead of regularising and factorizing again).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import resource
 import shutil
@@ -50,6 +59,7 @@ from scara_ocp.planning.ocp import compiled
 from scara_ocp.planning.ocp.compiled import compiled_library, solver_options
 from scara_ocp.planning.ocp.problem import OcpSettings
 from scara_ocp.planning.standard_cycle import standard_cycle
+from scara_ocp.verification.verification import verify
 
 INTERVALS = 100
 VARIANTS = {
@@ -60,9 +70,16 @@ VARIANTS = {
     "min_refinement_steps 0": {"min_refinement_steps": 0},
     "fast_step_computation": {"fast_step_computation": "yes"},
     "scaling 0 + refinement 0": {"mumps_scaling": 0, "min_refinement_steps": 0},
+    "neg_curv_test_tol 1e-11": {"neg_curv_test_tol": 1e-11},
 }
-HEADER = (f"{'robot':9s} {'variant':28s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
-          f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s}")
+HEADER = (f"{'robot':9s} {'variant':34s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
+          f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s} {'1 kHz':>8s}")
+
+
+def _excess(robot, trajectory, honours=None) -> str:
+    """The worst excess over a limit on the 1 kHz resampling, as a fraction of it."""
+    report = verify(robot, trajectory, robot.limits, simulate=False, honours=honours)
+    return format(report["max_limit_violation"], ".1e")
 
 
 class PythonVariant:
@@ -88,10 +105,61 @@ class PythonVariant:
         g = np.array(self.solution["g"]).ravel()
         excess = np.maximum(t.lbg - g, g - t.ubg)
         violation = float(np.max(np.where(np.isfinite(excess), excess, 0.0)))
-        duration = float(t.unpack(np.array(self.solution["x"]).ravel())["t"][-1])
+        w = np.array(self.solution["x"]).ravel()
+        duration = float(t.unpack(w)["t"][-1])
+        trajectory, _ = t.trajectory(t.robot, w)
         return (stats["return_status"], statistics.median(self.wall),
                 statistics.median(self.cpu), stats["iter_count"], duration,
-                format(violation, ".1e"))
+                format(violation, ".1e"), _excess(t.robot, trajectory, t.honours))
+
+
+class NaiveOpti:
+    """The hand-written ``casadi.Opti`` formulation of naive_reference.py, built once and
+    solved from its own guess (its derivatives are built lazily, in the first solve)."""
+
+    def __init__(self, robot, task):
+        from naive_reference import build_naive
+        self.opti, self.durations, *_ = build_naive(robot, task, INTERVALS)
+        self.wall, self.cpu, self.value = [], [], None
+
+    def run_once(self) -> None:
+        wall, cpu = time.perf_counter(), time.process_time()
+        try:
+            self.value = self.opti.solve().value
+        except RuntimeError:
+            self.value = None
+        self.wall.append(time.perf_counter() - wall)
+        self.cpu.append(time.process_time() - cpu)
+
+    def row(self):
+        stats = self.opti.stats()
+        duration = float(np.sum(self.value(self.durations))) if self.value else float("nan")
+        return (stats["return_status"], statistics.median(self.wall),
+                statistics.median(self.cpu), stats["iter_count"], duration, "–", "–")
+
+
+class Rockit:
+    """The rockit formulation of rockit_reference.py, built once, solved from its guess."""
+
+    def __init__(self, robot, task):
+        from rockit_reference import build_rockit
+        self.robot = robot
+        self.ocp, self.stages = build_rockit(robot, task, INTERVALS)
+        self.wall, self.cpu, self.solution = [], [], None
+
+    def run_once(self) -> None:
+        from rockit_reference import solve_once
+        wall, cpu = time.perf_counter(), time.process_time()
+        self.solution = solve_once(self.ocp)
+        self.wall.append(time.perf_counter() - wall)
+        self.cpu.append(time.process_time() - cpu)
+
+    def row(self):
+        from rockit_reference import read_solution
+        result = read_solution(self.robot, self.solution, self.stages)
+        return (result["status"], statistics.median(self.wall), statistics.median(self.cpu),
+                result["iterations"], result["duration"], "–",
+                format(result["violation"], ".1e"))
 
 
 class CPlanner:
@@ -121,7 +189,7 @@ class CPlanner:
     def row(self):
         duration, status, _ = self.output
         return ("ok" if status == "0" else f"status {status}", statistics.median(self.wall),
-                statistics.median(self.cpu), "–", float(duration), "–")
+                statistics.median(self.cpu), "–", float(duration), "–", "–")
 
 
 def variants_table(repeats: int) -> None:
@@ -145,16 +213,21 @@ def variants_table(repeats: int) -> None:
         if shutil.which("make") and shutil.which(os.environ.get("CC", "cc")):
             rows["C planner (export-planner)"] = CPlanner(robot, task,
                                                           Path(tempfile.mkdtemp()) / name)
+        rows["casadi.Opti (naive_reference.py)"] = NaiveOpti(carried, task)
+        if importlib.util.find_spec("rockit") is not None:
+            rows["rockit (rockit_reference.py)"] = Rockit(carried, task)
+        else:
+            print(f"{name}: rockit is not installed (pip install rockit-meco): no rockit row")
         for _ in range(repeats):  # in turns: a change of the machine's load hits them all
             for variant in rows.values():
                 variant.run_once()
         reference = None
         for label, variant in rows.items():
-            status, wall, cpu, iterations, duration, violation = variant.row()
+            status, wall, cpu, iterations, duration, violation, excess = variant.row()
             reference = duration if reference is None else reference
-            print(f"{name:9s} {label:28s} {status:16s} {1e3 * wall:8.1f} {1e3 * cpu:7.1f} "
+            print(f"{name:9s} {label:34s} {status:16s} {1e3 * wall:8.1f} {1e3 * cpu:7.1f} "
                   f"{iterations!s:>5s} {duration:10.6f} {(duration - reference) / reference:9.1e} "
-                  f"{violation:>9s}", flush=True)
+                  f"{violation:>9s} {excess:>8s}", flush=True)
 
 
 def solve_once(name: str, options: dict) -> None:
@@ -169,7 +242,7 @@ def solve_once(name: str, options: dict) -> None:
     variant = PythonVariant(transcription, library,
                             transcription.initial_guess(base.trajectory, segments), options)
     variant.run_once()
-    status, _, _, iterations, duration, _ = variant.row()
+    status, _, _, iterations, duration, *_ = variant.row()
     print(status, iterations, duration)
 
 

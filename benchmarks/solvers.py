@@ -3,8 +3,10 @@
     python benchmarks/solvers.py [--repeats K]
     python benchmarks/solvers.py --variants [--repeats K]
 
-With ``--variants``: IPOPT option variants (MUMPS scaling, refinement) and the exported C
-planner on the same compiled N = 100 NLP, one table (benchmarks/solver_variants.py).
+With ``--variants``: IPOPT option variants (MUMPS scaling, refinement, fast steps, the
+inertia-free curvature test) and the exported C planner on the same compiled N = 100 NLP,
+with the same task written by hand in ``casadi.Opti`` and in rockit, one table
+(benchmarks/solver_variants.py).
 Without:
 
 For time_optimal and torque_minimal (at the poly4567 duration), at N = 50, 100 and 200,
