@@ -208,7 +208,7 @@ def control_point_kinds(limits) -> tuple[str, ...]:
     and interval are not rows. The velocity keeps its control point: dropping it too
     (bounded by the jerk the same way) exceeded the velocity between the nodes on the
     robustness sets and led IPOPT to a far slower local optimum on one seed task
-    (benchmarks/README.md, "solvers.py --variants").
+    (benchmarks/README.md, "Cutting IPOPT's work").
 
     Parameters
     ----------
