@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidArgument
 from .trajectory import Trajectory, cycle_times
 
 
@@ -57,6 +58,22 @@ class Status(str, Enum):
 
     __str__ = str.__str__
     __format__ = str.__format__
+
+
+def _durations(method: str, name: str, values: Any) -> tuple[float, ...]:
+    """``values`` as a tuple of finite durations >= 0 s, or InvalidArgument naming ``name``."""
+    try:
+        if isinstance(values, str):
+            raise TypeError
+        durations = tuple(float(d) for d in values)
+    except (TypeError, ValueError):
+        raise InvalidArgument(f"{method}: {name}: expected a sequence of durations (s), "
+                              f"got {values!r:.80}") from None
+    bad = [d for d in durations if not (math.isfinite(d) and d >= 0.0)]
+    if bad:
+        raise InvalidArgument(f"{method}: {name}: expected finite durations >= 0 s, "
+                              f"got {bad[0]!r}")
+    return durations
 
 
 class FrozenMapping(Mapping):
@@ -195,7 +212,9 @@ class MethodResult:
         Wall-clock set-up and solve times, s.
     segment_durations_s : tuple of float
         s, the duration of each phase of the motion: rise, transfer, descent (three per
-        leg of a cycle); empty when the method has none to report.
+        leg of a cycle); empty when the method has none to report. Any sequence of
+        numbers is converted; one that is not finite or negative is refused
+        (:class:`~scara_ocp.errors.InvalidArgument`), here and in the other durations.
     leg_durations_s : tuple of float
         s, the motion of each leg of a cycle (L,), dwells excluded; empty for a single move.
     dwells_s : tuple of float
@@ -258,6 +277,13 @@ class MethodResult:
         except ValueError:
             raise ValueError(f"{self.method}: status {self.status!r}: expected one of "
                              f"{', '.join(s.value for s in Status)}") from None
+        if not isinstance(self.message, str):
+            raise InvalidArgument(f"{self.method}: message: expected a str, got "
+                                  f"{self.message!r:.80}")
+        for name in ("details", "verification", "warm_starts"):
+            if not isinstance(getattr(self, name), Mapping):
+                raise InvalidArgument(f"{self.method}: {name}: expected a mapping, got "
+                                      f"{getattr(self, name)!r:.80}")
         # A fact with a field of its own is never also a detail (two sources).
         if "stop_times_s" in self.details:
             raise ValueError(f"{self.method}: details: stop_times_s is not a detail: it "
@@ -277,7 +303,7 @@ class MethodResult:
             "active_limits": None if self.active_limits is None else tuple(self.active_limits),
         }
         for name in ("segment_durations_s", "leg_durations_s", "dwells_s"):
-            normalised[name] = tuple(float(d) for d in getattr(self, name))
+            normalised[name] = _durations(self.method, name, getattr(self, name))
         legs = len(normalised["leg_durations_s"])
         stops = legs + 1 if legs else 0
         if len(normalised["dwells_s"]) != stops:

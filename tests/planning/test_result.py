@@ -4,12 +4,13 @@ cannot be changed after it is made."""
 import copy
 import dataclasses
 import json
+import math
 import pickle
 
 import numpy as np
 import pytest
 
-from scara_ocp import MethodResult, Status
+from scara_ocp import InvalidArgument, MethodResult, Status
 from scara_ocp.planning.result import ContinuationStage, SmoothingStage
 
 
@@ -148,3 +149,30 @@ def test_the_reported_details_keep_summary_jsons_order():
                                        "iterations": 40}]
     assert json.loads(json.dumps(record))["stop_times_s"] == [0.0, 0.4]
     assert list(MethodResult("poly4567", "ok", "").report_details()) == []
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda r: r.with_verification(5), r"^poly4567: verification: expected a mapping, got 5$"),
+    (lambda r: r.with_status(Status.OK, 5), r"^poly4567: message: expected a str, got 5$"),
+    (lambda r: dataclasses.replace(r, details=["binding_limits"]),
+     r"^poly4567: details: expected a mapping, got \['binding_limits'\]$"),
+    (lambda r: dataclasses.replace(r, segment_durations_s=[0.1, math.nan, 0.1]),
+     r"^poly4567: segment_durations_s: expected finite durations >= 0 s, got nan$"),
+    (lambda r: dataclasses.replace(r, leg_durations_s=[-0.5], dwells_s=[0.0, 0.0]),
+     r"^poly4567: leg_durations_s: expected finite durations >= 0 s, got -0\.5$"),
+    (lambda r: dataclasses.replace(r, segment_durations_s="0.5"),
+     r"^poly4567: segment_durations_s: expected a sequence of durations \(s\), got '0\.5'$"),
+    (lambda r: dataclasses.replace(r, dwells_s=3.0),
+     r"^poly4567: dwells_s: expected a sequence of durations \(s\), got 3\.0$"),
+], ids=["verification-int", "message-int", "details-list", "duration-nan", "leg-negative",
+        "durations-str", "dwells-float"])
+def test_a_change_is_checked_like_a_new_result(change, message):
+    result = MethodResult("poly4567", "ok", "planned", segment_durations_s=[0.1, 0.3, 0.1])
+    with pytest.raises(InvalidArgument, match=message):
+        change(result)
+
+
+def test_durations_given_as_a_list_of_ints_become_a_tuple_of_floats():
+    result = dataclasses.replace(MethodResult("poly4567", "ok", ""), segment_durations_s=[1, 2, 3])
+    assert result.segment_durations_s == (1.0, 2.0, 3.0)
+    assert all(type(d) is float for d in result.segment_durations_s)
