@@ -29,6 +29,7 @@ from scara_ocp.errors import NotPlanarScara, ScaraOcpError
 from scara_ocp.export.planner import check_layout, export_planner
 from scara_ocp.export.task_dependence import TIME_SLACK, planner_transcription
 from scara_ocp.planning.ocp.solve import FEASIBILITY_TOLERANCE
+from scara_ocp.planning.task import FLOOR_Z
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.results_io import read_csv_columns
 
@@ -279,17 +280,33 @@ def check_initial_guess(robot, export, task) -> None:
     np.testing.assert_allclose(w, expected, rtol=0, atol=GUESS_TOLERANCE)
 
 
+# The planner's messages echo the value given, as the library's do (0.45, nan, inf: the
+# fewest digits that read back); the program's parser names the field or the option.
+ARGUMENTS = ["0.4", "-0.15", "0.1", "0.4", "0.15", "0.1", "0.025", "0"]
 BAD_INPUTS = {
-    "nan pick": (["nan", "0", "0.1", "0.4", "0.1", "0.1", "0.025", "0"], 1, "pick"),
-    "negative lift": (None, 1, "lift"),
-    "zero lift": (None, 1, "lift"),
-    "negative payload": (None, 1, "payload"),
-    "same horizontal position": (None, 1, "pick, place"),
+    "nan pick": (["0.45", "nan", "0.05", *ARGUMENTS[3:]], 1,
+                 "pick: expected 3 finite coordinates (m), got (0.45, nan, 0.05)"),
+    "inf place": ([*ARGUMENTS[:3], "0.4", "0.15", "inf", *ARGUMENTS[6:]], 1,
+                  "place: expected 3 finite coordinates (m), got (0.4, 0.15, inf)"),
+    "negative lift": ([*ARGUMENTS[:6], "-0.01", "0"], 1,
+                      "lift: expected a finite positive height (m), got -0.01"),
+    "zero lift": ([*ARGUMENTS[:6], "0", "0"], 1,
+                  "lift: expected a finite positive height (m), got 0"),
+    "negative payload": ([*ARGUMENTS[:7], "-1"], 1,
+                         "payload: expected a finite mass >= 0 kg, got -1"),
+    "inf payload": ([*ARGUMENTS[:7], "inf"], 1, "payload: expected a finite mass >= 0 kg, got inf"),
+    "nan payload": ([*ARGUMENTS[:7], "nan"], 1, "payload: expected a finite mass >= 0 kg, got nan"),
+    "same horizontal position": (["0.4", "-0.15", "0.1", "0.4", "-0.15", "0.2", "0.025", "0"], 1,
+                                 "pick, place: expected different horizontal positions, "
+                                 "got (0.4, -0.15) and (0.4, -0.15)"),
     "unreachable pick": (None, 2, "pick at"),
-    "below the floor": (None, 2, "place"),
-    "not a number": (["0.4", "x", "0.1", "0.4", "0.1", "0.1", "0.025", "0"], 1, "pick_y"),
-    "too few numbers": (["0.4", "0.1"], 1, "usage"),
+    "below the floor": (None, 2, f"place: z = -0.01 m is below the floor (z = {FLOOR_Z:g} m)"),
+    "not a number": (["0.4", "x", *ARGUMENTS[2:]], 1, "plan: pick_y: expected a number, got 'x'"),
+    "too few numbers": (["0.4", "0.1"], 1, "plan: expected 8 numbers, got 2 (usage: plan "),
+    "unknown option": ([*ARGUMENTS, "--fast"], 1, "plan: unknown option '--fast' (usage: plan "),
 }
+# Refused by plan's parser, before the planner is called (no last line).
+PARSER_CASES = ("not a number", "too few numbers", "unknown option")
 
 
 def bad_arguments(case: str, robot) -> list[str]:
@@ -298,15 +315,7 @@ def bad_arguments(case: str, robot) -> list[str]:
         return arguments
     cycle = scara_ocp.standard_cycle(robot)
     values = [*cycle.pick, *cycle.place, cycle.lift, 0.0]
-    if case == "negative lift":
-        values[6] = -0.01
-    elif case == "zero lift":
-        values[6] = 0.0
-    elif case == "negative payload":
-        values[7] = -1.0
-    elif case == "same horizontal position":
-        values[3:5] = values[0:2]
-    elif case == "unreachable pick":
+    if case == "unreachable pick":
         values[0] = 5.0
     elif case == "below the floor":
         values[5] = -0.01
@@ -323,8 +332,20 @@ def test_bad_input_returns_a_status_and_one_line(planner, case, stages):
     _, status, needle = BAD_INPUTS[case]
     assert run.returncode == status  # a status, not a signal (negative) or a crash
     assert len(run.stderr.strip().splitlines()) == 1 and needle in run.stderr, run.stderr
-    if needle not in ("pick_y", "usage"):  # refused by the planner, not by plan's parser
+    if case not in PARSER_CASES:  # refused by the planner: its last line has the status
         assert run.stdout.strip().split()[1] == str(status)
+
+
+@needs_compiler
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_help_prints_the_usage_and_exits_0(planner, flag):
+    # Anywhere on the line, before or after numbers: nothing is planned.
+    _, export = planner
+    for arguments in ([flag], [*ARGUMENTS[:2], flag]):
+        run = run_raw(export, *arguments)
+        assert run.returncode == 0 and run.stderr == "", run.stderr
+        assert run.stdout.startswith("usage: plan pick_x pick_y pick_z place_x place_y place_z "
+                                     "lift payload") and len(run.stdout.splitlines()) == 1
 
 
 @needs_compiler

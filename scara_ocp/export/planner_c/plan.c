@@ -4,7 +4,9 @@
  *
  * m, m, kg. With --csv the samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
- * is always "duration_s status solve_ms". Exit code: the status.
+ * is always "duration_s status solve_ms". --help (or -h) prints the usage line, exit 0.
+ * Exit code: the planner's status (@prefix@_planner.h: 0 ok, 1 invalid input, 2 unreachable,
+ * ...); a command line that does not parse is invalid input, 1.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,6 +17,9 @@
 static const char *const JOINTS[@PREFIX@_N_JOINTS] = {@joint_names@};
 static const char *const UNITS[4][@PREFIX@_N_JOINTS] = {
   {@position_units@}, {@velocity_units@}, {@acceleration_units@}, {@effort_units@}};
+
+static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
+                            "[--csv] [--minimum-time]   (m, m, kg)";
 
 static int number(const char *text, const char *field, double *value)
 {
@@ -35,10 +40,16 @@ int main(int argc, char **argv)
   double values[8];
   int csv = 0, fastest = 0, given = 0, k, j, m, status;
   for (k = 1; k < argc; ++k) {
-    if (strcmp(argv[k], "--csv") == 0) {
+    if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
+      printf("%s\n", USAGE);
+      return 0;
+    } else if (strcmp(argv[k], "--csv") == 0) {
       csv = 1;
     } else if (strcmp(argv[k], "--minimum-time") == 0) {
       fastest = 1;
+    } else if (strncmp(argv[k], "--", 2) == 0) {
+      fprintf(stderr, "plan: unknown option '%s' (%s)\n", argv[k], USAGE);
+      return 1;
     } else if (given < 8) {
       if (number(argv[k], FIELDS[given], &values[given]) != 0) return 1;
       ++given;
@@ -48,8 +59,7 @@ int main(int argc, char **argv)
     }
   }
   if (given != 8) {
-    fprintf(stderr, "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
-                    "[--csv] [--minimum-time]   (m, m, kg)\n");
+    fprintf(stderr, "plan: expected 8 numbers, got %d (%s)\n", given, USAGE);
     return 1;
   }
   status = fastest ? @prefix@_plan_minimum_time(values, values + 3, values[6], values[7], &result)

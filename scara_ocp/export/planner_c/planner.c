@@ -22,6 +22,7 @@
  * in below by the export.
  */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,10 +48,29 @@ int @prefix@_plan_smooth_solver_return_status(int memory);
 
 /* ------------------------------------------------------------------ small helpers */
 
-static void say(@prefix@_plan_result *out, int status, const char *text)
+#ifdef __GNUC__
+__attribute__((format(printf, 3, 4)))
+#endif
+static void say(@prefix@_plan_result *out, int status, const char *format, ...)
 {
+  va_list values;
   out->status = status;
-  snprintf(out->message, sizeof out->message, "%s", text);
+  va_start(values, format);
+  vsnprintf(out->message, sizeof out->message, format, values);
+  va_end(values);
+}
+
+/* A number as Python's repr shows it, near enough: the fewest digits that read back to
+ * it (0.45, not 0.45000000000000001), and nan, inf, -inf; so the messages echo the value
+ * given as the library's do. */
+static const char *shortest(double value, char text[32])
+{
+  int digits;
+  for (digits = 1; digits <= 17; ++digits) {
+    snprintf(text, 32, "%.*g", digits, value);
+    if (!isfinite(value) || strtod(text, NULL) == value) break;
+  }
+  return text;
 }
 
 static double wrap_half_open_above(double angle)  /* into (-pi, pi], as numpy's _wrap */
@@ -90,18 +110,44 @@ static int check_task(const double pick[3], const double place[3], double lift, 
     return -1;
   }
   for (k = 0; k < 3; ++k) {
-    if (!isfinite(pick[k])) { say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick: expected 3 finite coordinates (m)"); return -1; }
-    if (!isfinite(place[k])) { say(out, @PREFIX@_PLAN_INVALID_INPUT, "place: expected 3 finite coordinates (m)"); return -1; }
+    char x[32], y[32], z[32];
+    if (!isfinite(pick[k])) {
+      say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick: expected 3 finite coordinates (m), got (%s, %s, %s)",
+          shortest(pick[0], x), shortest(pick[1], y), shortest(pick[2], z));
+      return -1;
+    }
+    if (!isfinite(place[k])) {
+      say(out, @PREFIX@_PLAN_INVALID_INPUT, "place: expected 3 finite coordinates (m), got (%s, %s, %s)",
+          shortest(place[0], x), shortest(place[1], y), shortest(place[2], z));
+      return -1;
+    }
   }
-  if (!(isfinite(lift) && lift > 0.0)) { say(out, @PREFIX@_PLAN_INVALID_INPUT, "lift: expected a positive height (m)"); return -1; }
-  if (!(isfinite(payload) && payload >= 0.0)) { say(out, @PREFIX@_PLAN_INVALID_INPUT, "payload: expected a mass >= 0 kg"); return -1; }
-  if (fabs(pick[0] - place[0]) <= 1e-6 + 1e-5 * fabs(place[0])
-      && fabs(pick[1] - place[1]) <= 1e-6 + 1e-5 * fabs(place[1])) {
-    say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick, place: expected different horizontal positions");
+  if (!(isfinite(lift) && lift > 0.0)) {
+    char text[32];
+    say(out, @PREFIX@_PLAN_INVALID_INPUT, "lift: expected a finite positive height (m), got %s", shortest(lift, text));
     return -1;
   }
-  if (pick[2] < FLOOR_Z) { say(out, @PREFIX@_PLAN_UNREACHABLE, "pick: z is below the floor"); return -1; }
-  if (place[2] < FLOOR_Z) { say(out, @PREFIX@_PLAN_UNREACHABLE, "place: z is below the floor"); return -1; }
+  if (!(isfinite(payload) && payload >= 0.0)) {
+    char text[32];
+    say(out, @PREFIX@_PLAN_INVALID_INPUT, "payload: expected a finite mass >= 0 kg, got %s", shortest(payload, text));
+    return -1;
+  }
+  if (fabs(pick[0] - place[0]) <= 1e-6 + 1e-5 * fabs(place[0])
+      && fabs(pick[1] - place[1]) <= 1e-6 + 1e-5 * fabs(place[1])) {
+    char a[32], b[32], c[32], d[32];
+    say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick, place: expected different horizontal positions, got (%s, %s) and (%s, %s)",
+        shortest(pick[0], a), shortest(pick[1], b), shortest(place[0], c), shortest(place[1], d));
+    return -1;
+  }
+  for (k = 0; k < 2; ++k) {
+    const double *point = k == 0 ? pick : place;
+    char z[32], lowest[32];
+    if (point[2] < FLOOR_Z) {
+      say(out, @PREFIX@_PLAN_UNREACHABLE, "%s: z = %s m is below the floor (z = %s m)", k == 0 ? "pick" : "place",
+          shortest(point[2], z), shortest(FLOOR_Z, lowest));
+      return -1;
+    }
+  }
   return 0;
 }
 
@@ -366,13 +412,13 @@ static int plan(const double pick[3], const double place[3], double lift, double
   out->max_constraint_violation = outcome.violation;
   out->cost = outcome.cost;
   if (!outcome.evaluated) {
-    say(out, outcome.status, outcome.message);
+    say(out, outcome.status, "%s", outcome.message);
     goto done;
   }
   unpack(x, problem, payload, &work, out);
   out->minimum_time_s = out->duration_s;
   if (outcome.status != @PREFIX@_PLAN_OK) {
-    say(out, outcome.status, outcome.message);
+    say(out, outcome.status, "%s", outcome.message);
     goto done;
   }
   snprintf(out->message, sizeof out->message, "IPOPT converged: minimum time %.6g s", out->minimum_time_s);
