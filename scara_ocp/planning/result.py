@@ -47,7 +47,8 @@ class Status(str, Enum):
     TOO_LONG = "too_long"
     """A fixed-duration OCP asked for a duration the study refuses (see the message)."""
     NO_WARM_START = "no_warm_start"
-    """An OCP that no baseline could start: every baseline failed."""
+    """An OCP that no baseline could start: every baseline failed, or the one given to
+    :func:`~scara_ocp.planning.ocp.solve.solve_ocp` did (the message says how)."""
     KEEP_OUT = "keep_out"
     """A baseline whose motion enters a keep-out zone of the task (the message says where);
     the motion is kept, and still warm-starts the OCPs."""

@@ -131,3 +131,26 @@ def test_fine_grids_are_reached_by_continuation(seed_case):
     assert fine.iterations == sum(s.iterations for s in stages)
     assert 0.45550 <= fine.duration <= 0.45580
 
+
+
+def test_a_failed_warm_start_is_a_no_warm_start_result_that_says_why():
+    # A waypoint beyond b1's range: poly4567 fails, and the OCP is not built at all.
+    robot = scara_ocp.load_robot("seed")
+    task = scara_ocp.standard_cycle(robot)
+    waypoints = task.waypoints(robot)
+    waypoints[1, 0] = robot.limits.position[0, 1] + 0.1
+    failed = scara_ocp.plan_poly4567(robot, waypoints, robot.limits)
+    assert failed.status is scara_ocp.Status.INFEASIBLE
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), failed,
+                       OcpSettings(intervals=N_TEST))
+    assert result.status is scara_ocp.Status.NO_WARM_START and result.trajectory is None
+    assert result.method == "time_optimal" and result.warm_start == "poly4567"
+    assert result.message == (f"not solved: its warm start poly4567 failed (infeasible: "
+                              f"{failed.message})")
+
+
+def test_no_warm_start_at_all_is_refused_with_the_argument_named():
+    robot = scara_ocp.load_robot("seed")
+    with pytest.raises(scara_ocp.InvalidArgument,
+                       match=r"^warm_start: expected a MethodResult \(a baseline's\), got None$"):
+        solve_ocp(robot, scara_ocp.standard_cycle(robot), robot.limits, TimeOptimal(), None)

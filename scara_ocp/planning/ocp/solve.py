@@ -18,12 +18,12 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from ...errors import InvalidSetting
+from ...errors import InvalidArgument, InvalidSetting
 from ...model.description import Limits
 from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
-from ..result import ContinuationStage, MethodResult, SmoothingStage
+from ..result import ContinuationStage, MethodResult, SmoothingStage, Status
 from ..trajectory import time_scaled
 from .compiled import solver_options
 from ..baselines.legs import per_leg_honours
@@ -66,12 +66,27 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
         A successful baseline with ``segment_durations_s`` (rise, transfer,
         descent; three per leg for a cycle, planned by
         :func:`scara_ocp.planning.baselines.legs.plan_legs`); its trajectory is
-        time-scaled to a fixed duration when needed.
+        time-scaled to a fixed duration when needed. One that failed (no trajectory)
+        gives a result with status :attr:`Status.NO_WARM_START` whose message quotes
+        its status and message.
     settings : OcpSettings, optional
     minimum_duration : float, optional
         The time-optimal duration, s, if known: quoted in the diagnosis of a fixed-duration
         problem that fails.
+
+    Raises
+    ------
+    InvalidArgument
+        If ``warm_start`` is not a :class:`MethodResult` (None, say).
     """
+    if not isinstance(warm_start, MethodResult):
+        raise InvalidArgument(f"warm_start: expected a MethodResult (a baseline's), got "
+                              f"{warm_start!r:.80}")
+    if warm_start.trajectory is None:
+        return MethodResult(objective.name, Status.NO_WARM_START,
+                            f"not solved: its warm start {warm_start.method} failed "
+                            f"({warm_start.status}: {warm_start.message})",
+                            warm_start=warm_start.method)
     settings = settings or OcpSettings()
     if is_cycle(task):
         result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
