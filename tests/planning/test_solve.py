@@ -154,3 +154,20 @@ def test_no_warm_start_at_all_is_refused_with_the_argument_named():
     with pytest.raises(scara_ocp.InvalidArgument,
                        match=r"^warm_start: expected a MethodResult \(a baseline's\), got None$"):
         solve_ocp(robot, scara_ocp.standard_cycle(robot), robot.limits, TimeOptimal(), None)
+
+
+def test_a_failed_solve_with_nan_durations_is_still_a_result():
+    # IPOPT may stop on an invalid number with NaN in its last iterate: the failure is
+    # reported as a result with its status, not as the durations' refusal.
+    from scara_ocp.planning.ocp.solve import _failed_facts
+    from scara_ocp.planning.result import MethodResult
+    facts = {"honours": ("position",), "segment_durations_s": [0.1, float("nan"), 0.1],
+             "leg_durations_s": [float("nan")], "dwells_s": [0.0, 0.0],
+             "warm_start": "poly4567"}
+    result = MethodResult("time_optimal", "solver_error", "stopped",
+                          **_failed_facts(facts))
+    assert result.status.value == "solver_error"
+    assert result.segment_durations_s == () and result.leg_durations_s == ()
+    assert result.warm_start == "poly4567"
+    finite = dict(facts, segment_durations_s=[0.1, 0.2, 0.1], leg_durations_s=[0.4])
+    assert _failed_facts(finite) == finite

@@ -275,7 +275,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
                             setup_time, solve_time, details, **facts)
     message = _diagnosis(objective, status, details, active, violation, minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, **facts)
+                        setup_time, solve_time, details, **_failed_facts(facts))
 
 
 def _solvers_to_try(settings: OcpSettings, task,
@@ -355,7 +355,22 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
     message = _diagnosis(objective, status, details, facts["active_limits"], violation,
                          minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
-                        setup_time, solve_time, details, **facts)
+                        setup_time, solve_time, details, **_failed_facts(facts))
+
+
+def _failed_facts(facts: dict) -> dict:
+    """A failed solve's facts, without durations that are not finite.
+
+    A solver that stops on an invalid number may leave NaN in its last iterate; a failed
+    result reports its status and diagnosis, never an exception, so its durations are
+    kept only where every one of them is a number (MethodResult refuses the others), and
+    the phase, leg and dwell durations go together, since the stop times follow from them.
+    """
+    timing = ("segment_durations_s", "leg_durations_s", "dwells_s")
+    finite = all(np.all(np.isfinite(np.asarray(facts.get(key, ()), dtype=float)))
+                 for key in timing)
+    return facts if finite else {key: value for key, value in facts.items()
+                                 if key not in timing}
 
 
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
