@@ -19,8 +19,7 @@ run K times on the same task, without Python; then the same task written by hand
 ``casadi.Opti`` (naive_reference.py: torques as controls, RK4, no acceleration or jerk
 limits, so its T is not comparable) and with rockit (rockit_reference.py, every limit on
 its node grid; skipped with a note when rockit is not installed), each built once and
-solved K times from its own guess. A row whose first solve takes more than 10 s is
-solved once only (its "reps" column). The rows take turns, so that a change of the (shared)
+solved K times from its own guess. The rows take turns, so that a change of the (shared)
 machine's load hits them all. Printed per row: the median wall-clock and CPU time of a
 solve, iterations, status, the minimum time T* and its relative difference from the first
 row's (an option may change the path to the optimum, never the optimum), the largest row
@@ -63,7 +62,6 @@ from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.verification.verification import verify
 
 INTERVALS = 100
-SINGLE_SOLVE_S = 10.0  # a row whose first solve takes longer is solved once only
 VARIANTS = {
     "library default": {},
     "mumps_scaling 0": {"mumps_scaling": 0},
@@ -75,7 +73,7 @@ VARIANTS = {
     "neg_curv_test_tol 1e-11": {"neg_curv_test_tol": 1e-11},
 }
 HEADER = (f"{'robot':9s} {'variant':34s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
-          f"{'reps':>4s} {'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s} {'1 kHz':>8s}")
+          f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s} {'1 kHz':>8s}")
 
 
 def _excess(robot, trajectory, honours=None) -> str:
@@ -220,16 +218,15 @@ def variants_table(repeats: int) -> None:
             rows["rockit (rockit_reference.py)"] = Rockit(carried, task)
         else:
             print(f"{name}: rockit is not installed (pip install rockit-meco): no rockit row")
-        for turn in range(repeats):  # in turns: a change of the machine's load hits them all
+        for _ in range(repeats):  # in turns: a change of the machine's load hits them all
             for variant in rows.values():
-                if turn == 0 or variant.wall[0] <= SINGLE_SOLVE_S:
-                    variant.run_once()
+                variant.run_once()
         reference = None
         for label, variant in rows.items():
             status, wall, cpu, iterations, duration, violation, excess = variant.row()
             reference = duration if reference is None else reference
             print(f"{name:9s} {label:34s} {status:16s} {1e3 * wall:8.1f} {1e3 * cpu:7.1f} "
-                  f"{len(variant.wall):4d} {iterations!s:>5s} {duration:10.6f} {(duration - reference) / reference:9.1e} "
+                  f"{iterations!s:>5s} {duration:10.6f} {(duration - reference) / reference:9.1e} "
                   f"{violation:>9s} {excess:>8s}", flush=True)
 
 

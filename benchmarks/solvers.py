@@ -129,11 +129,11 @@ def stage_compile(result) -> float:
 
 
 if __name__ == "__main__":
+    os.environ["SCARA_OCP_CACHE"] = tempfile.mkdtemp(prefix="scara_ocp_bench_cache_")
     repeats = int(sys.argv[sys.argv.index("--repeats") + 1]) if "--repeats" in sys.argv else 3
-    if "--variants" in sys.argv:  # no compile column: a given SCARA_OCP_CACHE may serve
+    if "--variants" in sys.argv:
         from solver_variants import variants_table
         variants_table(repeats)
         sys.exit(0)
-    os.environ["SCARA_OCP_CACHE"] = tempfile.mkdtemp(prefix="scara_ocp_bench_cache_")
     for robot_name in PAYLOADS:
         robot_table(robot_name, repeats)

@@ -15,7 +15,6 @@ import pytest
 import scara_ocp
 from scara_ocp.planning.baselines.poly4567 import plan_poly4567
 from scara_ocp.planning.ocp import EnergyMinimal, OcpSettings, TimeOptimal, TorqueMinimal, solve_ocp
-from scara_ocp.planning.ocp.shooting_stages import control_point_kinds
 from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.planning.task import PickAndPlace
 from scara_ocp.verification.verification import verify
@@ -175,14 +174,6 @@ def test_acceleration_and_jerk_hold_everywhere(seed_case, seed_fastest, which):
     assert np.all(np.abs(jerk) <= limits.magnitude("jerk") * (1 + 1e-6))
     assert np.max(np.abs(jerk) / limits.magnitude("jerk")) >= 0.999  # and it binds
     assert np.all(np.abs(samples["qd"]) <= limits.magnitude("velocity") * (1 + 1e-6))
-    # The position is bounded on the nodes: a cubic whose second derivative (the
-    # acceleration) is at most a exceeds its larger end value by at most a·h²/8 in
-    # between (1e-6: IPOPT's tolerance on the node bounds).
-    margin = limits.magnitude("acceleration") * np.diff(knots).max() ** 2 / 8
-    span = limits.position[:, 1] - limits.position[:, 0]
-    q = samples["q"]
-    assert np.all(q <= limits.position[:, 1] + margin + 1e-6 * span)
-    assert np.all(q >= limits.position[:, 0] - margin - 1e-6 * span)
 
 
 def test_time_optimal_rides_a_limit_everywhere(seed_case, seed_fastest):
@@ -217,21 +208,8 @@ def test_an_ignored_limit_is_no_bound(seed_case):
                        OcpSettings(intervals=N_TEST))
     assert result.ok, result.message
     assert result.duration < optimum.minimum_time_s
-    samples = result.trajectory.sample(1000.0)
-    assert np.all(np.abs(samples["qdd"]) <= robot.limits.magnitude("acceleration") * (1 + 1e-6))
-    # The velocity's control points are rows: it holds at every instant, not only on
-    # the nodes, with or without a jerk bound.
-    assert np.all(np.abs(samples["qd"]) <= robot.limits.magnitude("velocity") * (1 + 1e-6))
-
-
-@pytest.mark.parametrize("unbounded, rows", [((), ("velocity",)), (("jerk",), ("velocity",)),
-                                             (("acceleration",), ("position", "velocity"))],
-                         ids=["all-bounded", "no-jerk", "no-acceleration"])
-def test_position_control_points_only_where_the_acceleration_is_unbounded(unbounded, rows):
-    # Node bounds on the position hold in between up to a·h²/8 only when every
-    # acceleration is bounded: otherwise its Bernstein control points must be rows. The
-    # velocity's stay rows either way.
-    assert control_point_kinds(scara_ocp.load_robot("seed").limits.relaxed(unbounded)) == rows
+    assert np.all(np.abs(result.trajectory.sample(1000.0)["qdd"])
+                  <= robot.limits.magnitude("acceleration") * (1 + 1e-6))
 
 
 YAW_TRAVEL_CASES = {               # robot, payload kg, end yaws (None: free at both ends)

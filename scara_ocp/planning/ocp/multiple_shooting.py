@@ -8,14 +8,10 @@ Formulation (docs/ocp.md has the equations):
   ``u_k = q⃛_k`` held on the interval and three yaw-step slacks (plus power slacks for
   the energy objective), so the cubic segments are integrated exactly;
 * limits that hold at every instant, not only on the nodes: the jerk is bounded as the
-  control; the acceleration, linear on an interval, at the nodes; the velocity through
-  the Bernstein coefficients of its quadratic pieces (a sufficient condition); the
-  position at the nodes, which bounds it in between up to ``a_max h²/8`` (the
-  curvature of its cubic pieces), or, where an acceleration is unbounded, through the
-  Bernstein coefficients too
-  (:func:`~scara_ocp.planning.ocp.shooting_stages.control_point_kinds`); the efforts
-  from our inverse dynamics at the start and the middle of every interval and at the
-  final node;
+  control; the acceleration, linear on an interval, at the nodes; the velocity and the
+  position through the Bernstein coefficients of their quadratic and cubic pieces (a
+  sufficient condition); the efforts from our inverse dynamics at the start and the
+  middle of every interval and at the final node;
 * path constraints through the CasADi FK: the tool's x–y fixed at the pick during the
   rise and at the place during the descent, ``z ≥`` the clearance during the transfer;
   the unwrapped tool yaw within ``task.yaw_tolerance`` of its short-way path at the
@@ -49,9 +45,8 @@ from ..trajectory import Trajectory, piecewise_constant_jerk
 from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
                                yaw_values)
 from .problem import OcpSettings, objective_kind
-from .shooting_stages import (ShootingStructure, build_nlp, control_point_kinds,
-                              parameter_layout, robot_model_text, stage_blocks,
-                              terminal_blocks)
+from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
+                              robot_model_text, stage_blocks, terminal_blocks)
 from .stagewise import RowBounds, StageLayout
 
 INF = np.inf
@@ -64,10 +59,9 @@ YAW_WEIGHT = 10.0
 """Weight of the yaw's deviation from its short-way path in the smoothing stage."""
 HONOURS = ("position", "velocity", "acceleration", "jerk", "effort", "envelope",
            "motor_speed", "thermal")
-"""The limit kinds this transcription bounds: at every instant (the position up to
-``a_max h²/8`` where it is bounded on the nodes only), and the efforts and the drive
-envelope where the efforts are checked (each interval's start and middle, the final
-node); the thermal RMS motor torque over the cycle by Simpson's rule on the same
+"""The limit kinds this transcription bounds: at every instant, and the efforts and the
+drive envelope where the efforts are checked (each interval's start and middle, the
+final node); the thermal RMS motor torque over the cycle by Simpson's rule on the same
 points. The drive kinds count only for a robot whose drives limit them."""
 
 
@@ -241,6 +235,9 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     phases = settings.phase_intervals()
     total = sum(phases)
     electrical = bool(getattr(objective, "electrical", lambda _: False)(robot.description))
+    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
+                                  envelope_joints(robot.description), electrical,
+                                  thermal_joints(robot.description))
     # The scales and the cost weights come from the given limits (the sweep reports the
     # losses with the same weights); the bounds are the drives' where they are stricter.
     scales = limit_scales(robot, limits, time_scale, total)
@@ -248,9 +245,6 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     power_scale = float(np.max(tau_scale * scales["velocity"]))
     weights = objective.weights_for(limits, tau_scale, robot.description)
     limits = drive_limits(robot.description, limits)
-    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
-                                  envelope_joints(robot.description), electrical,
-                                  thermal_joints(robot.description), control_point_kinds(limits))
     tolerance = yaw_band(robot, task)
     values = {"payload_mass": robot.payload.mass, "time_scale": time_scale,
               "velocity_scale": scales["velocity"], "acceleration_scale": scales["acceleration"],

@@ -21,13 +21,11 @@ first interval and the final node have their own small functions. The rows of on
 interval, in order (see :func:`stage_blocks`)::
 
     gap (state), tool x–y (2), tool z (1), yaw band (1), yaw steps (6),
-    [position control points (2n)], velocity control point (n),
+    position control points (2n), velocity control point (n),
     efforts at start and middle (2n), [drive envelope at start and middle (4m)],
     [positive power (2n)], first interval only: pick yaw (1)
 
-where the position's control points are rows only where :func:`control_point_kinds`
-names them (without them it is bounded on the nodes, which holds in between up to
-``a_max h²/8``), m is the number of joints whose drive's torque–speed envelope falls above a corner
+where m is the number of joints whose drive's torque–speed envelope falls above a corner
 speed (:func:`scara_ocp.model.drives.envelope_rows`; the envelope's flat part and the motor
 speed are bounds on the effort and velocity rows, :func:`scara_ocp.model.drives.drive_limits`)
 
@@ -65,10 +63,6 @@ FORMULATION_MODULES = (sys.modules[__name__], path_constraints, robot_module, ki
                        dynamics, drives, scara_layout)
 KINDS = ("time_optimal", "smooth_time_optimal", "torque_minimal", "energy_minimal")
 SELECTOR_SIZE = 5  # three phase weights, the yaw reference's fraction, the lift weight
-CONTROL_POINT_KINDS = ("position", "velocity")
-"""The kinds whose inner Bernstein coefficients can be rows of an interval: the position
-(a cubic on each interval, two inner coefficients per joint) and the velocity (a
-quadratic, one)."""
 
 
 @dataclass(frozen=True)
@@ -89,10 +83,6 @@ class ShootingStructure:
         ``time_optimal`` (a bounded duration, the effort rate and the lift as the cost).
     envelope_joints : tuple of int
         The joints with envelope rows (:func:`scara_ocp.model.drives.envelope_joints`).
-    control_points : tuple of str
-        The kinds (some of :data:`CONTROL_POINT_KINDS`) whose inner Bernstein
-        coefficients on each interval are rows (:func:`control_point_kinds`); the others
-        are bounded on the nodes only.
     thermal_joints : tuple of int
         The joints with a rated torque (:func:`scara_ocp.model.drives.thermal_joints`):
         each adds a state, ``∫ (τ_m / τ_rated)² dt / t_s`` so far (Simpson's rule on the
@@ -113,7 +103,6 @@ class ShootingStructure:
     envelope_joints: tuple[int, ...] = ()
     electrical: bool = False
     thermal_joints: tuple[int, ...] = ()
-    control_points: tuple[str, ...] = CONTROL_POINT_KINDS
 
     @property
     def state_size(self) -> int:
@@ -170,12 +159,7 @@ def stage_blocks(structure: ShootingStructure, first: bool) -> list[tuple[str, i
     """(role, rows) of one interval's constraint rows, in order."""
     n = structure.n
     blocks = [("gap", structure.state_size), ("xy", 2), ("z", 1), ("yaw band", 1),
-              ("yaw steps", 2 * YAW_STEPS)]
-    if "position" in structure.control_points:
-        blocks.append(("position", 2 * n))
-    if "velocity" in structure.control_points:
-        blocks.append(("velocity", n))
-    blocks.append(("effort", 2 * n))
+              ("yaw steps", 2 * YAW_STEPS), ("position", 2 * n), ("velocity", n), ("effort", 2 * n)]
     if structure.envelope_joints:
         blocks.append(("envelope", 4 * len(structure.envelope_joints)))
     if structure.kind == "energy_minimal":
@@ -194,30 +178,6 @@ def terminal_blocks(structure: ShootingStructure) -> list[tuple[str, int]]:
     if structure.kind != "time_optimal":
         blocks.append(("duration", 1))
     return blocks
-
-
-def control_point_kinds(limits) -> tuple[str, ...]:
-    """The kinds of :data:`CONTROL_POINT_KINDS` whose inner Bernstein coefficients must be
-    rows, given the limits the NLP bounds.
-
-    On an interval the position is a cubic whose second derivative, the acceleration, is
-    linear and so bounded by its node values; a function whose second derivative is at
-    most a in magnitude exceeds the larger of its end values by at most a·h²/8 in
-    between. So where every joint's acceleration is bounded, node bounds on the position
-    hold at every instant up to ``a_max h² / 8``, and its two control points per joint
-    and interval are not rows. The velocity keeps its control point: dropping it too
-    (bounded by the jerk the same way) exceeded the velocity between the nodes on the
-    robustness sets and led IPOPT to a far slower local optimum on one seed task
-    (benchmarks/README.md, "Cutting IPOPT's work").
-
-    Parameters
-    ----------
-    limits : Limits
-        The limits the NLP bounds (the drives' where stricter); an infinite one is no bound.
-    """
-    position_held = bool(np.all(np.isfinite(limits.acceleration)))
-    return tuple(kind for kind in CONTROL_POINT_KINDS
-                 if kind == "velocity" or not position_held)
 
 
 def interval_selectors(phases: tuple[int, int, int]) -> np.ndarray:
@@ -331,12 +291,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     # σ_j ≥ |Δb_j|: two rows each, both ≥ 0.
     steps = yaw_steps(robot, q, qd, qdd, jerk, h, mass)
     rows = [x_next - predicted, position[:2], position[2], yaw_deviation,
-            step_slacks - steps, step_slacks + steps]
-    if "position" in structure.control_points:
-        rows.append(position_points)
-    if "velocity" in structure.control_points:
-        rows.append(velocity_point)
-    rows += [tau_start / scale, tau_mid / scale]
+            step_slacks - steps, step_slacks + steps,
+            position_points, velocity_point, tau_start / scale, tau_mid / scale]
     if structure.envelope_joints:
         description = robot.description
         rows += drives.envelope_rows(description, qd, tau_start)
@@ -411,6 +367,5 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
                        ["g", "cost"], {"cse": True, "is_diff_in": [True, False]})
 
 
-__all__ = ["CONTROL_POINT_KINDS", "KINDS", "SELECTOR_SIZE", "ShootingStructure", "build_nlp",
-           "control_point_kinds", "interval_selectors",
+__all__ = ["KINDS", "SELECTOR_SIZE", "ShootingStructure", "build_nlp", "interval_selectors",
            "parameter_layout", "robot_model_text", "stage_blocks", "terminal_blocks"]
