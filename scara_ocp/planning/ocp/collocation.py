@@ -105,6 +105,10 @@ class CollocationTranscription(StageLayout):
     inverse_dynamics: ca.Function
     constraint_groups: list[tuple[str, int, slice]] = field(default_factory=list)
     honours: tuple[str, ...] = HONOURS
+    parameters: None = None
+    """No NLP parameters: the task and limits are built into the bounds."""
+    limits: None = None
+    """No acceleration or jerk bounds to report as active (collocation bounds neither)."""
 
     @property
     def has_power(self) -> bool:

@@ -234,7 +234,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     n = robot.n_joints
     phases = settings.phase_intervals()
     total = sum(phases)
-    electrical = bool(getattr(objective, "electrical", lambda _: False)(robot.description))
+    electrical = objective.electrical(robot.description)
     structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
                                   envelope_joints(robot.description), electrical,
                                   thermal_joints(robot.description))

@@ -50,8 +50,21 @@ def winding_loss_J(rms_effort: Any, duration_s: float, weights: Any) -> float:
     return float(duration_s * np.sum(np.asarray(weights, float) * np.asarray(rms_effort) ** 2))
 
 
+class _Objective:
+    """What every objective tells the transcriptions beyond its cost and duration."""
+
+    @property
+    def kind(self) -> str:
+        """The transcription's name for this objective (its stage function's kind)."""
+        return self.name
+
+    def electrical(self, description: Any) -> bool:
+        """Whether the cost is the electrical energy of ``description``'s drives."""
+        return False
+
+
 @dataclass(frozen=True)
-class TimeOptimal:
+class TimeOptimal(_Objective):
     """Minimise the cycle time ``T`` (free final time), then smooth it (two stages).
 
     Stage 1 minimises ``T + regularization · ∫ Σ (τ_i/τ_max,i)² dt``; its duration is
@@ -97,7 +110,7 @@ class TimeOptimal:
 
 
 @dataclass(frozen=True)
-class SmoothTimeOptimal:
+class SmoothTimeOptimal(_Objective):
     """The smoothing stage of :class:`TimeOptimal`: ``T ≤ duration``, the smoothest motion.
 
     Minimises ``t_s ∫ Σ (τ̇_i/τ_max,i)² dt + w ∫_transfer ((z − z_c)/h)² dt / t_s``, the
@@ -137,10 +150,10 @@ class SmoothTimeOptimal:
 
 
 def objective_kind(objective) -> str:
-    """The transcription's name for an objective: its ``kind``, else its ``name``."""
-    return getattr(objective, "kind", objective.name)
+    """The transcription's name for an objective (:attr:`_Objective.kind`)."""
+    return objective.kind
 
-class _FixedDuration:
+class _FixedDuration(_Objective):
     """What the transcriptions ask of an objective at a fixed cycle time ``duration`` (s)."""
 
     minimises_time = False

@@ -217,7 +217,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
                                      segments * stretch)
     arguments = {"x0": w0, "lbx": transcription.lbx, "ubx": transcription.ubx,
                  "lbg": transcription.lbg, "ubg": transcription.ubg}
-    if getattr(transcription, "parameters", None) is not None:
+    if transcription.parameters is not None:
         arguments["p"] = transcription.parameters
     setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
     attempts, skipped = _solvers_to_try(settings, task, objective)
@@ -423,7 +423,7 @@ def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) ->
             active.add(f"{'peak torque' if drive_bound else 'effort'} {names[joint]}")
     if "jerk" in transcription.honours:
         nodes = transcription.unpack(w)
-        limits = getattr(transcription, "limits", None)
+        limits = transcription.limits
         for kind, values in (("acceleration", nodes["qdd"]), ("jerk", nodes["jerk"])):
             bounds = getattr(limits, kind) if limits is not None else None
             if bounds is None:
