@@ -497,5 +497,3 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     weights = np.diff(t)
     middle = 0.5 * (y[1:] + y[:-1])
     return np.tensordot(weights, middle, axes=(0, 0))
-
-
