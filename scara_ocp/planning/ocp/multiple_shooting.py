@@ -44,7 +44,7 @@ from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
 from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
                                yaw_values)
-from .problem import OcpSettings, objective_kind
+from .problem import OcpSettings
 from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
                               robot_model_text, stage_blocks, terminal_blocks)
 from .stagewise import RowBounds, StageLayout
@@ -235,7 +235,7 @@ def build_multiple_shooting(robot: Robot, task: PickAndPlace, limits: Limits, ob
     phases = settings.phase_intervals()
     total = sum(phases)
     electrical = objective.electrical(robot.description)
-    structure = ShootingStructure(robot_model_text(robot), n, phases, objective_kind(objective),
+    structure = ShootingStructure(robot_model_text(robot), n, phases, objective.kind,
                                   envelope_joints(robot.description), electrical,
                                   thermal_joints(robot.description))
     # The scales and the cost weights come from the given limits (the sweep reports the

@@ -149,10 +149,6 @@ class SmoothTimeOptimal(_Objective):
         return np.zeros(len(_scale(limits, scale)))
 
 
-def objective_kind(objective) -> str:
-    """The transcription's name for an objective (:attr:`_Objective.kind`)."""
-    return objective.kind
-
 class _FixedDuration(_Objective):
     """What the transcriptions ask of an objective at a fixed cycle time ``duration`` (s)."""
 

@@ -30,7 +30,7 @@ from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
-from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal, objective_kind
+from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from .transcription import transcription_of
 
 IPOPT_STATUS = {
@@ -299,7 +299,7 @@ def _solvers_to_try(settings: OcpSettings, task,
                              'its stage structure): use "ipopt" or "auto"')
     if task.keep_out:
         return ("ipopt",), "keep-out rows lie outside the stage structure fatrop needs"
-    if objective_kind(objective) == "smooth_time_optimal":
+    if objective.kind == "smooth_time_optimal":
         return ("ipopt",), "fatrop does not converge on the smoothing stage"
     return ("fatrop", "ipopt"), None
 
