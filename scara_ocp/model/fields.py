@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import RobotFileError
-from ..input_bounds import magnitude_problem
+from ..input_bounds import magnitude_problem, short_repr
 
 
 def check_keys(table: dict, allowed: set, source: str, where: str,
@@ -48,12 +48,6 @@ def number(value: Any, where: str, minimum: float | None = None,
         relation = ">" if strict else ">="
         raise RobotFileError(f"{where}: expected a number {relation} {minimum:g}, got {value!r}")
     return value
-
-
-def short_repr(value: Any) -> str:
-    """``repr(value)``, cut short for a huge integer so that a message stays one line."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
 def is_number(value: Any) -> bool:

@@ -226,7 +226,7 @@ class _Checker:
             self.fail(where, f"expected a number, got {value!r}")
         problem = magnitude_problem(value)
         if problem is not None:  # nan, inf, 1e308 or a 400-digit integer
-            self.fail(where, f"expected {problem}, got {_short(value)}")
+            self.fail(where, f"expected {problem}, got {short_repr(value)}")
         value = float(value)
         if positive and value <= 0:
             self.fail(where, f"expected a number > 0, got {value!r}")
@@ -246,11 +246,8 @@ class _Checker:
         if (isinstance(value, bool) or not isinstance(value, int)
                 or not minimum <= value <= maximum):
             self.fail(where, f"expected an integer from {minimum} to {maximum}, "
-                      f"got {_short(value)}")
+                      f"got {short_repr(value)}")
         return value
-
-
-_short = short_repr
 
 
 def _task(check: _Checker, table: dict) -> PickAndPlace | StopSequence:
