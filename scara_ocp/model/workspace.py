@@ -95,14 +95,18 @@ def reach(robot, samples: int = SAMPLES, cells: int = CELLS, seed: int = 0) -> R
 
 
 def _close(mask: np.ndarray) -> np.ndarray:
-    """Binary closing with a 3 × 3 square: fill one-cell sampling gaps, keep the edges."""
-    def dilate(m):
-        padded = np.pad(m, 1)
+    """Binary closing with a 3 × 3 square: fill one-cell sampling gaps, keep the edges.
+
+    Outside the map counts as unreachable: the erosion pads with it, so a cell on the
+    map's border that no sample hit is not kept just because the map ends there.
+    """
+    def dilate(m, outside):
+        padded = np.pad(m, 1, constant_values=outside)
         return np.logical_or.reduce([padded[1 + a:padded.shape[0] - 1 + a,
                                             1 + b:padded.shape[1] - 1 + b]
                                      for a in (-1, 0, 1) for b in (-1, 0, 1)])
-    grown = dilate(mask)
-    return ~dilate(~grown) | mask
+    grown = dilate(mask, False)
+    return ~dilate(~grown, True) | mask
 
 
 __all__ = ["CELLS", "Reach", "SAMPLES", "reach"]

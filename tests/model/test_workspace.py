@@ -73,8 +73,6 @@ def test_the_same_seed_gives_the_same_map(irb):
 
 
 def test_closing_fills_one_cell_gaps_and_keeps_the_edges():
-    # Drawn two cells away from the array's border (at the border the erosion treats the
-    # outside as reachable, so a cell beside a sampled border cell fills too).
     mask = np.zeros((13, 13), dtype=bool)
     mask[2:7, 2:7] = True
     mask[4, 4] = False                     # a one-cell gap inside: filled
@@ -89,3 +87,17 @@ def test_closing_fills_one_cell_gaps_and_keeps_the_edges():
     ring[2:9, 2:9] = True
     ring[4:7, 4:7] = False
     np.testing.assert_array_equal(_close(ring), ring)
+
+
+def test_closing_treats_the_outside_of_the_map_as_unreachable():
+    # A block in the corner: the unsampled cells beside it on the map's border stay
+    # unreachable (they were filled when the erosion padded with "reachable").
+    mask = np.zeros((6, 6), dtype=bool)
+    mask[0:3, 0:3] = True
+    np.testing.assert_array_equal(_close(mask), mask)
+    # A one-cell notch in the map's border row is not filled: only the outside lies
+    # beyond it, and the outside is not reachable.
+    edge = np.zeros((5, 7), dtype=bool)
+    edge[0:3, :] = True
+    edge[0, 3] = False
+    np.testing.assert_array_equal(_close(edge), edge)
