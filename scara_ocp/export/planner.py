@@ -44,28 +44,20 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ScaraOcpError
-from ..model.ik.inverse_kinematics import _BISECTIONS, _RAIL_GRID
-from ..model.ik.scara_layout import _GEOMETRY_TOL, _LIMIT_TOL, _REACH_TOL, detect_planar_scara
-from ..model.drives import (drive_kinds, drive_limits, drives_of,
-                             rated_torque_ratios_squared, thermal_joints)
+from ..model.ik.scara_layout import detect_planar_scara
+from ..model.drives import rated_torque_ratios_squared, thermal_joints
 from ..model.robot import Robot
-from ..planning.baselines.limit_check import MIN_VERIFY_SAMPLES, VERIFY_RATE_HZ
-from ..planning.baselines.poly4567 import (DURATION_TOLERANCE, MAX_DOUBLINGS, PROFILE_SAMPLES,
-                                           STRETCH_TOLERANCE)
 from ..planning.ocp.compiled import solver_options
+from ..planning.ocp.cycle import leg_settings
 from ..planning.ocp.path_constraints import YAW_STEPS, yaw_steps
 from ..planning.ocp.problem import OcpSettings
-from ..planning.ocp.shooting_stages import parameter_layout
-from ..planning.ocp.solve import FEASIBILITY_TOLERANCE
-from ..planning.polynomials import PEAKS, PROFILES
 from ..planning.standard_cycle import standard_cycle
-from ..planning.task import FLOOR_Z
 from ..results_io import atomic_folder, atomic_write_text
+from .cycle_planner import check_stops, cycle_stage, reference_cycle
 from .export_c import _check_prefix
-from .task_dependence import (FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS, AffineVector,
-                              planner_transcription, task_dependence)
+from .planner_data import LAYOUT, c_number, data_header
+from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
 
-PROFILE = "4567"  # the initial guess's polynomial family (plan_poly4567's default)
 _UNITS = {"position": ("m", "rad"), "velocity": ("m/s", "rad/s"),
           "acceleration": ("m/s^2", "rad/s^2"), "effort": ("N", "N*m")}
 
@@ -86,6 +78,8 @@ class PlannerExport:
     files : tuple of Path
     variables, rows : int
         The NLP's sizes.
+    stops : int or None
+        K, the stops of ``<prefix>_plan_cycle`` (None: no cycle planner).
     """
 
     directory: Path
@@ -95,6 +89,7 @@ class PlannerExport:
     files: tuple[Path, ...]
     variables: int
     rows: int
+    stops: int | None = None
 
     @property
     def program(self) -> Path:
@@ -108,11 +103,14 @@ class PlannerExport:
 
 
 def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
-                   prefix: str | None = None, force: bool = False) -> PlannerExport:
+                   prefix: str | None = None, force: bool = False,
+                   stops: int | None = None) -> PlannerExport:
     """Write the robot's time-optimal planner as C: NLPs, solver calls, IK, guess, Makefile.
 
     The planner plans one pick and place (``time_optimal``'s two stages, or stage 1
-    alone); a whole cycle of stops is not exported yet (plan it in Python).
+    alone), and with ``stops`` a whole cycle of that many stops as the library plans a
+    :class:`~scara_ocp.planning.task.StopSequence` (``<prefix>_plan_cycle``; see
+    :mod:`scara_ocp.export.cycle_planner`).
 
     Parameters
     ----------
@@ -127,6 +125,10 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         C prefix of every symbol and file name (default: the robot's name).
     force : bool
         Replace an existing ``out_dir``.
+    stops : int, optional
+        K, 3 to :data:`~scara_ocp.export.cycle_planner.MAX_STOPS`: also export the
+        planner of a cycle of K stops (K − 1 legs of ``max(12, N // (K − 1))`` intervals
+        each, as the library's cycle; two more NLPs to compile).
 
     Raises
     ------
@@ -143,6 +145,7 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     if not isinstance(robot, Robot):
         raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
     prefix = _check_prefix(robot.name if prefix is None else prefix, prefix is None)
+    stops = None if stops is None else check_stops(stops)
     settings = OcpSettings(intervals=intervals)
     layout = detect_planar_scara(robot)
     casadi_dir = _casadi_dir()
@@ -158,14 +161,20 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         raise ScaraOcpError(f"export-planner: the smoothing stage's NLP has "
                             f"{smoothing.lbx.size} variables, stage 1's "
                             f"{transcription.lbx.size}; the C planner shares their layout")
+    cycle = None if stops is None else _cycle(robot, settings, stops, transcription)
     destination = Path(out_dir)
-    fields = _fields(robot, prefix, settings, transcription, casadi_dir)
+    fields = _fields(robot, prefix, settings, transcription, casadi_dir, cycle)
     with atomic_folder(destination, force=force) as staging:
         _write_nlp(robot, prefix, settings, transcription, staging)
         _write_solver(f"{prefix}_smooth_nlp", f"{prefix}_plan_smooth_solver", settings,
-                      smoothing, staging)
-        texts = {f"{prefix}_planner_data.h": _data_header(robot, layout, transcription,
-                                                         smoothing, dependence, prefix),
+                      smoothing.symbolic(), staging)
+        if cycle is not None:
+            _write_solver(f"{prefix}_cycle_nlp", f"{prefix}_plan_cycle_solver", settings,
+                          cycle["stage_one"].nlp, staging)
+            _write_solver(f"{prefix}_cycle_smooth_nlp", f"{prefix}_plan_cycle_smooth_solver",
+                          settings, cycle["smoothing"].nlp, staging)
+        texts = {f"{prefix}_planner_data.h": data_header(robot, layout, transcription,
+                                                        smoothing, dependence, prefix, cycle),
                  f"{prefix}_planner.h": _template("planner.h", fields),
                  f"{prefix}_planner.c": _template("planner.c", fields),
                  "plan.c": _template("plan.c", fields),
@@ -175,14 +184,22 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         names = sorted(p.name for p in staging.iterdir())
     return PlannerExport(destination, prefix, intervals, casadi_dir,
                          tuple(destination / n for n in names), int(transcription.lbx.size),
-                         int(transcription.lbg.size))
+                         int(transcription.lbg.size), stops)
 
 
-def LAYOUT(n: int) -> dict[str, int]:  # noqa: N802 (a table, named like its C macros)
-    """Where the C planner puts each quantity in a stage's state and control."""
-    return {"STATE_Q": 0, "STATE_QD": n, "STATE_QDD": 2 * n, "STATE_DURATIONS": 3 * n,
-            "STATE_YAWS": 3 * n + 3, "STATE_TRAVEL": 3 * n + 5, "STATE_THERMAL": 3 * n + 6,
-            "CONTROL_JERK": 0, "CONTROL_YAW_STEPS": n}
+def _cycle(robot: Robot, settings: OcpSettings, stops: int, transcription) -> dict:
+    """Both stages of the cycle NLP of ``stops`` stops, checked against what the C fills."""
+    per_leg = leg_settings(settings, stops - 1)
+    leg = planner_transcription(robot, reference_cycle(stops, False).legs()[0], per_leg,
+                                time_scale=1.0)
+    check_layout(leg)
+    if leg.parameters.size != transcription.parameters.size:
+        raise ScaraOcpError(f"export-planner: a leg's NLP has {leg.parameters.size} "
+                            f"parameters, the pick and place's {transcription.parameters.size}; "
+                            f"the C planner shares their layout")
+    return {"stops": stops, "leg": leg,
+            "stage_one": cycle_stage(robot, settings, stops, smoothing=False),
+            "smoothing": cycle_stage(robot, settings, stops, smoothing=True)}
 
 
 def check_layout(transcription) -> None:
@@ -256,8 +273,8 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
     functions = [_dense(f"{prefix}_plan_inverse_dynamics", dynamics),
                  _dense(f"{prefix}_plan_friction", friction), steps,
                  _thermal_step(robot, f"{prefix}_plan_thermal_step", q, qd, qdd, jerk, h, mass)]
-    _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription, folder,
-                  functions)
+    _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription.symbolic(),
+                  folder, functions)
 
 
 def _dense(name: str, source: ca.Function) -> ca.Function:
@@ -284,11 +301,11 @@ def _thermal_step(robot: Robot, name: str, q, qd, qdd, jerk, h, mass) -> ca.Func
                        ["q", "qd", "qdd", "jerk", "h", "payload_mass"], ["step"], {"cse": True})
 
 
-def _write_solver(stem: str, name: str, settings: OcpSettings, transcription, folder: Path,
+def _write_solver(stem: str, name: str, settings: OcpSettings, nlp: dict, folder: Path,
                   functions: tuple = ()) -> None:
-    """``<stem>.c`` and ``.h``: CasADi's C of the transcription's IPOPT solver (and of
-    ``functions``), with an accessor of IPOPT's status appended."""
-    solver = ca.nlpsol(name, "ipopt", transcription.symbolic(), solver_options(settings))
+    """``<stem>.c`` and ``.h``: CasADi's C of the NLP's IPOPT solver (``nlp``: ``{x, p, f,
+    g}``) and of ``functions``, with an accessor of IPOPT's status appended."""
+    solver = ca.nlpsol(name, "ipopt", nlp, solver_options(settings))
     generator = ca.CodeGenerator(f"{stem}.c", {"with_header": True, "casadi_real": "double"})
     generator.add(solver)
     for function in functions:
@@ -314,20 +331,35 @@ def _write_solver(stem: str, name: str, settings: OcpSettings, transcription, fo
 
 
 def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
-            casadi_dir: Path) -> dict[str, str]:
+            casadi_dir: Path, cycle: dict | None = None) -> dict[str, str]:
     def units(kind):
         return ", ".join(f'"{_UNITS[kind][t == "R"]}"' for t in robot.joint_types)
 
-    return {"prefix": prefix, "PREFIX": prefix.upper(), "robot": robot.name,
+    fields = {"prefix": prefix, "PREFIX": prefix.upper(), "robot": robot.name,
             "N": str(settings.intervals), "n": str(robot.n_joints),
             "nx": str(transcription.lbx.size), "casadi_version": ca.__version__,
-            "time_slack": _c_number(TIME_SLACK),
+            "time_slack": c_number(TIME_SLACK),
             "casadi_dir": str(casadi_dir),
             "joints": ", ".join(f"{name} [{_UNITS['position'][t == 'R']}]"
                                 for name, t in zip(robot.joint_names, robot.joint_types)),
             "joint_names": ", ".join(f'"{name}"' for name in robot.joint_names),
             "position_units": units("position"), "velocity_units": units("velocity"),
             "acceleration_units": units("acceleration"), "effort_units": units("effort")}
+    # The cycle planner's parts (cycle_planner.py), or nothing without stops.
+    fields.update({"cycle_api": "", "cycle": "", "cycle_objects": "", "cycle_rules": "",
+                   "cycle_headers": ""})
+    if cycle is not None:
+        fields.update({"stops": str(cycle["stops"]),
+                       "leg_intervals": str(cycle["leg"].intervals)})
+        stems = (f"{prefix}_cycle_nlp", f"{prefix}_cycle_smooth_nlp")
+        fields.update({
+            "cycle_api": "\n" + _template("planner_cycle.h", fields),
+            "cycle": _template("planner_cycle.c", fields).rstrip("\n"),
+            "cycle_objects": "".join(f" {stem}.o" for stem in stems),
+            "cycle_headers": "".join(f" {stem}.h" for stem in stems),
+            "cycle_rules": "".join(f"{stem}.o: {stem}.c {stem}.h\n\t$(CC) $(CPPFLAGS) $(CFLAGS) "
+                                   f"$(WARNINGS) -fPIC -c $< -o $@\n\n" for stem in stems)})
+    return fields
 
 
 PLANNER_PARTS = {"inverse_kinematics": "planner_ik.c", "initial_guess": "planner_guess.c",
@@ -343,144 +375,6 @@ def _template(name: str, fields: dict[str, str]) -> str:
                                for key, part in PLANNER_PARTS.items()}}
     text = re.sub(r"@(\w+)@", lambda match: fields[match.group(1)], text)
     return text
-
-
-# --------------------------------------------------------------------------- the data header
-
-
-def _c_number(value: float) -> str:
-    if np.isposinf(value):
-        return "INFINITY"
-    if np.isneginf(value):
-        return "-INFINITY"
-    return repr(float(value))  # the shortest text that reads back as the same double
-
-
-def _array(values: Any, per_line: int = 6) -> str:
-    items = [_c_number(v) for v in np.ravel(values)]
-    lines = [", ".join(items[k:k + per_line]) for k in range(0, len(items), per_line)]
-    return "{\n  " + ",\n  ".join(lines) + "\n}"
-
-
-def _matrix(values: np.ndarray) -> str:
-    return "{" + ", ".join("{" + ", ".join(_c_number(v) for v in row) + "}"
-                           for row in np.atleast_2d(values)) + "}"
-
-
-def _data_header(robot: Robot, layout, transcription, smoothing,
-                 dependence: dict[str, dict[str, AffineVector]], prefix: str) -> str:
-    n = robot.n_joints
-    # The limits the poly4567 guess plans against: the joints' own, tightened by the
-    # drives (plan_poly4567 does the same; a robot without drives keeps its own).
-    limits = drive_limits(robot.description, robot.limits)
-    offsets, start = {}, 0
-    for block, size in parameter_layout(n):
-        offsets[block] = start
-        start += size
-
-    def index(value):
-        return -1 if value is None else int(value)
-
-    lines = [
-        f"/* {prefix}_planner_data.h: the numbers of the {robot.name} planner, written by",
-        " * scara_ocp's export-planner from the library's own transcription and robot. */",
-        f"#ifndef {prefix.upper()}_PLANNER_DATA_H", f"#define {prefix.upper()}_PLANNER_DATA_H",
-        "", "#include <math.h>", "",
-        f"/* The NLP (multiple_shooting.Transcription): sizes and each stage's layout. */",
-        f"#define N_VARIABLES {transcription.lbx.size}",
-        f"#define N_ROWS {transcription.lbg.size}",
-        f"#define N_SMOOTH_ROWS {smoothing.lbg.size}  /* the smoothing stage's (same variables) */",
-        f"#define N_ROWS_MAX {max(transcription.lbg.size, smoothing.lbg.size)}",
-        f"#define N_PARAMETERS {transcription.parameters.size}",
-        f"#define STATE_SIZE {transcription.state_size}",
-        f"#define CONTROL_SIZE {transcription.control_size}",
-        "/* state: q, qd / velocity_scale, qdd / acceleration_scale, phase durations /",
-        " * time_scale (3), end yaws (2), yaw travel so far; control: jerk / jerk_scale,",
-        " * yaw-step slacks (checked against Transcription.unpack at export time) */",
-        *(f"#define {name} {value}" for name, value in LAYOUT(n).items()),
-        f"#define YAW_STEP_COUNT {YAW_STEPS}",
-        f"#define P_VELOCITY_SCALE {offsets['velocity_scale']}",
-        f"#define P_ACCELERATION_SCALE {offsets['acceleration_scale']}",
-        f"#define P_JERK_SCALE {offsets['jerk_scale']}",
-        f"static const int PHASES[3] = {{{', '.join(str(p) for p in transcription.phases)}}};",
-        f"#define FEASIBILITY_TOLERANCE {_c_number(FEASIBILITY_TOLERANCE)}",
-        f"#define FLOOR_Z {_c_number(FLOOR_Z)}", "",
-        f"/* The poly4567 baseline (planning/polynomials.py, baselines/poly4567.py). */",
-        f"#define PROFILE_SAMPLES {PROFILE_SAMPLES}",
-        f"#define PROFILE_TERMS {len(PROFILES[PROFILE])}",
-        f"static const double PROFILE_COEFFICIENT[PROFILE_TERMS] = "
-        f"{_array(PROFILES[PROFILE])};",
-        "static const double PROFILE_PEAK[3] = "
-        + _array([PEAKS[PROFILE][k] for k in ("velocity", "acceleration", "jerk")]) + ";", "",
-        "/* The robot's limits, SI. */",
-        f"static const double POSITION_LIMIT[{n}][2] = {_matrix(limits.position)};",
-        f"static const double EFFORT_LIMIT[{n}][2] = {_matrix(limits.effort)};",
-        *(f"static const double {kind.upper()}_MAGNITUDE[{n}] = "
-          f"{_array(limits.magnitude(kind))};" for kind in ("velocity", "acceleration", "jerk")),
-        f"static const int JOINT_REVOLUTE[{n}] = "
-        f"{{{', '.join('1' if t == 'R' else '0' for t in robot.joint_types)}}};", "",
-        *_drive_lines(robot),
-        f"/* The planar-SCARA layout (model/ik/scara_layout.py): {layout} */",
-        f"#define IK_SHOULDER {layout.shoulder}", f"#define IK_ELBOW {layout.elbow}",
-        f"#define IK_WRIST {index(layout.wrist)}", f"#define IK_QUILL {layout.quill}",
-        f"#define IK_RAIL {index(layout.rail)}",
-        f"#define IK_L1 {_c_number(layout.link_lengths[0])}",
-        f"#define IK_L2 {_c_number(layout.link_lengths[1])}",
-        f"static const double IK_ORIGIN[2] = {_array(layout.shoulder_origin)};",
-        f"static const double IK_RAIL_DIRECTION[2] = {_array(layout.rail_direction)};",
-        f"static const double IK_ANGLE_OFFSET[3] = {_array(layout.angle_offsets)};",
-        f"static const double IK_ANGLE_SIGN[3][{n}] = "
-        f"{_matrix(np.array(layout.angle_signs, dtype=float))};",
-        f"#define IK_Z_OFFSET {_c_number(layout.z_offset)}",
-        f"#define IK_Z_SIGN {_c_number(layout.z_sign)}",
-        f"#define IK_LIMIT_TOL {_c_number(_LIMIT_TOL)}",
-        f"#define IK_REACH_TOL {_c_number(_REACH_TOL)}",
-        f"#define IK_GEOMETRY_TOL {_c_number(_GEOMETRY_TOL)}",
-        f"#define RAIL_GRID {_RAIL_GRID}", f"#define RAIL_BISECTIONS {_BISECTIONS}", "",
-        f"/* The NLP's bounds and parameters: constant + sum of coefficient * feature, the",
-        f" * features being {', '.join(FEATURES)}. */",
-        f"#define N_FEATURES {len(FEATURES)}",
-        f"/* The smoothing stage's (SMOOTH_*): the same features, its time scale the minimum",
-        f" * time T*, and the end yaws it fixes: {', '.join(SMOOTHING_FEATURES[len(FEATURES):])}",
-        f" * (rad); its duration row keeps T <= (1 + TIME_SLACK) T*. */",
-        f"#define N_SMOOTHING_FEATURES {len(SMOOTHING_FEATURES)}",
-        f"#define TIME_SLACK {_c_number(TIME_SLACK)}",
-        f"struct {prefix}_term {{ int entry; int feature; double coefficient; }};",
-    ]
-    for stage, name in ((stage, name) for stage in dependence for name in VECTORS):
-        vector, label = dependence[stage][name], stage + name.upper()
-        terms = vector.terms or ((0, 0, 0.0),)
-        lines.append(f"static const double {label}_CONSTANT[{vector.constant.size}] = "
-                     f"{_array(vector.constant)};")
-        lines.append(f"#define {label}_TERM_COUNT {len(vector.terms)}")
-        lines.append(f"static const struct {prefix}_term {label}_TERMS[] = {{\n  "
-                     + ",\n  ".join(f"{{{e}, {f}, {_c_number(c)}}}" for e, f, c in terms)
-                     + "\n};")
-    lines += ["", "#endif", ""]
-    return "\n".join(lines)
-
-
-def _drive_lines(robot: Robot) -> list[str]:
-    """The drive data of the guess's friction, envelope and thermal stretches (SI, motor
-    side; plan_poly4567): none but HAS_* 0 for a robot without drives."""
-    description, n = robot.description, robot.n_joints
-    present = drive_kinds(description)
-    lines = ["/* The drives (model/drives.py), motor side, SI. */",
-             f"#define HAS_FRICTION {int(description.has_drives)}",
-             f"#define HAS_ENVELOPE {int('envelope' in present)}",
-             f"#define HAS_THERMAL {int('thermal' in present)}",
-             f"#define THERMAL_COUNT {len(thermal_joints(description))}",
-             f"#define VERIFY_RATE_HZ {_c_number(VERIFY_RATE_HZ)}",
-             f"#define MIN_VERIFY_SAMPLES {MIN_VERIFY_SAMPLES}",
-             f"#define STRETCH_TOLERANCE {_c_number(STRETCH_TOLERANCE)}",
-             f"#define MAX_DOUBLINGS {MAX_DOUBLINGS}",
-             f"#define DURATION_TOLERANCE {_c_number(DURATION_TOLERANCE)}"]
-    if description.has_drives:
-        drives = drives_of(description)
-        for field in ("gear_ratio", "peak_torque", "corner_speed", "max_speed", "rated_torque"):
-            lines.append(f"static const double DRIVE_{field.upper()}[{n}] = "
-                         f"{_array([getattr(d, field) for d in drives])};")
-    return lines + [""]
 
 
 __all__ = ["LAYOUT", "PlannerExport", "check_layout", "export_planner"]

@@ -10,9 +10,10 @@ LDLIBS = -L$(CASADI_DIR) -lipopt -Wl,-rpath,$(CASADI_DIR) -lm
 
 all: plan lib@prefix@_planner.so
 
-OBJECTS = @prefix@_planner.o @prefix@_nlp.o @prefix@_smooth_nlp.o
+OBJECTS = @prefix@_planner.o @prefix@_nlp.o @prefix@_smooth_nlp.o@cycle_objects@
 
-# The CasADi-generated NLPs (stage 1 and the smoothing stage): about 10 s each to compile
+# The CasADi-generated NLPs (stage 1 and the smoothing stage, and a whole cycle's two
+# when exported with --stops): about 10 s each to compile
 # at -O1, whatever the number of intervals (make -j2 builds them side by side).
 @prefix@_nlp.o: @prefix@_nlp.c @prefix@_nlp.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
@@ -20,7 +21,7 @@ OBJECTS = @prefix@_planner.o @prefix@_nlp.o @prefix@_smooth_nlp.o
 @prefix@_smooth_nlp.o: @prefix@_smooth_nlp.c @prefix@_smooth_nlp.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
 
-@prefix@_planner.o: @prefix@_planner.c @prefix@_planner.h @prefix@_planner_data.h @prefix@_nlp.h @prefix@_smooth_nlp.h
+@cycle_rules@@prefix@_planner.o: @prefix@_planner.c @prefix@_planner.h @prefix@_planner_data.h @prefix@_nlp.h @prefix@_smooth_nlp.h@cycle_headers@
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(WARNINGS) -fPIC -c $< -o $@
 
 plan.o: plan.c @prefix@_planner.h

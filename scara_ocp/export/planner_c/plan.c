@@ -5,6 +5,10 @@
  * m, m, kg. With --csv the samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
  * is always "duration_s status solve_ms". --help (or -h) prints the usage line, exit 0.
+ * With --cycle FILE (a planner exported with --stops), it plans the whole cycle in FILE
+ * with @prefix@_plan_cycle: a line "lift VALUE" (m), optionally "periodic 1", and one line
+ * per stop "x y z dwell payload" (m, m, m, s, kg); '#' starts a comment. --csv then
+ * prints each leg's nodes with the leg's index first.
  * Exit code: the planner's status (@prefix@_planner.h: 0 ok, 1 invalid input, 2 unreachable,
  * ...); a command line that does not parse is invalid input, 1.
  */
@@ -19,7 +23,12 @@ static const char *const UNITS[4][@PREFIX@_N_JOINTS] = {
   {@position_units@}, {@velocity_units@}, {@acceleration_units@}, {@effort_units@}};
 
 static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
-                            "[--csv] [--minimum-time]   (m, m, kg)";
+                            "[--csv] [--minimum-time]   (m, m, kg)"
+#ifdef @PREFIX@_N_STOPS
+                            "\n       plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
+                            "'periodic 0|1', one 'x y z dwell payload' line per stop)"
+#endif
+                            ;
 
 static int number(const char *text, const char *field, double *value)
 {
@@ -32,13 +41,124 @@ static int number(const char *text, const char *field, double *value)
   return 0;
 }
 
+static void csv_header(int legs)
+{
+  static const char *const NAMES[4] = {"q", "qd", "qdd", "tau"};
+  int m, j;
+  printf("%st[s]", legs ? "leg," : "");
+  for (m = 0; m < 4; ++m)
+    for (j = 0; j < @PREFIX@_N_JOINTS; ++j) printf(",%s_%s[%s]", NAMES[m], JOINTS[j], UNITS[m][j]);
+  printf("\n");
+}
+
+static void csv_row(const double *rows[4], double t)
+{
+  int m, j;
+  printf("%.17g", t);
+  for (m = 0; m < 4; ++m)
+    for (j = 0; j < @PREFIX@_N_JOINTS; ++j) printf(",%.17g", rows[m][j]);
+  printf("\n");
+}
+
+#ifdef @PREFIX@_N_STOPS
+/* Read a cycle file (see the top of this file); 0, or -1 with a message naming the line. */
+static int read_cycle(const char *path, double stops[][3], double dwell[], double payload[],
+                      int *count, double *lift, int *periodic)
+{
+  char line[512];
+  int number = 0, have_lift = 0;
+  FILE *file = fopen(path, "r");
+  *count = 0;
+  *periodic = 0;
+  if (file == NULL) {
+    fprintf(stderr, "plan: --cycle: cannot read '%s'\n", path);
+    return -1;
+  }
+  while (fgets(line, sizeof line, file) != NULL) {
+    char *text = line, *end, *hash = strchr(line, '#');
+    double values[5];
+    int k;
+    ++number;
+    if (hash != NULL) *hash = '\0';
+    while (*text == ' ' || *text == '\t') ++text;
+    if (*text == '\0' || *text == '\n' || *text == '\r') continue;
+    if (strncmp(text, "lift", 4) == 0 || strncmp(text, "periodic", 8) == 0) {
+      int is_lift = text[0] == 'l';
+      double value = strtod(text + (is_lift ? 4 : 8), &end);
+      while (*end == ' ' || *end == '\t' || *end == '\n' || *end == '\r') ++end;
+      if (end == text + (is_lift ? 4 : 8) || *end != '\0') {
+        fprintf(stderr, "plan: %s line %d: expected '%s VALUE', got '%s'\n", path, number,
+                is_lift ? "lift" : "periodic", strtok(text, "\r\n"));
+        fclose(file);
+        return -1;
+      }
+      if (is_lift) { *lift = value; have_lift = 1; }
+      else *periodic = (int) value == value ? (int) value : -1;
+      continue;
+    }
+    for (k = 0; k < 5; ++k) {
+      values[k] = strtod(text, &end);
+      if (end == text) break;
+      text = end;
+    }
+    while (*text == ' ' || *text == '\t' || *text == '\n' || *text == '\r') ++text;
+    if (k < 5 || *text != '\0') {
+      fprintf(stderr, "plan: %s line %d: expected 'x y z dwell payload' (m, m, m, s, kg)\n", path, number);
+      fclose(file);
+      return -1;
+    }
+    if (*count == @PREFIX@_N_STOPS) {
+      fprintf(stderr, "plan: %s line %d: expected %d stops (the planner was exported with --stops %d), got more\n",
+              path, number, @PREFIX@_N_STOPS, @PREFIX@_N_STOPS);
+      fclose(file);
+      return -1;
+    }
+    for (k = 0; k < 3; ++k) stops[*count][k] = values[k];
+    dwell[*count] = values[3];
+    payload[*count] = values[4];
+    ++*count;
+  }
+  fclose(file);
+  if (!have_lift) {
+    fprintf(stderr, "plan: %s: expected a line 'lift VALUE' (m)\n", path);
+    return -1;
+  }
+  return 0;
+}
+
+static int run_cycle(const char *path, int csv, int fastest)
+{
+  static @prefix@_cycle_result result;
+  double stops[@PREFIX@_N_STOPS][3], dwell[@PREFIX@_N_STOPS], payload[@PREFIX@_N_STOPS], lift = 0.0;
+  int count = 0, periodic = 0, status, k, m;
+  if (read_cycle(path, stops, dwell, payload, &count, &lift, &periodic) != 0) return 1;
+  status = fastest ? @prefix@_plan_cycle_minimum_time((const double (*)[3]) stops, dwell, payload, count, lift, periodic, &result)
+                   : @prefix@_plan_cycle((const double (*)[3]) stops, dwell, payload, count, lift, periodic, &result);
+  if (status != @PREFIX@_PLAN_OK) {
+    fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
+  } else if (csv) {
+    csv_header(1);
+    for (k = 0; k < @PREFIX@_N_LEGS; ++k) {
+      for (m = 0; m < @PREFIX@_LEG_SAMPLES; ++m) {
+        const double *rows[4] = {result.q[k][m], result.qd[k][m], result.qdd[k][m], result.tau[k][m]};
+        printf("%d,", k);
+        csv_row(rows, result.t[k][m]);
+      }
+    }
+  }
+  printf("%.17g %d %.3f\n", result.duration_s, status, 1e3 * result.solve_time_s);
+  return status;
+}
+#endif
+
 int main(int argc, char **argv)
 {
+  const char *cycle = NULL;
   static const char *const FIELDS[8] = {"pick_x", "pick_y", "pick_z", "place_x", "place_y",
                                         "place_z", "lift", "payload"};
   static @prefix@_plan_result result;
   double values[8];
-  int csv = 0, fastest = 0, given = 0, k, j, m, status;
+  int csv = 0, fastest = 0, given = 0, k, status;
   for (k = 1; k < argc; ++k) {
     if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
       printf("%s\n", USAGE);
@@ -47,6 +167,14 @@ int main(int argc, char **argv)
       csv = 1;
     } else if (strcmp(argv[k], "--minimum-time") == 0) {
       fastest = 1;
+#ifdef @PREFIX@_N_STOPS
+    } else if (strcmp(argv[k], "--cycle") == 0) {
+      if (k + 1 == argc) {
+        fprintf(stderr, "plan: --cycle: expected a file name (%s)\n", USAGE);
+        return 1;
+      }
+      cycle = argv[++k];
+#endif
     } else if (strncmp(argv[k], "--", 2) == 0) {
       fprintf(stderr, "plan: unknown option '%s' (%s)\n", argv[k], USAGE);
       return 1;
@@ -58,6 +186,13 @@ int main(int argc, char **argv)
       return 1;
     }
   }
+  if (cycle != NULL && given > 0) {
+    fprintf(stderr, "plan: --cycle takes no numbers on the command line, got %d\n", given);
+    return 1;
+  }
+#ifdef @PREFIX@_N_STOPS
+  if (cycle != NULL) return run_cycle(cycle, csv, fastest);
+#endif
   if (given != 8) {
     fprintf(stderr, "plan: expected 8 numbers, got %d (%s)\n", given, USAGE);
     return 1;
@@ -67,17 +202,10 @@ int main(int argc, char **argv)
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
   } else if (csv) {
-    static const char *const NAMES[4] = {"q", "qd", "qdd", "tau"};
-    printf("t[s]");
-    for (m = 0; m < 4; ++m)
-      for (j = 0; j < @PREFIX@_N_JOINTS; ++j) printf(",%s_%s[%s]", NAMES[m], JOINTS[j], UNITS[m][j]);
-    printf("\n");
+    csv_header(0);
     for (k = 0; k < @PREFIX@_N_SAMPLES; ++k) {
       const double *rows[4] = {result.q[k], result.qd[k], result.qdd[k], result.tau[k]};
-      printf("%.17g", result.t[k]);
-      for (m = 0; m < 4; ++m)
-        for (j = 0; j < @PREFIX@_N_JOINTS; ++j) printf(",%.17g", rows[m][j]);
-      printf("\n");
+      csv_row(rows, result.t[k]);
     }
   }
   printf("%.17g %d %.3f\n", result.duration_s, status, 1e3 * result.solve_time_s);

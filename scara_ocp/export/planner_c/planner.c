@@ -153,7 +153,8 @@ static int check_task(const double pick[3], const double place[3], double lift, 
 
 typedef int (*work_size)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
 
-static int work_alloc(struct work *work)
+/* The work arrays of the generated functions: those of the planner and `extra` more. */
+static int work_alloc(struct work *work, const work_size *extra, int extra_count)
 {
   static const work_size SIZES[6] = {
     @prefix@_plan_solver_work, @prefix@_plan_smooth_solver_work,
@@ -161,8 +162,8 @@ static int work_alloc(struct work *work)
     @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work};
   casadi_int sz_arg = 0, sz_res = 0, sz_iw = 1, sz_w = 1, a, r, i, ww;
   int k;
-  for (k = 0; k < 6; ++k) {
-    SIZES[k](&a, &r, &i, &ww);
+  for (k = 0; k < 6 + extra_count; ++k) {
+    (k < 6 ? SIZES[k] : extra[k - 6])(&a, &r, &i, &ww);
     if (a > sz_arg) sz_arg = a;
     if (r > sz_res) sz_res = r;
     if (i > sz_iw) sz_iw = i;
@@ -199,7 +200,7 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   }
   points[1][2] = points[2][2] = fmax(pick[2], place[2]) + lift;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
-    int failed = waypoints_on_branch((const double (*)[3]) points, branch, waypoints);
+    int failed = waypoints_on_branch((const double (*)[3]) points, branch, NULL, waypoints);
     if (found < 0) found = failed;  /* report the +1 branch's failure, as the library */
     if (failed == 0) found = 0;
   }
@@ -245,7 +246,7 @@ int @prefix@_initial_guess(const double pick[3], const double place[3], double l
   problem = malloc(sizeof *problem);
   if (w == NULL || time_scale == NULL) {
     say(out, @PREFIX@_PLAN_INVALID_INPUT, "w, time_scale: expected two arrays to fill, got NULL");
-  } else if (problem == NULL || work_alloc(&work) != 0) {
+  } else if (problem == NULL || work_alloc(&work, NULL, 0) != 0) {
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
   } else if (set_up(pick, place, lift, payload, problem, &work, out) == 0) {
     memcpy(w, problem->w0, sizeof problem->w0);
@@ -287,10 +288,16 @@ struct outcome {
   char message[120];
 };
 
-/* Solve one stage from problem->w0 into x (scaled variables); the status as
- * solve.py's _status: IPOPT's, and infeasible beyond FEASIBILITY_TOLERANCE. */
-static void solve(const struct solver *solver, const struct problem *problem, struct work *work,
-                  double *x, double *g, struct outcome *outcome)
+/* One NLP's numbers, as its generated solver takes them. */
+struct nlp_numbers {
+  const double *w0, *p, *lbx, *ubx, *lbg, *ubg;
+  int rows;
+};
+
+/* Solve one NLP from numbers->w0 into x (scaled variables); the status as solve.py's
+ * _status: IPOPT's, and infeasible beyond FEASIBILITY_TOLERANCE. */
+static void solve_numbers(const struct solver *solver, const struct nlp_numbers *problem,
+                          struct work *work, double *x, double *g, struct outcome *outcome)
 {
   double started;
   int memory = solver->checkout(), failed, k;
@@ -341,23 +348,66 @@ static void solve(const struct solver *solver, const struct problem *problem, st
   }
 }
 
-/* Transcription.unpack and the efforts: the solution's nodes into out. */
-static void unpack(const double *x, const struct problem *problem, double payload,
-                   struct work *work, @prefix@_plan_result *out)
+static void solve(const struct solver *solver, const struct problem *problem, struct work *work,
+                  double *x, double *g, struct outcome *outcome)
 {
-  int k, j;
-  for (k = 0; k < 3; ++k) out->phase_durations_s[k] = x[STATE_DURATIONS + k] * problem->time_scale;
-  node_times(out->phase_durations_s, out->t);
-  out->duration_s = out->t[NI];
-  for (k = 0; k <= NI; ++k) {
+  struct nlp_numbers numbers;
+  numbers.w0 = problem->w0; numbers.p = problem->p;
+  numbers.lbx = problem->lbx; numbers.ubx = problem->ubx;
+  numbers.lbg = problem->lbg; numbers.ubg = problem->ubg;
+  numbers.rows = problem->rows;
+  solve_numbers(solver, &numbers, work, x, g, outcome);
+}
+
+/* Where unpack_nodes writes one NLP's (or one leg's) nodes. */
+struct nodes {
+  double *phase_durations, *t;
+  double (*q)[NJ], (*qd)[NJ], (*qdd)[NJ], (*tau)[NJ], (*jerk)[NJ];
+};
+
+/* Transcription.unpack and the efforts: a solution's nodes (phases[] intervals, its
+ * parameters p and time scale, s) into out. */
+static void unpack_nodes(const double *x, const int phases[3], double time_scale, const double *p,
+                         double payload, struct work *work, const struct nodes *out)
+{
+  int k, j, intervals = phases[0] + phases[1] + phases[2];
+  for (k = 0; k < 3; ++k) out->phase_durations[k] = x[STATE_DURATIONS + k] * time_scale;
+  node_times_on(phases, out->phase_durations, out->t);
+  for (k = 0; k <= intervals; ++k) {
     const double *state = x + k * (STATE_SIZE + CONTROL_SIZE);
     for (j = 0; j < NJ; ++j) {
       out->q[k][j] = state[STATE_Q + j];
-      out->qd[k][j] = state[STATE_QD + j] * problem->p[P_VELOCITY_SCALE + j];
-      out->qdd[k][j] = state[STATE_QDD + j] * problem->p[P_ACCELERATION_SCALE + j];
-      if (k < NI) out->jerk[k][j] = state[STATE_SIZE + CONTROL_JERK + j] * problem->p[P_JERK_SCALE + j];
+      out->qd[k][j] = state[STATE_QD + j] * p[P_VELOCITY_SCALE + j];
+      out->qdd[k][j] = state[STATE_QDD + j] * p[P_ACCELERATION_SCALE + j];
+      if (k < intervals) out->jerk[k][j] = state[STATE_SIZE + CONTROL_JERK + j] * p[P_JERK_SCALE + j];
     }
     dynamics(work, out->q[k], out->qd[k], out->qdd[k], payload, out->tau[k]);
+  }
+}
+
+static void unpack(const double *x, const struct problem *problem, double payload,
+                   struct work *work, @prefix@_plan_result *out)
+{
+  struct nodes nodes;
+  nodes.phase_durations = out->phase_durations_s;
+  nodes.t = out->t;
+  nodes.q = out->q; nodes.qd = out->qd; nodes.qdd = out->qdd; nodes.tau = out->tau;
+  nodes.jerk = out->jerk;
+  unpack_nodes(x, PHASES, problem->time_scale, problem->p, payload, work, &nodes);
+  out->duration_s = out->t[NI];
+}
+
+/* The end of a solution's last interval (trajectory.piecewise_constant_jerk at the last
+ * node): the cubic from node intervals - 1 with its jerk, h long. */
+static void last_cubic_end(const double a[NJ], const double v[NJ], const double c[NJ],
+                           const double u[NJ], double h, double q[NJ], double qd[NJ],
+                           double qdd[NJ])
+{
+  int j;
+  for (j = 0; j < NJ; ++j) {
+    q[j] = a[j] + v[j] * h + c[j] * (h * h) / 2 + u[j] * pow(h, 3.0) / 6;
+    qd[j] = v[j] + c[j] * h + u[j] * (h * h) / 2;
+    qdd[j] = c[j] + u[j] * h;
   }
 }
 
@@ -370,16 +420,11 @@ static void smoothing_problem(const double pick[3], const double place[3], doubl
 {
   double features[N_SMOOTHING_FEATURES], yaws[2], dt = out->t[NI] - out->t[NI - 1];
   double q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ];
-  int j;
   memcpy(q, out->q, sizeof q);
   memcpy(qd, out->qd, sizeof qd);
   memcpy(qdd, out->qdd, sizeof qdd);
-  for (j = 0; j < NJ; ++j) {  /* trajectory.piecewise_constant_jerk at the last node */
-    const double *a = out->q[NI - 1], *v = out->qd[NI - 1], *c = out->qdd[NI - 1], *u = out->jerk[NI - 1];
-    q[NI][j] = a[j] + v[j] * dt + c[j] * (dt * dt) / 2 + u[j] * pow(dt, 3.0) / 6;
-    qd[NI][j] = v[j] + c[j] * dt + u[j] * (dt * dt) / 2;
-    qdd[NI][j] = c[j] + u[j] * dt;
-  }
+  last_cubic_end(out->q[NI - 1], out->qd[NI - 1], out->qdd[NI - 1], out->jerk[NI - 1], dt,
+                 q[NI], qd[NI], qdd[NI]);
   problem->time_scale = out->phase_durations_s[0] + out->phase_durations_s[1] + out->phase_durations_s[2];
   yaws[0] = tool_yaw(q[0]);
   yaws[1] = tool_yaw(q[NI]);
@@ -401,7 +446,7 @@ static int plan(const double pick[3], const double place[3], double lift, double
   problem = malloc(sizeof *problem);
   x = malloc(sizeof(double) * N_VARIABLES);
   g = malloc(sizeof(double) * N_ROWS_MAX);
-  if (problem == NULL || x == NULL || g == NULL || work_alloc(&work) != 0) {
+  if (problem == NULL || x == NULL || g == NULL || work_alloc(&work, NULL, 0) != 0) {
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
     goto done;
   }
@@ -460,6 +505,8 @@ int @prefix@_plan_minimum_time(const double pick[3], const double place[3], doub
 {
   return plan(pick, place, lift, payload, 0, result);
 }
+
+@cycle@
 
 const char *@prefix@_plan_status_name(int status)
 {

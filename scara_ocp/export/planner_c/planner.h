@@ -95,7 +95,7 @@ int @prefix@_initial_guess(const double pick[3], const double place[3], double l
 
 /* "ok", "invalid_input", ...: the status's name. */
 const char *@prefix@_plan_status_name(int status);
-
+@cycle_api@
 #ifdef __cplusplus
 }
 #endif

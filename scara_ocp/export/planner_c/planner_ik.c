@@ -248,13 +248,15 @@ static void short_way(const double previous[NJ], double q[NJ])
 }
 
 /* PickAndPlace._waypoints with both end yaws free, on one branch: 0, or 1 + the index of
- * the first via point out of reach. */
-static int waypoints_on_branch(const double points[4][3], int branch, double waypoints[4][NJ])
+ * the first via point out of reach. start (NULL, or the configuration the previous leg
+ * of a cycle arrived in) is then the pick's, and its yaw the pick yaw to keep. */
+static int waypoints_on_branch(const double points[4][3], int branch, const double *start,
+                               double waypoints[4][NJ])
 {
   double q[NJ], pick_yaw = 0.0, place_yaw = 0.0;
   int pick_given, place_given, k;
-  if (inverse_kinematics(points[0], 0, 0.0, branch, q) != 0) return 1;
-  pick_yaw = wrap_half_open_above(tool_yaw(q));
+  if (start == NULL && inverse_kinematics(points[0], 0, 0.0, branch, q) != 0) return 1;
+  pick_yaw = wrap_half_open_above(tool_yaw(start != NULL ? start : q));
   pick_given = inverse_kinematics(points[0], 1, pick_yaw, branch, q) == 0
                && inverse_kinematics(points[1], 1, pick_yaw, branch, q) == 0;
   place_given = pick_given && inverse_kinematics(points[3], 1, pick_yaw, branch, q) == 0
@@ -262,6 +264,10 @@ static int waypoints_on_branch(const double points[4][3], int branch, double way
   place_yaw = pick_yaw;
   for (k = 0; k < 4; ++k) {
     int given = k < 2 ? pick_given : place_given;
+    if (k == 0 && start != NULL) {
+      memcpy(waypoints[0], start, sizeof waypoints[0]);
+      continue;
+    }
     if (inverse_kinematics(points[k], given, k < 2 ? pick_yaw : place_yaw, branch,
                            waypoints[k]) != 0)
       return 1 + k;

@@ -3,16 +3,22 @@
 
 /* ------------------------------------------------------------------ the NLP's numbers */
 
-/* The NLP's node times: three uniform phases (multiple_shooting.node_times). */
-static void node_times(const double phase_durations[3], double t[NI + 1])
+/* An NLP's node times: three uniform phases of phases[] intervals
+ * (multiple_shooting.node_times). */
+static void node_times_on(const int phases[3], const double phase_durations[3], double *t)
 {
   double start = 0.0;
   int phase, k, node = 1;
   t[0] = 0.0;
   for (phase = 0; phase < 3; ++phase) {
-    for (k = 1; k <= PHASES[phase]; ++k) t[node++] = start + phase_durations[phase] * k / PHASES[phase];
+    for (k = 1; k <= phases[phase]; ++k) t[node++] = start + phase_durations[phase] * k / phases[phase];
     start += phase_durations[phase];
   }
+}
+
+static void node_times(const double phase_durations[3], double t[NI + 1])
+{
+  node_times_on(PHASES, phase_durations, t);
 }
 
 static void affine(const double *constant, const struct @prefix@_term *terms, int count,
@@ -71,37 +77,47 @@ static void smoothing_numbers(const double *features, struct problem *problem)
   affine(SMOOTH_P_CONSTANT, SMOOTH_P_TERMS, SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, problem->p);
 }
 
+/* One NLP's (or one leg's) numbers that pack reads and fills: its grid, its time scale
+ * (s), its parameters and variable bounds, and the guess w0 to fill. */
+struct stage_view {
+  int intervals;
+  double time_scale;
+  const double *p, *lbx, *ubx;
+  double *w0;
+};
+
 /* Transcription.pack: the scaled variables from the nodes' physical values, with the
  * jerk on each interval the difference of its accelerations (Transcription.initial_guess),
  * the yaw-step slacks the steps' magnitudes and the travel their running sum, and the
  * thermal states the running Simpson sums of (tau_m / tau_rated)^2 over the time scale. */
-static void pack(struct problem *problem, const double t[NI + 1], const double q[][NJ],
-                 const double qd[][NJ], const double qdd[][NJ],
-                 const double phase_durations[3], const double yaws[2], double payload,
-                 struct work *work)
+static void pack_nodes(const struct stage_view *view, const double *t, const double q[][NJ],
+                       const double qd[][NJ], const double qdd[][NJ],
+                       const double phase_durations[3], const double yaws[2], double payload,
+                       struct work *work)
 {
   double travel = 0.0, heat[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
-  int k, j;
+  const double *p = view->p;
+  int k, j, size = (view->intervals + 1) * STATE_SIZE + view->intervals * CONTROL_SIZE;
   for (j = 0; j < THERMAL_COUNT; ++j) heat[j] = 0.0;
-  for (k = 0; k <= NI; ++k) {
-    double *state = problem->w0 + k * (STATE_SIZE + CONTROL_SIZE);
+  for (k = 0; k <= view->intervals; ++k) {
+    double *state = view->w0 + k * (STATE_SIZE + CONTROL_SIZE);
     for (j = 0; j < NJ; ++j) {
       state[STATE_Q + j] = q[k][j];
-      state[STATE_QD + j] = qd[k][j] / problem->p[P_VELOCITY_SCALE + j];
-      state[STATE_QDD + j] = qdd[k][j] / problem->p[P_ACCELERATION_SCALE + j];
+      state[STATE_QD + j] = qd[k][j] / p[P_VELOCITY_SCALE + j];
+      state[STATE_QDD + j] = qdd[k][j] / p[P_ACCELERATION_SCALE + j];
     }
-    for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = phase_durations[j] / problem->time_scale;
+    for (j = 0; j < 3; ++j) state[STATE_DURATIONS + j] = phase_durations[j] / view->time_scale;
     state[STATE_YAWS] = yaws[0];
     state[STATE_YAWS + 1] = yaws[1];
     state[STATE_TRAVEL] = travel;
     for (j = 0; j < THERMAL_COUNT; ++j) state[STATE_THERMAL + j] = heat[j];
-    if (k < NI) {
+    if (k < view->intervals) {
       double *control = state + STATE_SIZE, jerk[NJ], steps[YAW_STEP_COUNT], h = t[k + 1] - t[k],
              interval_travel = 0.0, loads[THERMAL_COUNT > 0 ? THERMAL_COUNT : 1];
       for (j = 0; j < CONTROL_SIZE; ++j) control[j] = 0.0;
       for (j = 0; j < NJ; ++j) {
         jerk[j] = (qdd[k + 1][j] - qdd[k][j]) / h;
-        control[CONTROL_JERK + j] = jerk[j] / problem->p[P_JERK_SCALE + j];
+        control[CONTROL_JERK + j] = jerk[j] / p[P_JERK_SCALE + j];
       }
       work->arg[0] = q[k]; work->arg[1] = qd[k]; work->arg[2] = qdd[k];
       work->arg[3] = jerk; work->arg[4] = &h;
@@ -117,9 +133,24 @@ static void pack(struct problem *problem, const double t[NI + 1], const double q
         work->arg[3] = jerk; work->arg[4] = &h; work->arg[5] = &payload;
         work->res[0] = loads;
         @prefix@_plan_thermal_step(work->arg, work->res, work->iw, work->w, 0);
-        for (j = 0; j < THERMAL_COUNT; ++j) heat[j] += loads[j] / problem->time_scale;
+        for (j = 0; j < THERMAL_COUNT; ++j) heat[j] += loads[j] / view->time_scale;
       }
     }
   }
-  for (k = 0; k < N_VARIABLES; ++k) problem->w0[k] = clip(problem->w0[k], problem->lbx[k], problem->ubx[k]);
+  for (k = 0; k < size; ++k) view->w0[k] = clip(view->w0[k], view->lbx[k], view->ubx[k]);
+}
+
+static void pack(struct problem *problem, const double t[NI + 1], const double q[][NJ],
+                 const double qd[][NJ], const double qdd[][NJ],
+                 const double phase_durations[3], const double yaws[2], double payload,
+                 struct work *work)
+{
+  struct stage_view view;
+  view.intervals = NI;
+  view.time_scale = problem->time_scale;
+  view.p = problem->p;
+  view.lbx = problem->lbx;
+  view.ubx = problem->ubx;
+  view.w0 = problem->w0;
+  pack_nodes(&view, t, q, qd, qdd, phase_durations, yaws, payload, work);
 }

@@ -41,9 +41,14 @@ from ..trajectory import (Trajectory, at_rest, concatenate, cycle_times, time_sc
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings
+from .shooting_stages import parameter_layout
 from .transcription import transcription_of
 
 INF = np.inf
+_LAYOUT = parameter_layout(1)
+_TIME_SCALE = sum(size for name, size in _LAYOUT[:[n for n, _ in _LAYOUT].index("time_scale")])
+"""Where the time scale (s) sits in a multiple-shooting leg's parameters (its blocks
+before it are of fixed size, whatever n)."""
 
 
 def leg_settings(settings: OcpSettings, legs: int) -> OcpSettings:
@@ -174,7 +179,7 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
         guess = transcription.initial_guess(time_scaled(piece, stretch),
                                             segments[3 * k:3 * k + 3] * stretch)
         parts.append((transcription, carrier, guess, target, yaws))
-    nlp, bounds, slices, coupling = _stack(parts, task, objective, dwells, fixed)
+    nlp, bounds, slices, coupling = stack_legs(parts, task, objective, dwells, fixed)
     return CycleTranscription([(t, c) for t, c, *_ in parts], nlp, bounds,
                               np.concatenate([guess for _, _, guess, *_ in parts]), dwells,
                               slices, coupling)
@@ -192,11 +197,17 @@ def smoothing_end_yaws(robot: Robot, result: MethodResult, count: int) -> list:
     return yaws
 
 
-def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
-           fixed: bool) -> tuple[dict, dict, list, dict]:
+def stack_legs(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
+               fixed: bool, symbolic_parameters: bool = False) -> tuple[dict, dict, list, dict]:
     """The stacked NLP, its bounds, each leg's (variables, rows) slices and the coupling
-    rows."""
-    symbols, g_parts, lbx, ubx, lbg, ubg = [], [], [], [], [], []
+    rows.
+
+    ``parts`` holds per leg ``(transcription, robot, guess, time scale (s), end yaws)``.
+    The legs' parameters are their transcriptions' numbers, or with
+    ``symbolic_parameters`` one symbol per leg, stacked in the NLP's ``p`` in leg order
+    (the C planner's export sets them per task).
+    """
+    symbols, g_parts, lbx, ubx, lbg, ubg, parameters = [], [], [], [], [], [], []
     cost, slices, w_start, g_start = 0, [], 0, 0
     legs = len(parts)
     for k, (transcription, _, _, _, yaws) in enumerate(parts):
@@ -207,7 +218,11 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
         inputs, values = [nlp["x"]], [w_k]
         if "p" in nlp:
             inputs.append(nlp["p"])
-            values.append(ca.DM(transcription.parameters))
+            if symbolic_parameters:
+                parameters.append(ca.MX.sym(f"p{k}", int(nlp["p"].shape[0])))
+                values.append(parameters[-1])
+            else:
+                values.append(ca.DM(transcription.parameters))
         f_k, g_k = ca.Function(f"leg{k}", inputs, [nlp["f"], nlp["g"]])(*values)
         lower, upper = np.array(transcription.lbg), np.array(transcription.ubg)
         lifted = {"duration"} if fixed else set()
@@ -258,8 +273,13 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
     if fixed:   # a fixed cycle time, or the smoothing stage's bound on it
         scale = float(sum(target for _, _, _, target, _ in parts))
         motion = sum(ca.sum1(t.phase_durations_of(w)) for t, w in zip(transcriptions, symbols))
+        row = motion / scale
+        if parameters:  # each leg's time scale (s) is its parameter, not a number here
+            times = [p[_TIME_SCALE] for p in parameters]
+            row = sum(ca.sum1(t.phase_durations_of(w)) / float(t.scales["time"]) * time
+                      for t, w, time in zip(transcriptions, symbols, times)) / sum(times)
         available = (objective.duration - float(dwells.sum())) / scale
-        couple("duration", motion / scale,
+        couple("duration", row,
                0.0 if objective.duration_is_bound else available, available)
     w = ca.vertcat(*symbols)
     g = ca.vertcat(*g_parts, *rows)
@@ -269,7 +289,11 @@ def _stack(parts: list, task: StopSequence, objective: Any, dwells: np.ndarray,
     coupling = {"rows": slice(g_start, g_start + len(coupling_lbg)),
                 "lbg": np.array(coupling_lbg), "ubg": np.array(coupling_ubg),
                 "groups": groups}
-    return {"x": w, "f": cost, "g": g}, bounds, slices, coupling
+    nlp = {"x": w, "f": cost, "g": g}
+    if parameters:
+        nlp["p"] = ca.vertcat(*parameters)
+    return nlp, bounds, slices, coupling
 
 
-__all__ = ["CycleTranscription", "build_cycle", "leg_settings", "smoothing_end_yaws"]
+__all__ = ["CycleTranscription", "build_cycle", "leg_settings", "smoothing_end_yaws",
+           "stack_legs"]
