@@ -152,16 +152,25 @@ def _command_export_planner(args: argparse.Namespace) -> int:
     from .results_io import safe_name
     from .model.robot import load_robot
 
+    from .export.cycle_planner import MAX_STOPS
+
     if not 12 <= args.N <= MAX_INTERVALS:
         raise InvalidArgument(f"--N: expected an integer from 12 to {MAX_INTERVALS}, "
                               f"got {args.N}")
+    if args.stops is not None and not 3 <= args.stops <= MAX_STOPS:
+        raise InvalidArgument(f"--stops: expected an integer from 3 to {MAX_STOPS}, "
+                              f"got {args.stops}")
     robot = load_robot(args.robot)
     out = (Path(args.out) if args.out
            else Path("results") / "export-planner" / safe_name(robot.name))
-    export = export_planner(robot, out, intervals=args.N, prefix=args.prefix, force=args.force)
+    export = export_planner(robot, out, intervals=args.N, prefix=args.prefix, force=args.force,
+                            stops=args.stops)
     print(f"{export.prefix}_plan: time-optimal pick and place for {robot.name}, N = "
           f"{export.intervals}, {export.variables} variables, {export.rows} rows, IPOPT from "
           f"{export.casadi_dir}")
+    if export.stops is not None:
+        print(f"{export.prefix}_plan_cycle: whole cycles of {export.stops} stops "
+              f"(plan --cycle FILE)")
     _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
     cycle = standard_cycle(robot)
     task = " ".join(f"{v:g}" for v in (*cycle.pick, *cycle.place, cycle.lift, cycle.payload))
@@ -378,6 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
     _output_arguments(planner, "results/export-planner/<robot>")
     planner.add_argument("--N", type=int, default=100,
                          help="intervals of the NLP (default 100); the plan has N + 1 samples")
+    planner.add_argument("--stops", type=int, default=None, metavar="K",
+                         help="also export the planner of whole cycles of K stops "
+                              "(<prefix>_plan_cycle, plan --cycle FILE; 3 to 16)")
     _prefix_argument(planner)
     planner.set_defaults(run=_command_export_planner)
 

@@ -500,6 +500,8 @@ BAD_FLAGS = {
                                 r"--N: expected an integer from 12 to 1000, got 5$"),
     "planner_intervals_text": (["export-planner", "--N", "ten"],
                                r"scara-ocp export-planner: argument --N: invalid int value"),
+    "planner_stops": (["export-planner", "--N", "12", "--stops", "2"],
+                      r"--stops: expected an integer from 3 to 16, got 2$"),
     "planner_prefix": (["export-planner", "--N", "12", "--prefix", "9lives"],
                        r"prefix: expected a C identifier"),
     "planner_robot_name": (["export-planner", "--robot",

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ScaraOcpError
+from ..errors import InvalidArgument, ScaraOcpError
 from ..model.robot import Robot
 from ..planning.ocp.cycle import leg_settings, stack_legs
 from ..planning.ocp.problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
@@ -82,12 +82,12 @@ def check_stops(stops: int) -> int:
 
     Raises
     ------
-    ScaraOcpError
+    InvalidArgument
         Naming the argument (two stops are one pick and place: ``<prefix>_plan``).
     """
     if isinstance(stops, bool) or not isinstance(stops, (int, np.integer)) \
             or not 3 <= stops <= MAX_STOPS:
-        raise ScaraOcpError(f"stops: expected a number of stops from 3 to {MAX_STOPS} (two "
+        raise InvalidArgument(f"stops: expected a number of stops from 3 to {MAX_STOPS} (two "
                             f"stops are one pick and place, <prefix>_plan), got {stops!r}")
     return int(stops)
 

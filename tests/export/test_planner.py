@@ -1,7 +1,8 @@
 """Tests of scara_ocp.export.planner: the C time-optimal planner against the Python library.
 
 Each built-in robot's planner (the seed, the irb910sc, and the irb910sc with drives) is
-exported at N = 20 and built once (its two CasADi-generated NLPs, stage 1 and the
+exported at N = 20 (the seed's with a cycle of three stops, tested in
+test_cycle_planner.py) and built once (its two CasADi-generated NLPs, stage 1 and the
 smoothing stage, are compiled at -O0 side by side, with warnings as errors), in a
 module-scoped fixture. The example program ``plan`` then runs in an empty environment
 (no PATH, no PYTHONPATH: no Python), and its durations are compared with the library's
@@ -56,15 +57,29 @@ VIOLATION_TOLERANCE = 0.01
 NEAR_THE_RAIL = {"seed": scara_ocp.PickAndPlace((0.08, 0.0, 0.1), (0.08, 0.3, 0.1))}
 
 
+# The seed's planner is exported with a cycle of CYCLE_STOPS stops too, for
+# test_cycle_planner.py: one build serves both modules (built_planner).
+CYCLE_ROBOT, CYCLE_STOPS = "seed", 3
+_BUILDS: dict = {}
+
+
 @pytest.fixture(scope="module", params=ROBOTS)
 def planner(request, tmp_path_factory):
-    robot = scara_ocp.load_robot(request.param)
+    return built_planner(request.param, tmp_path_factory)
+
+
+def built_planner(name: str, tmp_path_factory):
+    """``(robot, export)`` of a built planner, built once per test session."""
     if MISSING:
         pytest.skip(f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
-    folder = tmp_path_factory.mktemp("planner") / request.param
-    export = export_planner(robot, folder, intervals=N_TEST)
-    build(export)
-    return robot, export
+    if name not in _BUILDS:
+        robot = scara_ocp.load_robot(name)
+        folder = tmp_path_factory.mktemp("planner") / name
+        export = export_planner(robot, folder, intervals=N_TEST,
+                                stops=CYCLE_STOPS if name == CYCLE_ROBOT else None)
+        build(export)
+        _BUILDS[name] = robot, export
+    return _BUILDS[name]
 
 
 def build(export) -> None:
