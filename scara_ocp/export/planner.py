@@ -27,9 +27,10 @@ The NLPs are the library's, built by
 options of :func:`~scara_ocp.planning.ocp.compiled.solver_options`: a change to the
 formulation flows into the next export. As ``time_optimal``, the planner leaves the tool
 yaw free at both ends in stage 1 and smooths the motion from the stage-1 optimum in
-stage 2 (:func:`scara_ocp.planning.ocp.solve.solve_ocp`'s ``_smooth``). Whole cycles
-(stop sequences), keep-out zones and given end yaws are not exported. This module writes
-text and runs no compiler.
+stage 2 (:func:`scara_ocp.planning.ocp.solve.solve_ocp`'s ``_smooth``). With ``stops``,
+whole cycles (stop sequences) too: ``<prefix>_plan_cycle``, ``<prefix>_cycle_nlp.c`` and
+``<prefix>_cycle_smooth_nlp.c`` (:mod:`scara_ocp.export.cycle_planner`). Keep-out zones
+and given end yaws are not exported. This module writes text and runs no compiler.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ static const char *const UNITS[4][@PREFIX@_N_JOINTS] = {
 static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
                             "[--csv] [--minimum-time]   (m, m, kg)"
 #ifdef @PREFIX@_N_STOPS
-                            "\n       plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
+                            "; or plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
                             "'periodic 0|1', one 'x y z dwell payload' line per stop)"
 #endif
                             ;

@@ -15,8 +15,9 @@
  * scara_ocp's time_optimal: stage 1 finds the minimum time T* (the tool yaw free at both
  * ends), stage 2 the smoothest motion within T <= (1 + time slack) T* (its end yaws those
  * of stage 1). @prefix@_plan_minimum_time stops after stage 1 (faster; its motion may
- * chatter between effort limits). Whole cycles of stops, keep-out zones and given end
- * yaws are not exported (scara_ocp plans them in Python).
+ * chatter between effort limits). Whole cycles of stops come with an export --stops K
+ * (@prefix@_plan_cycle, at the end of this header when present); keep-out zones and given
+ * end yaws are not exported (scara_ocp plans them in Python).
  *
  * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
  * Joints, in this order: @joints@.
