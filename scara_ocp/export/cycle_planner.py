@@ -36,7 +36,7 @@ from ..model.robot import Robot
 from ..planning.ocp.cycle import leg_settings, stack_legs
 from ..planning.ocp.problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from ..planning.task import Stop, StopSequence
-from .task_dependence import TIME_SLACK, AffineVector, planner_transcription, task_dependence
+from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
 
 MAX_STOPS = 16
 """Most stops of an exported cycle (the generated NLP grows with the legs)."""
