@@ -4,11 +4,16 @@
     valgrind --tool=callgrind --collect-atstart=no '--toggle-collect=*OptimizeTNLP*' \
         python benchmarks/solver_variants.py --once ROBOT '{"mumps_scaling": 0}'
 
-    python benchmarks/solver_variants.py --fatrop
+    python benchmarks/solver_variants.py --fatrop [--repeats K]
+    valgrind --tool=callgrind --collect-atstart=no --toggle-collect=fatrop_ocp_c_solve \
+        python benchmarks/solver_variants.py --fatrop-once ROBOT 'fatrop compiled'
 
-(solvers.py calls :func:`variants_table`.) ``--fatrop``: fatrop on the same NLP, from the
-same guess, under the library's barrier schedule and three others, against IPOPT, on both
-robots, uncompiled (about 5 minutes). ``--once`` solves one variant once, for an
+(solvers.py calls :func:`variants_table`.) ``--fatrop``: the library's stage-1 solvers on
+the same NLP from the same guess, on both robots, K = 5 times each in turns: IPOPT on the
+compiled NLP, fatrop on its compiled NLP and fatrop on the symbolic one (the four
+libraries compiled first, about a minute). ``--fatrop-once`` solves one of those rows once
+(``SCARA_OCP_CACHE`` set to the table's cache, so nothing is compiled under valgrind).
+``--once`` solves one variant once, for an
 instruction count of IPOPT's solve that the machine's load does not change (the wall and
 CPU times of the table do change with it). For each built-in robot's standard cycle
 (payloads as in solvers.py) at N = 100: the library's time-optimal stage-1 NLP, compiled
@@ -247,50 +252,85 @@ def solve_once(name: str, options: dict) -> None:
 
 
 FATROP_ROWS = {
-    "ipopt (library options)": None,
-    "fatrop (library schedule)": compiled.FATROP_MULTIPLE_SHOOTING,
-    "fatrop mu_init 0.1 (before)": {"mu_init": 1e-1},
-    "fatrop mu_init 1e-2": {"mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
-    "fatrop mu_init 1e-3": {"mu_init": 1e-3, "mu_superlinear_decrease_power": 1.2},
+    "ipopt compiled": ("ipopt", True),
+    "fatrop compiled": ("fatrop", True),
+    "fatrop symbolic": ("fatrop", False),
 }
+"""The --fatrop table's rows: (solver, compiled), each the library's own solver
+(:func:`scara_ocp.planning.ocp.compiled.shooting_solver`) with the library's options."""
 
 
-def fatrop_table(max_iterations: int = 1000) -> None:
-    """fatrop against IPOPT on the same stage-1 NLP (uncompiled: the symbolic MX graph,
-    fatrop's stage structure detected from it), from poly4567, on both robots: iterations,
-    wall time, T* and its relative difference from IPOPT's, the largest row violation."""
-    print(f"N = {INTERVALS}, standard cycles, time-optimal stage 1 from poly4567, "
-          f"uncompiled, tol 1e-8, at most {max_iterations} iterations")
-    print(f"{'robot':9s} {'solver':30s} {'status':14s} {'iter':>5s} {'wall s':>7s} "
-          f"{'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s}")
-    settings = OcpSettings(intervals=INTERVALS, max_iterations=max_iterations)
-    for name in ("seed", "irb910sc"):
+class LibrarySolver:
+    """The library's stage-1 solver on one robot's standard cycle, solved from poly4567."""
+
+    def __init__(self, name: str, solver: str, compile_: bool, max_iterations: int = 1000):
         robot = scara_ocp.load_robot(name)
         task = standard_cycle(robot, payload={"seed": 0.5, "irb910sc": 3.0}[name])
         base = plan_poly4567(task.carried_by(robot), task.waypoints(robot), robot.limits)
         segments = np.array(base.segment_durations_s)
-        t = planner_transcription(robot, task, settings, float(segments.sum()))
-        w0 = t.initial_guess(base.trajectory, segments)
+        settings = OcpSettings(intervals=INTERVALS, max_iterations=max_iterations,
+                               solver=solver, compile=compile_)
+        self.t = planner_transcription(robot, task, settings, float(segments.sum()))
+        self.w0 = self.t.initial_guess(base.trajectory, segments)
+        self.solver, self.info = compiled.shooting_solver(self.t, settings)
+        self.name = solver
+        self.wall, self.cpu, self.solution = [], [], None
+
+    def run_once(self) -> None:
+        t = self.t
+        wall, cpu = time.perf_counter(), time.process_time()
+        self.solution = self.solver(x0=self.w0, p=t.parameters, lbx=t.lbx, ubx=t.ubx,
+                                    lbg=t.lbg, ubg=t.ubg)
+        self.wall.append(time.perf_counter() - wall)
+        self.cpu.append(time.process_time() - cpu)
+
+    def row(self):
+        from scara_ocp.planning.ocp.solve import return_status
+        stats = self.solver.stats()
+        g = np.array(self.solution["g"]).ravel()
+        excess = np.maximum(self.t.lbg - g, g - self.t.ubg)
+        duration = float(self.t.unpack(np.array(self.solution["x"]).ravel())["t"][-1])
+        return (return_status(self.name, stats), int(stats["iter_count"]),
+                statistics.median(self.wall), statistics.median(self.cpu), duration,
+                float(np.max(np.where(np.isfinite(excess), excess, 0.0))))
+
+
+def fatrop_table(repeats: int = 5) -> None:
+    """IPOPT compiled, fatrop compiled and fatrop symbolic on the same stage-1 NLP, from
+    poly4567, on both robots, the rows taking turns: status, iterations, the median wall
+    and CPU time of a solve and its CPU time per iteration, T* and its relative
+    difference from IPOPT's, the largest row violation; the load average before and
+    after each robot's solves."""
+    os.environ.setdefault("SCARA_OCP_CACHE", tempfile.mkdtemp(prefix="scara_ocp_bench_"))
+    print(f"N = {INTERVALS}, standard cycles, time-optimal stage 1 from poly4567, tol 1e-8, "
+          f"median of {repeats} solves, the rows taking turns")
+    print(f"{'robot':9s} {'solver':16s} {'status':22s} {'iter':>5s} {'wall ms':>8s} "
+          f"{'CPU ms':>7s} {'CPU ms/it':>9s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s}")
+    for name in ("seed", "irb910sc"):
+        rows = {label: LibrarySolver(name, solver, compile_)
+                for label, (solver, compile_) in FATROP_ROWS.items()}
+        before = os.getloadavg()
+        for _ in range(repeats):
+            for row in rows.values():
+                row.run_once()
+        after = os.getloadavg()
         reference = None
-        for label, schedule in FATROP_ROWS.items():
-            if schedule is None:
-                solver = ca.nlpsol("ipopt", "ipopt", t.symbolic(), solver_options(settings))
-            else:
-                solver = ca.nlpsol("fatrop", "fatrop", t.symbolic(),
-                                   compiled.fatrop_options(settings, t.equality, schedule))
-            started = time.perf_counter()
-            solution = solver(x0=w0, p=t.parameters, lbx=t.lbx, ubx=t.ubx, lbg=t.lbg,
-                              ubg=t.ubg)
-            wall = time.perf_counter() - started
-            stats = solver.stats()
-            g = np.array(solution["g"]).ravel()
-            excess = np.maximum(t.lbg - g, g - t.ubg)
-            duration = float(t.unpack(np.array(solution["x"]).ravel())["t"][-1])
+        for label, row in rows.items():
+            status, iterations, wall, cpu, duration, violation = row.row()
             reference = duration if reference is None else reference
-            status = "converged" if stats.get("success") else "not converged"
-            print(f"{name:9s} {label:30s} {status:14s} {stats.get('iter_count'):5d} "
-                  f"{wall:7.1f} {duration:10.6f} {(duration - reference) / reference:9.1e} "
-                  f"{np.max(np.where(np.isfinite(excess), excess, 0.0)):9.1e}", flush=True)
+            print(f"{name:9s} {label:16s} {status:22s} {iterations:5d} {1e3 * wall:8.1f} "
+                  f"{1e3 * cpu:7.1f} {1e3 * cpu / iterations:9.2f} {duration:10.6f} "
+                  f"{(duration - reference) / reference:9.1e} {violation:9.1e}", flush=True)
+        print(f"{name}: load average {before[0]:.2f} before, {after[0]:.2f} after")
+
+
+def fatrop_once(name: str, label: str) -> None:
+    """One solve of a --fatrop row (built, and compiled if need be, first), for callgrind:
+    ``--toggle-collect=fatrop_ocp_c_solve`` (fatrop) or ``'*OptimizeTNLP*'`` (IPOPT)."""
+    row = LibrarySolver(name, *FATROP_ROWS[label])
+    row.run_once()
+    status, iterations, _, _, duration, _ = row.row()
+    print(status, iterations, duration)
 
 
 if __name__ == "__main__":
@@ -298,8 +338,11 @@ if __name__ == "__main__":
     import sys
     if len(sys.argv) == 4 and sys.argv[1] == "--once":
         solve_once(sys.argv[2], json.loads(sys.argv[3]))
-    elif len(sys.argv) == 2 and sys.argv[1] == "--fatrop":
-        fatrop_table()
+    elif len(sys.argv) in (2, 4) and sys.argv[1] == "--fatrop":
+        fatrop_table(int(sys.argv[3]) if len(sys.argv) == 4 else 5)
+    elif len(sys.argv) == 4 and sys.argv[1] == "--fatrop-once":
+        fatrop_once(sys.argv[2], sys.argv[3])
     else:
         sys.exit("usage: python benchmarks/solver_variants.py --once ROBOT OPTIONS_JSON | "
-                 "--fatrop (the table: python benchmarks/solvers.py --variants)")
+                 "--fatrop [--repeats K] | --fatrop-once ROBOT 'fatrop compiled' "
+                 "(the table: python benchmarks/solvers.py --variants)")

@@ -91,6 +91,31 @@ def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
     assert rebuilt.duration == pytest.approx(compiled.duration, rel=1e-9)
 
 
+@pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
+def test_fatrop_runs_on_its_own_compiled_library(cache):
+    # fatrop's plugin asks for other signatures than IPOPT's (its Hessian carries the
+    # Lagrangian's gradient), so it gets a library of its own, which must reach the
+    # symbolic fatrop's optimum: the same NLP, evaluated by generated C, the iterates
+    # differing by rounding only.
+    robot, task, base = _seed()
+    stage_1 = TimeOptimal(time_slack=0.0)
+    symbolic = solve_ocp(robot, task, robot.limits, stage_1, base,
+                         OcpSettings(intervals=N_SMALL, solver="fatrop"))
+    compiled = solve_ocp(robot, task, robot.limits, stage_1, base,
+                         OcpSettings(intervals=N_SMALL, solver="fatrop", compile=True))
+    assert symbolic.ok and compiled.ok, compiled.message
+    assert compiled.details["solver"] == "fatrop"
+    assert compiled.details["compiled"] is True and symbolic.details["compiled"] is False
+    assert [p.name.split("_")[1] for p in cache.glob("*.so")] == ["fatrop"]
+    assert compiled.duration == pytest.approx(symbolic.duration, rel=1e-7)
+    assert compiled.iterations == symbolic.iterations
+    # "auto" takes the same compiled fatrop for the minimum time, from the process cache.
+    auto = solve_ocp(robot, task, robot.limits, stage_1, base,
+                     OcpSettings(intervals=N_SMALL, solver="auto", compile=True))
+    assert auto.details["solver"] == "fatrop" and auto.details["source"] == "process"
+    assert auto.duration == compiled.duration
+
+
 @pytest.mark.parametrize("compile_", [False, True], ids=["symbolic", "compiled"])
 def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     # The task, the payload and the limits are parameters and bounds of one NLP: a

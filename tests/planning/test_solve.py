@@ -88,7 +88,8 @@ def test_auto_keeps_fatrops_minimum_time_when_it_converges(seed_case, seed_faste
 
 @pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
 def test_auto_falls_back_on_ipopt_and_says_why(seed_case, seed_fastest, monkeypatch):
-    # fatrop made to fail for real: three iterations are far too few from poly4567. IPOPT
+    # fatrop made to fail for real: three iterations are far too few from poly4567 (its
+    # return flag, a number in CasADi's stats, is named in the message). IPOPT
     # then solves the same NLP from the same warm start, so it takes the very same steps
     # as the IPOPT-only solve (1e-9 s allows for the order of floating-point sums), and
     # the result counts both solvers' iterations.
@@ -98,7 +99,8 @@ def test_auto_falls_back_on_ipopt_and_says_why(seed_case, seed_fastest, monkeypa
                        OcpSettings(intervals=N_TEST, solver="auto"))
     assert result.ok, result.message
     assert result.details["solver"] == "ipopt"
-    assert re.fullmatch(r"fatrop stopped with \S+ \(solver_error\) after \d+ iterations",
+    assert re.fullmatch(r"fatrop stopped with MaxIterExceeded \(max_iterations\) after \d+ "
+                        r"iterations",
                         result.details["fallback"]), result.details["fallback"]
     assert result.details["fallback"] in result.message
     assert result.duration == pytest.approx(seed_fastest.duration, abs=1e-9)

@@ -4,11 +4,13 @@ The multiple-shooting NLP depends on a
 :class:`~scara_ocp.planning.ocp.shooting_stages.ShootingStructure` only (task, limits and payload are parameters), so its solver is built once per
 structure and solver options and kept for the life of the process. With
 ``OcpSettings(compile=True)`` the NLP's functions (cost, constraints, gradient, Jacobian,
-Hessian of the Lagrangian) are also written as C by CasADi, compiled with the system C
-compiler, and stored in an on-disk cache keyed by the structure's fingerprint (which
-covers the CasADi version and the formulation's source), the compiler flags and the
+Hessian of the Lagrangian, in the signatures the solver's CasADi plugin asks for: IPOPT
+and fatrop differ) are also written as C by CasADi, compiled with the system C
+compiler, and stored in an on-disk cache keyed by the solver, the structure's fingerprint
+(which covers the CasADi version and the formulation's source), the compiler flags and the
 platform. Another process, or a later run, loads the shared
-library instead of compiling again.
+library instead of compiling again. The solver itself (IPOPT's MUMPS, fatrop's Riccati
+recursion) stays the one in the CasADi wheel; only the NLP's functions are compiled.
 
 - Cache directory: ``$SCARA_OCP_CACHE``, else ``$XDG_CACHE_HOME/scara_ocp``, else
   ``~/.cache/scara_ocp``. Deleting it is always safe.
@@ -55,6 +57,8 @@ COMPILER_FLAGS = ("-O1", "-fPIC", "-shared")
 # 2.6 s but solves in 0.38 s; -O2 takes 42 s for 0.34 s (benchmarks/README.md).
 
 NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+"""The functions IPOPT's and fatrop's plugins look up in a library by name (``nlp_grad``:
+the multipliers' sensitivities at the solution); each plugin has its own signatures."""
 COMPILE_TIMEOUT_S = 600.0
 
 _SOLVERS: dict[tuple, tuple[ca.Function, dict]] = {}
@@ -128,22 +132,39 @@ def fatrop_options(settings: OcpSettings, equality, schedule: dict) -> dict:
         The barrier options of the transcription (:data:`FATROP_MULTIPLE_SHOOTING`,
         :data:`FATROP_COLLOCATION`).
     """
-    return {"structure_detection": "auto", "equality": [bool(e) for e in equality],
+    return {**_fatrop_structure(equality),
             "fatrop": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
                        "print_level": 5 if settings.verbose else 0, **schedule},
             "print_time": settings.verbose, "debug": False}
 
 
+def _fatrop_structure(equality) -> dict:
+    """The options with which fatrop's CasADi plugin detects the stages from the rows."""
+    return {"structure_detection": "auto", "equality": [bool(e) for e in equality]}
+
+
+def _generator_options(transcription, solver: str) -> dict:
+    """Options of the ``nlpsol`` whose functions are generated as C: the solver's
+    signatures (fatrop's Hessian carries the Lagrangian's gradient too), no output."""
+    if solver == "fatrop":
+        return {**_fatrop_structure(transcription.equality), "print_time": False,
+                "fatrop": {"print_level": 0}}
+    return {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False}
+
+
 def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
     """The solver of a multiple-shooting transcription, and how it was obtained.
 
-    IPOPT, compiled when ``settings.compile``; fatrop (``settings.solver == "fatrop"``)
-    on the symbolic NLP, its stage structure detected (not compiled).
+    IPOPT, or fatrop (``settings.solver == "fatrop"``) with its stage structure detected
+    from the rows; either on the NLP's functions compiled to C when ``settings.compile``
+    (a library per solver: their plugins ask for different signatures), else on the
+    symbolic NLP.
 
     Parameters
     ----------
     transcription : scara_ocp.planning.ocp.multiple_shooting.Transcription
     settings : OcpSettings
+        ``solver`` is "ipopt" or "fatrop" ("auto" is resolved by the caller).
 
     Returns
     -------
@@ -154,29 +175,25 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
         "symbolic"), ``compile_time_s`` and, when compiling was asked for and failed,
         ``compile_error``.
     """
-    fatrop = settings.solver == "fatrop"
+    name = settings.solver
     options = fatrop_options(settings, transcription.equality, FATROP_MULTIPLE_SHOOTING) \
-        if fatrop else solver_options(settings)
-    key = (transcription.structure.fingerprint(), repr(sorted(_flatten(options))),
-           settings.compile and not fatrop)
+        if name == "fatrop" else solver_options(settings)
+    key = (transcription.structure.fingerprint(), name, repr(sorted(_flatten(options))),
+           settings.compile)
     if key in _SOLVERS:
         solver, first = _SOLVERS[key]
         return solver, {**first, "source": "process", "compile_time_s": 0.0}
     info = {"compiled": False, "source": "symbolic", "compile_time_s": 0.0}
     solver = None
-    if fatrop:
-        solver = ca.nlpsol("ocp", "fatrop", transcription.symbolic(), options)
-        _SOLVERS[key] = (solver, info)
-        return solver, dict(info)
     if settings.compile:
         try:
-            library, source, seconds = compiled_library(transcription)
+            library, source, seconds = compiled_library(transcription, name)
             try:
-                solver = _load(library, transcription, options)
+                solver = _load(library, transcription, name, options)
             except (RuntimeError, ValueError):  # a damaged file: compile it again, once
                 _discard(library)
-                library, source, seconds = compiled_library(transcription)
-                solver = _load(library, transcription, options)
+                library, source, seconds = compiled_library(transcription, name)
+                solver = _load(library, transcription, name, options)
             info.update(compiled=True, source=source, compile_time_s=seconds)
         except UntrustedCache:  # refused, not worked around: the user must fix it
             raise
@@ -185,13 +202,20 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
             info["compile_error"] = (text.strip().splitlines() or [repr(error)])[-1][:200]
             solver = None
     if solver is None:
-        solver = ca.nlpsol("ocp", "ipopt", transcription.symbolic(), options)
+        solver = ca.nlpsol("ocp", name, transcription.symbolic(), options)
     _SOLVERS[key] = (solver, info)
     return solver, dict(info)
 
 
-def compiled_library(transcription) -> tuple[Path, str, float]:
-    """The compiled NLP's shared library, compiling it if the cache lacks it.
+def compiled_library(transcription, solver: str = "ipopt") -> tuple[Path, str, float]:
+    """The compiled NLP's shared library for ``solver``, compiling it if the cache lacks it.
+
+    Parameters
+    ----------
+    transcription : scara_ocp.planning.ocp.multiple_shooting.Transcription
+    solver : {"ipopt", "fatrop"}
+        Whose signatures the functions take (fatrop's also needs ``transcription.equality``
+        to detect its stages).
 
     Returns
     -------
@@ -214,8 +238,8 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
         raise OSError(f"no C compiler found ({os.environ.get('CC', 'gcc')}); set CC")
     flags_hash = hashlib.sha256(" ".join(COMPILER_FLAGS).encode()).hexdigest()[:8]
     directory = trusted_cache()
-    library = directory / (f"ms_{transcription.structure.fingerprint()}_{flags_hash}_"
-                           f"{sys.platform}-{platform.machine()}.so")
+    library = directory / (f"ms_{solver}_{transcription.structure.fingerprint()}_"
+                           f"{flags_hash}_{sys.platform}-{platform.machine()}.so")
     if _intact(library):
         return library, "disk", 0.0
     with _open_lock(directory / f"{library.stem}.lock") as lock:
@@ -227,8 +251,8 @@ def compiled_library(transcription) -> tuple[Path, str, float]:
         _log.info("compiling the NLP to C (once per machine and problem structure, "
                   "~10 s) into %s", directory)
         started = time.perf_counter()
-        symbolic = ca.nlpsol("generator", "ipopt", transcription.symbolic(),
-                             {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+        symbolic = ca.nlpsol("generator", solver, transcription.symbolic(),
+                             _generator_options(transcription, solver))
         # What generate_dependencies writes, but into a directory of our choosing (it
         # writes into the working directory only).
         generator = ca.CodeGenerator("nlp.c")
@@ -307,9 +331,9 @@ def _lock(handle) -> None:
     fcntl.flock(handle, fcntl.LOCK_EX)
 
 
-def _load(library: Path, transcription, options: dict) -> ca.Function:
-    """IPOPT on a compiled library, checked against the transcription's sizes."""
-    solver = ca.nlpsol("ocp", "ipopt", str(library), options)
+def _load(library: Path, transcription, name: str, options: dict) -> ca.Function:
+    """The solver ``name`` on a compiled library, checked against the transcription's sizes."""
+    solver = ca.nlpsol("ocp", name, str(library), options)
     sizes = {"x0": transcription.lbx.size, "p": transcription.parameters.size,
              "lbg": transcription.lbg.size}
     if any(solver.size1_in(name) != size for name, size in sizes.items()):

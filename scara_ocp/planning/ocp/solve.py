@@ -41,6 +41,20 @@ IPOPT_STATUS = {
     "Restoration_Failed": "restoration_failed",
     "Maximum_CpuTime_Exceeded": "time_limit",
 }
+FATROP_RETURN_FLAGS = ("Success", "MaxIterExceeded", "StopAtAcceptablePoint",
+                       "LocalInfeasibility", "LineSearchFailed", "ErrorInStepComputation",
+                       "Unknown")
+"""fatrop's ``IpSolverReturnFlag`` in its order (fatrop 1.x, ``ip_algorithm.hpp``): CasADi's
+stats give it as the number ``stats["fatrop"]["return_flag"]``, and ``return_status`` only
+as 0 (success), 1 (any other flag) or -1 (fatrop raised)."""
+FATROP_STATUS = {
+    "Success": "ok",
+    "StopAtAcceptablePoint": "ok",  # as IPOPT's Solved_To_Acceptable_Level
+    "MaxIterExceeded": "max_iterations",
+    "LocalInfeasibility": "infeasible",
+    "LineSearchFailed": "solver_error",
+    "ErrorInStepComputation": "solver_error",
+}
 CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
 FEASIBILITY_TOLERANCE = 1e-6  # scaled constraint violation accepted as feasible
 
@@ -245,8 +259,8 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         if status == "ok" or name == attempts[-1]:
             break
         spent_iterations += int(stats.get("iter_count", -1))
-        fallback = (f"{name} stopped with {stats.get('return_status', stats.get('success'))} "
-                    f"({status}) after {int(stats.get('iter_count', -1))} iterations")
+        fallback = (f"{name} stopped with {return_status(name, stats)} ({status}) after "
+                    f"{int(stats.get('iter_count', -1))} iterations")
         started = time.perf_counter()
     fallback = fallback or skipped
     w = np.array(solution["x"]).ravel()
@@ -255,7 +269,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "intervals": list(transcription.phases),
         "solver": name, "transcription": settings.transcription,
         **({"fallback": fallback} if fallback else {}),
-        "return_status": str(stats.get("return_status", stats.get("success"))),
+        "return_status": return_status(name, stats),
         "max_constraint_violation": worst,
         "variables": int(transcription.lbx.size),
         "constraints": int(transcription.lbg.size),
@@ -373,11 +387,23 @@ def _failed_facts(facts: dict) -> dict:
                                  if key not in timing}
 
 
+def return_status(solver: str, stats: dict) -> str:
+    """The solver's own name for how it stopped: IPOPT's return status, or fatrop's return
+    flag (:data:`FATROP_RETURN_FLAGS`; "Exception" when fatrop raised)."""
+    if solver == "ipopt":
+        return str(stats.get("return_status"))
+    if stats.get("return_status") == -1:
+        return "Exception"
+    flag = stats.get("fatrop", {}).get("return_flag")
+    return FATROP_RETURN_FLAGS[flag] if flag in range(len(FATROP_RETURN_FLAGS)) \
+        else f"return flag {flag}"
+
+
 def _status(solver: str, stats: dict, worst_violation: float) -> str:
     if solver == "ipopt":
         status = IPOPT_STATUS.get(stats.get("return_status", ""), "solver_error")
     else:
-        status = "ok" if stats.get("success") else "solver_error"
+        status = FATROP_STATUS.get(return_status(solver, stats), "solver_error")
     if status == "ok" and worst_violation > FEASIBILITY_TOLERANCE:
         status = "infeasible"
     return status
