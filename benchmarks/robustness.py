@@ -24,7 +24,11 @@ time_optimal) failed, so that the stage-1 optimum was kept, the worst yaw travel
 beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``) and, per
 honoured limit kind, the worst excess over the limit on that resampling
 (:func:`scara_ocp.verification.verification.verify`, a fraction of the limit). Each
-task's line on stderr gives its T (stage 2) and T* (stage 1).
+task's line on stderr gives its T (stage 2) and T* (stage 1). With several solvers, a
+last table compares each one's T* with the first's, task by task: on how many tasks
+they agree within :data:`SAME_OPTIMUM` (relative), and each task where the other is worse
+(a worse local optimum) or better, with the solver that found its T* (``"auto"``: fatrop,
+or IPOPT after fatrop failed).
 
 Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
 """
@@ -47,6 +51,7 @@ PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 SEED = 2026
 MIN_HORIZONTAL_M = 0.1
 LIFT_M = 0.025
+SAME_OPTIMUM = 1e-5  # relative difference of two T* taken as the same optimum
 
 
 def _quill(robot) -> tuple[int, float]:
@@ -101,19 +106,51 @@ def robot_table(name: str, count: int, settings: OcpSettings | list[OcpSettings]
     rng = np.random.default_rng(SEED)
     tasks, rejected = random_tasks(robot, count, rng)
     records = [([], [], [], [], [], {}) for _ in runs]
+    optima = [{} for _ in runs]   # per run: task -> (T*, the solver that found it)
     for k, (task, waypoints) in enumerate(tasks):
         base = plan_poly4567(robot, waypoints, robot.limits)
-        for run, record in zip(runs, records):
-            _solve_task(name, robot, k, task, base, run, *record)
-    return [_print_table(name, count, run, rejected, tasks, *record)
-            for run, record in zip(runs, records)][0]
+        for run, record, found in zip(runs, records, optima):
+            result = _solve_task(name, robot, k, task, base, run, *record)
+            if result is not None and result.ok:
+                found[k] = (result.minimum_time_s, _stage_1_solver(result))
+    summary = [_print_table(name, count, run, rejected, tasks, *record)
+               for run, record in zip(runs, records)][0]
+    for run, found in zip(runs[1:], optima[1:]):
+        _print_comparison(name, runs[0].solver, run.solver, optima[0], found)
+    return summary
+
+
+def _stage_1_solver(result) -> str:
+    """The solver whose answer stage 1's T* is (the smoothed result's message quotes it)."""
+    if result.smoothing is None or result.smoothing.status != "ok":
+        return result.details.get("solver", "?")
+    return "fatrop" if "(fatrop converged" in result.message else "ipopt"
+
+
+def _print_comparison(name, first, other, reference: dict, found: dict) -> None:
+    """Task by task, ``other``'s T* against ``first``'s (both converged)."""
+    common = sorted(set(reference) & set(found))
+    same, worse, better = [], [], []
+    for k in common:
+        change = (found[k][0] - reference[k][0]) / reference[k][0]
+        (same if abs(change) <= SAME_OPTIMUM else worse if change > 0 else better).append(
+            (k, change, found[k][1]))
+    print(f"{name}: T* of {other} against {first} on the {len(common)} tasks both solved: "
+          f"within {SAME_OPTIMUM:g} on {len(same)}, worse on {len(worse)}, better on "
+          f"{len(better)}; {other}'s T* found by "
+          + ", ".join(f"{solver} on {count}" for solver, count in
+                      Counter(found[k][1] for k in common).items()))
+    for label, rows in (("worse", worse), ("better", better)):
+        for k, change, solver in rows:
+            print(f"  task {k:2d}: {label} by {100 * change:+.3f} % (by {solver})")
 
 
 def _solve_task(name, robot, k, task, base, settings, times, iterations, failures,
-                unsmoothed, yaw_excess, excess) -> None:
+                unsmoothed, yaw_excess, excess):
+    """Solve one task, record it; the result (None without a warm start)."""
     if not base.ok:
         failures.append((k, task, "warm_start", f"poly4567: {base.status}: {base.message}"))
-        return
+        return None
     result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
     times.append(result.solve_time_s)
     iterations.append(result.iterations)
@@ -137,6 +174,7 @@ def _solve_task(name, robot, k, task, base, settings, times, iterations, failure
           + (", T* by fatrop" if "(fatrop converged" in result.message else "")
           + (f" ({result.details['fallback']})" if "fallback" in result.details else ""),
           file=sys.stderr, flush=True)
+    return result
 
 
 def _print_table(name, count, settings, rejected, tasks, times, iterations, failures,
