@@ -156,12 +156,18 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     assert report["max_limit_violation"] <= 0.05
 
 
-def test_no_compiler_falls_back_to_the_symbolic_solver_and_says_why(cache, monkeypatch):
+@pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
+def test_no_compiler_falls_back_to_the_symbolic_solver_and_says_why(cache, monkeypatch,
+                                                                    solver):
+    if not ca.has_nlpsol(solver):
+        pytest.skip(f"this CasADi has no {solver} plugin")
     monkeypatch.setenv("CC", "no-such-compiler-here")
     robot, task, base = _seed()
-    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
-                       OcpSettings(intervals=N_SMALL, compile=True))
+    # Stage 1 alone: fatrop does not converge on the smoothing stage (docs/ocp.md).
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=N_SMALL, compile=True, solver=solver))
     assert result.ok, result.message
+    assert result.details["solver"] == solver
     assert result.details["compiled"] is False
     assert "no C compiler" in result.details["compile_error"]
 
