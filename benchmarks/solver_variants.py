@@ -21,9 +21,9 @@ to C as ``OcpSettings(compile=True)`` does, solved from the poly4567 guess with 
 under each option variant (the library's options plus the variant's), K times each,
 then the exported C planner (``scara-ocp export-planner``, built at -O1 with -Werror)
 run K times on the same task, without Python; then the same task written by hand with
-``casadi.Opti`` (naive_reference.py: torques as controls, RK4, no acceleration or jerk
-limits, so its T is not comparable) and with rockit (rockit_reference.py, every limit on
-its node grid; skipped with a note when rockit is not installed), each built once and
+``casadi.Opti`` (naive_reference.py) and with rockit (rockit_reference.py), both with
+every limit on their node grid, from poly4567 (rockit skipped with a note when it is not
+installed), each built once and
 solved K times from its own guess. The rows take turns, so that a change of the (shared)
 machine's load hits them all. Printed per row: the median wall-clock and CPU time of a
 solve, iterations, status, the minimum time T* and its relative difference from the first
@@ -120,11 +120,12 @@ class PythonVariant:
 
 class NaiveOpti:
     """The hand-written ``casadi.Opti`` formulation of naive_reference.py, built once and
-    solved from its own guess (its derivatives are built lazily, in the first solve)."""
+    solved from poly4567 (its derivatives are built lazily, in the first solve)."""
 
     def __init__(self, robot, task):
-        from naive_reference import build_naive
-        self.opti, self.durations, *_ = build_naive(robot, task, INTERVALS)
+        from naive_reference import NaiveOpti as Problem
+        problem = Problem(robot, task, INTERVALS)
+        self.opti, self.durations = problem.opti, problem.durations
         self.wall, self.cpu, self.value = [], [], None
 
     def run_once(self) -> None:
@@ -164,7 +165,7 @@ class Rockit:
         result = read_solution(self.robot, self.solution, self.stages)
         return (result["status"], statistics.median(self.wall), statistics.median(self.cpu),
                 result["iterations"], result["duration"], "–",
-                format(result["violation"], ".1e"))
+                format(max(result["excess"].values()), ".1e") if result["excess"] else "–")
 
 
 class CPlanner:
