@@ -46,7 +46,9 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import importlib.util
+import multiprocessing
 import os
+import queue as queue_module
 import platform
 import resource
 import shutil
@@ -81,6 +83,7 @@ REFERENCE_N = 100
 PEER_CPU_S = 60.0      # IPOPT's max_cpu_time for the hand-written problems
 SINGLE_SOLVE_S = 10.0  # a first solve longer than this is not repeated
 SLOW_AT_100_S = 20.0   # N = 200 is skipped when the N = 100 solve took longer
+ROW_TIMEOUT_S = 180.0  # a library row still running then is stopped and says so
 KINDS = ("position", "velocity", "acceleration", "jerk", "effort")
 SHORT = {"position": "p", "velocity": "v", "acceleration": "a", "jerk": "j", "effort": "τ"}
 MINIMUM_TIME = TimeOptimal(time_slack=0.0)
@@ -194,6 +197,31 @@ class Bench:
         return row
 
     def library(self, label, objective, settings: OcpSettings) -> Row:
+        """The row of ``solve_ocp`` in a child process, stopped after ROW_TIMEOUT_S."""
+        context = multiprocessing.get_context("fork")
+        queue = context.Queue()
+
+        def run():
+            try:
+                queue.put(self._library(label, objective, settings))
+            except Exception as error:  # the row says so instead of a 240 s wait
+                queue.put(Row(label, str(settings.intervals),
+                              f"error: {type(error).__name__}: {str(error)[:60]}"))
+        child = context.Process(target=run)
+        child.start()
+        try:
+            row = queue.get(timeout=ROW_TIMEOUT_S)
+        except queue_module.Empty:
+            row = Row(label, str(settings.intervals),
+                      f"stopped after {ROW_TIMEOUT_S:.0f} s", first_s=ROW_TIMEOUT_S)
+        finally:
+            child.join(timeout=5)
+            if child.is_alive():
+                child.terminate()   # this run's own child, by its handle
+                child.join()
+        return self.add(row)
+
+    def _library(self, label, objective, settings: OcpSettings) -> Row:
         row = Row(label, str(settings.intervals))
         clear_process_cache()
         try:
@@ -202,7 +230,7 @@ class Bench:
                             self.repeats, lambda r: r.solve_time_s, settings.compile)
         except RuntimeError as error:  # a solver's own exception is a row, not a crash
             row.status = "raised: " + (str(error).strip().splitlines() or ["?"])[-1][:60]
-            return self.add(row)
+            return row
         row.status, row.iterations = status_text(result), str(result.iterations)
         row.honoured = tuple(result.honours)
         row.honours = honours_label(result.honours)
@@ -210,7 +238,7 @@ class Bench:
         if result.ok:
             row.duration = result.duration
             resampled(self.carried, row, result.trajectory, result.honours)
-        return self.add(row)
+        return row
 
     def library_rows(self) -> None:
         runs = (("IPOPT", False), ("IPOPT", True), ("fatrop", False), ("fatrop", True))
