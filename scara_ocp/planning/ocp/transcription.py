@@ -80,8 +80,8 @@ def _symbolic() -> dict:
 
 class MultipleShooting(Transcription):
     """Exact cubic intervals (jerk the control), efforts from the inverse dynamics; IPOPT,
-    compiled and cached when :attr:`OcpSettings.compile` (:mod:`.compiled`), or fatrop
-    with its stage structure detected (cached, not compiled)."""
+    or fatrop with its stage structure detected, either compiled and cached when
+    :attr:`OcpSettings.compile` (:mod:`.compiled`)."""
 
     name, smooths, continues = "multiple_shooting", True, True
 
