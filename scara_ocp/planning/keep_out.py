@@ -238,7 +238,10 @@ def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
     for zone in zones:
         for i in range(links):
             start, elbow, end = columns[2 * i:2 * i + 3]
-            kept = [f for f in fractions if segments[i][0 if f <= 1.0 else 1]] or [0.0]
+            # By position, not value: 1.0 ends the column and starts the arm, so a link
+            # without a column keeps its arm's first point (its own radius there).
+            kept = [f for k, f in enumerate(fractions)
+                    if segments[i][0 if k < POINTS_PER_LINK else 1]] or [0.0]
             for fraction in kept:
                 point = _point_on_link(start, elbow, end, float(fraction))
                 rows.append(zone.distance_expression(point) - float(radii[i]))

@@ -172,7 +172,9 @@ def test_the_ocp_leaves_out_only_repeated_points(name):
     zones = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
     symbol = ca.SX.sym("q", robot.n_joints)
     vertices = robot.functions["link_vertices"](symbol)
-    radii = robot.description.link_radius
+    # Each link its own radius: a joint point shared by two links must then be checked
+    # with both (the thicker one was lost where a link has no column).
+    radii = 0.01 * np.arange(1, robot.n_joints + 1)
     full = ca.Function("full", [symbol], [clearance_expressions(zones, vertices, radii,
                                                                robot.n_joints)])
     fewer = ca.Function("fewer", [symbol], [clearance_expressions(
