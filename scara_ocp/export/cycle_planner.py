@@ -35,7 +35,7 @@ from ..errors import InvalidArgument, ScaraOcpError
 from ..model.robot import Robot
 from ..planning.ocp.cycle import leg_settings, stack_legs
 from ..planning.ocp.problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
-from ..planning.task import Stop, StopSequence
+from ..planning.task import PERIODIC_ATOL, PERIODIC_RTOL, Stop, StopSequence
 from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
 
 MAX_STOPS = 16
@@ -184,9 +184,9 @@ def cycle_data_lines(stage_one: CycleStage, smoothing: CycleStage, stops: int,
         f"#define LEG_VARIABLES {leg_transcription.lbx.size}",
         f"static const int LEG_PHASES[3] = "
         f"{{{', '.join(str(p) for p in leg_transcription.phases)}}};",
-        f"#define CYCLE_VARIABLES (CYCLE_LEGS * LEG_VARIABLES)",
-        "#define PERIODIC_ATOL 1e-9  /* numpy.allclose's, as StopSequence.waypoints */",
-        "#define PERIODIC_RTOL 1e-5",
+        "#define CYCLE_VARIABLES (CYCLE_LEGS * LEG_VARIABLES)",
+        f"#define PERIODIC_ATOL {PERIODIC_ATOL!r}  /* numpy.allclose's, as StopSequence */",
+        f"#define PERIODIC_RTOL {PERIODIC_RTOL!r}",
     ]
     for label, stage in (("CYCLE", stage_one), ("CYCLE_SMOOTH", smoothing)):
         lines += [f"#define {label}_LEG_ROWS {stage.leg_rows}",
@@ -201,7 +201,7 @@ def cycle_data_lines(stage_one: CycleStage, smoothing: CycleStage, stops: int,
         entries = [(k, int(r), 0) for k, rows in enumerate(stage.freed) for r in rows] + \
                   [(k, int(r), 1) for k, rows in enumerate(stage.freed_if_periodic)
                    for r in rows]
-        lines += [f"/* The leg rows the coupling frees: {{leg, row, only when periodic}}. */",
+        lines += ["/* The leg rows the coupling frees: {leg, row, only when periodic}. */",
                   f"#define {label}_FREED_COUNT {len(entries)}",
                   f"static const int {label}_FREED[][3] = {{"
                   + ", ".join(f"{{{k}, {r}, {p}}}" for k, r, p in entries or [(0, 0, 0)])
@@ -209,8 +209,8 @@ def cycle_data_lines(stage_one: CycleStage, smoothing: CycleStage, stops: int,
         prefix = "LEG_" if label == "CYCLE" else "LEG_SMOOTH_"
         for name, vector in stage.dependence.items():
             lines += term_lines(prefix + name.upper(), vector)
-    lines.append(f"#define CYCLE_ROWS_MAX (CYCLE_ROWS > CYCLE_SMOOTH_ROWS ? CYCLE_ROWS : "
-                 f"CYCLE_SMOOTH_ROWS)")
+    lines.append("#define CYCLE_ROWS_MAX (CYCLE_ROWS > CYCLE_SMOOTH_ROWS ? CYCLE_ROWS : "
+                 "CYCLE_SMOOTH_ROWS)")
     return lines
 
 

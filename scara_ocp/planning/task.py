@@ -31,6 +31,9 @@ from .via_points import check_zones, on_a_branch, reachable_yaw, three_coordinat
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
 YAW_TOLERANCE = math.radians(20.0)
+# How closely a periodic cycle's last stop (m) and its arrival configuration (m, rad)
+# must repeat the first: numpy.allclose's tolerances (the C cycle planner's too).
+PERIODIC_RTOL, PERIODIC_ATOL = 1e-5, 1e-9
 """rad, the default of :attr:`PickAndPlace.yaw_tolerance`."""
 
 
@@ -298,7 +301,8 @@ class StopSequence:
         if not isinstance(self.periodic, bool):
             raise ValueError(f"periodic: expected true or false, got {self.periodic!r}")
         first, last = stops[0], stops[-1]
-        if self.periodic and (not np.allclose(first.position, last.position, atol=1e-9)
+        if self.periodic and (not np.allclose(first.position, last.position, rtol=PERIODIC_RTOL,
+                                                  atol=PERIODIC_ATOL)
                               or first.yaw != last.yaw):
             raise ValueError(f"periodic: expected the last stop to equal the first, got "
                              f"{list(last.position)} (yaw {last.yaw}) and "
@@ -421,7 +425,7 @@ class StopSequence:
             start = configurations[-1]
         rows = np.array(rows)
         if self.periodic:
-            if not np.allclose(rows[-1], rows[0], atol=1e-9):
+            if not np.allclose(rows[-1], rows[0], rtol=PERIODIC_RTOL, atol=PERIODIC_ATOL):
                 raise UnreachableError(
                     f"periodic: the cycle arrives back at stops[0] in another configuration "
                     f"({np.round(rows[-1], 4).tolist()} instead of "
