@@ -130,13 +130,19 @@ static void leg_points(const double stops[][3], int k, double lift, double point
   points[1][2] = points[2][2] = fmax(stops[k][2], stops[k + 1][2]) + lift;
 }
 
+/* A periodic cycle that arrives back at stops[0] in another configuration (a code of
+ * cycle_waypoints_on_branch, past every via point's). */
+#define NOT_PERIODIC (1 + CYCLE_STOPS + 4 * CYCLE_LEGS)
+
 /* StopSequence._waypoints on one branch: 0, or 1 + the stop out of reach (at most
- * CYCLE_STOPS), or 1 + CYCLE_STOPS + 4 leg + the via point of a leg out of reach. */
+ * CYCLE_STOPS), or 1 + CYCLE_STOPS + 4 leg + the via point of a leg out of reach, or
+ * NOT_PERIODIC. As in the library, a periodic cycle's return is checked on each branch
+ * (the other branch may still close it). */
 static int cycle_waypoints_on_branch(const double stops[][3], double lift, int branch,
-                                     double waypoints[][NJ])
+                                     int periodic, double waypoints[][NJ])
 {
   double q[NJ], points[4][3], leg[4][NJ];
-  int k, failed;
+  int k, j, failed;
   for (k = 0; k < CYCLE_STOPS; ++k)
     if (inverse_kinematics(stops[k], 0, 0.0, branch, q) != 0) return 1 + k;
   for (k = 0; k < CYCLE_LEGS; ++k) {
@@ -144,6 +150,13 @@ static int cycle_waypoints_on_branch(const double stops[][3], double lift, int b
     failed = waypoints_on_branch((const double (*)[3]) points, branch, k > 0 ? waypoints[3 * k] : NULL, leg);
     if (failed != 0) return 1 + CYCLE_STOPS + 4 * k + (failed - 1);
     memcpy(waypoints[3 * k], leg, sizeof leg);
+  }
+  if (periodic) {
+    double *last = waypoints[3 * CYCLE_LEGS], *first = waypoints[0];
+    for (j = 0; j < NJ; ++j)
+      if (!(fabs(last[j] - first[j]) <= PERIODIC_ATOL + PERIODIC_RTOL * fabs(first[j])))
+        return NOT_PERIODIC;
+    memcpy(last, first, sizeof waypoints[0]);
   }
   return 0;
 }
@@ -153,11 +166,15 @@ static int cycle_baseline(const double stops[][3], const double payload_kg[], do
                           int periodic, struct cycle_problem *problem, double segments[][3],
                           struct work *work, @prefix@_cycle_result *out)
 {
-  int found = -1, branch, k, j;
+  int found = -1, branch, k;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
-    int failed = cycle_waypoints_on_branch(stops, lift, branch, problem->waypoints);
+    int failed = cycle_waypoints_on_branch(stops, lift, branch, periodic, problem->waypoints);
     if (found < 0) found = failed;  /* report the +1 branch's failure, as the library */
     if (failed == 0) found = 0;
+  }
+  if (found == NOT_PERIODIC) {
+    say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "periodic: the cycle arrives back at stops[0] in another configuration");
+    return -1;
   }
   if (found != 0) {
     char where[48];
@@ -169,16 +186,6 @@ static int cycle_baseline(const double stops[][3], const double payload_kg[], do
     snprintf(where, sizeof where, point == 1 || point == 2 ? "above stops[%d] (lift)" : "stops[%d]", stop);
     say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "%s: out of reach, or needs a joint beyond its range, on either elbow branch", where);
     return -1;
-  }
-  if (periodic) {
-    double *last = problem->waypoints[3 * CYCLE_LEGS], *first = problem->waypoints[0];
-    for (j = 0; j < NJ; ++j) {
-      if (!(fabs(last[j] - first[j]) <= PERIODIC_ATOL + PERIODIC_RTOL * fabs(first[j]))) {
-        say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "periodic: the cycle arrives back at stops[0] in another configuration");
-        return -1;
-      }
-    }
-    memcpy(last, first, sizeof problem->waypoints[0]);
   }
   for (k = 0; k < CYCLE_LEGS; ++k) {
     @prefix@_plan_result *scratch = malloc(sizeof *scratch);
