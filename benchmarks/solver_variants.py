@@ -34,9 +34,11 @@ resampled).
 
 The variants change only how IPOPT solves its linear systems and how often:
 ``mumps_scaling`` (MUMPS' own scaling of the KKT matrix, 77 = automatic, 0 = none),
-``mumps_permuting_scaling`` (7 = automatic, 0 = none), ``min_refinement_steps`` (iterative
-refinement steps always taken, 1 by default) and ``fast_step_computation`` (skip the
-residual check of each step) and ``neg_curv_test_tol`` (IPOPT 3.14's inertia-free
+``mumps_permuting_scaling`` (7 = automatic, 0 = none), ``mumps_pivot_order`` (the
+fill-reducing ordering of the KKT matrix: 7 = automatic, 0 = AMD, 2 = AMF, 6 = QAMD),
+``min_refinement_steps`` (iterative refinement steps always taken, 1 by default),
+``fast_step_computation`` (the library's ``yes`` skips the residual check of each step;
+``no`` is IPOPT's default, the library's before 2026-12-16) and ``neg_curv_test_tol`` (IPOPT 3.14's inertia-free
 curvature test: a factorization with the wrong inertia is kept when the step has
 positive curvature, instead of regularising and factorizing again).
 """
@@ -73,9 +75,12 @@ VARIANTS = {
     "mumps_permuting_scaling 0": {"mumps_permuting_scaling": 0},
     "both scalings 0": {"mumps_scaling": 0, "mumps_permuting_scaling": 0},
     "min_refinement_steps 0": {"min_refinement_steps": 0},
-    "fast_step_computation": {"fast_step_computation": "yes"},
+    "fast_step_computation no (before)": {"fast_step_computation": "no"},
     "scaling 0 + refinement 0": {"mumps_scaling": 0, "min_refinement_steps": 0},
     "neg_curv_test_tol 1e-11": {"neg_curv_test_tol": 1e-11},
+    "mumps_pivot_order 0 (AMD)": {"mumps_pivot_order": 0},
+    "mumps_pivot_order 2 (AMF)": {"mumps_pivot_order": 2},
+    "mumps_pivot_order 6 (QAMD)": {"mumps_pivot_order": 6},
 }
 HEADER = (f"{'robot':9s} {'variant':34s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
           f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s} {'1 kHz':>8s}")

@@ -103,11 +103,24 @@ def trusted_cache() -> Path:
 
 
 def solver_options(settings: OcpSettings) -> dict:
-    """``casadi.nlpsol`` options for IPOPT from the settings."""
-    return {"ipopt": {"tol": settings.tolerance, "max_iter": settings.max_iterations,
-                      "print_level": 5 if settings.verbose else 0, "sb": "yes",
-                      "mu_strategy": "adaptive"},
-            "print_time": settings.verbose}
+    """``casadi.nlpsol`` options for IPOPT from the settings.
+
+    On multiple shooting (one leg or a whole cycle), ``fast_step_computation``: IPOPT
+    takes each step from its MUMPS solve without computing the residual to check it. On
+    the standard cycles' minimum time at N = 100 that saved 10 % (seed) and 12 %
+    (irb910sc) of IPOPT's instructions for the same T*; on the 50-task robustness sets
+    both stages converged on every task, in as many iterations, with T* within 2e-6 of
+    the default's (benchmarks/README.md, "IPOPT options and the smoothing stage's start").
+    It was not measured on collocation, which keeps IPOPT's default. What a solve returns
+    is checked either way: every row to ``solve.FEASIBILITY_TOLERANCE``, the limits on a
+    1 kHz resampling.
+    """
+    ipopt = {"tol": settings.tolerance, "max_iter": settings.max_iterations,
+             "print_level": 5 if settings.verbose else 0, "sb": "yes",
+             "mu_strategy": "adaptive"}
+    if settings.transcription == "multiple_shooting":
+        ipopt["fast_step_computation"] = "yes"
+    return {"ipopt": ipopt, "print_time": settings.verbose}
 
 
 FATROP_MULTIPLE_SHOOTING = {"mu_init": 3e-3, "mu_superlinear_decrease_power": 1.2}
