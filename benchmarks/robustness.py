@@ -24,10 +24,11 @@ time_optimal) failed, so that the stage-1 optimum was kept, the worst yaw travel
 beyond the net change on the 1 kHz resampling (at most ``task.yaw_tolerance``) and, per
 honoured limit kind, the worst excess over the limit on that resampling
 (:func:`scara_ocp.verification.verification.verify`, a fraction of the limit). Each
-task's line on stderr gives its T (stage 2) and T* (stage 1). With several solvers, a
-last table compares each one's T* with the first's, task by task: on how many tasks
-they agree within :data:`SAME_OPTIMUM` (relative), and each task where the other is worse
-(a worse local optimum) or better, with the solver that found its T* (``"auto"``: fatrop,
+task's line on stderr gives its T (stage 2), T* (stage 1) and iterations (both stages';
+the smoothing stage's in brackets). With several solvers, a last table compares each
+one's T* with the first's, task by task: on how many tasks they agree within
+:data:`SAME_OPTIMUM` (relative), and each task where the other is worse (a worse local
+optimum) or better, with the solver that found its T* (``"auto"``: fatrop,
 or IPOPT after fatrop failed).
 
 Timings are wall-clock on whatever machine runs this: see benchmarks/README.md.
@@ -167,7 +168,9 @@ def _solve_task(name, robot, k, task, base, settings, times, iterations, failure
         for kind in report["honours"]:   # the worst excess over the limit at 1 kHz
             excess[kind] = max(excess.get(kind, 0.0), report["violations"][kind]["violation"])
     print(f"  {name} task {k:2d} {settings.solver:6s}: {result.status:15s} "
-          f"iter {result.iterations:4d} solve {result.solve_time_s:7.3f} s  "
+          f"iter {result.iterations:4d} "
+          + (f"(smoothing {result.smoothing.iterations:3d}) " if result.smoothing else "")
+          + f"solve {result.solve_time_s:7.3f} s  "
           f"T {result.duration if result.ok else float('nan'):.6f} "
           f"T* {result.minimum_time_s or float('nan'):.6f} by {result.details.get('solver')}"
           # Stage 1's solver, in the smoothed result's message ("minimum time ... (fatrop ...").

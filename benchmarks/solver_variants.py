@@ -38,9 +38,10 @@ The variants change only how IPOPT solves its linear systems and how often:
 fill-reducing ordering of the KKT matrix: 7 = automatic, 0 = AMD, 2 = AMF, 6 = QAMD),
 ``min_refinement_steps`` (iterative refinement steps always taken, 1 by default),
 ``fast_step_computation`` (the library's ``yes`` skips the residual check of each step;
-``no`` is IPOPT's default, the library's before 2026-12-16) and ``neg_curv_test_tol`` (IPOPT 3.14's inertia-free
-curvature test: a factorization with the wrong inertia is kept when the step has
-positive curvature, instead of regularising and factorizing again).
+``no`` is IPOPT's default, the library's before 2026-12-16) and ``neg_curv_test_tol``
+(IPOPT 3.14's inertia-free curvature test: a factorization with the wrong inertia is
+kept when the step has positive curvature, instead of regularising and factorizing
+again).
 """
 
 from __future__ import annotations

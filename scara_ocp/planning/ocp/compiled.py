@@ -107,13 +107,12 @@ def solver_options(settings: OcpSettings) -> dict:
 
     On multiple shooting (one leg or a whole cycle), ``fast_step_computation``: IPOPT
     takes each step from its MUMPS solve without computing the residual to check it. On
-    the standard cycles' minimum time at N = 100 that saved 10 % (seed) and 12 %
+    the standard cycles' minimum time at N = 100 that saved 10 % (seed) and 8 %
     (irb910sc) of IPOPT's instructions for the same T*; on the 50-task robustness sets
     both stages converged on every task, in as many iterations, with T* within 2e-6 of
     the default's (benchmarks/README.md, "IPOPT options and the smoothing stage's start").
-    It was not measured on collocation, which keeps IPOPT's default. What a solve returns
-    is checked either way: every row to ``solve.FEASIBILITY_TOLERANCE``, the limits on a
-    1 kHz resampling.
+    It was not measured on collocation, which keeps IPOPT's default. Either way a solve
+    is ``ok`` only if every row holds to ``solve.FEASIBILITY_TOLERANCE``.
     """
     ipopt = {"tol": settings.tolerance, "max_iter": settings.max_iterations,
              "print_level": 5 if settings.verbose else 0, "sb": "yes",
