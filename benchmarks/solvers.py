@@ -297,8 +297,10 @@ class Bench:
         build = subprocess.run(["make", "-j2", "-C", str(folder),
                                 "WARNINGS=-Wall -Wextra -Werror"], capture_output=True, text=True)
         built = time.perf_counter() - started
-        if build.returncode != 0:
-            raise RuntimeError(build.stderr[-2000:])
+        if build.returncode != 0:  # a row that says so, not a lost run
+            self.add(Row("C planner", str(REFERENCE_N), "make failed", first_s=built))
+            print(build.stderr[-2000:], file=sys.stderr, flush=True)
+            return
         arguments = [repr(v) for v in (*self.task.pick, *self.task.place, self.task.lift,
                                        self.task.payload)]
         for label, extra in (("C planner, stage 1 (plan --minimum-time)", ["--minimum-time"]),
@@ -307,14 +309,23 @@ class Bench:
             for _ in range(self.repeats):
                 before = resource.getrusage(resource.RUSAGE_CHILDREN)
                 wall = time.perf_counter()
-                run = subprocess.run([str(export.program), *arguments, "--csv", *extra],
-                                     capture_output=True, text=True, env={})
+                try:
+                    run = subprocess.run([str(export.program), *arguments, "--csv", *extra],
+                                         capture_output=True, text=True, env={},
+                                         timeout=ROW_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    run = None
+                    break
                 row.wall.append(time.perf_counter() - wall)
                 after = resource.getrusage(resource.RUSAGE_CHILDREN)
                 row.cpu.append(after.ru_utime + after.ru_stime
                                - before.ru_utime - before.ru_stime)
+            if run is None:
+                row.status, row.wall, row.cpu = f"stopped after {ROW_TIMEOUT_S:.0f} s", [], []
+                self.add(row)
+                continue
             lines = run.stdout.strip().splitlines()
-            duration, status, _ = lines[-1].split()
+            duration, status, _ = lines[-1].split() if lines else ("nan", "no output", "")
             row.status = "ok" if status == "0" else f"status {status}"
             row.honours = honours_label(self.library_honours)
             if status == "0":
@@ -344,9 +355,14 @@ class Bench:
                   f"no rockit row", flush=True)
         for label, make in peers:
             row = Row(label, str(REFERENCE_N), honours=honours_label(NODE_HONOURS, " at nodes"))
-            problem, set_up_s, _ = timed(make)
-            outcome = repeat(row, problem, self.repeats, lambda r: r["solve_s"],
-                             set_up_s=set_up_s)
+            try:
+                problem, set_up_s, _ = timed(make)
+                outcome = repeat(row, problem, self.repeats, lambda r: r["solve_s"],
+                                 set_up_s=set_up_s)
+            except Exception as error:  # a peer's failure is its row, not a lost run
+                row.status = f"error: {type(error).__name__}: {str(error)[:60]}"
+                self.add(row)
+                continue
             row.status, row.iterations = outcome["status"], str(outcome["iterations"])
             row.duration = outcome["duration"]
             if outcome["excess"]:
@@ -394,6 +410,8 @@ def main() -> None:
     parser.add_argument("--robots", nargs="+", choices=sorted(PAYLOADS), default=list(PAYLOADS))
     parser.add_argument("--variants", action="store_true")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats: expected an integer >= 1, got {args.repeats}")
     os.environ["SCARA_OCP_CACHE"] = tempfile.mkdtemp(prefix="scara_ocp_bench_cache_")
     if args.variants:
         from solver_variants import variants_table
