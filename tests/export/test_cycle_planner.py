@@ -253,6 +253,12 @@ def bad_cycle(robot, case: str) -> str:
         stops.append(stops[1])
     elif case == "not a stop":
         stops[1] = stops[1][:4]
+    elif case == "two lift lines":
+        head.append("lift 0.05")
+    elif case == "misspelt keyword":
+        head[0] = head[0].replace("lift", "lfit")
+    elif case == "keyword glued to its value":
+        head[1] = "periodic1"
     return "\n".join(head + [" ".join(repr(v) for v in stop) for stop in stops]) + "\n"
 
 
@@ -271,9 +277,13 @@ BAD_CYCLES = {
                          f"--stops {CYCLE_STOPS}), got 2"),
     "too many stops": (1, f"expected {CYCLE_STOPS} stops"),
     "not a stop": (1, "line 4: expected 'x y z dwell payload'"),
+    "two lift lines": (1, "line 3: a second 'lift' line"),
+    "misspelt keyword": (1, "line 1: unknown keyword 'lfit'"),
+    "keyword glued to its value": (1, "line 2: unknown keyword 'periodic1'"),
 }
 # Refused by plan's reader of the file, before the planner is called (no last line).
-READER_CASES = ("no lift", "too many stops", "not a stop")
+READER_CASES = ("no lift", "too many stops", "not a stop", "two lift lines",
+                "misspelt keyword", "keyword glued to its value")
 
 
 @needs_compiler
@@ -304,6 +314,21 @@ def test_cycle_null_pointers_return_invalid_input(cycle_planner):
     assert b"stops, dwell_s, payload_kg: expected three arrays" in message, message
     assert entry(stops, zeros, zeros, count, lift, 1, None) == 1
     assert entry(stops, zeros, zeros, count, lift, 2, result) == 1
+
+
+@needs_compiler
+@pytest.mark.parametrize("extra, needle", [
+    (("0.4",), "--cycle takes no numbers on the command line, got '0.4'"),
+    (("--cycle", "other.txt"), "--cycle given twice"),
+])
+def test_a_cycle_command_line_that_does_not_parse_is_one_line(cycle_planner, tmp_path,
+                                                              extra, needle):
+    robot, export = cycle_planner
+    path = cycle_file(scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0),
+                      tmp_path / "cycle.txt")
+    run = run_raw(export, "--cycle", path, *extra)
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 1 and len(lines) == 1 and needle in lines[0], run.stderr
 
 
 @needs_compiler

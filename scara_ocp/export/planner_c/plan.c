@@ -6,12 +6,15 @@
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
  * is always "duration_s status solve_ms". --help (or -h) prints the usage line, exit 0.
  * With --cycle FILE (a planner exported with --stops), it plans the whole cycle in FILE
- * with @prefix@_plan_cycle: a line "lift VALUE" (m), optionally "periodic 1", and one line
- * per stop "x y z dwell payload" (m, m, m, s, kg); '#' starts a comment. --csv then
- * prints each leg's nodes with the leg's index first.
+ * with @prefix@_plan_cycle: a line "lift VALUE" (m), optionally "periodic 1" (an open
+ * cycle without it), each at most once, and one line per stop "x y z dwell payload"
+ * (m, m, m, s, kg); '#' starts a comment. --csv then prints each leg's nodes with the
+ * leg's index first. When the smoothing stage fails, the plan is stage 1's (status 0, as
+ * in the library) and a line "plan: warning: ..." on stderr says why.
  * Exit code: the planner's status (@prefix@_planner.h: 0 ok, 1 invalid input, 2 unreachable,
  * ...); a command line that does not parse is invalid input, 1.
  */
+#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,7 +69,7 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
                       int *count, double *lift, int *periodic)
 {
   char line[512];
-  int number = 0, have_lift = 0;
+  int number = 0, have_lift = 0, have_periodic = 0;
   FILE *file = fopen(path, "r");
   *count = 0;
   *periodic = 0;
@@ -82,18 +85,32 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
     if (hash != NULL) *hash = '\0';
     while (*text == ' ' || *text == '\t') ++text;
     if (*text == '\0' || *text == '\n' || *text == '\r') continue;
-    if (strncmp(text, "lift", 4) == 0 || strncmp(text, "periodic", 8) == 0) {
-      int is_lift = text[0] == 'l';
-      double value = strtod(text + (is_lift ? 4 : 8), &end);
+    if (isalpha((unsigned char) *text)) {  /* a keyword line: lift or periodic, once each */
+      size_t length = strcspn(text, " \t\r\n");
+      int is_lift = length == 4 && strncmp(text, "lift", 4) == 0;
+      double value;
+      if (!is_lift && !(length == 8 && strncmp(text, "periodic", 8) == 0)) {
+        fprintf(stderr, "plan: %s line %d: unknown keyword '%.*s' (expected 'lift VALUE', "
+                "'periodic 0|1' or 'x y z dwell payload')\n", path, number, (int) length, text);
+        fclose(file);
+        return -1;
+      }
+      if (is_lift ? have_lift : have_periodic) {
+        fprintf(stderr, "plan: %s line %d: a second '%s' line\n", path, number,
+                is_lift ? "lift" : "periodic");
+        fclose(file);
+        return -1;
+      }
+      value = strtod(text + length, &end);
       while (*end == ' ' || *end == '\t' || *end == '\n' || *end == '\r') ++end;
-      if (end == text + (is_lift ? 4 : 8) || *end != '\0') {
+      if (end == text + length || *end != '\0') {
         fprintf(stderr, "plan: %s line %d: expected '%s VALUE', got '%s'\n", path, number,
                 is_lift ? "lift" : "periodic", strtok(text, "\r\n"));
         fclose(file);
         return -1;
       }
       if (is_lift) { *lift = value; have_lift = 1; }
-      else *periodic = (int) value == value ? (int) value : -1;
+      else { *periodic = (int) value == value ? (int) value : -1; have_periodic = 1; }
       continue;
     }
     for (k = 0; k < 5; ++k) {
@@ -136,7 +153,10 @@ static int run_cycle(const char *path, int csv, int fastest)
                    : @prefix@_plan_cycle((const double (*)[3]) stops, dwell, payload, count, lift, periodic, &result);
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
-  } else if (csv) {
+  } else if (!fastest && !result.smoothed) {
+    fprintf(stderr, "plan: warning: %s\n", result.message);
+  }
+  if (status == @PREFIX@_PLAN_OK && csv) {
     csv_header(1);
     for (k = 0; k < @PREFIX@_N_LEGS; ++k) {
       for (m = 0; m < @PREFIX@_LEG_SAMPLES; ++m) {
@@ -157,6 +177,7 @@ int main(int argc, char **argv)
   static const char *const FIELDS[8] = {"pick_x", "pick_y", "pick_z", "place_x", "place_y",
                                         "place_z", "lift", "payload"};
   static @prefix@_plan_result result;
+  const char *positional[8];
   double values[8];
   int csv = 0, fastest = 0, given = 0, k, status;
   for (k = 1; k < argc; ++k) {
@@ -173,23 +194,29 @@ int main(int argc, char **argv)
         fprintf(stderr, "plan: --cycle: expected a file name (%s)\n", USAGE);
         return 1;
       }
+      if (cycle != NULL) {
+        fprintf(stderr, "plan: --cycle given twice ('%s' and '%s')\n", cycle, argv[k + 1]);
+        return 1;
+      }
       cycle = argv[++k];
 #endif
     } else if (strncmp(argv[k], "--", 2) == 0) {
       fprintf(stderr, "plan: unknown option '%s' (%s)\n", argv[k], USAGE);
       return 1;
     } else if (given < 8) {
-      if (number(argv[k], FIELDS[given], &values[given]) != 0) return 1;
-      ++given;
+      positional[given++] = argv[k];
     } else {
       fprintf(stderr, "plan: expected 8 numbers, got more ('%s')\n", argv[k]);
       return 1;
     }
   }
   if (cycle != NULL && given > 0) {
-    fprintf(stderr, "plan: --cycle takes no numbers on the command line, got %d\n", given);
+    fprintf(stderr, "plan: --cycle takes no numbers on the command line, got '%s'\n",
+            positional[0]);
     return 1;
   }
+  for (k = 0; k < given; ++k)
+    if (number(positional[k], FIELDS[k], &values[k]) != 0) return 1;
 #ifdef @PREFIX@_N_STOPS
   if (cycle != NULL) return run_cycle(cycle, csv, fastest);
 #endif
@@ -201,7 +228,10 @@ int main(int argc, char **argv)
                    : @prefix@_plan(values, values + 3, values[6], values[7], &result);
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
-  } else if (csv) {
+  } else if (!fastest && !result.smoothed) {
+    fprintf(stderr, "plan: warning: %s\n", result.message);
+  }
+  if (status == @PREFIX@_PLAN_OK && csv) {
     csv_header(0);
     for (k = 0; k < @PREFIX@_N_SAMPLES; ++k) {
       const double *rows[4] = {result.q[k], result.qd[k], result.qdd[k], result.tau[k]};
