@@ -88,6 +88,28 @@ def test_auto_keeps_fatrops_minimum_time_when_it_converges(seed_case, seed_faste
 
 
 @pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
+def test_auto_names_both_stages_solvers(seed_case):
+    # Both stages: fatrop finds the minimum time, IPOPT smooths (fatrop does not converge
+    # there). The details name the solver of T* (the one whose optimum may be local)
+    # under "solver", the smoothing's under "smoothing_solver"; they describe the
+    # returned motion's NLP (stage 2's, one row more: T <= (1 + slack) T*).
+    robot, task, base, _ = seed_case
+    settings = OcpSettings(intervals=N_TEST, solver="auto")
+    fastest = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                        settings)
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    assert result.ok and result.smoothing.status.value == "ok", result.message
+    details = result.details
+    assert details["solver"] == "fatrop" and "fallback" not in details
+    assert details["return_status"] == fastest.details["return_status"] == "Success"
+    assert details["smoothing_solver"] == "ipopt"
+    assert details["smoothing_return_status"] == "Solve_Succeeded"
+    assert details["smoothing_fallback"] == "fatrop does not converge on the smoothing stage"
+    assert details["constraints"] == fastest.details["constraints"] + 1
+    assert result.minimum_time_s == pytest.approx(fastest.duration, rel=1e-12)
+
+
+@pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
 def test_auto_falls_back_on_ipopt_and_says_why(seed_case, seed_fastest, monkeypatch):
     # fatrop made to fail for real: three iterations are far too few from poly4567 (its
     # return flag, a number in CasADi's stats, is named in the message). IPOPT

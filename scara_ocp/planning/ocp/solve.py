@@ -12,6 +12,7 @@ wrong trajectory.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 import time
 from dataclasses import replace
 
@@ -156,7 +157,8 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
     # minimum time was reached (the baseline it started from, its continuation) is
     # stage 1's.
     return replace(
-        smooth, cost=fastest.cost, warm_start=fastest.warm_start, minimum_time_s=minimum,
+        smooth, details=_two_stage_details(fastest.details, smooth.details),
+        cost=fastest.cost, warm_start=fastest.warm_start, minimum_time_s=minimum,
         smoothing=SmoothingStage(objective.time_slack, smooth.status, smooth.iterations,
                                  cost=smooth.cost),
         continuation=fastest.continuation,
@@ -166,6 +168,27 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         message=(f"minimum time {minimum:.6g} s ({fastest.message}); smoothed within "
                  f"{100 * objective.time_slack:.3g} % to {smooth.duration:.6g} s in "
                  f"{smooth.iterations} iterations"))
+
+
+_STAGE_ONE_DETAILS = ("solver", "fallback", "return_status", "compiled", "source",
+                      "compile_error")
+
+
+def _two_stage_details(fastest: Mapping, smooth: Mapping) -> dict:
+    """The smoothed result's details: the returned motion's NLP (stage 2's size and
+    violation), the solver that found the minimum time under ``solver`` (with
+    ``"auto"`` it may be fatrop, and its optimum a local one), and the smoothing
+    stage's own solver as ``smoothing_solver`` and ``smoothing_return_status`` (and
+    ``smoothing_fallback``); ``compile_time_s`` is both stages'."""
+    details = {key: value for key, value in smooth.items() if key not in _STAGE_ONE_DETAILS}
+    details.update({key: fastest[key] for key in _STAGE_ONE_DETAILS if key in fastest})
+    details["compile_time_s"] = (fastest.get("compile_time_s", 0.0)
+                                 + smooth.get("compile_time_s", 0.0))
+    details["smoothing_solver"] = smooth["solver"]
+    details["smoothing_return_status"] = smooth["return_status"]
+    if "fallback" in smooth:
+        details["smoothing_fallback"] = smooth["fallback"]
+    return details
 
 
 def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
