@@ -22,6 +22,7 @@ from pathlib import Path
 from . import __version__
 from .errors import InvalidArgument, OutputExists, ScaraOcpError, SolverFailed
 from .input_bounds import MAX_DURATION_S, MAX_FPS, MAX_MAGNITUDE, MAX_WORKERS
+from .model.robot import BUILTIN_ROBOTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,7 +67,8 @@ def _prefix_argument(parser: argparse.ArgumentParser) -> None:
 
 def _robot_argument(parser: argparse.ArgumentParser, default: str = "seed") -> None:
     parser.add_argument("--robot", default=default,
-                        help=f"built-in robot name (seed, irb910sc) or robot file (default: {default})")
+                        help=f"built-in robot name ({', '.join(BUILTIN_ROBOTS)}) or robot file "
+                             f"(default: {default})")
 
 
 def _floats(text: str) -> list[float]:
@@ -174,7 +176,8 @@ def _command_export_planner(args: argparse.Namespace) -> int:
     _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
     cycle = standard_cycle(robot)
     task = " ".join(f"{v:g}" for v in (*cycle.pick, *cycle.place, cycle.lift, cycle.payload))
-    _log.info("build with: make -j2 -C %s (about 20-40 s), then, for the standard cycle: "
+    _log.info("build with: make -j2 -C %s (a minute or two: longer with drives or --stops), "
+              "then, for the standard cycle: "
               "%s/plan %s", out, out, task)
     return 0
 

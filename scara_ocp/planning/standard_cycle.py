@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import UnreachableError
-from ..model.robot import Robot
+from ..model.robot import BUILTIN_ROBOTS, Robot, load_robot
 from .task import FLOOR_Z, PickAndPlace, Stop, StopSequence
 
 # Standard cycles: 300 mm across along world y, centred in front of the arm.
@@ -35,8 +35,9 @@ def standard_cycle(robot: Robot | str, payload: float | None = None,
     (0.35, −0.15, 0.05) m, place (0.35, 0.15, 0.05) m. Any other robot (given as a
     :class:`Robot`) gets the same cycle placed where it can reach it: across world y in
     front of its base, at the middle of the distances and a quarter of the heights that
-    fit (:func:`place_standard_cycle`). The payload (kg) defaults to the robot's (0 when
-    given by name).
+    fit (:func:`place_standard_cycle`); so does a built-in robot given by name
+    (``"irb910sc_drives"``). The payload (kg) defaults to the robot's (0 when given by
+    name).
 
     Parameters
     ----------
@@ -63,11 +64,12 @@ def standard_cycle(robot: Robot | str, payload: float | None = None,
     if name in STANDARD_CYCLES:
         cycle = STANDARD_CYCLES[name]
         pick, place = cycle["pick"], cycle["place"]
-    elif isinstance(robot, str):
+    elif isinstance(robot, str) and name not in BUILTIN_ROBOTS:
         raise ValueError(f"standard_cycle: no standard cycle for robot {name!r} "
                          f"(known: {', '.join(STANDARD_CYCLES)}; pass the Robot itself to "
                          f"place one in its workspace)")
-    else:
+    else:  # a Robot, or a built-in one by name: placed in its workspace
+        robot = load_robot(name) if isinstance(robot, str) else robot
         pick, place = place_standard_cycle(robot, lift=changes.get("lift", 0.025),
                                            branch=changes.get("branch", 1))
     if not round_trip:

@@ -62,6 +62,17 @@ def test_an_unknown_name_asks_for_the_robot():
         standard_cycle("my_robot")
 
 
+def test_a_builtin_robot_without_a_documented_cycle_is_placed_by_name():
+    # irb910sc_drives is built in but has no datasheet cycle: by name it gets the cycle
+    # its Robot gets (payload 0 by name, as for every name).
+    robot = scara_ocp.load_robot("irb910sc_drives")
+    assert "irb910sc_drives" not in STANDARD_CYCLES
+    by_name = standard_cycle("irb910sc_drives", round_trip=True)
+    by_robot = standard_cycle(robot, round_trip=True, payload=0.0)
+    assert [s.position for s in by_name.stops] == [s.position for s in by_robot.stops]
+    assert by_name.stops[0].payload == 0.0
+
+
 def test_a_one_way_cycle_has_no_dwell():
     with pytest.raises(ValueError, match=r"^dwell: a one-way cycle has no stops"):
         standard_cycle("seed", dwell=0.1)
