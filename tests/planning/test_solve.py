@@ -88,13 +88,15 @@ def test_auto_keeps_fatrops_minimum_time_when_it_converges(seed_case, seed_faste
 
 
 @pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
-def test_auto_names_both_stages_solvers(seed_case):
-    # Both stages: fatrop finds the minimum time, IPOPT smooths (fatrop does not converge
-    # there). The details name the solver of T* (the one whose optimum may be local)
-    # under "solver", the smoothing's under "smoothing_solver"; they describe the
-    # returned motion's NLP (stage 2's, one row more: T <= (1 + slack) T*).
+@pytest.mark.parametrize("solver", ["auto", "fatrop"])
+def test_fatrop_finds_the_minimum_time_and_ipopt_smooths(seed_case, solver):
+    # Both stages: fatrop finds the minimum time, IPOPT smooths (fatrop stalls there),
+    # under "fatrop" as under "auto". The details name the solver of T* (the one whose
+    # optimum may be local) under "solver", the smoothing's under "smoothing_solver";
+    # they describe the returned motion's NLP (stage 2's, one row more:
+    # T <= (1 + slack) T*).
     robot, task, base, _ = seed_case
-    settings = OcpSettings(intervals=N_TEST, solver="auto")
+    settings = OcpSettings(intervals=N_TEST, solver=solver)
     fastest = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
                         settings)
     result = solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)

@@ -256,7 +256,8 @@ class OcpSettings:
     solver : {"ipopt", "fatrop", "auto"}
         ``"auto"``: fatrop first, and IPOPT from the same warm start if fatrop fails;
         keep-out rows, cycles of several legs and the smoothing stage of
-        ``time_optimal`` go to IPOPT directly. The result's ``details["solver"]`` names
+        ``time_optimal`` go to IPOPT directly (the smoothing stage under ``"fatrop"``
+        too). The result's ``details["solver"]`` names
         the solver that produced it (for ``time_optimal``, the minimum time's; the
         smoothing stage's is ``details["smoothing_solver"]``) and ``details["fallback"]``
         says why fatrop's answer was not kept (docs/ocp.md, "Solvers").

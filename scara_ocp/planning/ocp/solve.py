@@ -321,24 +321,26 @@ def _solvers_to_try(settings: OcpSettings, task,
 
     ``"auto"`` is fatrop, then IPOPT if fatrop fails; fatrop needs each row to depend on
     one stage, so keep-out rows (appended after the stages, every node's in one block)
-    leave IPOPT alone, and so does the smoothing stage of ``time_optimal``, on which
-    fatrop did not converge (benchmarks/README.md, robustness.py).
+    leave IPOPT alone. The smoothing stage of ``time_optimal`` goes to IPOPT under
+    ``"fatrop"`` too: fatrop reaches its cost and then stalls there until its iteration
+    limit (benchmarks/README.md), so running it would only add that time to a failed
+    stage; the result's ``smoothing_fallback`` says so.
 
     Raises
     ------
     InvalidSetting
         ``solver = "fatrop"`` on a task with keep-out zones.
     """
-    if settings.solver == "ipopt" or (settings.solver == "fatrop" and not task.keep_out):
-        return (settings.solver,), None
-    if settings.solver == "fatrop":
+    if settings.solver == "ipopt":
+        return ("ipopt",), None
+    if settings.solver == "fatrop" and task.keep_out:
         raise InvalidSetting("solver", "fatrop cannot take keep-out rows (they lie outside "
                              'its stage structure): use "ipopt" or "auto"')
     if task.keep_out:
         return ("ipopt",), "keep-out rows lie outside the stage structure fatrop needs"
     if objective.kind == "smooth_time_optimal":
         return ("ipopt",), "fatrop does not converge on the smoothing stage"
-    return ("fatrop", "ipopt"), None
+    return ("fatrop",) if settings.solver == "fatrop" else ("fatrop", "ipopt"), None
 
 
 def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_duration,
