@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import scara_ocp
+from scara_ocp.export.cycle_planner import cycle_file_text
 from scara_ocp.export.planner import export_planner
 from scara_ocp.planning.baselines.legs import plan_legs
 
@@ -53,9 +54,7 @@ def random_cycles(robot, count: int, stops: int, seed: int = 5) -> list:
 
 def run_cycle(program: Path, task, folder: Path, *extra: str) -> tuple[float, int, float]:
     path = folder / "cycle.txt"
-    lines = [f"lift {task.lift!r}", f"periodic {int(task.periodic)}"]
-    lines += [" ".join(repr(v) for v in (*s.position, s.dwell, s.payload)) for s in task.stops]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(cycle_file_text(task))
     run = subprocess.run([str(program), "--cycle", str(path), *extra], capture_output=True,
                          text=True, env={})
     duration, status, solve_ms = run.stdout.split()[-3:]

@@ -214,5 +214,17 @@ def cycle_data_lines(stage_one: CycleStage, smoothing: CycleStage, stops: int,
     return lines
 
 
-__all__ = ["CycleStage", "MAX_STOPS", "check_stops", "cycle_data_lines", "cycle_stage",
-           "reference_cycle"]
+def cycle_file_text(task: StopSequence) -> str:
+    """``task`` as the exported ``plan --cycle FILE`` reads it: ``lift`` (m), ``periodic``
+    (0 or 1) and one ``x y z dwell payload`` line per stop (m, m, m, s, kg), each number
+    written so that it reads back exactly. The stop yaws are not written (the C planner
+    leaves them free)."""
+    name = " ".join(str(task.name).split())  # one comment line, whatever the name holds
+    lines = [f"# {name}", f"lift {task.lift!r}", f"periodic {int(task.periodic)}"]
+    lines += [" ".join(repr(float(v)) for v in (*stop.position, stop.dwell, stop.payload))
+              for stop in task.stops]
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["CycleStage", "MAX_STOPS", "check_stops", "cycle_data_lines", "cycle_file_text",
+           "cycle_stage", "reference_cycle"]

@@ -24,7 +24,8 @@ import pytest
 
 import scara_ocp
 from scara_ocp.errors import InvalidArgument
-from scara_ocp.export.cycle_planner import MAX_STOPS, check_stops, cycle_stage
+from scara_ocp.export.cycle_planner import (MAX_STOPS, check_stops, cycle_file_text,
+                                            cycle_stage)
 from scara_ocp.export.task_dependence import TIME_SLACK, VECTORS, task_features
 from scara_ocp.planning.baselines.legs import per_leg_honours, plan_legs
 from scara_ocp.planning.ocp.cycle import build_cycle, smoothing_end_yaws
@@ -67,9 +68,7 @@ def random_cycles(robot, count: int, seed: int = 5) -> list[scara_ocp.StopSequen
 
 
 def cycle_file(task: scara_ocp.StopSequence, path) -> str:
-    lines = [f"# {task.name}", f"lift {task.lift!r}", f"periodic {int(task.periodic)}"]
-    lines += [" ".join(repr(v) for v in (*s.position, s.dwell, s.payload)) for s in task.stops]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(cycle_file_text(task))
     return str(path)
 
 
@@ -156,6 +155,17 @@ def test_exported_numbers_equal_build_cycle(exported_stages, kind, smoothing):
 def test_refuses_a_number_of_stops_it_cannot_export(stops):
     with pytest.raises(InvalidArgument, match=r"stops: expected a number of stops from 3 to "):
         check_stops(stops)
+
+
+def test_the_cycle_file_reads_back_exactly():
+    # plan --cycle's format: keywords, then x y z dwell payload per stop; repr'd floats
+    # read back bit for bit, and a name with a line break stays one comment line.
+    robot = scara_ocp.load_robot(CYCLE_ROBOT)
+    task = random_cycles(robot, 1, seed=11)[0].with_(name="two\nlines")
+    lines = cycle_file_text(task).splitlines()
+    assert lines[:3] == ["# two lines", f"lift {task.lift!r}", f"periodic {int(task.periodic)}"]
+    rows = [[float(v) for v in line.split()] for line in lines[3:]]
+    assert rows == [[*stop.position, stop.dwell, stop.payload] for stop in task.stops]
 
 
 # ------------------------------------------------------------------ compiled
