@@ -51,6 +51,7 @@ from ..planning.ocp.compiled import solver_options
 from ..planning.ocp.cycle import leg_settings
 from ..planning.ocp.path_constraints import YAW_STEPS, yaw_steps
 from ..planning.ocp.problem import OcpSettings
+from ..planning.ocp.shooting_stages import middle_and_end, simpson
 from ..planning.standard_cycle import standard_cycle
 from ..results_io import atomic_folder, atomic_write_text
 from .cycle_planner import check_stops, cycle_stage, reference_cycle
@@ -288,15 +289,11 @@ def _thermal_step(robot: Robot, name: str, q, qd, qdd, jerk, h, mass) -> ca.Func
     ``(τ_m/τ_rated)²`` at its start, middle and end, as the NLP's stage function and
     ``Transcription.pack`` sum it (zero rows for a robot without rated torques)."""
     dynamics = robot.parametric_functions["inverse_dynamics"]
-    middle = (q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk,
-              qd + h / 2 * qdd + h**2 / 8 * jerk, qdd + h / 2 * jerk)
-    end = (q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk, qd + h * qdd + h**2 / 2 * jerk,
-           qdd + h * jerk)
+    middle, end = middle_and_end(q, qd, qdd, jerk, h)
     ratios = [ca.vertcat(*rated_torque_ratios_squared(robot.description,
                                                       dynamics(*state, mass)))
               for state in ((q, qd, qdd), middle, end)]
-    step = h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) if ratios[0].numel() \
-        else ca.SX(1, 1)
+    step = simpson(h, *ratios) if ratios[0].numel() else ca.SX(1, 1)
     return ca.Function(name, [q, qd, qdd, jerk, h, mass], [ca.densify(step)],
                        ["q", "qd", "qdd", "jerk", "h", "payload_mass"], ["step"], {"cse": True})
 

@@ -45,8 +45,8 @@ from ..trajectory import Trajectory, piecewise_constant_jerk
 from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
                                yaw_values)
 from .problem import OcpSettings
-from .shooting_stages import (ShootingStructure, build_nlp, parameter_layout,
-                              robot_model_text, stage_blocks, terminal_blocks)
+from .shooting_stages import (ShootingStructure, build_nlp, middle_and_end, parameter_layout,
+                              robot_model_text, simpson, stage_blocks, terminal_blocks)
 from .stagewise import RowBounds, StageLayout
 
 INF = np.inf
@@ -144,14 +144,11 @@ class Transcription(StageLayout):
         if not joints:
             return loads
         h = lengths[:, None]
-        mid = (q[:-1] + h / 2 * qd[:-1] + h**2 / 8 * qdd[:-1] + h**3 / 48 * jerk,
-               qd[:-1] + h / 2 * qdd[:-1] + h**2 / 8 * jerk, qdd[:-1] + h / 2 * jerk)
-        end = (q[:-1] + h * qd[:-1] + h**2 / 2 * qdd[:-1] + h**3 / 6 * jerk,
-               qd[:-1] + h * qdd[:-1] + h**2 / 2 * jerk, qdd[:-1] + h * jerk)
+        mid, end = middle_and_end(q[:-1], qd[:-1], qdd[:-1], jerk, h)
         ratios = [np.array(rated_torque_ratios_squared(
             description, self.robot.inverse_dynamics(*state).T)).T
             for state in ((q[:-1], qd[:-1], qdd[:-1]), mid, end)]
-        steps = h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) / float(self.scales["time"])
+        steps = simpson(h, *ratios) / float(self.scales["time"])
         loads[1:] = np.cumsum(steps, axis=0)
         return loads
 

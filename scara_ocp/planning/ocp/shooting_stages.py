@@ -44,6 +44,7 @@ import hashlib
 import inspect
 import json
 import sys
+from typing import Any
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 
@@ -250,6 +251,24 @@ def _physical(x, n: int, par: dict):
             x[3 * n:3 * n + 3] * par["time_scale"], x[3 * n + 3:3 * n + 5], x[3 * n + 5])
 
 
+def middle_and_end(q: Any, qd: Any, qdd: Any, jerk: Any, h: Any) -> tuple[tuple, tuple]:
+    """(q, q̇, q̈) at the middle and at the end of an interval of length ``h`` (s) that
+    starts at (q, q̇, q̈) with ``jerk`` held: exact. Numbers, arrays (h broadcast) or
+    CasADi expressions alike; the one copy of these formulas (the stage function, the
+    thermal states' packing and the C planner's guess all use it)."""
+    middle = (q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk,
+              qd + h / 2 * qdd + h**2 / 8 * jerk, qdd + h / 2 * jerk)
+    end = (q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk, qd + h * qdd + h**2 / 2 * jerk,
+           qdd + h * jerk)
+    return middle, end
+
+
+def simpson(h: Any, start: Any, middle: Any, end: Any) -> Any:
+    """Simpson's rule over an interval of length ``h`` from the values at its start,
+    middle and end (exact for a cubic)."""
+    return h / 6 * (start + 4 * middle + end)
+
+
 def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x, u, x_next,
                     selector, first: bool) -> ca.Function:
     n = structure.n
@@ -260,13 +279,7 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     h = ca.dot(selector[:3], durations)
     jerk = u[:n] * par["jerk_scale"]
     step_slacks = u[n:n + YAW_STEPS]
-    # Exact for a jerk held on the interval.
-    q_end = q + h * qd + h**2 / 2 * qdd + h**3 / 6 * jerk
-    qd_end = qd + h * qdd + h**2 / 2 * jerk
-    qdd_end = qdd + h * jerk
-    q_mid = q + h / 2 * qd + h**2 / 8 * qdd + h**3 / 48 * jerk
-    qd_mid = qd + h / 2 * qdd + h**2 / 8 * jerk
-    qdd_mid = qdd + h / 2 * jerk
+    (q_mid, qd_mid, qdd_mid), (q_end, qd_end, qdd_end) = middle_and_end(q, qd, qdd, jerk, h)
     tau_start = inverse_dynamics(q, qd, qdd, mass)
     tau_mid = inverse_dynamics(q_mid, qd_mid, qdd_mid, mass)
     tau_end = inverse_dynamics(q_end, qd_end, qdd_end, mass)
@@ -274,7 +287,7 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
     if structure.thermal_joints:
         ratios = [ca.vertcat(*drives.rated_torque_ratios_squared(robot.description, tau))
                   for tau in (tau_start, tau_mid, tau_end)]
-        heat = heat + h / 6 * (ratios[0] + 4 * ratios[1] + ratios[2]) / par["time_scale"]
+        heat = heat + simpson(h, *ratios) / par["time_scale"]
     predicted = ca.vertcat(q_end, qd_end / par["velocity_scale"],
                            qdd_end / par["acceleration_scale"], x[3 * n:3 * n + 5],
                            travel + ca.sum1(step_slacks), heat)
@@ -314,8 +327,8 @@ def _stage_function(robot: Robot, structure: ShootingStructure, par: dict, p, x,
         cost = 0   # the copper losses are in the power slacks below
     else:
         # Simpson's rule: exact for the effort's quadratic part on the interval.
-        cost = h / 6 * (ca.dot(weights, tau_start**2) + 4 * ca.dot(weights, tau_mid**2)
-                        + ca.dot(weights, tau_end**2))
+        cost = simpson(h, ca.dot(weights, tau_start**2), ca.dot(weights, tau_mid**2),
+                       ca.dot(weights, tau_end**2))
     if structure.kind == "energy_minimal":
         power_start = u[n + YAW_STEPS:2 * n + YAW_STEPS] * par["power_scale"]
         power_end = u[2 * n + YAW_STEPS:] * par["power_scale"]
@@ -368,4 +381,5 @@ def _terminal_function(robot: Robot, structure: ShootingStructure, par: dict, p,
 
 
 __all__ = ["KINDS", "SELECTOR_SIZE", "ShootingStructure", "build_nlp", "interval_selectors",
-           "parameter_layout", "robot_model_text", "stage_blocks", "terminal_blocks"]
+           "middle_and_end", "parameter_layout", "robot_model_text", "simpson", "stage_blocks",
+           "terminal_blocks"]
