@@ -292,7 +292,7 @@ class LibrarySolver:
         self.cpu.append(time.process_time() - cpu)
 
     def row(self):
-        from scara_ocp.planning.ocp.solve import return_status
+        from scara_ocp.planning.ocp.solver_status import return_status
         stats = self.solver.stats()
         g = np.array(self.solution["g"]).ravel()
         excess = np.maximum(self.t.lbg - g, g - self.t.ubg)

@@ -22,7 +22,7 @@ from ..planning.baselines.poly4567 import (DURATION_TOLERANCE, MAX_DOUBLINGS, PR
                                            STRETCH_TOLERANCE)
 from ..planning.ocp.path_constraints import YAW_STEPS
 from ..planning.ocp.shooting_stages import parameter_layout
-from ..planning.ocp.solve import FEASIBILITY_TOLERANCE
+from ..planning.ocp.solver_status import FEASIBILITY_TOLERANCE
 from ..planning.polynomials import PEAKS, PROFILES
 from ..planning.task import FLOOR_Z
 from .cycle_planner import cycle_data_lines

@@ -29,7 +29,7 @@ from conftest import make_robot
 from scara_ocp.errors import NotPlanarScara, ScaraOcpError
 from scara_ocp.export.planner import check_layout, export_planner
 from scara_ocp.export.task_dependence import TIME_SLACK, planner_transcription
-from scara_ocp.planning.ocp.solve import FEASIBILITY_TOLERANCE
+from scara_ocp.planning.ocp.solver_status import FEASIBILITY_TOLERANCE
 from scara_ocp.planning.task import FLOOR_Z
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.results_io import read_csv_columns

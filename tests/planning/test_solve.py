@@ -15,7 +15,6 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, TorqueMinimal, compiled, solve_ocp
-from scara_ocp.planning.ocp import solve as solve_module
 
 from conftest import OCP_TEST_INTERVALS as N_TEST
 
@@ -130,32 +129,6 @@ def test_auto_falls_back_on_ipopt_and_says_why(seed_case, seed_fastest, monkeypa
     assert result.details["fallback"] in result.message
     assert result.duration == pytest.approx(seed_fastest.duration, abs=1e-9)
     assert result.iterations > seed_fastest.iterations
-
-
-# CasADi's stats for fatrop: return_status 0 (success), 1 (any other flag) or -1 (fatrop
-# raised); the flag itself is fatrop's IpSolverReturnFlag, numbered in the order of its
-# declaration in fatrop 1.x's ip_algorithm.hpp.
-FATROP_STATS = [
-    ({"return_status": 0, "fatrop": {"return_flag": 0}}, "Success", "ok"),
-    ({"return_status": 1, "fatrop": {"return_flag": 1}}, "MaxIterExceeded", "max_iterations"),
-    ({"return_status": 1, "fatrop": {"return_flag": 2}}, "StopAtAcceptablePoint", "ok"),
-    ({"return_status": 1, "fatrop": {"return_flag": 3}}, "LocalInfeasibility", "infeasible"),
-    ({"return_status": 1, "fatrop": {"return_flag": 4}}, "LineSearchFailed", "solver_error"),
-    ({"return_status": 1, "fatrop": {"return_flag": 5}}, "ErrorInStepComputation",
-     "solver_error"),
-    ({"return_status": 1, "fatrop": {"return_flag": 6}}, "Unknown", "solver_error"),
-    ({"return_status": -1, "fatrop": {"return_flag": 0}}, "Exception", "solver_error"),
-]
-
-
-@pytest.mark.parametrize("stats, name, status", FATROP_STATS,
-                         ids=[name for _, name, _ in FATROP_STATS])
-def test_fatrops_return_flag_is_named_and_mapped(stats, name, status):
-    assert solve_module.return_status("fatrop", stats) == name
-    assert solve_module._status("fatrop", stats, 0.0) == status
-    # A converged flag with rows violated beyond the tolerance is not a solution.
-    if status == "ok":
-        assert solve_module._status("fatrop", stats, 1e-3) == "infeasible"
 
 
 def test_fatrop_refuses_keep_out_rows(seed_case):

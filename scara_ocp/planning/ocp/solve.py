@@ -32,32 +32,10 @@ from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
+from .solver_status import FEASIBILITY_TOLERANCE, return_status, status_of
 from .transcription import transcription_of
 
-IPOPT_STATUS = {
-    "Solve_Succeeded": "ok",
-    "Solved_To_Acceptable_Level": "ok",
-    "Infeasible_Problem_Detected": "infeasible",
-    "Maximum_Iterations_Exceeded": "max_iterations",
-    "Restoration_Failed": "restoration_failed",
-    "Maximum_CpuTime_Exceeded": "time_limit",
-}
-FATROP_RETURN_FLAGS = ("Success", "MaxIterExceeded", "StopAtAcceptablePoint",
-                       "LocalInfeasibility", "LineSearchFailed", "ErrorInStepComputation",
-                       "Unknown")
-"""fatrop's ``IpSolverReturnFlag`` in its order (fatrop 1.x, ``ip_algorithm.hpp``): CasADi's
-stats give it as the number ``stats["fatrop"]["return_flag"]``, and ``return_status`` only
-as 0 (success), 1 (any other flag) or -1 (fatrop raised)."""
-FATROP_STATUS = {
-    "Success": "ok",
-    "StopAtAcceptablePoint": "ok",  # as IPOPT's Solved_To_Acceptable_Level
-    "MaxIterExceeded": "max_iterations",
-    "LocalInfeasibility": "infeasible",
-    "LineSearchFailed": "solver_error",
-    "ErrorInStepComputation": "solver_error",
-}
 CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
-FEASIBILITY_TOLERANCE = 1e-6  # scaled constraint violation accepted as feasible
 
 
 def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, objective,
@@ -278,7 +256,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         g = np.array(solution["g"]).ravel()
         violation = _violations(transcription, g)
         worst = max(violation.values(), default=0.0)
-        status = _status(name, stats, worst)
+        status = status_of(name, stats, worst)
         if status == "ok" or name == attempts[-1]:
             break
         spent_iterations += int(stats.get("iter_count", -1))
@@ -363,7 +341,7 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
         active.update(_active_limits(carrier, transcription, g_leg, w_leg))
         honours = per_leg_honours(transcription.honours)
     worst = max(violation.values(), default=0.0)
-    status = _status("ipopt", stats, worst)
+    status = status_of("ipopt", stats, worst)
     trajectory, phase_durations = cycle.trajectory(w)
     legs = task.legs()
     motions = [float(d.sum()) for d in phase_durations]
@@ -410,28 +388,6 @@ def _failed_facts(facts: dict) -> dict:
                  for key in timing)
     return facts if finite else {key: value for key, value in facts.items()
                                  if key not in timing}
-
-
-def return_status(solver: str, stats: dict) -> str:
-    """The solver's own name for how it stopped: IPOPT's return status, or fatrop's return
-    flag (:data:`FATROP_RETURN_FLAGS`; "Exception" when fatrop raised)."""
-    if solver == "ipopt":
-        return str(stats.get("return_status"))
-    if stats.get("return_status") == -1:
-        return "Exception"
-    flag = stats.get("fatrop", {}).get("return_flag")
-    return FATROP_RETURN_FLAGS[flag] if flag in range(len(FATROP_RETURN_FLAGS)) \
-        else f"return flag {flag}"
-
-
-def _status(solver: str, stats: dict, worst_violation: float) -> str:
-    if solver == "ipopt":
-        status = IPOPT_STATUS.get(stats.get("return_status", ""), "solver_error")
-    else:
-        status = FATROP_STATUS.get(return_status(solver, stats), "solver_error")
-    if status == "ok" and worst_violation > FEASIBILITY_TOLERANCE:
-        status = "infeasible"
-    return status
 
 
 def _violations(transcription, g: np.ndarray) -> dict[str, float]:
