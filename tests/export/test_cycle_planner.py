@@ -267,6 +267,8 @@ def bad_cycle(robot, case: str) -> str:
         head.append("lift 0.05")
     elif case == "misspelt keyword":
         head[0] = head[0].replace("lift", "lfit")
+    elif case == "nan first":
+        stops[1][0] = float("nan")
     elif case == "keyword glued to its value":
         head[1] = "periodic1"
     return "\n".join(head + [" ".join(repr(v) for v in stop) for stop in stops]) + "\n"
@@ -290,6 +292,8 @@ BAD_CYCLES = {
     "two lift lines": (1, "line 3: a second 'lift' line"),
     "misspelt keyword": (1, "line 1: unknown keyword 'lfit'"),
     "keyword glued to its value": (1, "line 2: unknown keyword 'periodic1'"),
+    # nan and inf start with letters but are numbers: the stop's own check names them.
+    "nan first": (1, "stops[1]: expected 3 finite coordinates (m), got (nan, 0.15, 0.1)"),
 }
 # Refused by plan's reader of the file, before the planner is called (no last line).
 READER_CASES = ("no lift", "too many stops", "not a stop", "two lift lines",

@@ -85,7 +85,8 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
     if (hash != NULL) *hash = '\0';
     while (*text == ' ' || *text == '\t') ++text;
     if (*text == '\0' || *text == '\n' || *text == '\r') continue;
-    if (isalpha((unsigned char) *text)) {  /* a keyword line: lift or periodic, once each */
+    strtod(text, &end);  /* a line that starts with a number (nan and inf too) is a stop */
+    if (end == text && isalpha((unsigned char) *text)) {  /* a keyword: lift or periodic, once each */
       size_t length = strcspn(text, " \t\r\n");
       int is_lift = length == 4 && strncmp(text, "lift", 4) == 0;
       double value;
