@@ -1,15 +1,20 @@
 """Tests of scara_ocp/planning/ocp/keep_out_rows.py: the clearance rows appended to a
 hand-built stand-in of a transcription (three nodes of the seed's joint positions), read
-back against the numeric clearances of planning/keep_out.py, and an OCP that goes around a
-column the straight transfer goes through."""
+back against the numeric clearances of planning/keep_out.py; on both transcriptions' own
+NLPs, the mapped rows against the node-by-node expressions of clearance_expressions and
+the NLP's size; and an OCP that goes around a column the straight transfer goes
+through."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.planning.keep_out import Box, Cylinder, clearances
-from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M, add_keep_out_rows
+from scara_ocp.model.kinematics import link_segments
+from scara_ocp.planning.keep_out import Box, Cylinder, clearance_expressions, clearances
+from scara_ocp.planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
+                                                  clearance_function)
+from scara_ocp.planning.ocp.transcription import transcription_of
 from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.verification.clearance import clearance_figures
 
@@ -79,6 +84,43 @@ def test_the_margin_is_the_lower_bound(seed):
     transcription = StandIn()
     add_keep_out_rows(transcription, seed, ZONES, margin=0.02)
     assert set(transcription.lbg[1:].tolist()) == {0.02}
+
+
+# The same arithmetic in another order (the mapped function's common subexpressions):
+# equal to rounding.
+SAME_ROWS_TOLERANCE = 1e-12
+
+
+@pytest.mark.parametrize("method", ["multiple_shooting", "collocation"])
+def test_mapped_rows_equal_the_node_by_node_expressions(seed, method):
+    settings = scara_ocp.OcpSettings(intervals=12, transcription=method)
+    task = standard_cycle(seed)
+    transcription = transcription_of(settings).build(
+        seed, task, seed.limits, scara_ocp.TimeOptimal(), settings, time_scale=0.5,
+        end_yaws=(None, None))
+    nlp = transcription.symbolic() if hasattr(transcription, "symbolic") else transcription.nlp
+    inputs = [nlp[key] for key in ("x", "p") if key in nlp]
+    before = ca.Function("before", inputs, [nlp["g"]])
+    add_keep_out_rows(transcription, seed, ZONES)
+    w = transcription.nlp["x"]
+    # The rows as they were written before the map: one expression per node.
+    vertices = seed.functions["link_vertices"]
+    expected = ca.vertcat(*[
+        clearance_expressions(ZONES, vertices(transcription.positions_at(w, k)),
+                              seed.description.link_radius, seed.n_joints,
+                              link_segments(seed.description))
+        for k in range(transcription.intervals + 1)])
+    rows = transcription.nlp["g"][before.size1_out(0):]
+    lower, upper = np.array(transcription.lbx), np.array(transcription.ubx)
+    point = np.random.default_rng(5).uniform(np.maximum(lower, -2.0), np.minimum(upper, 2.0))
+    values = ca.Function("both", inputs, [rows, expected])(
+        point, *([transcription.parameters] if len(inputs) > 1 else []))
+    np.testing.assert_allclose(np.array(values[0]).ravel(), np.array(values[1]).ravel(),
+                               rtol=0.0, atol=SAME_ROWS_TOLERANCE)
+    if method == "multiple_shooting":   # an MX NLP: one call of the mapped function
+        after = ca.Function("after", inputs, [transcription.nlp["g"]])
+        added = after.n_instructions() - before.n_instructions()
+        assert added < clearance_function(seed, ZONES).n_instructions(), added
 
 
 @pytest.fixture(scope="module")
