@@ -155,6 +155,7 @@ def _command_export_planner(args: argparse.Namespace) -> int:
     from .model.robot import load_robot
 
     from .export.cycle_planner import MAX_STOPS
+    from .export.keep_out_planner import read_keep_out_file
 
     if not 12 <= args.N <= MAX_INTERVALS:
         raise InvalidArgument(f"--N: expected an integer from 12 to {MAX_INTERVALS}, "
@@ -162,17 +163,20 @@ def _command_export_planner(args: argparse.Namespace) -> int:
     if args.stops is not None and not 3 <= args.stops <= MAX_STOPS:
         raise InvalidArgument(f"--stops: expected an integer from 3 to {MAX_STOPS}, "
                               f"got {args.stops}")
+    zones = () if args.keep_out is None else read_keep_out_file(args.keep_out)
     robot = load_robot(args.robot)
     out = (Path(args.out) if args.out
            else Path("results") / "export-planner" / safe_name(robot.name))
     export = export_planner(robot, out, intervals=args.N, prefix=args.prefix, force=args.force,
-                            stops=args.stops)
+                            stops=args.stops, keep_out=zones)
     print(f"{export.prefix}_plan: time-optimal pick and place for {robot.name}, N = "
           f"{export.intervals}, {export.variables} variables, {export.rows} rows, IPOPT from "
           f"{export.casadi_dir}")
     if export.stops is not None:
         print(f"{export.prefix}_plan_cycle: whole cycles of {export.stops} stops "
               f"(plan --cycle FILE)")
+    for k, zone in enumerate(export.keep_out):
+        print(f"keep_out[{k}]: the {zone.describe()}, kept clear by every plan")
     _log.info("wrote %s/ (%s)", out, ", ".join(p.name for p in export.files))
     cycle = standard_cycle(robot)
     task = " ".join(f"{v:g}" for v in (*cycle.pick, *cycle.place, cycle.lift, cycle.payload))
@@ -393,6 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     planner.add_argument("--stops", type=int, default=None, metavar="K",
                          help="also export the planner of whole cycles of K stops "
                               "(<prefix>_plan_cycle, plan --cycle FILE; 3 to 16)")
+    planner.add_argument("--keep-out", default=None, metavar="FILE",
+                         help="keep every plan clear of the zones in FILE ([[keep_out]] "
+                              "tables, or a study file's [[task.keep_out]]), fixed at export")
     _prefix_argument(planner)
     planner.set_defaults(run=_command_export_planner)
 

@@ -21,8 +21,10 @@ What this module computes at export time, from the library's own code:
 * the coupling rows' bounds.
 
 Each leg's bounds and parameters are the one-leg NLP's affine maps at the leg's grid
-(:func:`~scara_ocp.export.task_dependence.task_dependence`). Keep-out zones and given
-stop yaws are not exported. This module writes no file and builds no solver.
+(:func:`~scara_ocp.export.task_dependence.task_dependence`); keep-out zones fixed at
+export add their rows to every leg (:mod:`scara_ocp.export.keep_out_planner`), after the
+rows those maps cover. Given stop yaws are not exported. This module writes no file and
+builds no solver.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from ..model.robot import Robot
 from ..planning.ocp.cycle import leg_settings, stack_legs
 from ..planning.ocp.problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from ..planning.task import PERIODIC_ATOL, PERIODIC_RTOL, Stop, StopSequence
+from .keep_out_planner import add_rows
 from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
 
 MAX_STOPS = 16
@@ -107,13 +110,14 @@ def reference_cycle(stops: int, periodic: bool) -> StopSequence:
 
 
 def cycle_stage(robot: Robot, settings: OcpSettings, stops: int,
-                smoothing: bool) -> CycleStage:
+                smoothing: bool, zones: tuple = ()) -> CycleStage:
     """The exported cycle NLP of one stage (stage 1, or with ``smoothing`` stage 2).
 
     Stage 1 is ``time_optimal``'s: the sum of the legs' durations, every stop yaw free.
     Stage 2 is its smoothing stage over the cycle (``solve.py``'s ``_smooth``): each
     leg's end yaws those of stage 1 (parameters of its bounds), the legs' durations
-    summing to at most (1 + TIME_SLACK) times stage 1's.
+    summing to at most (1 + TIME_SLACK) times stage 1's. ``zones``: every leg's keep-out
+    rows, as ``build_cycle`` adds them.
 
     Raises
     ------
@@ -134,13 +138,12 @@ def cycle_stage(robot: Robot, settings: OcpSettings, stops: int,
         for leg in task.legs():
             transcription = planner_transcription(robot, leg, per_leg, time_scale=1.0,
                                                   end_yaws=yaws)
-            if parts:
-                first = parts[0][0]
-                if transcription.lbx.size != first.lbx.size \
-                        or transcription.lbg.size != first.lbg.size:
-                    raise ScaraOcpError("export-planner: the legs of a cycle do not share "
-                                        "one NLP structure; the C planner needs them to")
-                transcription.nlp = first.symbolic()  # one leg NLP, generated once
+            # One leg NLP for every leg, generated once.
+            add_rows(transcription, robot, zones, parts[0][0] if parts else None)
+            if parts and (transcription.lbx.size != parts[0][0].lbx.size
+                          or transcription.lbg.size != parts[0][0].lbg.size):
+                raise ScaraOcpError("export-planner: the legs of a cycle do not share one "
+                                    "NLP structure; the C planner needs them to")
             parts.append((transcription, leg.carried_by(robot), None, 1.0,
                           yaws if yaws is not None else (None, None)))
         stacks[periodic] = stack_legs(parts, task, objective, np.zeros(stops), smoothing,
@@ -190,6 +193,7 @@ def cycle_data_lines(stage_one: CycleStage, smoothing: CycleStage, stops: int,
     ]
     for label, stage in (("CYCLE", stage_one), ("CYCLE_SMOOTH", smoothing)):
         lines += [f"#define {label}_LEG_ROWS {stage.leg_rows}",
+                  f"#define {label}_LEG_BASE_ROWS {stage.dependence['lbg'].constant.size}",
                   f"#define {label}_COUPLING_ROWS {stage.coupling_lbg.size}",
                   f"#define {label}_ROWS (CYCLE_LEGS * {label}_LEG_ROWS + "
                   f"{label}_COUPLING_ROWS)",

@@ -29,8 +29,10 @@ formulation flows into the next export. As ``time_optimal``, the planner leaves 
 yaw free at both ends in stage 1 and smooths the motion from the stage-1 optimum in
 stage 2 (:func:`scara_ocp.planning.ocp.solve.solve_ocp`'s ``_smooth``). With ``stops``,
 whole cycles (stop sequences) too: ``<prefix>_plan_cycle``, ``<prefix>_cycle_nlp.c`` and
-``<prefix>_cycle_smooth_nlp.c`` (:mod:`scara_ocp.export.cycle_planner`). Keep-out zones
-and given end yaws are not exported. This module writes text and runs no compiler.
+``<prefix>_cycle_smooth_nlp.c`` (:mod:`scara_ocp.export.cycle_planner`). With
+``keep_out``, every plan keeps clear of zones fixed at export time, listed in the header
+(:mod:`scara_ocp.export.keep_out_planner`). Given end yaws are not exported. This module
+writes text and runs no compiler.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ from ..planning.standard_cycle import standard_cycle
 from ..results_io import atomic_folder, atomic_write_text
 from .cycle_planner import check_stops, cycle_stage, reference_cycle
 from .export_c import _check_prefix
+from .keep_out_planner import add_rows, checked_zones, zone_functions, zones_comment
 from .planner_data import LAYOUT, c_number, data_header
 from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
 
@@ -81,6 +84,8 @@ class PlannerExport:
         The NLP's sizes.
     stops : int or None
         K, the stops of ``<prefix>_plan_cycle`` (None: no cycle planner).
+    keep_out : tuple of Cylinder or Box
+        The zones every plan keeps clear of (none: an empty tuple).
     """
 
     directory: Path
@@ -91,6 +96,7 @@ class PlannerExport:
     variables: int
     rows: int
     stops: int | None = None
+    keep_out: tuple = ()
 
     @property
     def program(self) -> Path:
@@ -105,13 +111,14 @@ class PlannerExport:
 
 def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
                    prefix: str | None = None, force: bool = False,
-                   stops: int | None = None) -> PlannerExport:
+                   stops: int | None = None, keep_out: tuple = ()) -> PlannerExport:
     """Write the robot's time-optimal planner as C: NLPs, solver calls, IK, guess, Makefile.
 
     The planner plans one pick and place (``time_optimal``'s two stages, or stage 1
     alone), and with ``stops`` a whole cycle of that many stops as the library plans a
     :class:`~scara_ocp.planning.task.StopSequence` (``<prefix>_plan_cycle``; see
-    :mod:`scara_ocp.export.cycle_planner`).
+    :mod:`scara_ocp.export.cycle_planner`); with ``keep_out``, clear of those zones
+    (:mod:`scara_ocp.export.keep_out_planner`).
 
     Parameters
     ----------
@@ -130,6 +137,9 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         K, 3 to :data:`~scara_ocp.export.cycle_planner.MAX_STOPS`: also export the
         planner of a cycle of K stops (K − 1 legs of ``max(12, N // (K − 1))`` intervals
         each, as the library's cycle; two more NLPs to compile).
+    keep_out : tuple of Cylinder or Box
+        Zones every plan keeps out of, as a task with ``keep_out=keep_out`` (fixed here:
+        their rows are part of the NLPs).
 
     Raises
     ------
@@ -147,6 +157,7 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         raise TypeError(f"robot: expected a scara_ocp.Robot, got {type(robot).__name__}")
     prefix = _check_prefix(robot.name if prefix is None else prefix, prefix is None)
     stops = None if stops is None else check_stops(stops)
+    zones = checked_zones(keep_out)
     settings = OcpSettings(intervals=intervals)
     layout = detect_planar_scara(robot)
     casadi_dir = _casadi_dir()
@@ -158,15 +169,17 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
                                       end_yaws=(0.0, 0.0))
     check_layout(transcription)
     check_layout(smoothing)
+    add_rows(transcription, robot, zones)
+    add_rows(smoothing, robot, zones)
     if smoothing.lbx.size != transcription.lbx.size:
         raise ScaraOcpError(f"export-planner: the smoothing stage's NLP has "
                             f"{smoothing.lbx.size} variables, stage 1's "
                             f"{transcription.lbx.size}; the C planner shares their layout")
-    cycle = None if stops is None else _cycle(robot, settings, stops, transcription)
+    cycle = None if stops is None else _cycle(robot, settings, stops, transcription, zones)
     destination = Path(out_dir)
-    fields = _fields(robot, prefix, settings, transcription, casadi_dir, cycle)
+    fields = _fields(robot, prefix, settings, transcription, casadi_dir, cycle, zones)
     with atomic_folder(destination, force=force) as staging:
-        _write_nlp(robot, prefix, settings, transcription, staging)
+        _write_nlp(robot, prefix, settings, transcription, staging, zones)
         _write_solver(f"{prefix}_smooth_nlp", f"{prefix}_plan_smooth_solver", settings,
                       smoothing.symbolic(), staging)
         if cycle is not None:
@@ -175,7 +188,8 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
             _write_solver(f"{prefix}_cycle_smooth_nlp", f"{prefix}_plan_cycle_smooth_solver",
                           settings, cycle["smoothing"].nlp, staging)
         texts = {f"{prefix}_planner_data.h": data_header(robot, layout, transcription,
-                                                        smoothing, dependence, prefix, cycle),
+                                                        smoothing, dependence, prefix, cycle,
+                                                        zones),
                  f"{prefix}_planner.h": _template("planner.h", fields),
                  f"{prefix}_planner.c": _template("planner.c", fields),
                  "plan.c": _template("plan.c", fields),
@@ -185,10 +199,11 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
         names = sorted(p.name for p in staging.iterdir())
     return PlannerExport(destination, prefix, intervals, casadi_dir,
                          tuple(destination / n for n in names), int(transcription.lbx.size),
-                         int(transcription.lbg.size), stops)
+                         int(transcription.lbg.size), stops, zones)
 
 
-def _cycle(robot: Robot, settings: OcpSettings, stops: int, transcription) -> dict:
+def _cycle(robot: Robot, settings: OcpSettings, stops: int, transcription,
+           zones: tuple) -> dict:
     """Both stages of the cycle NLP of ``stops`` stops, checked against what the C fills."""
     per_leg = leg_settings(settings, stops - 1)
     leg = planner_transcription(robot, reference_cycle(stops, False).legs()[0], per_leg,
@@ -199,8 +214,8 @@ def _cycle(robot: Robot, settings: OcpSettings, stops: int, transcription) -> di
                             f"parameters, the pick and place's {transcription.parameters.size}; "
                             f"the C planner shares their layout")
     return {"stops": stops, "leg": leg,
-            "stage_one": cycle_stage(robot, settings, stops, smoothing=False),
-            "smoothing": cycle_stage(robot, settings, stops, smoothing=True)}
+            "stage_one": cycle_stage(robot, settings, stops, False, zones),
+            "smoothing": cycle_stage(robot, settings, stops, True, zones)}
 
 
 def check_layout(transcription) -> None:
@@ -260,8 +275,9 @@ def _casadi_dir() -> Path:
 
 
 def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
-               folder: Path) -> None:
-    """CasADi's C of stage 1's solver and of the small functions the C guess calls."""
+               folder: Path, zones: tuple = ()) -> None:
+    """CasADi's C of stage 1's solver and of the small functions the C guess (and the
+    zones' checks) call."""
     n = robot.n_joints
     q, qd, qdd, jerk = (ca.SX.sym(name, n) for name in ("q", "qd", "qdd", "jerk"))
     h, mass = ca.SX.sym("h"), ca.SX.sym("payload_mass")
@@ -274,6 +290,8 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
     functions = [_dense(f"{prefix}_plan_inverse_dynamics", dynamics),
                  _dense(f"{prefix}_plan_friction", friction), steps,
                  _thermal_step(robot, f"{prefix}_plan_thermal_step", q, qd, qdd, jerk, h, mass)]
+    if zones:
+        functions += zone_functions(robot, zones, prefix)[0]
     _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription.symbolic(),
                   folder, functions)
 
@@ -328,7 +346,8 @@ def _write_solver(stem: str, name: str, settings: OcpSettings, nlp: dict, folder
 
 
 def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
-            casadi_dir: Path, cycle: dict | None = None) -> dict[str, str]:
+            casadi_dir: Path, cycle: dict | None = None,
+            zones: tuple = ()) -> dict[str, str]:
     def units(kind):
         return ", ".join(f'"{_UNITS[kind][t == "R"]}"' for t in robot.joint_types)
 
@@ -341,7 +360,8 @@ def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
                                 for name, t in zip(robot.joint_names, robot.joint_types)),
             "joint_names": ", ".join(f'"{name}"' for name in robot.joint_names),
             "position_units": units("position"), "velocity_units": units("velocity"),
-            "acceleration_units": units("acceleration"), "effort_units": units("effort")}
+            "acceleration_units": units("acceleration"), "effort_units": units("effort"),
+            "keep_out_zones": zones_comment(zones)}
     # The cycle planner's parts (cycle_planner.py), or nothing without stops.
     fields.update({"cycle_api": "", "cycle": "", "cycle_objects": "", "cycle_rules": "",
                    "cycle_headers": ""})
@@ -360,7 +380,7 @@ def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
 
 
 PLANNER_PARTS = {"inverse_kinematics": "planner_ik.c", "initial_guess": "planner_guess.c",
-                 "nlp_numbers": "planner_numbers.c"}
+                 "nlp_numbers": "planner_numbers.c", "keep_out": "planner_zones.c"}
 """The parts of planner.c, each written in where planner.c names it (one C file, so
 that the data header's tables are defined once)."""
 

@@ -26,6 +26,7 @@ from ..planning.ocp.solver_status import FEASIBILITY_TOLERANCE
 from ..planning.polynomials import PEAKS, PROFILES
 from ..planning.task import FLOOR_Z
 from .cycle_planner import cycle_data_lines
+from .keep_out_planner import zone_data_lines, zone_functions
 from .task_dependence import FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS, AffineVector
 
 PROFILE = "4567"  # the initial guess's polynomial family (plan_poly4567's default)
@@ -59,9 +60,9 @@ def _matrix(values: np.ndarray) -> str:
 
 def data_header(robot: Robot, layout, transcription, smoothing,
                 dependence: dict[str, dict[str, AffineVector]], prefix: str,
-                cycle: dict | None = None) -> str:
+                cycle: dict | None = None, zones: tuple = ()) -> str:
     """The text of ``<prefix>_planner_data.h``; ``cycle`` (``stops``, ``stage_one``,
-    ``smoothing``, ``leg``) adds a whole cycle's numbers."""
+    ``smoothing``, ``leg``) adds a whole cycle's numbers, ``zones`` the keep-out zones'."""
     n = robot.n_joints
     # The limits the poly4567 guess plans against: the joints' own, tightened by the
     # drives (plan_poly4567 does the same; a robot without drives keeps its own).
@@ -83,6 +84,9 @@ def data_header(robot: Robot, layout, transcription, smoothing,
         f"#define N_VARIABLES {transcription.lbx.size}",
         f"#define N_ROWS {transcription.lbg.size}",
         f"#define N_SMOOTH_ROWS {smoothing.lbg.size}  /* the smoothing stage's (same variables) */",
+        "/* The rows of the affine maps; those after them are the keep-out rows (constant). */",
+        f"#define N_BASE_ROWS {dependence['']['lbg'].constant.size}",
+        f"#define N_SMOOTH_BASE_ROWS {dependence['SMOOTH_']['lbg'].constant.size}",
         f"#define N_ROWS_MAX {max(transcription.lbg.size, smoothing.lbg.size)}",
         f"#define N_PARAMETERS {transcription.parameters.size}",
         f"#define STATE_SIZE {transcription.state_size}",
@@ -142,6 +146,8 @@ def data_header(robot: Robot, layout, transcription, smoothing,
     ]
     for stage, name in ((stage, name) for stage in dependence for name in VECTORS):
         lines += _term_lines(stage + name.upper(), dependence[stage][name], prefix)
+    lines += zone_data_lines(robot, zones, zone_functions(robot, zones, prefix)[1]
+                             if zones else None, c_number)
     if cycle is not None:
         lines += cycle_data_lines(cycle["stage_one"], cycle["smoothing"], cycle["stops"],
                                   cycle["leg"], c_number, _array,

@@ -99,16 +99,30 @@ static double tool_yaw(const double q[NJ])  /* unwrapped: linear in q on a plana
 
 @nlp_numbers@
 
+@keep_out@
+
 /* ------------------------------------------------------------------ the API */
 
 static int check_task(const double pick[3], const double place[3], double lift, double payload,
-                      @prefix@_plan_result *out)
+                      struct work *work, @prefix@_plan_result *out)
 {
   int k;
   if (pick == NULL || place == NULL) {
     say(out, @PREFIX@_PLAN_INVALID_INPUT, "pick, place: expected two arrays of 3 coordinates (m), got NULL");
     return -1;
   }
+#if KEEP_OUT_ZONES > 0
+  {  /* PickAndPlace checks its zones first */
+    static const char *const LABELS[2] = {"pick", "place"};
+    const double points[2][3] = {{pick[0], pick[1], pick[2]}, {place[0], place[1], place[2]}};
+    if (points_clear(work, points, 2, LABELS, out->message, sizeof out->message) != 0) {
+      out->status = @PREFIX@_PLAN_INVALID_INPUT;
+      return -1;
+    }
+  }
+#else
+  (void) work;
+#endif
   for (k = 0; k < 3; ++k) {
     char x[32], y[32], z[32];
     if (!isfinite(pick[k])) {
@@ -156,14 +170,19 @@ typedef int (*work_size)(casadi_int *, casadi_int *, casadi_int *, casadi_int *)
 /* The work arrays of the generated functions: those of the planner and `extra` more. */
 static int work_alloc(struct work *work, const work_size *extra, int extra_count)
 {
-  static const work_size SIZES[6] = {
+  static const work_size SIZES[] = {
     @prefix@_plan_solver_work, @prefix@_plan_smooth_solver_work,
     @prefix@_plan_inverse_dynamics_work, @prefix@_plan_friction_work,
-    @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work};
+    @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work
+#if KEEP_OUT_ZONES > 0
+    , @prefix@_plan_zone_distances_work, @prefix@_plan_body_clearances_work
+#endif
+  };
+  const int count = (int) (sizeof SIZES / sizeof SIZES[0]);
   casadi_int sz_arg = 0, sz_res = 0, sz_iw = 1, sz_w = 1, a, r, i, ww;
   int k;
-  for (k = 0; k < 6 + extra_count; ++k) {
-    (k < 6 ? SIZES[k] : extra[k - 6])(&a, &r, &i, &ww);
+  for (k = 0; k < count + extra_count; ++k) {
+    (k < count ? SIZES[k] : extra[k - count])(&a, &r, &i, &ww);
     if (a > sz_arg) sz_arg = a;
     if (r > sz_res) sz_res = r;
     if (i > sz_iw) sz_iw = i;
@@ -190,8 +209,9 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
 {
   double points[4][3], waypoints[4][NJ], segments[3], features[N_SMOOTHING_FEATURES], yaws[2];
   double t[NI + 1], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ], starts[4];
+  char zone_message[200] = "";
   int k, branch, found = -1;
-  if (check_task(pick, place, lift, payload, out) != 0) return -1;
+  if (check_task(pick, place, lift, payload, work, out) != 0) return -1;
   for (k = 0; k < 3; ++k) {
     points[0][k] = pick[k];
     points[1][k] = pick[k];
@@ -201,8 +221,20 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   points[1][2] = points[2][2] = fmax(pick[2], place[2]) + lift;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
     int failed = waypoints_on_branch((const double (*)[3]) points, branch, NULL, waypoints);
-    if (found < 0) found = failed;  /* report the +1 branch's failure, as the library */
+#if KEEP_OUT_ZONES > 0
+    char attempt[200];
+    if (failed == 0 && (body_clear(work, waypoints[0], "pick", attempt, sizeof attempt) != 0
+                        || body_clear(work, waypoints[3], "place", attempt, sizeof attempt) != 0)) {
+      failed = -1;  /* a zone holds the body at a stop on this branch */
+      if (found == -1) memcpy(zone_message, attempt, sizeof attempt);
+    }
+#endif
     if (failed == 0) found = 0;
+    else if (found == -1) found = failed == -1 ? -2 : failed;  /* report the +1 branch's failure, as the library */
+  }
+  if (found == -2) {
+    say(out, @PREFIX@_PLAN_UNREACHABLE, "%s", zone_message);
+    return -1;
   }
   if (found != 0) {
     static const char *const LABELS[4] = {"pick", "lift: above the pick", "lift: above the place", "place"};

@@ -16,8 +16,9 @@
  * ends), stage 2 the smoothest motion within T <= (1 + time slack) T* (its end yaws those
  * of stage 1). @prefix@_plan_minimum_time stops after stage 1 (faster; its motion may
  * chatter between effort limits). Whole cycles of stops come with an export --stops K
- * (@prefix@_plan_cycle, at the end of this header when present); keep-out zones and given
- * end yaws are not exported (scara_ocp plans them in Python).
+ * (@prefix@_plan_cycle, at the end of this header when present); given end yaws are not
+ * exported (scara_ocp plans them in Python).
+@keep_out_zones@
  *
  * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
  * Joints, in this order: @joints@.

@@ -52,7 +52,8 @@ static void say_cycle(@prefix@_cycle_result *out, int status, const char *format
 
 /* Stop and StopSequence's checks, in their order; 0, or -1 with out's status set. */
 static int check_cycle(const double stops[][3], const double dwell_s[], const double payload_kg[],
-                       int n_stops, double lift, int periodic, @prefix@_cycle_result *out)
+                       int n_stops, double lift, int periodic, struct work *work,
+                       @prefix@_cycle_result *out)
 {
   char a[32], b[32], c[32], d[32], e[32], f[32];
   int k, m;
@@ -65,6 +66,15 @@ static int check_cycle(const double stops[][3], const double dwell_s[], const do
               CYCLE_STOPS, CYCLE_STOPS, n_stops);
     return -1;
   }
+#if KEEP_OUT_ZONES > 0
+  /* StopSequence checks its zones first */
+  if (points_clear(work, stops, n_stops, NULL, out->message, sizeof out->message) != 0) {
+    out->status = @PREFIX@_PLAN_INVALID_INPUT;
+    return -1;
+  }
+#else
+  (void) work;
+#endif
   for (k = 0; k < n_stops; ++k) {
     for (m = 0; m < 3; ++m) {
       if (!isfinite(stops[k][m])) {
@@ -166,11 +176,26 @@ static int cycle_baseline(const double stops[][3], const double payload_kg[], do
                           int periodic, struct cycle_problem *problem, double segments[][3],
                           struct work *work, @prefix@_cycle_result *out)
 {
+  char zone_message[200] = "";
   int found = -1, branch, k;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
     int failed = cycle_waypoints_on_branch(stops, lift, branch, periodic, problem->waypoints);
-    if (found < 0) found = failed;  /* report the +1 branch's failure, as the library */
+#if KEEP_OUT_ZONES > 0
+    for (k = 0; failed == 0 && k < CYCLE_STOPS; ++k) {
+      char attempt[200], label[32];
+      snprintf(label, sizeof label, "stops[%d]", k);
+      if (body_clear(work, problem->waypoints[3 * k], label, attempt, sizeof attempt) != 0) {
+        failed = -1;  /* a zone holds the body at a stop on this branch */
+        if (found == -1) memcpy(zone_message, attempt, sizeof attempt);
+      }
+    }
+#endif
     if (failed == 0) found = 0;
+    else if (found == -1) found = failed == -1 ? -2 : failed;  /* report the +1 branch's failure, as the library */
+  }
+  if (found == -2) {
+    say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "%s", zone_message);
+    return -1;
   }
   if (found == NOT_PERIODIC) {
     say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "periodic: the cycle arrives back at stops[0] in another configuration");
@@ -216,8 +241,9 @@ static void leg_numbers(int smoothing, int k, int periodic, const double *featur
   if (!smoothing) {
     affine(LEG_LBX_CONSTANT, LEG_LBX_TERMS, LEG_LBX_TERM_COUNT, LEG_VARIABLES, features, lbx);
     affine(LEG_UBX_CONSTANT, LEG_UBX_TERMS, LEG_UBX_TERM_COUNT, LEG_VARIABLES, features, ubx);
-    affine(LEG_LBG_CONSTANT, LEG_LBG_TERMS, LEG_LBG_TERM_COUNT, rows, features, lbg);
-    affine(LEG_UBG_CONSTANT, LEG_UBG_TERMS, LEG_UBG_TERM_COUNT, rows, features, ubg);
+    affine(LEG_LBG_CONSTANT, LEG_LBG_TERMS, LEG_LBG_TERM_COUNT, CYCLE_LEG_BASE_ROWS, features, lbg);
+    affine(LEG_UBG_CONSTANT, LEG_UBG_TERMS, LEG_UBG_TERM_COUNT, CYCLE_LEG_BASE_ROWS, features, ubg);
+    keep_out_bounds(CYCLE_LEG_BASE_ROWS, rows, lbg, ubg);
     affine(LEG_P_CONSTANT, LEG_P_TERMS, LEG_P_TERM_COUNT, N_PARAMETERS, features, p);
     for (m = 0; m < CYCLE_FREED_COUNT; ++m) {
       if (CYCLE_FREED[m][0] == k && (!CYCLE_FREED[m][2] || periodic)) {
@@ -228,8 +254,9 @@ static void leg_numbers(int smoothing, int k, int periodic, const double *featur
   } else {
     affine(LEG_SMOOTH_LBX_CONSTANT, LEG_SMOOTH_LBX_TERMS, LEG_SMOOTH_LBX_TERM_COUNT, LEG_VARIABLES, features, lbx);
     affine(LEG_SMOOTH_UBX_CONSTANT, LEG_SMOOTH_UBX_TERMS, LEG_SMOOTH_UBX_TERM_COUNT, LEG_VARIABLES, features, ubx);
-    affine(LEG_SMOOTH_LBG_CONSTANT, LEG_SMOOTH_LBG_TERMS, LEG_SMOOTH_LBG_TERM_COUNT, rows, features, lbg);
-    affine(LEG_SMOOTH_UBG_CONSTANT, LEG_SMOOTH_UBG_TERMS, LEG_SMOOTH_UBG_TERM_COUNT, rows, features, ubg);
+    affine(LEG_SMOOTH_LBG_CONSTANT, LEG_SMOOTH_LBG_TERMS, LEG_SMOOTH_LBG_TERM_COUNT, CYCLE_SMOOTH_LEG_BASE_ROWS, features, lbg);
+    affine(LEG_SMOOTH_UBG_CONSTANT, LEG_SMOOTH_UBG_TERMS, LEG_SMOOTH_UBG_TERM_COUNT, CYCLE_SMOOTH_LEG_BASE_ROWS, features, ubg);
+    keep_out_bounds(CYCLE_SMOOTH_LEG_BASE_ROWS, rows, lbg, ubg);
     affine(LEG_SMOOTH_P_CONSTANT, LEG_SMOOTH_P_TERMS, LEG_SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, p);
     for (m = 0; m < CYCLE_SMOOTH_FREED_COUNT; ++m) {
       if (CYCLE_SMOOTH_FREED[m][0] == k && (!CYCLE_SMOOTH_FREED[m][2] || periodic)) {
@@ -320,7 +347,7 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
     say_cycle(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
     goto done;
   }
-  if (check_cycle(stops, dwell_s, payload_kg, n_stops, lift, periodic, out) != 0) goto done;
+  if (check_cycle(stops, dwell_s, payload_kg, n_stops, lift, periodic, &work, out) != 0) goto done;
   memcpy(out->dwells_s, dwell_s, sizeof out->dwells_s);
   if (cycle_baseline(stops, payload_kg, lift, periodic, problem, segments, &work, out) != 0) goto done;
   /* Stage 1: each leg's baseline on its grid (cycle.build_cycle's guess). */

@@ -57,13 +57,24 @@ static void task_features(const double pick[3], const double place[3], double li
   features[13] = yaws != NULL ? yaws[1] : 0.0;
 }
 
+/* The keep-out rows' bounds, rows first to end - 1 (add_keep_out_rows: the margin, m). */
+static void keep_out_bounds(int first, int end, double *lbg, double *ubg)
+{
+  int k;
+  for (k = first; k < end; ++k) {
+    lbg[k] = KEEP_OUT_MARGIN;
+    ubg[k] = INFINITY;
+  }
+}
+
 static void stage_one_numbers(const double *features, struct problem *problem)
 {
   problem->rows = N_ROWS;
   affine(LBX_CONSTANT, LBX_TERMS, LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
   affine(UBX_CONSTANT, UBX_TERMS, UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
-  affine(LBG_CONSTANT, LBG_TERMS, LBG_TERM_COUNT, N_ROWS, features, problem->lbg);
-  affine(UBG_CONSTANT, UBG_TERMS, UBG_TERM_COUNT, N_ROWS, features, problem->ubg);
+  affine(LBG_CONSTANT, LBG_TERMS, LBG_TERM_COUNT, N_BASE_ROWS, features, problem->lbg);
+  affine(UBG_CONSTANT, UBG_TERMS, UBG_TERM_COUNT, N_BASE_ROWS, features, problem->ubg);
+  keep_out_bounds(N_BASE_ROWS, N_ROWS, problem->lbg, problem->ubg);
   affine(P_CONSTANT, P_TERMS, P_TERM_COUNT, N_PARAMETERS, features, problem->p);
 }
 
@@ -72,8 +83,9 @@ static void smoothing_numbers(const double *features, struct problem *problem)
   problem->rows = N_SMOOTH_ROWS;
   affine(SMOOTH_LBX_CONSTANT, SMOOTH_LBX_TERMS, SMOOTH_LBX_TERM_COUNT, N_VARIABLES, features, problem->lbx);
   affine(SMOOTH_UBX_CONSTANT, SMOOTH_UBX_TERMS, SMOOTH_UBX_TERM_COUNT, N_VARIABLES, features, problem->ubx);
-  affine(SMOOTH_LBG_CONSTANT, SMOOTH_LBG_TERMS, SMOOTH_LBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->lbg);
-  affine(SMOOTH_UBG_CONSTANT, SMOOTH_UBG_TERMS, SMOOTH_UBG_TERM_COUNT, N_SMOOTH_ROWS, features, problem->ubg);
+  affine(SMOOTH_LBG_CONSTANT, SMOOTH_LBG_TERMS, SMOOTH_LBG_TERM_COUNT, N_SMOOTH_BASE_ROWS, features, problem->lbg);
+  affine(SMOOTH_UBG_CONSTANT, SMOOTH_UBG_TERMS, SMOOTH_UBG_TERM_COUNT, N_SMOOTH_BASE_ROWS, features, problem->ubg);
+  keep_out_bounds(N_SMOOTH_BASE_ROWS, N_SMOOTH_ROWS, problem->lbg, problem->ubg);
   affine(SMOOTH_P_CONSTANT, SMOOTH_P_TERMS, SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, problem->p);
 }
 

@@ -1,0 +1,180 @@
+"""Keep-out zones in the C planner: zones fixed at export time, the library's rows and checks.
+
+``export_planner(..., keep_out=zones)`` plans every pick and place (and every cycle)
+clear of those zones, as the library plans a task whose ``keep_out`` they are:
+
+* the NLPs get the library's clearance rows at every node
+  (:func:`scara_ocp.planning.ocp.keep_out_rows.add_keep_out_rows`: each link's points and
+  the tool point at least ``KEEP_OUT_MARGIN_M`` from every zone), their bounds constant;
+* a stop inside a zone is refused as the task refuses it (``keep_out[k]: the ... contains
+  pick at ...``), and a branch whose body at a stop is inside a zone is not taken
+  (:func:`scara_ocp.planning.via_points.on_a_branch`), from two functions CasADi
+  generates here: each zone's distance to a point, and the body's clearance rows at a
+  configuration with the zone and body part of each row.
+
+The checks use the rows' smooth distances (``sqrt(d² + ε²)``, ε = 1e-6 m) where the
+library's task checks use the exact ones: they agree but within about ε of a zone's
+surface. This module builds no solver and writes no file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InvalidArgument, ScaraOcpError
+from ..model.kinematics import link_segments
+from ..model.robot import Robot
+from ..planning.keep_out import body_part, clearance_expressions, zone_from_table
+from ..planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
+                                          clearance_function)
+from ..planning.via_points import check_zones
+from ..toml_io import read_toml
+
+
+def checked_zones(keep_out) -> tuple:
+    """``keep_out`` as a tuple of zones (the tasks' own check).
+
+    Raises
+    ------
+    ValueError
+        ``"keep_out[k]: expected a Cylinder or a Box, got ..."``.
+    """
+    holder = SimpleNamespace(keep_out=tuple(keep_out))
+    check_zones(holder, {})
+    return holder.keep_out
+
+
+def read_keep_out_file(path: str | Path) -> tuple:
+    """The zones of a keep-out file (``export-planner --keep-out FILE``).
+
+    A TOML file of ``[[keep_out]]`` tables, each a zone with the fields of a study file's
+    ``[[task.keep_out]]`` (``shape = "cylinder"``, ``center``, ``radius``, ``z``, or
+    ``shape = "box"``, ``min``, ``max``; m), or a study file, whose ``[[task.keep_out]]``
+    are read.
+
+    Raises
+    ------
+    InvalidArgument
+        One line, ``"<path>: keep_out[k].radius: expected ..."``, naming the field (or the
+        file's cause: unreadable, not TOML, no zone).
+    """
+    data = read_toml(path, InvalidArgument, "keep-out file")
+    task = data.get("task")
+    where = "task.keep_out" if "keep_out" not in data and isinstance(task, dict) \
+        and "keep_out" in task else "keep_out"
+    entries = task["keep_out"] if where == "task.keep_out" else data.get("keep_out")
+    if entries is None:
+        raise InvalidArgument(f"{path}: keep_out: expected [[keep_out]] tables (or a study "
+                              f"file's [[task.keep_out]]), found none")
+    if not isinstance(entries, list) or not entries:
+        raise InvalidArgument(f"{path}: {where}: expected an array of one or more tables "
+                              f"([[{where}]]), got {entries!r:.80}")
+    zones = []
+    for k, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise InvalidArgument(f"{path}: {where}[{k}]: expected a table, got {entry!r:.80}")
+        try:
+            zones.append(zone_from_table(entry))
+        except ValueError as exc:
+            field_name, reason = str(exc).split(": ", 1)
+            raise InvalidArgument(f"{path}: {where}[{k}].{field_name}: {reason}") from None
+    return tuple(zones)
+
+
+def add_rows(transcription, robot: Robot, zones: tuple, shared=None) -> None:
+    """The library's keep-out rows appended to ``transcription`` (in place); with
+    ``shared`` (a transcription of the same structure, its rows added), its NLP is then
+    taken, so that every leg of a cycle shares one generated NLP.
+
+    Raises
+    ------
+    ScaraOcpError
+        If the rows' bounds are not the constant ones the C sets (``keep_out_bounds``:
+        the margin below, nothing above, after the rows of the task's affine maps).
+    """
+    base = int(transcription.lbg.size)
+    add_keep_out_rows(transcription, robot, zones)
+    if not (np.all(transcription.lbg[base:] == KEEP_OUT_MARGIN_M)
+            and np.all(np.isposinf(transcription.ubg[base:]))):
+        raise ScaraOcpError("export-planner: the keep-out rows' bounds are not the margin "
+                            "and infinity the C planner sets after the task's rows; update "
+                            "planner_numbers.c's keep_out_bounds")
+    if shared is not None:
+        transcription.nlp = shared.symbolic()
+
+
+def zone_functions(robot: Robot, zones: tuple, prefix: str) -> tuple[list, np.ndarray]:
+    """The generated functions of the C checks, and each clearance row's (zone, part).
+
+    Returns
+    -------
+    functions : list of casadi.Function
+        ``<prefix>_plan_zone_distances(point (3,) m) -> (Z,) m`` and
+        ``<prefix>_plan_body_clearances(q (n,)) -> (R,) m``, the rows of one node
+        (:func:`~scara_ocp.planning.ocp.keep_out_rows.clearance_function`, the NLPs' own).
+    parts : (R, 2) ndarray of int
+        Per row its zone and body part (link i, or n for the tool point), as
+        :func:`scara_ocp.planning.keep_out.clearances` orders them.
+    """
+    n = robot.n_joints
+    point = ca.SX.sym("point", 3)
+    distances = ca.Function(f"{prefix}_plan_zone_distances", [point],
+                            [ca.vertcat(*[zone.distance_expression(point) for zone in zones])],
+                            ["point"], ["distances"], {"cse": True})
+    body = clearance_function(robot, zones, f"{prefix}_plan_body_clearances")
+    # The rows of one zone are its links' points, link by link, then the tool point's:
+    # the first i + 1 links' rows (less their tool row) count those of links 0 to i.
+    q = ca.SX.sym("q", n)
+    vertices = robot.functions["link_vertices"](q)
+    radii, segments = robot.description.link_radius, link_segments(robot.description)
+    counts = [int(clearance_expressions((zones[0],), vertices, radii, i + 1,
+                                        segments[:i + 1]).shape[0]) - 1 for i in range(n)]
+    per_zone = [p for i, count in enumerate(counts)
+                for p in [i] * (count - (counts[i - 1] if i else 0))] + [n]
+    parts = np.array([(z, p) for z in range(len(zones)) for p in per_zone], dtype=int)
+    if parts.shape[0] != body.size1_out(0):
+        raise ScaraOcpError(f"export-planner: the keep-out rows of one node are "
+                            f"{body.size1_out(0)}, their parts {parts.shape[0]}; "
+                            f"update keep_out_planner.zone_functions")
+    return [distances, body], parts.reshape(-1, 2)
+
+
+def zones_comment(zones: tuple) -> str:
+    """The zones' lines of the header's opening comment (each starting `` *``)."""
+    if not zones:
+        return (" * Keep-out zones: none (export-planner --keep-out FILE fixes some at export "
+                "time).")
+    lines = [" * Keep-out zones, fixed at export time: every plan keeps the tool point and the",
+             f" * links {KEEP_OUT_MARGIN_M * 1e3:g} mm clear of them at its nodes (between "
+             "them the margin covers the",
+             " * motion), as scara_ocp plans a task with these keep_out:"]
+    lines += [f" *   keep_out[{k}]: the {zone.describe()}" for k, zone in enumerate(zones)]
+    lines += [" * A pick, place or stop inside one is invalid input; a stop where the arm's",
+              " * body is inside one on both elbow branches is unreachable."]
+    return "\n".join(lines)
+
+
+def zone_data_lines(robot: Robot, zones: tuple, parts: np.ndarray, number) -> list[str]:
+    """The zones' part of ``<prefix>_planner_data.h`` (``number``: a C number)."""
+    lines = ["", "/* Keep-out zones (keep_out_planner.py), fixed at export time. */",
+             f"#define KEEP_OUT_ZONES {len(zones)}",
+             f"#define KEEP_OUT_MARGIN {number(KEEP_OUT_MARGIN_M)}"]
+    if not zones:
+        return lines
+    lines += [f"#define KEEP_OUT_ROWS_PER_NODE {len(parts)}",
+              "static const char *const KEEP_OUT_DESCRIPTION[KEEP_OUT_ZONES] = {"
+              + ", ".join(f'"{zone.describe()}"' for zone in zones) + "};",
+              f"static const char *const KEEP_OUT_PART[{robot.n_joints + 1}] = {{"
+              + ", ".join(f'"{body_part(k, robot.joint_names)}"'
+                          for k in range(robot.n_joints + 1)) + "};",
+              "static const int KEEP_OUT_ROW_PART[KEEP_OUT_ROWS_PER_NODE][2] = {"
+              + ", ".join(f"{{{z}, {p}}}" for z, p in parts) + "};"]
+    return lines
+
+
+__all__ = ["add_rows", "checked_zones", "read_keep_out_file", "zone_data_lines", "zone_functions",
+           "zones_comment"]

@@ -1,0 +1,238 @@
+"""Tests of scara_ocp.export.keep_out_planner: keep-out zones in the C planner.
+
+Without a compiler: the generated distance and clearance functions the C checks call
+equal the library's exact geometry (``signed_distance``, ``clearances``) within the rows'
+smoothing, row by row mapped to the zone and body part ``clearances`` names; a bad zone
+(in Python or in a ``--keep-out`` file) is refused at export with one line naming the
+field.
+
+Compiled (the irb910sc's planner exported at N = 20 with a column in the standard
+cycle's way and a wall across the back of its workspace; the one build of this module):
+its durations equal the library's ``time_optimal`` of the same task with those zones,
+from the same poly4567 guess; its samples pass the Python verification, the clearance
+included, where the plan without zones goes through the column; a task the wall blocks
+is a non-zero status, as in Python; a stop in a zone and a body in a zone at a stop are
+refused as the library refuses them. (Whole cycles with zones are not built here: a
+second pair of NLPs would double the build.)
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import scara_ocp
+from scara_ocp.errors import InvalidArgument
+from scara_ocp.export.keep_out_planner import read_keep_out_file, zone_functions
+from scara_ocp.export.planner import export_planner
+from scara_ocp.planning.keep_out import SMOOTHING_M, clearances
+from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
+from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
+from test_planner import (DURATION_RTOL, MISSING, N_TEST, VIOLATION_TOLERANCE, build,
+                          needs_compiler, parse, python_time_optimal, run_plan, run_raw)
+
+ROBOT = "irb910sc"
+# A column across the standard cycle's transfer (x = 0.35 m, y from -0.15 to 0.15 m; the
+# plan without zones bows out to x = 0.36 m, the tool at 0.13 m), lower than the arm's
+# links (0.2 m, less their radius): the tool must go round or over it (on this robot at
+# no cost in time: axis1 sets T*, the other joints have slack). And a
+# wall along -y from 0.3 m out, where the upper arm (0.4 m) would be at axis1 = -90 deg:
+# a move from one side of it to the other would need axis1 beyond its range.
+ZONES = (scara_ocp.Cylinder((0.38, 0.0), 0.03, (0.0, 0.15)),
+         scara_ocp.Box((-0.01, -2.0, -1.0), (0.01, -0.3, 2.0)))
+ACROSS_THE_WALL = scara_ocp.PickAndPlace((-0.35, -0.3, 0.05), (0.35, -0.3, 0.05))
+# The rows' distances are smooth, sqrt(d² + ε²): within a few ε of the exact ones.
+SMOOTH_TOLERANCE = 4 * SMOOTHING_M
+# IPOPT holds the rows to its tolerance (1e-8 here), far below this.
+MARGIN_TOLERANCE = 1e-6
+
+
+def test_generated_checks_equal_the_library_geometry():
+    robot = scara_ocp.load_robot(ROBOT)
+    (distances, body), parts = zone_functions(robot, ZONES, "test")
+    rng = np.random.default_rng(2)
+    points = rng.uniform([-0.6, -0.6, -0.1], [0.6, 0.6, 0.4], (50, 3))
+    for point in points:
+        expected = [zone.signed_distance(point)[0] for zone in ZONES]
+        np.testing.assert_allclose(np.array(distances(point)).ravel(), expected,
+                                   atol=SMOOTH_TOLERANCE)
+    lower, upper = robot.limits.position.T
+    for q in rng.uniform(lower, upper, (20, robot.n_joints)):
+        rows = np.array(body(q)).ravel()
+        least = np.full((len(ZONES), robot.n_joints + 1), np.inf)
+        for (z, part), value in zip(parts, rows):
+            least[z, part] = min(least[z, part], value)
+        expected = clearances(ZONES, robot.link_vertices(q[None, :]),
+                              robot.description.link_radius)[0]
+        # Per zone the body's clearance and the part that sets it; the tool point's own.
+        # (A link's rows leave out its first point where it repeats the previous link's
+        # end, so a single link's minimum may exceed clearances'; the body's may not.)
+        np.testing.assert_allclose(least.min(axis=1), expected.min(axis=1),
+                                   atol=SMOOTH_TOLERANCE)
+        np.testing.assert_array_equal(least.argmin(axis=1), expected.argmin(axis=1))
+        np.testing.assert_allclose(least[:, -1], expected[:, -1], atol=SMOOTH_TOLERANCE)
+
+
+def test_export_refuses_what_is_not_a_zone(tmp_path):
+    robot = scara_ocp.load_robot(ROBOT)
+    with pytest.raises(ValueError, match=r"^keep_out\[1\]: expected a Cylinder or a Box, "
+                                         r"got 'column'$"):
+        export_planner(robot, tmp_path / "out", intervals=N_TEST,
+                       keep_out=(ZONES[0], "column"))
+    assert not (tmp_path / "out").exists()
+
+
+ZONE_FILES = {
+    "negative radius": ('[[keep_out]]\nshape = "cylinder"\ncenter = [0.4, 0.0]\nradius = -0.1\n'
+                        'z = [0.0, 0.5]\n',
+                        r"keep_out\[0\]\.radius: expected a positive length \(m\), got -0\.1"),
+    "missing field": ('[[keep_out]]\nshape = "box"\nmin = [0.0, 0.0, 0.0]\n',
+                      r"keep_out\[0\]\.max: missing required field"),
+    "unknown shape": ('[[keep_out]]\nshape = "sphere"\n',
+                      r'keep_out\[0\]\.shape: expected "cylinder" or "box", got \'sphere\''),
+    "min above max": ('[[task.keep_out]]\nshape = "box"\nmin = [0.0, 0.0, 0.5]\n'
+                      'max = [0.1, 0.1, 0.2]\n', r"task\.keep_out\[0\]\.min, max: expected min < max"),
+    "not a table": ('keep_out = [1.0]\n', r"keep_out\[0\]: expected a table, got 1\.0"),
+    "no zone": ('[keep]\n', r"keep_out: expected \[\[keep_out\]\] tables"),
+    "not TOML": ('[[keep_out]\n', r"malformed TOML"),
+}
+
+
+@pytest.mark.parametrize("case", ZONE_FILES, ids=list(ZONE_FILES))
+def test_a_bad_keep_out_file_is_one_line_naming_the_field(tmp_path, case):
+    text, message = ZONE_FILES[case]
+    path = tmp_path / "zones.toml"
+    path.write_text(text)
+    with pytest.raises(InvalidArgument, match=message) as error:
+        read_keep_out_file(path)
+    assert str(error.value).startswith(f"{path}: ") and "\n" not in str(error.value)
+
+
+def test_the_cli_refuses_a_bad_keep_out_file_before_exporting(tmp_path):
+    path = tmp_path / "zones.toml"
+    path.write_text(ZONE_FILES["negative radius"][0])
+    run = subprocess.run([sys.executable, "-m", "scara_ocp.cli", "export-planner", "--robot",
+                          ROBOT, "--out", str(tmp_path / "out"), "--keep-out", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "keep_out[0].radius: expected a positive length" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_study_file_gives_its_zones(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('[task]\npick = [0.35, -0.15, 0.05]\n[[task.keep_out]]\nshape = "box"\n'
+                    'min = [-0.01, -2.0, -1.0]\nmax = [0.01, -0.3, 2.0]\n')
+    assert read_keep_out_file(path) == (ZONES[1],)
+
+
+# ------------------------------------------------------------------ compiled
+
+
+@pytest.fixture(scope="module")
+def fenced_planner(tmp_path_factory):
+    if MISSING:
+        pytest.skip(f"no {' or '.join(MISSING)} on PATH: the planner cannot be built")
+    robot = scara_ocp.load_robot(ROBOT)
+    export = export_planner(robot, tmp_path_factory.mktemp("planner") / "fenced",
+                            intervals=N_TEST, prefix="fenced", keep_out=ZONES)
+    build(export)
+    return robot, export
+
+
+@needs_compiler
+def test_the_header_states_the_zones(fenced_planner):
+    _, export = fenced_planner
+    assert export.keep_out == ZONES
+    header = (export.directory / "fenced_planner.h").read_text()
+    for k, zone in enumerate(ZONES):
+        assert f"keep_out[{k}]: the {zone.describe()}" in header
+
+
+def samples_trajectory(robot, columns) -> tuple[Trajectory, np.ndarray]:
+    """The motion ``plan --csv`` printed (constant jerk between the samples), and its q."""
+    names = robot.joint_names
+    t = columns["t"]
+    q, qd, qdd, tau = (np.column_stack([columns[f"{kind}_{name}"] for name in names])
+                       for kind in ("q", "qd", "qdd", "tau"))
+    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    return Trajectory(float(t[-1]), piecewise_constant_jerk(t, q, qd, qdd, jerk), t, tau), q
+
+
+@needs_compiler
+def test_duration_equals_python_with_the_zones(fenced_planner, tmp_path):
+    robot, export = fenced_planner
+    task = scara_ocp.standard_cycle(robot).with_(keep_out=ZONES)
+    run = run_plan(export, task, "--csv")
+    fastest = run_plan(export, task, "--minimum-time")
+    assert run.returncode == 0 and fastest.returncode == 0, run.stderr + fastest.stderr
+    duration, _, columns = parse(run, tmp_path)
+    expected, minimum = python_time_optimal(robot, task)
+    assert duration == pytest.approx(expected, rel=DURATION_RTOL)
+    assert parse(fastest, tmp_path)[0] == pytest.approx(minimum, rel=DURATION_RTOL)
+    trajectory, q = samples_trajectory(robot, columns)
+    report = scara_ocp.verify(robot, trajectory, robot.limits, simulate=False, mujoco=False,
+                              keep_out=ZONES)
+    assert report["max_limit_violation"] <= VIOLATION_TOLERANCE, report["violations"]
+    # The nodes keep the margin; between them the margin covers the motion (clearance
+    # measured on the 1 kHz resampling, as for the library's plans).
+    assert report["min_clearance_m"] > 0.0, report["clearance"]
+    nodes = clearances(ZONES, robot.link_vertices(q), robot.description.link_radius)
+    assert nodes.min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
+    # Without the zones the plan goes through the column: the C plan went round it.
+    free = task.with_(keep_out=())
+    warm = scara_ocp.plan_poly4567(robot, free.waypoints(robot), robot.limits)
+    unfenced = scara_ocp.solve_ocp(robot, free, robot.limits, scara_ocp.TimeOptimal(), warm,
+                                   scara_ocp.OcpSettings(intervals=N_TEST))
+    assert unfenced.ok, unfenced.message
+    through = scara_ocp.verify(robot, unfenced.trajectory, robot.limits, simulate=False,
+                               mujoco=False, keep_out=ZONES)
+    assert through["min_clearance_m"] < 0.0, through["clearance"]
+
+
+@needs_compiler
+def test_a_task_the_wall_blocks_is_a_status_as_in_python(fenced_planner):
+    robot, export = fenced_planner
+    task = ACROSS_THE_WALL.with_(keep_out=ZONES)
+    warm = scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    library = scara_ocp.solve_ocp(robot, task, robot.limits, scara_ocp.TimeOptimal(), warm,
+                                  scara_ocp.OcpSettings(intervals=N_TEST))
+    assert not library.ok
+    run = run_plan(export, ACROSS_THE_WALL)
+    # A status of the solve (4 solver failed, 5 infeasible, 6 iteration limit), not a crash
+    # (a signal is a negative return code) nor a refused input.
+    assert run.returncode in (4, 5, 6), (run.returncode, run.stderr)
+    assert len(run.stderr.strip().splitlines()) == 1, run.stderr
+    assert int(run.stdout.split()[-2]) == run.returncode
+
+
+@needs_compiler
+def test_a_stop_in_a_zone_is_refused(fenced_planner):
+    robot, export = fenced_planner
+    task = scara_ocp.standard_cycle(robot)
+    with pytest.raises(ValueError) as library:
+        task.with_(pick=(0.38, 0.0, 0.05), keep_out=ZONES)
+    run = run_plan(export, task.with_(pick=(0.38, 0.01, 0.05)))
+    assert run.returncode == 1
+    message = run.stderr.strip()
+    assert len(message.splitlines()) == 1 and "contains pick at [0.38, 0.01, 0.05] m" in message
+    assert str(library.value).split(" contains")[0] in message  # the zone, as the library
+
+
+@needs_compiler
+def test_a_body_in_a_zone_at_a_stop_is_refused(fenced_planner):
+    # The pick 2 cm from the column: the tool is outside, the quill around it is not, on
+    # either branch.
+    robot, export = fenced_planner
+    task = scara_ocp.standard_cycle(robot).with_(pick=(0.38, -0.05, 0.05))
+    with pytest.raises(scara_ocp.UnreachableError) as library:
+        task.with_(keep_out=ZONES).waypoints(robot)
+    run = run_plan(export, task)
+    assert run.returncode == 2
+    message = run.stderr.strip()
+    assert len(message.splitlines()) == 1
+    assert str(library.value).split(" (")[0] in message, (message, str(library.value))
