@@ -235,6 +235,12 @@ class MethodResult:
     warm_starts : FrozenMapping
         Per baseline the OCP was started from, the duration it reached (s) or its failure
         status; empty unless the study tried several.
+    solver_points : FrozenMapping
+        A successful multiple-shooting OCP's solution as the solver holds it, by
+        objective kind (``"time_optimal"`` and, once smoothed, ``"smooth_time_optimal"``):
+        :class:`scara_ocp.planning.ocp.neighbour.SolverPoint`. Given this result as its
+        warm start, a solve of the same structure for a neighbouring task starts from it
+        (variables and multipliers). Not written to ``summary.json``; empty otherwise.
     details : FrozenMapping
         Method-specific extras (binding limits, scaling factors, solver return status,
         grid sizes, ...), written to ``summary.json`` as they are; read-only all the way
@@ -271,6 +277,8 @@ class MethodResult:
     smoothing: SmoothingStage | None = None
     continuation: tuple[ContinuationStage, ...] = ()
     warm_starts: Mapping[str, float | str] = field(default_factory=dict)
+    solver_points: Mapping[str, Any] = field(default_factory=dict, repr=False,
+                                             compare=False)
 
     def __post_init__(self) -> None:
         try:
@@ -281,7 +289,7 @@ class MethodResult:
         if not isinstance(self.message, str):
             raise InvalidArgument(f"{self.method}: message: expected a str, got "
                                   f"{self.message!r:.80}")
-        for name in ("details", "verification", "warm_starts"):
+        for name in ("details", "verification", "warm_starts", "solver_points"):
             if not isinstance(getattr(self, name), Mapping):
                 raise InvalidArgument(f"{self.method}: {name}: expected a mapping, got "
                                       f"{getattr(self, name)!r:.80}")
@@ -299,6 +307,7 @@ class MethodResult:
             "details": FrozenMapping(self.details),
             "verification": FrozenMapping(self.verification),
             "warm_starts": FrozenMapping(self.warm_starts),
+            "solver_points": FrozenMapping(self.solver_points),
             "honours": tuple(self.honours),
             "continuation": tuple(self.continuation),
             "active_limits": None if self.active_limits is None else tuple(self.active_limits),

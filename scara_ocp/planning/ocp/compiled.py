@@ -102,8 +102,21 @@ def trusted_cache() -> Path:
     return directory
 
 
-def solver_options(settings: OcpSettings) -> dict:
-    """``casadi.nlpsol`` options for IPOPT from the settings.
+WARM_START_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7,
+                      "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+                      "warm_start_slack_bound_push": 1e-9,
+                      "warm_start_slack_bound_frac": 1e-9,
+                      "warm_start_mult_bound_push": 1e-9}
+"""IPOPT's options for a start from a neighbouring optimum's variables and multipliers
+(:mod:`.neighbour`): keep both as given, barely pushed off the bounds, and start the
+barrier small. On irb910sc tasks 2 cm from the standard cycle's place, at N = 100,
+μ₀ = 1e-7 took 3-5 iterations; 1e-5 took 7-10, and the variables alone (IPOPT's
+cold μ₀ and pushes) 16-19, against 41-44 from poly4567 (benchmarks/README.md)."""
+
+
+def solver_options(settings: OcpSettings, warm: bool = False) -> dict:
+    """``casadi.nlpsol`` options for IPOPT from the settings; with ``warm``, those of a
+    start from a neighbour's variables and multipliers (:data:`WARM_START_OPTIONS`).
 
     On multiple shooting (one leg or a whole cycle), ``fast_step_computation``: IPOPT
     takes each step from its MUMPS solve without computing the residual to check it. On
@@ -119,6 +132,8 @@ def solver_options(settings: OcpSettings) -> dict:
              "mu_strategy": "adaptive"}
     if settings.transcription == "multiple_shooting":
         ipopt["fast_step_computation"] = "yes"
+    if warm:
+        ipopt.update(WARM_START_OPTIONS)
     return {"ipopt": ipopt, "print_time": settings.verbose}
 
 
@@ -164,7 +179,8 @@ def _generator_options(transcription, solver: str) -> dict:
     return {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False}
 
 
-def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, dict]:
+def shooting_solver(transcription, settings: OcpSettings,
+                    warm: bool = False) -> tuple[ca.Function, dict]:
     """The solver of a multiple-shooting transcription, and how it was obtained.
 
     IPOPT, or fatrop (``settings.solver == "fatrop"``) with its stage structure detected
@@ -177,6 +193,8 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
     transcription : scara_ocp.planning.ocp.multiple_shooting.Transcription
     settings : OcpSettings
         ``solver`` is "ipopt" or "fatrop" ("auto" is resolved by the caller).
+    warm : bool
+        IPOPT with :data:`WARM_START_OPTIONS` (the same compiled library).
 
     Returns
     -------
@@ -189,7 +207,7 @@ def shooting_solver(transcription, settings: OcpSettings) -> tuple[ca.Function, 
     """
     name = settings.solver
     options = fatrop_options(settings, transcription.equality, FATROP_MULTIPLE_SHOOTING) \
-        if name == "fatrop" else solver_options(settings)
+        if name == "fatrop" else solver_options(settings, warm)
     key = (transcription.structure.fingerprint(), name, repr(sorted(_flatten(options))),
            settings.compile)
     if key in _SOLVERS:
@@ -367,5 +385,5 @@ def _flatten(options: dict, prefix: str = ""):
 
 
 __all__ = ["CACHE_ENV", "COMPILER_FLAGS", "FATROP_COLLOCATION", "FATROP_MULTIPLE_SHOOTING",
-           "cache_directory", "clear_process_cache", "compiled_library", "fatrop_options",
-           "shooting_solver", "solver_options"]
+           "WARM_START_OPTIONS", "cache_directory", "clear_process_cache", "compiled_library",
+           "fatrop_options", "shooting_solver", "solver_options"]

@@ -42,8 +42,8 @@ from ...model.drives import (drive_limits, envelope_joints, limited_kinds,
 from ...model.robot import Robot
 from ..task import PickAndPlace
 from ..trajectory import Trajectory, piecewise_constant_jerk
-from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band, yaw_steps,
-                               yaw_values)
+from .path_constraints import (YAW_STEPS, horizontal_joints, tool_rows, yaw_band,
+                               yaw_step_values, yaw_values)
 from .problem import OcpSettings
 from .shooting_stages import (ShootingStructure, build_nlp, middle_and_end, parameter_layout,
                               robot_model_text, simpson, stage_blocks, terminal_blocks)
@@ -163,19 +163,17 @@ class Transcription(StageLayout):
         n, s = self.n, self.scales
         carried = np.concatenate([np.asarray(phase_durations) / s["time"], end_yaws])
         lengths = np.diff(node_times(np.asarray(phase_durations), self.phases))
-        travel = 0.0
         heat = self._thermal_loads(q, qd, qdd, jerk, lengths)
+        steps = np.abs(yaw_step_values(self.robot, q[:-1], qd[:-1], qdd[:-1], jerk, lengths))
+        travel = np.concatenate([[0.0], np.cumsum(steps.sum(axis=1))])
         for k in range(self.intervals + 1):
             w[self._state_slice(k)] = np.concatenate(
-                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried, [travel],
-                 heat[k]])
+                [q[k], qd[k] / s["velocity"], qdd[k] / s["acceleration"], carried,
+                 [travel[k]], heat[k]])
             if k < self.intervals:
-                steps = np.abs(np.array(yaw_steps(self.robot, q[k], qd[k], qdd[k], jerk[k],
-                                                  lengths[k])).ravel())
-                travel += steps.sum()
                 control = np.zeros(self.control_size)
                 control[:n] = jerk[k] / s["jerk"]
-                control[n:n + YAW_STEPS] = steps
+                control[n:n + YAW_STEPS] = steps[k]
                 w[self._control_slice(k)] = control
         return np.clip(w, self.lbx, self.ubx)
 

@@ -232,6 +232,33 @@ def yaw_steps(robot: Robot, q, qd, qdd, jerk, h, payload_mass=None):
     return ca.vertcat(*[ca.sin(yaws[j + 1] - yaws[j]) for j in range(YAW_STEPS)])
 
 
+_YAW_STEP_FUNCTIONS: "weakref.WeakKeyDictionary[Robot, ca.Function]" = \
+    weakref.WeakKeyDictionary()
+
+
+def yaw_step_values(robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                    jerk: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """(K, 3) :func:`yaw_steps` of K intervals at once, rad: the same expression as a
+    function of the robot's own payload, evaluated over the columns.
+
+    Parameters
+    ----------
+    q, qd, qdd, jerk : (K, n) ndarray
+        Each interval's start state and held jerk, SI.
+    h : (K,) ndarray
+        The intervals' lengths, s.
+    """
+    if robot not in _YAW_STEP_FUNCTIONS:
+        n = robot.n_joints
+        state = [ca.SX.sym(name, n) for name in ("q", "qd", "qdd", "jerk")]
+        length = ca.SX.sym("h")
+        _YAW_STEP_FUNCTIONS[robot] = ca.Function(
+            "yaw_steps", [*state, length], [yaw_steps(robot, *state, length)])
+    columns = [np.asarray(value, dtype=float).T for value in (q, qd, qdd, jerk)]
+    steps = _YAW_STEP_FUNCTIONS[robot](*columns, np.asarray(h, dtype=float)[None, :])
+    return np.array(steps).reshape(YAW_STEPS, -1).T
+
+
 def smooth_net_yaw(net):
     """``sqrt(net² + ε²) − ε`` (ε = :data:`NET_YAW_SMOOTHING`): a smooth |net| from below, rad."""
     return ca.sqrt(net**2 + NET_YAW_SMOOTHING**2) - NET_YAW_SMOOTHING

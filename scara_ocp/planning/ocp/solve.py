@@ -30,6 +30,7 @@ from .compiled import solver_options
 from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
+from .neighbour import neighbour_start, solver_points
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from .solver_status import FEASIBILITY_TOLERANCE, return_status, status_of
@@ -92,7 +93,8 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     if objective.minimises_time and result.ok:
         result = replace(result, minimum_time_s=result.duration)
         if objective.time_slack > 0 and transcription_of(settings).smooths:
-            result = _smooth(robot, task, limits, objective, result, settings)
+            result = _smooth(robot, task, limits, objective, result, settings,
+                             warm_start.solver_points)
     return result
 
 
@@ -107,11 +109,12 @@ def _solve_stage(robot, task, limits, objective, warm_start, settings,
 
 
 def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
-            settings: OcpSettings) -> MethodResult:
+            settings: OcpSettings, neighbour: Mapping) -> MethodResult:
     """Stage 2 of ``time_optimal``: the smoothest motion with ``T ≤ (1 + δ)·T*``.
 
-    Starts from the stage-1 optimum on the same grid, its end yaws fixed. If it fails,
-    the stage-1 optimum is returned, and its ``smoothing`` says why.
+    Starts from the stage-1 optimum on the same grid, its end yaws fixed, or first from
+    the ``neighbour``'s smoothing optimum (solver points by kind) when one fits. If it
+    fails, the stage-1 optimum is returned, and its ``smoothing`` says why.
     """
     minimum = fastest.duration
     if is_cycle(task):
@@ -124,7 +127,7 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         end_yaws = tuple(float(v) for v in yaw_values(robot, fastest.q[[0, -1]]))
         smooth = _solve_once(robot, task, limits,
                              SmoothTimeOptimal((1.0 + objective.time_slack) * minimum),
-                             fastest, settings, None, end_yaws)
+                             fastest, settings, None, end_yaws, neighbour)
     if not smooth.ok:
         return replace(fastest, smoothing=SmoothingStage(
             objective.time_slack, smooth.status, smooth.iterations, message=smooth.message),
@@ -140,6 +143,7 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
         smoothing=SmoothingStage(objective.time_slack, smooth.status, smooth.iterations,
                                  cost=smooth.cost),
         continuation=fastest.continuation,
+        solver_points={**fastest.solver_points, **smooth.solver_points},
         iterations=smooth.iterations + fastest.iterations,
         setup_time_s=smooth.setup_time_s + fastest.setup_time_s,
         solve_time_s=smooth.solve_time_s + fastest.solve_time_s,
@@ -211,7 +215,9 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
 
 
 def _solve_once(robot, task, limits, objective, warm_start, settings,
-                minimum_duration, end_yaws=None) -> MethodResult:
+                minimum_duration, end_yaws=None, points=None) -> MethodResult:
+    """One solve on one grid. ``points`` (by objective kind) are a neighbour's
+    :class:`~.neighbour.SolverPoint`; by default ``warm_start``'s own."""
     started = time.perf_counter()
     segments = np.asarray(warm_start.segment_durations_s, dtype=float)
     if segments.size != 3:
@@ -224,7 +230,10 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     if end_yaws is None:
         end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
     method = transcription_of(settings)
-    transcription = method.build(robot, task, limits, objective, settings, time_scale=target,
+    # A neighbour's optimum is used in its own scaling (SolverPoint.time_scale).
+    point = (points or warm_start.solver_points).get(objective.kind)
+    transcription = method.build(robot, task, limits, objective, settings,
+                                 time_scale=target if point is None else point.time_scale,
                                  end_yaws=end_yaws)
     add_keep_out_rows(transcription, robot, task.keep_out)
     stretch = target / baseline_duration
@@ -235,19 +244,21 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     if transcription.parameters is not None:
         arguments["p"] = transcription.parameters
     setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
-    attempts, skipped = _solvers_to_try(settings, task, objective)
-    for name in attempts:
+    names, skipped = _solvers_to_try(settings, task, objective)
+    attempts = _attempts(names, arguments, neighbour_start(transcription, robot, task, point))
+    for name, warm, start in attempts:
         # Keep-out rows are added after the build: no cached solver has them.
         solver, solver_info = method.solver(transcription, replace(settings, solver=name),
-                                            augmented=bool(task.keep_out))
+                                            augmented=bool(task.keep_out), warm=warm)
         setup_time += time.perf_counter() - started
         started = time.perf_counter()
+        label = f"{name} from the neighbour's optimum" if warm else name
         try:
-            solution = solver(**arguments)
+            solution = solver(**start)
         except RuntimeError as error:  # a solver's exception: the next one may still solve
-            if name == attempts[-1]:
+            if (name, warm) == attempts[-1][:2]:
                 raise
-            fallback = f"{name} raised: {(str(error).strip().splitlines() or ['?'])[-1][:200]}"
+            fallback = f"{label} raised: {(str(error).strip().splitlines() or ['?'])[-1][:200]}"
             solve_time += time.perf_counter() - started
             started = time.perf_counter()
             continue
@@ -257,10 +268,10 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         violation = _violations(transcription, g)
         worst = max(violation.values(), default=0.0)
         status = status_of(name, stats, worst)
-        if status == "ok" or name == attempts[-1]:
+        if status == "ok" or (name, warm) == attempts[-1][:2]:
             break
         spent_iterations += int(stats.get("iter_count", -1))
-        fallback = (f"{name} stopped with {return_status(name, stats)} ({status}) after "
+        fallback = (f"{label} stopped with {return_status(name, stats)} ({status}) after "
                     f"{int(stats.get('iter_count', -1))} iterations")
         started = time.perf_counter()
     fallback = fallback or skipped
@@ -271,6 +282,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "solver": name, "transcription": settings.transcription,
         **({"fallback": fallback} if fallback else {}),
         "return_status": return_status(name, stats),
+        **({"start": "the neighbour's optimum and multipliers"} if warm else {}),
         "max_constraint_violation": worst,
         "variables": int(transcription.lbx.size),
         "constraints": int(transcription.lbg.size),
@@ -283,14 +295,29 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     facts = {"honours": transcription.honours, "segment_durations_s": phase_durations,
              "warm_start": warm_start.method, "active_limits": active}
     if status == "ok":
-        message = (f"{name} converged in {int(stats.get('iter_count', -1))} iterations"
-                   + (f" ({fallback}: IPOPT from the same warm start)" if fallback else "")
+        facts["solver_points"] = solver_points(transcription, solution, objective.kind)
+        then = label if warm else f"{name} from {warm_start.method}'s motion"
+        message = (f"{label} converged in {int(stats.get('iter_count', -1))} iterations"
+                   + (f" ({fallback}; then {then})" if fallback else "")
                    + "; binding: " + (", ".join(active) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
                             setup_time, solve_time, details, **facts)
     message = _diagnosis(objective, status, details, active, violation, minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, **_failed_facts(facts))
+
+
+def _attempts(names: tuple[str, ...], arguments: dict,
+              neighbour: dict | None) -> list[tuple[str, bool, dict]]:
+    """``(solver, warm, arguments)`` in turn: each solver from the warm start's motion,
+    preceded for IPOPT by a start from the neighbour's optimum and multipliers when one
+    fits (:func:`~.neighbour.neighbour_start`; fatrop takes no multipliers)."""
+    attempts = []
+    for name in names:
+        if name == "ipopt" and neighbour is not None:
+            attempts.append((name, True, {**arguments, **neighbour}))
+        attempts.append((name, False, arguments))
+    return attempts
 
 
 def _solvers_to_try(settings: OcpSettings, task,

@@ -67,10 +67,12 @@ class Transcription:
         """
         raise NotImplementedError
 
-    def solver(self, nlp: Any, settings: OcpSettings,
-               augmented: bool = False) -> tuple[ca.Function, dict]:
+    def solver(self, nlp: Any, settings: OcpSettings, augmented: bool = False,
+               warm: bool = False) -> tuple[ca.Function, dict]:
         """``(solver, info)`` for an NLP of :meth:`build`; ``augmented`` when rows were
-        added to it after the build (keep-out zones), so that no cached solver fits."""
+        added to it after the build (keep-out zones), so that no cached solver fits;
+        ``warm``: IPOPT to start from given variables and multipliers
+        (:data:`.compiled.WARM_START_OPTIONS`)."""
         raise NotImplementedError
 
 
@@ -89,10 +91,10 @@ class MultipleShooting(Transcription):
         return build_multiple_shooting(robot, task, limits, objective, settings,
                                        time_scale=time_scale, end_yaws=end_yaws)
 
-    def solver(self, nlp, settings, augmented=False):
+    def solver(self, nlp, settings, augmented=False, warm=False):
         if not augmented:
-            return shooting_solver(nlp, settings)
-        return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings)), _symbolic()
+            return shooting_solver(nlp, settings, warm)
+        return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings, warm)), _symbolic()
 
 
 class Collocation(Transcription):
@@ -105,7 +107,7 @@ class Collocation(Transcription):
         return build_collocation(robot, task, limits, objective, settings,
                                  time_scale=time_scale, end_yaws=end_yaws)
 
-    def solver(self, nlp, settings, augmented=False):
+    def solver(self, nlp, settings, augmented=False, warm=False):
         if settings.solver == "ipopt":
             return ca.nlpsol("ocp", "ipopt", nlp.nlp, solver_options(settings)), _symbolic()
         options = fatrop_options(settings, nlp.equality, FATROP_COLLOCATION)

@@ -1,0 +1,142 @@
+"""Start an OCP from a neighbouring task's optimum: what a controller that plans
+successive picks has at hand.
+
+A multiple-shooting solve keeps its solution in the solver's own terms, a
+:class:`SolverPoint`: the scaled variables and both multipliers, and the structure of
+the NLP they belong to. A later solve of the same structure (the same robot file, grid,
+objective and rows; any pick, place, lift and payload, which are parameters) starts from
+it: the variables moved onto the new task's ends (:func:`moved_nodes`) and the
+multipliers as they are, with IPOPT told to keep them (``compiled.WARM_START_OPTIONS``).
+On the irb910sc that takes IPOPT from 41-44 iterations to 3-5 for a place moved by up to
+2 cm (benchmarks/README.md, "Successive picks").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model.robot import Robot
+from ..task import PickAndPlace
+
+END_TOLERANCE = 1e-9
+"""m, how close the moved end configurations bring the tool to the new pick and place;
+a neighbour whose ends cannot be moved that close (out of reach) is not used."""
+NEWTON_STEPS = 8
+"""Gauss-Newton steps of :func:`moved_configuration`, each a least-norm joint step."""
+
+
+@dataclass(frozen=True, eq=False)
+class SolverPoint:
+    """An NLP's solution as the solver holds it.
+
+    Attributes
+    ----------
+    structure : tuple
+        What makes two NLPs the same: the multiple-shooting structure's fingerprint
+        (robot file, grid, objective, the formulation's code) and the numbers of
+        variables and rows (keep-out rows are appended after the build).
+    time_scale : float
+        s, the typical duration the NLP was scaled with: a solve that starts from this
+        point is scaled the same, so that its variables and multipliers mean the same.
+    x : (n_x,) ndarray
+        The scaled variables.
+    lam_x : (n_x,) ndarray
+        The multipliers of the variable bounds.
+    lam_g : (n_g,) ndarray
+        The multipliers of the rows.
+    """
+
+    structure: tuple
+    time_scale: float
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+def structure_of(transcription) -> tuple | None:
+    """:attr:`SolverPoint.structure` of a transcription, or None when it has no
+    multiple-shooting structure (collocation)."""
+    structure = getattr(transcription, "structure", None)
+    if structure is None:
+        return None
+    return (structure.fingerprint(), int(transcription.lbx.size),
+            int(transcription.lbg.size))
+
+
+def solver_points(transcription, solution, kind: str) -> dict[str, SolverPoint]:
+    """``{kind: point}``, the :class:`SolverPoint` of ``solution`` (an ``nlpsol``'s
+    output) for :attr:`MethodResult.solver_points`; empty without a structure."""
+    structure = structure_of(transcription)
+    if structure is None:
+        return {}
+    time_scale = float(transcription.scales["time"])
+    return {kind: SolverPoint(structure, time_scale, *(np.array(solution[key], dtype=float).ravel()
+                                           for key in ("x", "lam_x", "lam_g")))}
+
+
+def neighbour_start(transcription, robot: Robot, task: PickAndPlace,
+                    point: SolverPoint | None) -> dict | None:
+    """``x0``, ``lam_x0`` and ``lam_g0`` for ``transcription`` from ``point``, or None
+    when ``point`` is of another structure, not finite, or its ends cannot be moved onto
+    ``task``'s."""
+    if point is None or point.structure != structure_of(transcription):
+        return None
+    if not all(np.isfinite(v).all() for v in (point.x, point.lam_x, point.lam_g)):
+        return None
+    x0 = moved_nodes(transcription, robot, task, point.x)
+    if x0 is None:
+        return None
+    return {"x0": x0, "lam_x0": point.lam_x, "lam_g0": point.lam_g}
+
+
+def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
+                x: np.ndarray) -> np.ndarray | None:
+    """The scaled variables ``x`` of a neighbour's optimum, moved to start at ``task``'s
+    pick and end at its place.
+
+    Each end configuration moves by the least-norm joint step that brings the tool onto
+    the new point with the same yaw (:func:`moved_configuration`); the motion in between
+    moves by the blend of the two steps, ``Δ(s) = Δ₀ + b(s)(Δ₁ − Δ₀)`` with the 4-5-6-7
+    polynomial ``b`` of the normalised time ``s``, so that it stays at rest at both ends
+    and its velocities, accelerations and jerks change by the blend's derivatives. The
+    phase durations and end yaws are kept.
+
+    Returns
+    -------
+    (n_x,) ndarray or None
+        None when an end cannot be moved within :data:`END_TOLERANCE`.
+    """
+    nodes = transcription.unpack(x)
+    t, q = nodes["t"], nodes["q"]
+    starts = [moved_configuration(robot, q[index], target)
+              for index, target in ((0, task.pick), (-1, task.place))]
+    if any(step is None for step in starts):
+        return None
+    first, last = (moved - q[index] for moved, index in zip(starts, (0, -1)))
+    duration = float(t[-1])
+    s = t / duration
+    blend = (35 * s**4 - 84 * s**5 + 70 * s**6 - 20 * s**7)[:, None]
+    rate = ((140 * s**3 - 420 * s**4 + 420 * s**5 - 140 * s**6) / duration)[:, None]
+    curvature = ((420 * s**2 - 1680 * s**3 + 2100 * s**4 - 840 * s**5)
+                 / duration**2)[:, None]
+    change = last - first
+    qdd = nodes["qdd"] + curvature * change
+    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    return transcription.pack(q + first + blend * change, nodes["qd"] + rate * change, qdd,
+                              jerk, nodes["phase_durations"], nodes["end_yaws"])
+
+
+def moved_configuration(robot: Robot, q: np.ndarray, target) -> np.ndarray | None:
+    """(n,) the configuration nearest ``q`` (least-norm steps) whose tool is at
+    ``target`` (3,) m with ``q``'s yaw, or None if the steps do not get within
+    :data:`END_TOLERANCE`."""
+    q = np.array(q, dtype=float)
+    target = np.asarray(target, dtype=float)
+    for _ in range(NEWTON_STEPS):
+        error = np.concatenate([[0.0], target - robot.fk(q)[0]])
+        if np.max(np.abs(error)) <= END_TOLERANCE:
+            return q
+        q = q + np.linalg.pinv(robot.reduced_jacobian(q)) @ error
+    return q if np.max(np.abs(target - robot.fk(q)[0])) <= END_TOLERANCE else None
