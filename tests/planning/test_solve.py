@@ -197,3 +197,19 @@ def test_a_failed_solve_with_nan_durations_is_still_a_result():
     assert result.warm_start == "poly4567"
     finite = dict(facts, segment_durations_s=[0.1, 0.2, 0.1], leg_durations_s=[0.4])
     assert _failed_facts(finite) == finite
+
+
+def test_an_ipopt_options_file_in_the_working_directory_is_not_read(tmp_path, monkeypatch,
+                                                                     seed_case):
+    # IPOPT reads ./ipopt.opt by default: whoever can write the working directory could
+    # cap the iterations or have IPOPT write a log file there. The library reads none.
+    # IPOPT reads the file when the solver is made: a grid no other test uses, so that
+    # it is made here.
+    (tmp_path / "ipopt.opt").write_text("max_iter 1\noutput_file ipopt.log\n")
+    monkeypatch.chdir(tmp_path)
+    robot, task, base, _ = seed_case
+    result = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
+                       OcpSettings(intervals=17))
+    assert result.ok, result.message
+    assert result.iterations > 1
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["ipopt.opt"]

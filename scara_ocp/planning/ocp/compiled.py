@@ -102,6 +102,12 @@ def trusted_cache() -> Path:
     return directory
 
 
+NO_OPTIONS_FILE = {"option_file_name": ""}
+"""IPOPT reads ``ipopt.opt`` from the working directory unless told otherwise: a file that
+anyone who can write there could leave to change the solve (``max_iter 1``) or to have
+IPOPT write its log wherever the user may write (``output_file``). Every IPOPT of the
+library and of the exported C planner reads no file."""
+
 WARM_START_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7,
                       "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
                       "warm_start_slack_bound_push": 1e-9,
@@ -126,10 +132,12 @@ def solver_options(settings: OcpSettings, warm: bool = False) -> dict:
     the default's (benchmarks/README.md, "IPOPT options and the smoothing stage's start").
     It was not measured on collocation, which keeps IPOPT's default. Either way a solve
     is ``ok`` only if every row holds to ``solve.FEASIBILITY_TOLERANCE``.
+
+    No options file (:data:`NO_OPTIONS_FILE`).
     """
     ipopt = {"tol": settings.tolerance, "max_iter": settings.max_iterations,
              "print_level": 5 if settings.verbose else 0, "sb": "yes",
-             "mu_strategy": "adaptive"}
+             "mu_strategy": "adaptive", **NO_OPTIONS_FILE}
     if settings.transcription == "multiple_shooting":
         ipopt["fast_step_computation"] = "yes"
     if warm:
@@ -176,7 +184,7 @@ def _generator_options(transcription, solver: str) -> dict:
     if solver == "fatrop":
         return {**_fatrop_structure(transcription.equality), "print_time": False,
                 "fatrop": {"print_level": 0}}
-    return {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False}
+    return {"ipopt": {"print_level": 0, "sb": "yes", **NO_OPTIONS_FILE}, "print_time": False}
 
 
 def shooting_solver(transcription, settings: OcpSettings,
@@ -385,5 +393,5 @@ def _flatten(options: dict, prefix: str = ""):
 
 
 __all__ = ["CACHE_ENV", "COMPILER_FLAGS", "FATROP_COLLOCATION", "FATROP_MULTIPLE_SHOOTING",
-           "WARM_START_OPTIONS", "cache_directory", "clear_process_cache", "compiled_library",
-           "fatrop_options", "shooting_solver", "solver_options"]
+           "NO_OPTIONS_FILE", "WARM_START_OPTIONS", "cache_directory", "clear_process_cache",
+           "compiled_library", "fatrop_options", "shooting_solver", "solver_options"]
