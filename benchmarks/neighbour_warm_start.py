@@ -36,6 +36,15 @@ PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 STAGES = {"stage 1": TimeOptimal(time_slack=0.0), "both": TimeOptimal()}
 
 
+def neighbour_tasks(standard, count: int, shift: float) -> list:
+    """``count`` copies of ``standard`` with the place moved by up to ``shift`` m in x and
+    y (a fixed seed: the same tasks in every run and in c_planner_next.py)."""
+    rng = np.random.default_rng(1)
+    return [standard.with_(place=tuple(np.array(standard.place)
+                                       + np.append(rng.uniform(-shift, shift, 2), 0.0)))
+            for _ in range(count)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=6)
@@ -61,10 +70,7 @@ def main() -> None:
             iterations = {start: [] for start in starts}
             seconds = {start: [] for start in starts}
             gaps = []
-            rng = np.random.default_rng(1)
-            for _ in range(args.tasks):
-                shift = np.append(rng.uniform(-args.shift, args.shift, 2), 0.0)
-                task = standard.with_(place=tuple(np.array(standard.place) + shift))
+            for task in neighbour_tasks(standard, args.tasks, args.shift):
                 results = {}
                 for start, warm_start in starts.items():
                     began = time.perf_counter()

@@ -7,7 +7,9 @@ the CasADi wheel (its path found now, set as the rpath), so that neither needs P
 ``<prefix>_planner.h``
     The API: ``int <prefix>_plan(const double pick[3], const double place[3], double lift,
     double payload, <prefix>_plan_result *out)`` (both stages of ``time_optimal``),
-    ``<prefix>_plan_minimum_time`` (stage 1 only), the result struct and the status codes.
+    ``<prefix>_plan_minimum_time`` (stage 1 only), ``<prefix>_plan_next`` (successive
+    picks: each from the previous plan's optimum, kept in a ``<prefix>_plan_memory``;
+    :mod:`scara_ocp.planning.ocp.neighbour`), the result struct and the status codes.
 ``<prefix>_planner.c``
     The closed-form IK, the poly4567 initial guess (with a robot's drives), the bounds,
     the solver calls and the unpacking (hand-written, ``scara_ocp/export/planner_c/``).
@@ -17,7 +19,8 @@ the CasADi wheel (its path found now, set as the rpath), so that neither needs P
 ``<prefix>_nlp.c``, ``<prefix>_nlp.h``
     CasADi's C of the library's own multiple-shooting NLP of stage 1 (its mapped stage
     functions, derivatives and IPOPT call) and of the small functions the guess calls
-    (inverse dynamics, friction, yaw steps, thermal step).
+    (inverse dynamics, friction, yaw steps, thermal step, the Newton step of the moved
+    ends), and a switch per memory slot to IPOPT's warm-start options.
 ``<prefix>_smooth_nlp.c``, ``<prefix>_smooth_nlp.h``
     The same for the smoothing stage's NLP (``T ≤ (1 + δ)·T*``, end yaws fixed).
 ``plan.c``, ``Makefile``
@@ -49,8 +52,9 @@ from ..errors import ScaraOcpError
 from ..model.ik.scara_layout import detect_planar_scara
 from ..model.drives import rated_torque_ratios_squared, thermal_joints
 from ..model.robot import Robot
-from ..planning.ocp.compiled import solver_options
+from ..planning.ocp.compiled import WARM_START_OPTIONS, solver_options
 from ..planning.ocp.cycle import leg_settings
+from ..planning.ocp.neighbour import newton_step_function
 from ..planning.ocp.path_constraints import YAW_STEPS, yaw_steps
 from ..planning.ocp.problem import OcpSettings
 from ..planning.ocp.shooting_stages import middle_and_end, simpson
@@ -289,7 +293,9 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
                         ["q", "qd", "qdd", "jerk", "h"], ["steps"], {"cse": True})
     functions = [_dense(f"{prefix}_plan_inverse_dynamics", dynamics),
                  _dense(f"{prefix}_plan_friction", friction), steps,
-                 _thermal_step(robot, f"{prefix}_plan_thermal_step", q, qd, qdd, jerk, h, mass)]
+                 _thermal_step(robot, f"{prefix}_plan_thermal_step", q, qd, qdd, jerk, h, mass),
+                 # plan_next's end configurations (neighbour.moved_configuration).
+                 _dense(f"{prefix}_plan_newton_step", newton_step_function(robot))]
     if zones:
         functions += zone_functions(robot, zones, prefix)[0]
     _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription.symbolic(),
@@ -334,15 +340,44 @@ def _write_solver(stem: str, name: str, settings: OcpSettings, nlp: dict, folder
         raise ScaraOcpError(f"export-planner: CasADi {ca.__version__}'s generated solver "
                             f"does not keep one IPOPT memory array as expected (found "
                             f"{len(memories)}); the planner cannot read IPOPT's status")
+    solves = text.count("  casadi_ipopt_solve(d);\n")
+    if solves != 1:
+        raise ScaraOcpError(f"export-planner: CasADi {ca.__version__}'s generated solver "
+                            f"does not call IPOPT once as expected (found {solves}); the "
+                            f"planner cannot start it from a neighbour's optimum")
+    warm = f"{name}_add_warm_options"
+    text = text.replace("  casadi_ipopt_solve(d);\n",
+                        f"  {warm}(d - {memories[0]}, d->ipopt);\n  casadi_ipopt_solve(d);\n")
     preamble = ("/* CasADi's generated code. Its IPOPT callbacks must take every argument of\n"
                 " * IPOPT's signatures, used or not: the one warning silenced here. */\n"
-                "#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n")
+                "#pragma GCC diagnostic ignored \"-Wunused-parameter\"\n"
+                "#include <stddef.h>\n#include <coin-or/IpStdCInterface.h>\n"
+                f"static void {warm}(ptrdiff_t memory, IpoptProblem problem);\n")
+    options = "".join(_ipopt_option_call(key, value)
+                      for key, value in WARM_START_OPTIONS.items())
     accessor = (f"\n/* Added by scara_ocp's export-planner: IPOPT's ApplicationReturnStatus "
                 f"of the last solve\n * in a memory slot of {name}. */\n"
                 f"int {name}_return_status(int memory);\n"
                 f"int {name}_return_status(int memory) {{\n"
-                f"  return (int) {memories[0]}[memory].status;\n}}\n")
+                f"  return (int) {memories[0]}[memory].status;\n}}\n"
+                f"\n/* Added by scara_ocp's export-planner: whether the next solve in a memory "
+                f"slot starts\n * from given multipliers (compiled.WARM_START_OPTIONS). */\n"
+                f"static int {name}_warm[CASADI_MAX_NUM_THREADS];\n"
+                f"void {name}_set_warm(int memory, int warm);\n"
+                f"void {name}_set_warm(int memory, int warm) {{\n"
+                f"  {name}_warm[memory] = warm;\n}}\n"
+                f"static void {warm}(ptrdiff_t memory, IpoptProblem problem) {{\n"
+                f"  if (!{name}_warm[memory]) return;\n{options}}}\n")
     atomic_write_text(path, preamble + text + accessor)
+
+
+def _ipopt_option_call(key: str, value) -> str:
+    """The C call that sets one IPOPT option of the generated solver."""
+    if isinstance(value, str):
+        return f'  AddIpoptStrOption(problem, "{key}", "{value}");\n'
+    if isinstance(value, int):
+        return f'  AddIpoptIntOption(problem, "{key}", {value});\n'
+    return f'  AddIpoptNumOption(problem, "{key}", {c_number(value)});\n'
 
 
 def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
@@ -380,7 +415,8 @@ def _fields(robot: Robot, prefix: str, settings: OcpSettings, transcription,
 
 
 PLANNER_PARTS = {"inverse_kinematics": "planner_ik.c", "initial_guess": "planner_guess.c",
-                 "nlp_numbers": "planner_numbers.c", "keep_out": "planner_zones.c"}
+                 "nlp_numbers": "planner_numbers.c", "keep_out": "planner_zones.c",
+                 "neighbour": "planner_next.c"}
 """The parts of planner.c, each written in where planner.c names it (one C file, so
 that the data header's tables are defined once)."""
 

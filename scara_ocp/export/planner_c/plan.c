@@ -1,6 +1,7 @@
 /* plan: plan one pick and place with @prefix@_plan and print the result.
  *
  *   ./plan pick_x pick_y pick_z place_x place_y place_z lift payload [--csv] [--minimum-time]
+ *   ./plan TASK TASK ... [--minimum-time]   (each TASK those 8 numbers)
  *
  * m, m, kg. With --csv the samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
@@ -11,6 +12,10 @@
  * (m, m, m, s, kg); '#' starts a comment. --csv then prints each leg's nodes with the
  * leg's index first. When the smoothing stage fails, the plan is stage 1's (status 0, as
  * in the library) and a line "plan: warning: ..." on stderr says why.
+ * Several tasks (up to MAX_TASKS) are planned in turn with one plan memory,
+ * @prefix@_plan_next: each from the previous one's optimum. One line per task,
+ * "duration_s status solve_ms neighbour_start"; the exit code is the first nonzero
+ * status. --csv takes one task.
  * Exit code: the planner's status (@prefix@_planner.h: 0 ok, 1 invalid input, 2 unreachable,
  * ...); a command line that does not parse is invalid input, 1.
  */
@@ -25,8 +30,10 @@ static const char *const JOINTS[@PREFIX@_N_JOINTS] = {@joint_names@};
 static const char *const UNITS[4][@PREFIX@_N_JOINTS] = {
   {@position_units@}, {@velocity_units@}, {@acceleration_units@}, {@effort_units@}};
 
+#define MAX_TASKS 64
+
 static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
-                            "[--csv] [--minimum-time]   (m, m, kg)"
+                            "[more tasks of 8 numbers] [--csv] [--minimum-time]   (m, m, kg)"
 #ifdef @PREFIX@_N_STOPS
                             "; or plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
                             "'periodic 0|1', one 'x y z dwell payload' line per stop)"
@@ -172,14 +179,41 @@ static int run_cycle(const char *path, int csv, int fastest)
 }
 #endif
 
+/* Plan count tasks in turn with one plan memory (@prefix@_plan_next); a line each. */
+static int run_tasks(const double *values, int count, int fastest)
+{
+  static @prefix@_plan_result result;
+  @prefix@_plan_memory *memory = @prefix@_plan_memory_new();
+  int k, status, first = @PREFIX@_PLAN_OK;
+  if (memory == NULL) {
+    fprintf(stderr, "plan: out of memory\n");
+    return @PREFIX@_PLAN_OUT_OF_MEMORY;
+  }
+  for (k = 0; k < count; ++k) {
+    const double *task = values + 8 * k;
+    status = fastest ? @prefix@_plan_next_minimum_time(memory, task, task + 3, task[6], task[7], &result)
+                     : @prefix@_plan_next(memory, task, task + 3, task[6], task[7], &result);
+    if (status != @PREFIX@_PLAN_OK) {
+      fprintf(stderr, "plan: task %d: %s: %s\n", k + 1, @prefix@_plan_status_name(status), result.message);
+      if (first == @PREFIX@_PLAN_OK) first = status;
+    } else if (!fastest && !result.smoothed) {
+      fprintf(stderr, "plan: task %d: warning: %s\n", k + 1, result.message);
+    }
+    printf("%.17g %d %.3f %d\n", result.duration_s, status, 1e3 * result.solve_time_s,
+           result.neighbour_start);
+  }
+  @prefix@_plan_memory_free(memory);
+  return first;
+}
+
 int main(int argc, char **argv)
 {
   const char *cycle = NULL;
   static const char *const FIELDS[8] = {"pick_x", "pick_y", "pick_z", "place_x", "place_y",
                                         "place_z", "lift", "payload"};
   static @prefix@_plan_result result;
-  const char *positional[8];
-  double values[8];
+  static const char *positional[8 * MAX_TASKS];
+  static double values[8 * MAX_TASKS];
   int csv = 0, fastest = 0, given = 0, k, status;
   for (k = 1; k < argc; ++k) {
     if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
@@ -204,10 +238,11 @@ int main(int argc, char **argv)
     } else if (strncmp(argv[k], "--", 2) == 0) {
       fprintf(stderr, "plan: unknown option '%s' (%s)\n", argv[k], USAGE);
       return 1;
-    } else if (given < 8) {
+    } else if (given < 8 * MAX_TASKS) {
       positional[given++] = argv[k];
     } else {
-      fprintf(stderr, "plan: expected 8 numbers, got more ('%s')\n", argv[k]);
+      fprintf(stderr, "plan: expected at most %d tasks of 8 numbers, got more ('%s')\n",
+              MAX_TASKS, argv[k]);
       return 1;
     }
   }
@@ -216,14 +251,30 @@ int main(int argc, char **argv)
             positional[0]);
     return 1;
   }
-  for (k = 0; k < given; ++k)
-    if (number(positional[k], FIELDS[k], &values[k]) != 0) return 1;
+  for (k = 0; k < given; ++k) {
+    char field[48];
+    if (given > 8) snprintf(field, sizeof field, "task %d: %s", k / 8 + 1, FIELDS[k % 8]);
+    else snprintf(field, sizeof field, "%s", FIELDS[k]);
+    if (number(positional[k], field, &values[k]) != 0) return 1;
+  }
 #ifdef @PREFIX@_N_STOPS
   if (cycle != NULL) return run_cycle(cycle, csv, fastest);
 #endif
-  if (given != 8) {
+  if (given < 8) {
     fprintf(stderr, "plan: expected 8 numbers, got %d (%s)\n", given, USAGE);
     return 1;
+  }
+  if (given % 8 != 0) {
+    fprintf(stderr, "plan: expected 8 numbers per task, got %d tasks and %d more (%s)\n",
+            given / 8, given % 8, USAGE);
+    return 1;
+  }
+  if (given > 8) {
+    if (csv) {
+      fprintf(stderr, "plan: --csv takes one task, got %d\n", given / 8);
+      return 1;
+    }
+    return run_tasks(values, given / 8, fastest);
   }
   status = fastest ? @prefix@_plan_minimum_time(values, values + 3, values[6], values[7], &result)
                    : @prefix@_plan(values, values + 3, values[6], values[7], &result);

@@ -16,6 +16,9 @@
  *      smoothest motion with T <= (1 + TIME_SLACK) T*, the end yaws fixed, from the
  *      stage-1 optimum (@prefix@_smooth_nlp.c); if it fails, the stage-1 motion is kept;
  *   7. the nodes' t, q, qd, qdd, the intervals' jerk and the efforts from the solution.
+ * @prefix@_plan_next does the same from a plan memory: each stage first from the
+ * previous plan's solution moved onto the new task (planner_next.c), then, if that does
+ * not converge, as above.
  * With drives, step 3 is plan_poly4567's with friction: the limits tightened by the drives,
  * the effort bound by bisection, the envelope and thermal stretches on a 1 kHz resampling.
  * Steps 2, 3 and 4 come from planner_ik.c, planner_guess.c and planner_numbers.c, written
@@ -40,6 +43,10 @@
  * keeps it there, unexported). */
 int @prefix@_plan_solver_return_status(int memory);
 int @prefix@_plan_smooth_solver_return_status(int memory);
+/* Appended there too: whether the next solve in a memory slot starts from given
+ * multipliers, with IPOPT's warm-start options (compiled.WARM_START_OPTIONS). */
+void @prefix@_plan_solver_set_warm(int memory, int warm);
+void @prefix@_plan_smooth_solver_set_warm(int memory, int warm);
 
 #define NJ @PREFIX@_N_JOINTS
 #define NI @PREFIX@_N_INTERVALS
@@ -173,7 +180,8 @@ static int work_alloc(struct work *work, const work_size *extra, int extra_count
   static const work_size SIZES[] = {
     @prefix@_plan_solver_work, @prefix@_plan_smooth_solver_work,
     @prefix@_plan_inverse_dynamics_work, @prefix@_plan_friction_work,
-    @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work
+    @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work,
+    @prefix@_plan_newton_step_work
 #if KEEP_OUT_ZONES > 0
     , @prefix@_plan_zone_distances_work, @prefix@_plan_body_clearances_work
 #endif
@@ -298,20 +306,23 @@ static double seconds_now(void)
   return (double) now.tv_sec + 1e-9 * (double) now.tv_nsec;
 }
 
-/* A generated solver: the function, its memory and IPOPT's status of a memory slot. */
+/* A generated solver: the function, its memory, IPOPT's status of a memory slot and the
+ * switch to its warm-start options. */
 struct solver {
   int (*solve)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
   int (*checkout)(void);
   void (*release)(int);
   int (*return_status)(int);
+  void (*set_warm)(int, int);
 };
 
 static const struct solver STAGE_ONE = {
   @prefix@_plan_solver, @prefix@_plan_solver_checkout, @prefix@_plan_solver_release,
-  @prefix@_plan_solver_return_status};
+  @prefix@_plan_solver_return_status, @prefix@_plan_solver_set_warm};
 static const struct solver SMOOTHING = {
   @prefix@_plan_smooth_solver, @prefix@_plan_smooth_solver_checkout,
-  @prefix@_plan_smooth_solver_release, @prefix@_plan_smooth_solver_return_status};
+  @prefix@_plan_smooth_solver_release, @prefix@_plan_smooth_solver_return_status,
+  @prefix@_plan_smooth_solver_set_warm};
 
 /* What one solve gave: a status of @prefix@_plan_status, with a message. */
 struct outcome {
@@ -320,10 +331,18 @@ struct outcome {
   char message[120];
 };
 
-/* One NLP's numbers, as its generated solver takes them. */
+/* The multipliers a solve starts from (a neighbour's, with IPOPT's warm-start options)
+ * and where it leaves its own; lam_x0 NULL: IPOPT's own start. */
+struct multipliers {
+  const double *lam_x0, *lam_g0;
+  double *lam_x, *lam_g;
+};
+
+/* One NLP's numbers, as its generated solver takes them; multipliers may be NULL. */
 struct nlp_numbers {
   const double *w0, *p, *lbx, *ubx, *lbg, *ubg;
   int rows;
+  const struct multipliers *multipliers;
 };
 
 /* Solve one NLP from numbers->w0 into x (scaled variables); the status as solve.py's
@@ -342,9 +361,13 @@ static void solve_numbers(const struct solver *solver, const struct nlp_numbers 
   work->arg[0] = problem->w0; work->arg[1] = problem->p;
   work->arg[2] = problem->lbx; work->arg[3] = problem->ubx;
   work->arg[4] = problem->lbg; work->arg[5] = problem->ubg;
-  work->arg[6] = NULL; work->arg[7] = NULL;
+  work->arg[6] = problem->multipliers ? problem->multipliers->lam_x0 : NULL;
+  work->arg[7] = problem->multipliers ? problem->multipliers->lam_g0 : NULL;
   work->res[0] = x; work->res[1] = &outcome->cost; work->res[2] = g;
-  work->res[3] = NULL; work->res[4] = NULL; work->res[5] = NULL;
+  work->res[3] = problem->multipliers ? problem->multipliers->lam_x : NULL;
+  work->res[4] = problem->multipliers ? problem->multipliers->lam_g : NULL;
+  work->res[5] = NULL;
+  solver->set_warm(memory, work->arg[6] != NULL);
   started = seconds_now();
   failed = solver->solve(work->arg, work->res, work->iw, work->w, memory);
   outcome->seconds = seconds_now() - started;
@@ -381,13 +404,15 @@ static void solve_numbers(const struct solver *solver, const struct nlp_numbers 
 }
 
 static void solve(const struct solver *solver, const struct problem *problem, struct work *work,
-                  double *x, double *g, struct outcome *outcome)
+                  const struct multipliers *multipliers, double *x, double *g,
+                  struct outcome *outcome)
 {
   struct nlp_numbers numbers;
   numbers.w0 = problem->w0; numbers.p = problem->p;
   numbers.lbx = problem->lbx; numbers.ubx = problem->ubx;
   numbers.lbg = problem->lbg; numbers.ubg = problem->ubg;
   numbers.rows = problem->rows;
+  numbers.multipliers = multipliers;
   solve_numbers(solver, &numbers, work, x, g, outcome);
 }
 
@@ -466,24 +491,92 @@ static void smoothing_problem(const double pick[3], const double place[3], doubl
        (const double (*)[NJ]) qdd, out->phase_durations_s, yaws, payload, work);
 }
 
-static int plan(const double pick[3], const double place[3], double lift, double payload,
-                int smooth, @prefix@_plan_result *out)
+@neighbour@
+
+/* What one stage needs to be solved, from the neighbour kept in a plan memory first. */
+struct stage_solve {
+  const struct solver *solver;
+  struct problem *problem, *near;  /* own start (poly4567 or stage 1's optimum); scratch */
+  struct kept_stage *kept;         /* NULL without a memory */
+  int stage_one;
+  double *x, *g, *lam_x, *lam_g;
+};
+
+/* Solve one stage: from the kept neighbour's solution when there is one, and if that does
+ * not converge from the stage's own start. Returns the problem solved; *neighbour 1 when
+ * that was the neighbour's start, and note says why the neighbour's did not converge. */
+static const struct problem *solve_stage(const struct stage_solve *stage, const double pick[3],
+                                         const double place[3], double lift, double payload,
+                                         struct work *work, struct outcome *outcome,
+                                         int *neighbour, char note[160])
 {
-  struct problem *problem;
+  struct multipliers multipliers;
+  multipliers.lam_x = stage->lam_x;
+  multipliers.lam_g = stage->lam_g;
+  *neighbour = 0;
+  note[0] = '\0';
+  if (stage->kept != NULL && stage->kept->valid) {
+    struct problem *near = stage->near;
+    if (stage->stage_one) {
+      double features[N_SMOOTHING_FEATURES];
+      task_features(pick, place, lift, payload, stage->kept->time_scale, NULL, features);
+      stage_one_numbers(features, near);
+      near->time_scale = stage->kept->time_scale;
+    } else {
+      memcpy(near, stage->problem, sizeof *near);
+    }
+    if (moved_start(stage->kept, pick, place, payload, near, work) == 0) {
+      multipliers.lam_x0 = stage->kept->lam_x;
+      multipliers.lam_g0 = stage->kept->lam_g;
+      solve(stage->solver, near, work, &multipliers, stage->x, stage->g, outcome);
+      if (outcome->status == @PREFIX@_PLAN_OK) {
+        *neighbour = 1;
+        return near;
+      }
+      snprintf(note, 160, "from the previous plan: %s", outcome->message);
+    } else {
+      snprintf(note, 160, "from the previous plan: its ends could not be moved onto this task's");
+    }
+  }
+  multipliers.lam_x0 = NULL;
+  multipliers.lam_g0 = NULL;
+  solve(stage->solver, stage->problem, work, &multipliers, stage->x, stage->g, outcome);
+  return stage->problem;
+}
+
+static int plan(const double pick[3], const double place[3], double lift, double payload,
+                int smooth, @prefix@_plan_memory *memory, @prefix@_plan_result *out)
+{
+  struct problem *problem, *near;
   struct work work = {0, 0, 0, 0};
   struct outcome outcome;
-  double *x = NULL, *g = NULL;
+  struct stage_solve stage;
+  const struct problem *solved;
+  double *x, *g, *lam_x, *lam_g;
+  char note[160];
+  int neighbour;
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);
   problem = malloc(sizeof *problem);
+  near = malloc(sizeof *near);
   x = malloc(sizeof(double) * N_VARIABLES);
   g = malloc(sizeof(double) * N_ROWS_MAX);
-  if (problem == NULL || x == NULL || g == NULL || work_alloc(&work, NULL, 0) != 0) {
+  lam_x = malloc(sizeof(double) * N_VARIABLES);
+  lam_g = malloc(sizeof(double) * N_ROWS_MAX);
+  if (problem == NULL || near == NULL || x == NULL || g == NULL || lam_x == NULL
+      || lam_g == NULL || work_alloc(&work, NULL, 0) != 0) {
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
     goto done;
   }
   if (set_up(pick, place, lift, payload, problem, &work, out) != 0) goto done;
-  solve(&STAGE_ONE, problem, &work, x, g, &outcome);
+  stage.solver = &STAGE_ONE;
+  stage.problem = problem;
+  stage.near = near;
+  stage.kept = memory != NULL ? &memory->stage[0] : NULL;
+  stage.stage_one = 1;
+  stage.x = x; stage.g = g; stage.lam_x = lam_x; stage.lam_g = lam_g;
+  solved = solve_stage(&stage, pick, place, lift, payload, &work, &outcome, &neighbour, note);
+  out->neighbour_start = neighbour;
   out->solve_time_s = outcome.seconds;
   out->solver_return_status = outcome.ipopt;
   out->max_constraint_violation = outcome.violation;
@@ -492,17 +585,24 @@ static int plan(const double pick[3], const double place[3], double lift, double
     say(out, outcome.status, "%s", outcome.message);
     goto done;
   }
-  unpack(x, problem, payload, &work, out);
+  unpack(x, solved, payload, &work, out);
   out->minimum_time_s = out->duration_s;
   if (outcome.status != @PREFIX@_PLAN_OK) {
     say(out, outcome.status, "%s", outcome.message);
     goto done;
   }
-  snprintf(out->message, sizeof out->message, "IPOPT converged: minimum time %.6g s", out->minimum_time_s);
+  if (memory != NULL) keep_stage(&memory->stage[0], out, x, lam_x, lam_g, solved->time_scale);
+  snprintf(out->message, sizeof out->message, "IPOPT converged%s: minimum time %.6g s%s%.120s",
+           neighbour ? " from the previous plan" : "", out->minimum_time_s,
+           note[0] ? "; not " : "", note);
   out->status = @PREFIX@_PLAN_OK;
   if (!smooth) goto done;
   smoothing_problem(pick, place, lift, payload, out, problem, &work);
-  solve(&SMOOTHING, problem, &work, x, g, &outcome);
+  stage.solver = &SMOOTHING;
+  stage.kept = memory != NULL ? &memory->stage[1] : NULL;
+  stage.stage_one = 0;
+  solved = solve_stage(&stage, pick, place, lift, payload, &work, &outcome, &neighbour, note);
+  out->neighbour_start |= neighbour << 1;
   out->solve_time_s += outcome.seconds;
   out->smoothing_status = outcome.status;
   out->smoothing_return_status = outcome.ipopt;
@@ -512,30 +612,60 @@ static int plan(const double pick[3], const double place[3], double lift, double
              out->minimum_time_s, @prefix@_plan_status_name(outcome.status), outcome.message);
     goto done;
   }
-  unpack(x, problem, payload, &work, out);
+  unpack(x, solved, payload, &work, out);
+  if (memory != NULL) keep_stage(&memory->stage[1], out, x, lam_x, lam_g, solved->time_scale);
   out->smoothed = 1;
   out->max_constraint_violation = outcome.violation;
   out->smoothing_cost = outcome.cost;
-  snprintf(out->message, sizeof out->message, "minimum time %.6g s; smoothed within %.3g %% to %.6g s",
-           out->minimum_time_s, 100.0 * TIME_SLACK, out->duration_s);
+  snprintf(out->message, sizeof out->message, "minimum time %.6g s; smoothed within %.3g %% to %.6g s%s",
+           out->minimum_time_s, 100.0 * TIME_SLACK, out->duration_s,
+           out->neighbour_start ? " (from the previous plan)" : "");
 done:
   work_free(&work);
   free(problem);
+  free(near);
   free(x);
   free(g);
+  free(lam_x);
+  free(lam_g);
   return out->status;
 }
 
 int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
                   @prefix@_plan_result *result)
 {
-  return plan(pick, place, lift, payload, 1, result);
+  return plan(pick, place, lift, payload, 1, NULL, result);
 }
 
 int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
                                double payload, @prefix@_plan_result *result)
 {
-  return plan(pick, place, lift, payload, 0, result);
+  return plan(pick, place, lift, payload, 0, NULL, result);
+}
+
+static int plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
+                     double lift, double payload, int smooth, @prefix@_plan_result *result)
+{
+  if (result == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
+  if (memory == NULL) {
+    memset(result, 0, sizeof *result);
+    say(result, @PREFIX@_PLAN_INVALID_INPUT, "memory: expected a plan memory (@prefix@_plan_memory_new), got NULL");
+    return result->status;
+  }
+  return plan(pick, place, lift, payload, smooth, memory, result);
+}
+
+int @prefix@_plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
+                       double lift, double payload, @prefix@_plan_result *result)
+{
+  return plan_next(memory, pick, place, lift, payload, 1, result);
+}
+
+int @prefix@_plan_next_minimum_time(@prefix@_plan_memory *memory, const double pick[3],
+                                    const double place[3], double lift, double payload,
+                                    @prefix@_plan_result *result)
+{
+  return plan_next(memory, pick, place, lift, payload, 0, result);
 }
 
 @cycle@

@@ -67,6 +67,8 @@ typedef struct {
   double max_constraint_violation;  /* the returned motion's largest row violation, scaled */
   double cost;                   /* stage 1's objective: T plus a tiny effort term, s */
   double smoothing_cost;         /* stage 2's objective (effort rate and lift), when smoothed */
+  int neighbour_start;           /* @prefix@_plan_next: 1 stage 1, 2 stage 2 (bits) started from
+                                  * the memory's previous plan; 0 otherwise */
   /* The samples: the NLP's nodes. Between nodes the jerk is constant, so q is the cubic
    * through (q, qd, qdd) at t[k] with jerk[k]: exact, not an interpolation. */
   double t[@PREFIX@_N_SAMPLES];                         /* s */
@@ -88,6 +90,31 @@ int @prefix@_plan(const double pick[3], const double place[3], double lift, doub
 /* Stage 1 only: the minimum-time motion T* (result->smoothed == 0). Same arguments. */
 int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
                                double payload, @prefix@_plan_result *result);
+
+/* Successive picks. A plan memory keeps the last plan's solution of each stage (about
+ * 2 (N_VARIABLES + rows) doubles); @prefix@_plan_next plans the next task from it: the
+ * end configurations moved onto the new pick and place, the multipliers as they were,
+ * IPOPT's warm-start options (the library's solve_ocp given a neighbour's result, in
+ * scara_ocp.planning.ocp.neighbour). A stage whose start from the memory does not
+ * converge is solved as @prefix@_plan solves it. Tasks near each other gain most: on
+ * the irb910sc at N = 100, stage 1 took 3-5 IPOPT iterations instead of about 42 from
+ * poly4567 for a place 2 cm away; a redundant rail gains nothing. The first call, with
+ * an empty memory, is @prefix@_plan. result->neighbour_start says which stages started
+ * from the memory. A memory serves one caller at a time. */
+typedef struct @prefix@_plan_memory @prefix@_plan_memory;
+
+/* A new, empty plan memory (NULL when out of memory); free it with
+ * @prefix@_plan_memory_free. */
+@prefix@_plan_memory *@prefix@_plan_memory_new(void);
+void @prefix@_plan_memory_free(@prefix@_plan_memory *memory);
+
+/* @prefix@_plan and @prefix@_plan_minimum_time, started from memory, which they update
+ * with each stage that converges. A NULL memory is invalid input. */
+int @prefix@_plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
+                       double lift, double payload, @prefix@_plan_result *result);
+int @prefix@_plan_next_minimum_time(@prefix@_plan_memory *memory, const double pick[3],
+                                    const double place[3], double lift, double payload,
+                                    @prefix@_plan_result *result);
 
 /* The NLP's initial guess (scaled variables, @PREFIX@_N_VARIABLES) and time scale (s, the
  * poly4567 duration) for a task, without solving; returns a status as @prefix@_plan. */

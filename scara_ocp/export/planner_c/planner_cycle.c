@@ -20,13 +20,17 @@
 
 int @prefix@_plan_cycle_solver_return_status(int memory);
 int @prefix@_plan_cycle_smooth_solver_return_status(int memory);
+void @prefix@_plan_cycle_solver_set_warm(int memory, int warm);
+void @prefix@_plan_cycle_smooth_solver_set_warm(int memory, int warm);
 
 static const struct solver CYCLE_STAGE_ONE = {
   @prefix@_plan_cycle_solver, @prefix@_plan_cycle_solver_checkout,
-  @prefix@_plan_cycle_solver_release, @prefix@_plan_cycle_solver_return_status};
+  @prefix@_plan_cycle_solver_release, @prefix@_plan_cycle_solver_return_status,
+  @prefix@_plan_cycle_solver_set_warm};
 static const struct solver CYCLE_SMOOTHING = {
   @prefix@_plan_cycle_smooth_solver, @prefix@_plan_cycle_smooth_solver_checkout,
-  @prefix@_plan_cycle_smooth_solver_release, @prefix@_plan_cycle_smooth_solver_return_status};
+  @prefix@_plan_cycle_smooth_solver_release, @prefix@_plan_cycle_smooth_solver_return_status,
+  @prefix@_plan_cycle_smooth_solver_set_warm};
 
 #define NL LEG_INTERVALS
 
@@ -377,6 +381,7 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
   numbers.w0 = problem->w0; numbers.p = problem->p;
   numbers.lbx = problem->lbx; numbers.ubx = problem->ubx;
   numbers.lbg = problem->lbg; numbers.ubg = problem->ubg;
+  numbers.multipliers = NULL;
   for (stage = 0; stage < 2; ++stage) {
     numbers.rows = coupling_numbers(stage, periodic, problem);
     solve_numbers(stage == 0 ? &CYCLE_STAGE_ONE : &CYCLE_SMOOTHING, &numbers, &work, x, g, &outcome);

@@ -13,8 +13,10 @@ On the irb910sc that takes IPOPT from 41-44 iterations to 3-5 for a place moved 
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ...model.robot import Robot
@@ -130,13 +132,35 @@ def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
 
 def moved_configuration(robot: Robot, q: np.ndarray, target) -> np.ndarray | None:
     """(n,) the configuration nearest ``q`` (least-norm steps) whose tool is at
-    ``target`` (3,) m with ``q``'s yaw, or None if the steps do not get within
-    :data:`END_TOLERANCE`."""
+    ``target`` (3,) m with ``q``'s yaw, or None if :data:`NEWTON_STEPS` steps of
+    :func:`newton_step_function` do not get within :data:`END_TOLERANCE`."""
+    step = newton_step_function(robot)
     q = np.array(q, dtype=float)
-    target = np.asarray(target, dtype=float)
-    for _ in range(NEWTON_STEPS):
-        error = np.concatenate([[0.0], target - robot.fk(q)[0]])
-        if np.max(np.abs(error)) <= END_TOLERANCE:
+    for _ in range(NEWTON_STEPS + 1):
+        moved, error = (np.array(value).ravel() for value in step(q, target))
+        if error[0] <= END_TOLERANCE:
             return q
-        q = q + np.linalg.pinv(robot.reduced_jacobian(q)) @ error
-    return q if np.max(np.abs(target - robot.fk(q)[0])) <= END_TOLERANCE else None
+        q = moved
+    return None
+
+
+_NEWTON_STEPS: "weakref.WeakKeyDictionary[Robot, ca.Function]" = weakref.WeakKeyDictionary()
+
+
+def newton_step_function(robot: Robot) -> ca.Function:
+    """``(q_next, error) = f(q, target)``: one least-norm Gauss-Newton step of the tool
+    onto ``target`` (3,) m with the yaw held, ``q + Jᵀ (J Jᵀ)⁻¹ e`` with ``J`` the (4, n)
+    reduced Jacobian (rows φ̇, ẋ, ẏ, ż) and ``e = (0, target − p(q))``; ``error`` is
+    ``max |target − p(q)|`` at ``q``, m. The one definition of the step, the library's
+    and the exported C planner's (``<prefix>_plan_newton_step``)."""
+    if robot not in _NEWTON_STEPS:
+        q = ca.SX.sym("q", robot.n_joints)
+        target = ca.SX.sym("target", 3)
+        position = robot.functions["fk"](q)[0]
+        jacobian = robot.functions["reduced_jacobian"](q)
+        error = ca.vertcat(0.0, target - position)
+        step = jacobian.T @ ca.solve(jacobian @ jacobian.T, error)
+        _NEWTON_STEPS[robot] = ca.Function(
+            "newton_step", [q, target], [q + step, ca.mmax(ca.fabs(target - position))],
+            ["q", "target"], ["q_next", "error"], {"cse": True})
+    return _NEWTON_STEPS[robot]
