@@ -41,8 +41,12 @@ def checked_zones(keep_out) -> tuple:
     Raises
     ------
     ValueError
-        ``"keep_out[k]: expected a Cylinder or a Box, got ..."``.
+        ``"keep_out[k]: expected a Cylinder or a Box, got ..."``, or ``"keep_out: ..."``
+        when it is not a sequence of them (one zone alone, a string).
     """
+    if isinstance(keep_out, (str, bytes, dict)) or not hasattr(keep_out, "__iter__"):
+        raise ValueError(f"keep_out: expected a tuple of Cylinder and Box zones, got "
+                         f"{keep_out!r:.80}")
     holder = SimpleNamespace(keep_out=tuple(keep_out))
     check_zones(holder, {})
     return holder.keep_out

@@ -76,12 +76,22 @@ def test_generated_checks_equal_the_library_geometry():
         np.testing.assert_allclose(least[:, -1], expected[:, -1], atol=SMOOTH_TOLERANCE)
 
 
-def test_export_refuses_what_is_not_a_zone(tmp_path):
+NOT_ZONES = {
+    "not a zone": ((ZONES[0], "column"),
+                   r"^keep_out\[1\]: expected a Cylinder or a Box, got 'column'$"),
+    "one zone alone": (ZONES[0], r"^keep_out: expected a tuple of Cylinder and Box zones, "
+                                 r"got Cylinder\(center=\(0\.38, 0\.0\)"),
+    "a string": ("column", r"^keep_out: expected a tuple of Cylinder and Box zones, "
+                           r"got 'column'$"),
+}
+
+
+@pytest.mark.parametrize("case", NOT_ZONES, ids=list(NOT_ZONES))
+def test_export_refuses_what_is_not_zones(tmp_path, case):
+    keep_out, message = NOT_ZONES[case]
     robot = scara_ocp.load_robot(ROBOT)
-    with pytest.raises(ValueError, match=r"^keep_out\[1\]: expected a Cylinder or a Box, "
-                                         r"got 'column'$"):
-        export_planner(robot, tmp_path / "out", intervals=N_TEST,
-                       keep_out=(ZONES[0], "column"))
+    with pytest.raises(ValueError, match=message):
+        export_planner(robot, tmp_path / "out", intervals=N_TEST, keep_out=keep_out)
     assert not (tmp_path / "out").exists()
 
 
