@@ -104,7 +104,8 @@ ZONE_FILES = {
     "unknown shape": ('[[keep_out]]\nshape = "sphere"\n',
                       r'keep_out\[0\]\.shape: expected "cylinder" or "box", got \'sphere\''),
     "min above max": ('[[task.keep_out]]\nshape = "box"\nmin = [0.0, 0.0, 0.5]\n'
-                      'max = [0.1, 0.1, 0.2]\n', r"task\.keep_out\[0\]\.min, max: expected min < max"),
+                      'max = [0.1, 0.1, 0.2]\n',
+                      r"task\.keep_out\[0\]\.min, max: expected min < max"),
     "not a table": ('keep_out = [1.0]\n', r"keep_out\[0\]: expected a table, got 1\.0"),
     "no zone": ('[keep]\n', r"keep_out: expected \[\[keep_out\]\] tables"),
     "not TOML": ('[[keep_out]\n', r"malformed TOML"),
