@@ -29,6 +29,7 @@ from scara_ocp.export.cycle_planner import (MAX_STOPS, check_stops, cycle_file_t
 from scara_ocp.export.task_dependence import TIME_SLACK, VECTORS, task_features
 from scara_ocp.planning.baselines.legs import per_leg_honours, plan_legs
 from scara_ocp.planning.ocp.cycle import build_cycle, smoothing_end_yaws
+from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from scara_ocp.planning.ocp.multiple_shooting import HONOURS
 from scara_ocp.planning.ocp.problem import SmoothTimeOptimal
 from scara_ocp.planning.trajectory import (Trajectory, at_rest, concatenate,
@@ -94,11 +95,16 @@ def exported_stages():
 
 def exported_numbers(stage, task, time_scales, yaws=None) -> dict[str, np.ndarray]:
     """The stacked NLP's numbers as the C computes them (planner_cycle.c's leg_numbers
-    and coupling_numbers); an open cycle's periodic rows dropped, as the library has none."""
+    and coupling_numbers, a leg's keep-out rows included); an open cycle's periodic rows
+    dropped, as the library has none."""
     vectors = {name: [] for name in VECTORS}
     for k, leg in enumerate(task.legs()):
         features = task_features(leg, time_scales[k], None if yaws is None else yaws[k])
         values = {name: stage.dependence[name].evaluate(features) for name in VECTORS}
+        # A leg's keep-out rows follow its affine maps' (planner_numbers.c's keep_out_bounds).
+        extra = stage.leg_rows - values["lbg"].size
+        values["lbg"] = np.concatenate([values["lbg"], np.full(extra, KEEP_OUT_MARGIN_M)])
+        values["ubg"] = np.concatenate([values["ubg"], np.full(extra, np.inf)])
         freed = np.concatenate([stage.freed[k]]
                                + ([stage.freed_if_periodic[k]] if task.periodic else []))
         values["lbg"][freed], values["ubg"][freed] = -np.inf, np.inf
@@ -121,18 +127,30 @@ def test_exported_numbers_equal_build_cycle(exported_stages, kind, smoothing):
     task = (scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0) if kind == "round_trip"
             else random_cycles(robot, 2)[1])
     assert task.periodic == (kind == "round_trip")
+    check_exported_cycle(stages[smoothing], task, *library_cycle(robot, task, smoothing))
+
+
+def library_cycle(robot, task, smoothing: bool) -> tuple:
+    """``(cycle, time scales, end yaws)``: the library's ``build_cycle`` of ``task`` at
+    N_TEST from poly4567 leg by leg, stage 1 or its smoothing stage."""
     settings = scara_ocp.OcpSettings(intervals=N_TEST)
     warm = plan_legs(scara_ocp.plan_poly4567, robot, task, robot.limits)
     scales = np.array(warm.leg_durations_s)
-    if smoothing:  # solve.py's _smooth from a cycle of that timing
-        yaws = smoothing_end_yaws(robot, warm, len(scales))
-        bound = warm.duration + TIME_SLACK * (warm.duration - sum(task.dwells))
-        cycle = build_cycle(robot, task, robot.limits, SmoothTimeOptimal(bound), warm,
-                            settings, yaws)
-    else:
-        yaws = None
+    if not smoothing:
         cycle = build_cycle(robot, task, robot.limits, scara_ocp.TimeOptimal(), warm, settings)
-    numbers = exported_numbers(stages[smoothing], task, scales, yaws)
+        return cycle, scales, None
+    # solve.py's _smooth from a cycle of that timing
+    yaws = smoothing_end_yaws(robot, warm, len(scales))
+    bound = warm.duration + TIME_SLACK * (warm.duration - sum(task.dwells))
+    cycle = build_cycle(robot, task, robot.limits, SmoothTimeOptimal(bound), warm, settings,
+                        yaws)
+    return cycle, scales, yaws
+
+
+def check_exported_cycle(stage, task, cycle, scales, yaws) -> None:
+    """The exported stage's numbers for ``task`` (as the C computes them) and its rows and
+    cost at the library's guess equal those of the library's ``cycle``."""
+    numbers = exported_numbers(stage, task, scales, yaws)
     for name in ("lbx", "ubx", "lbg", "ubg"):
         expected = cycle.bounds[name]
         np.testing.assert_array_equal(np.isinf(numbers[name]), np.isinf(expected), err_msg=name)
@@ -141,7 +159,7 @@ def test_exported_numbers_equal_build_cycle(exported_stages, kind, smoothing):
                                    atol=NUMBERS_RTOL, err_msg=name)
     parameters = np.concatenate([t.parameters for t, _ in cycle.legs])
     np.testing.assert_allclose(numbers["p"], parameters, rtol=NUMBERS_RTOL, atol=NUMBERS_RTOL)
-    nlp = stages[smoothing].nlp
+    nlp = stage.nlp
     exported = ca.Function("exported", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
     library = ca.Function("library", [cycle.nlp["x"]], [cycle.nlp["f"], cycle.nlp["g"]])
     f, g = (np.array(v).ravel() for v in exported(cycle.initial_guess, parameters))

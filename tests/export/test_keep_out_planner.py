@@ -4,7 +4,7 @@ Without a compiler: the generated distance and clearance functions the C checks 
 equal the library's exact geometry (``signed_distance``, ``clearances``) within the rows'
 smoothing, row by row mapped to the zone and body part ``clearances`` names; a bad zone
 (in Python or in a ``--keep-out`` file) is refused at export with one line naming the
-field.
+field; the cycle NLP exported with zones gives the library's bounds, rows and cost.
 
 Compiled (the irb910sc's planner exported at N = 20 with a column in the standard
 cycle's way and a wall across the back of its workspace; the one build of this module):
@@ -12,8 +12,9 @@ its durations equal the library's ``time_optimal`` of the same task with those z
 from the same poly4567 guess; its samples pass the Python verification, the clearance
 included, where the plan without zones goes through the column; a task the wall blocks
 is a non-zero status, as in Python; a stop in a zone and a body in a zone at a stop are
-refused as the library refuses them. (Whole cycles with zones are not built here: a
-second pair of NLPs would double the build.)
+refused as the library refuses them. Whole cycles with zones are not built here (a
+second pair of NLPs would double the build): their exported numbers and rows are checked
+against the library's cycle without a compiler.
 """
 
 from __future__ import annotations
@@ -26,11 +27,13 @@ import pytest
 
 import scara_ocp
 from scara_ocp.errors import InvalidArgument
+from scara_ocp.export.cycle_planner import cycle_stage
 from scara_ocp.export.keep_out_planner import read_keep_out_file, zone_functions
 from scara_ocp.export.planner import export_planner
 from scara_ocp.planning.keep_out import SMOOTHING_M, clearances
 from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
+from test_cycle_planner import check_exported_cycle, library_cycle
 from test_planner import (DURATION_RTOL, MISSING, N_TEST, VIOLATION_TOLERANCE, build,
                           needs_compiler, parse, python_time_optimal, run_plan, run_raw)
 
@@ -139,6 +142,17 @@ def test_a_study_file_gives_its_zones(tmp_path):
     path.write_text('[task]\npick = [0.35, -0.15, 0.05]\n[[task.keep_out]]\nshape = "box"\n'
                     'min = [-0.01, -2.0, -1.0]\nmax = [0.01, -0.3, 2.0]\n')
     assert read_keep_out_file(path) == (ZONES[1],)
+
+
+@pytest.mark.parametrize("smoothing", [False, True], ids=["stage_one", "smoothing"])
+def test_cycle_numbers_with_the_zones_equal_build_cycle(smoothing):
+    # Without a compiler: the cycle NLP exported with the zones, its numbers as the C
+    # computes them (the keep-out rows' constant bounds after each leg's affine maps),
+    # against the library's cycle of the same stops with those zones.
+    robot = scara_ocp.load_robot(ROBOT)
+    stage = cycle_stage(robot, scara_ocp.OcpSettings(intervals=N_TEST), 3, smoothing, ZONES)
+    task = scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0).with_(keep_out=ZONES)
+    check_exported_cycle(stage, task, *library_cycle(robot, task, smoothing))
 
 
 # ------------------------------------------------------------------ compiled
