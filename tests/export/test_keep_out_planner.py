@@ -34,6 +34,7 @@ from scara_ocp.planning.keep_out import SMOOTHING_M, clearances
 from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from test_cycle_planner import check_exported_cycle, library_cycle
+from test_planner_next import arguments as successive_arguments, lines_of, successive_tasks
 from test_planner import (DURATION_RTOL, MISSING, N_TEST, VIOLATION_TOLERANCE, build,
                           needs_compiler, parse, python_time_optimal, run_plan, run_raw)
 
@@ -217,6 +218,22 @@ def test_duration_equals_python_with_the_zones(fenced_planner, tmp_path):
     through = scara_ocp.verify(robot, unfenced.trajectory, robot.limits, simulate=False,
                                mujoco=False, keep_out=ZONES)
     assert through["min_clearance_m"] < 0.0, through["clearance"]
+
+
+@needs_compiler
+def test_successive_picks_with_the_zones_reach_the_library_optimum(fenced_planner):
+    # plan TASK TASK ...: each task from the previous one's optimum (planner_next.c), its
+    # multipliers those of the keep-out rows too.
+    robot, export = fenced_planner
+    tasks = successive_tasks(robot)[:4]
+    run = run_raw(export, *successive_arguments(tasks))
+    assert run.returncode == 0, run.stderr
+    rows = lines_of(run)
+    assert len(rows) == len(tasks) and rows[0][3] == 0 and any(row[3] for row in rows[1:])
+    for k, (task, (duration, status, _, _)) in enumerate(zip(tasks, rows)):
+        assert status == 0
+        expected, _ = python_time_optimal(robot, task.with_(keep_out=ZONES))
+        assert duration == pytest.approx(expected, rel=DURATION_RTOL), f"task {k}"
 
 
 @needs_compiler
