@@ -10,7 +10,13 @@ clear of those zones, as the library plans a task whose ``keep_out`` they are:
   pick at ...``), and a branch whose body at a stop is inside a zone is not taken
   (:func:`scara_ocp.planning.via_points.on_a_branch`), from two functions CasADi
   generates here: each zone's distance to a point, and the body's clearance rows at a
-  configuration with the zone and body part of each row.
+  configuration with the zone and body part of each row;
+* the rows hold at the nodes only, so each stage's motion is then resampled as the
+  verification resamples it (``VERIFY_RATE_HZ``, the exact cubics between the nodes) and
+  measured with those body clearances (planner_zones.c): a stage-1 motion that enters a
+  zone there (a clearance below 0, the verification's ``min_clearance_m``) fails the plan
+  with status 9, ``crosses_zone``, naming the zone, body part, time and depth; a stage-2
+  one is not kept, as a failed smoothing stage.
 
 The checks use the rows' smooth distances (``sqrt(d² + ε²)``, ε = 1e-6 m) where the
 library's task checks use the exact ones: they agree but within about ε of a zone's
@@ -28,6 +34,7 @@ import numpy as np
 from ..errors import InvalidArgument, ScaraOcpError
 from ..model.kinematics import link_segments
 from ..model.robot import Robot
+from ..planning.baselines.limit_check import VERIFY_RATE_HZ
 from ..planning.keep_out import body_part, clearance_expressions, zone_from_table
 from ..planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
                                           clearance_function)
@@ -58,16 +65,19 @@ def read_keep_out_file(path: str | Path) -> tuple:
     A TOML file of ``[[keep_out]]`` tables, each a zone with the fields of a study file's
     ``[[task.keep_out]]`` (``shape = "cylinder"``, ``center``, ``radius``, ``z``, or
     ``shape = "box"``, ``min``, ``max``; m), or a study file, whose ``[[task.keep_out]]``
-    are read.
+    are read; a file with both is refused (which zones were meant is not known).
 
     Raises
     ------
     InvalidArgument
         One line, ``"<path>: keep_out[k].radius: expected ..."``, naming the field (or the
-        file's cause: unreadable, not TOML, no zone).
+        file's cause: unreadable, not TOML, no zone, zones in both tables).
     """
     data = read_toml(path, InvalidArgument, "keep-out file")
     task = data.get("task")
+    if "keep_out" in data and isinstance(task, dict) and "keep_out" in task:
+        raise InvalidArgument(f"{path}: keep_out, task.keep_out: expected the zones in one of "
+                              f"[[keep_out]] and [[task.keep_out]], got both")
     where = "task.keep_out" if "keep_out" not in data and isinstance(task, dict) \
         and "keep_out" in task else "keep_out"
     entries = task["keep_out"] if where == "task.keep_out" else data.get("keep_out")
@@ -153,11 +163,14 @@ def zones_comment(zones: tuple) -> str:
         return (" * Keep-out zones: none (export-planner --keep-out FILE fixes some at export "
                 "time).")
     lines = [" * Keep-out zones, fixed at export time: every plan keeps the tool point and the",
-             f" * links {KEEP_OUT_MARGIN_M * 1e3:g} mm clear of them at its nodes (between "
-             "them the margin covers the",
-             " * motion), as scara_ocp plans a task with these keep_out:"]
+             f" * links {KEEP_OUT_MARGIN_M * 1e3:g} mm clear of them at its nodes, as scara_ocp "
+             "plans a task with these",
+             " * keep_out:"]
     lines += [f" *   keep_out[{k}]: the {zone.describe()}" for k, zone in enumerate(zones)]
-    lines += [" * A pick, place or stop inside one is invalid input; a stop where the arm's",
+    lines += [" * A motion that enters one between its nodes (on the "
+              f"{VERIFY_RATE_HZ / 1e3:g} kHz resampling) is status 9,",
+              " * crosses_zone, or, stage 2's, is not smoothed (stage 1's motion is kept).",
+              " * A pick, place or stop inside one is invalid input; a stop where the arm's",
               " * body is inside one on both elbow branches is unreachable."]
     return "\n".join(lines)
 

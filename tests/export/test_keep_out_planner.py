@@ -11,14 +11,19 @@ cycle's way and a wall across the back of its workspace; the one build of this m
 its durations equal the library's ``time_optimal`` of the same task with those zones,
 from the same poly4567 guess; its samples pass the Python verification, the clearance
 included, where the plan without zones goes through the column; a task the wall blocks
-is a non-zero status, as in Python; a stop in a zone and a body in a zone at a stop are
-refused as the library refuses them. Whole cycles with zones are not built here (a
+is a non-zero status, as in Python, and ``plan`` prints no duration for it (nan); a
+task whose nodes clear the 20 mm wall but whose motion tunnels through it between two
+nodes is status 9, crosses_zone, where, how deep and when the Python verification of
+its motion says; a stop in a zone and a body in a zone at a stop are refused as the
+library refuses them. Whole cycles with zones are not built here (a
 second pair of NLPs would double the build): their exported numbers and rows are checked
 against the library's cycle without a compiler.
 """
 
 from __future__ import annotations
 
+import ctypes
+import re
 import subprocess
 import sys
 
@@ -33,6 +38,7 @@ from scara_ocp.export.planner import export_planner
 from scara_ocp.planning.keep_out import SMOOTHING_M, clearances
 from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
+from scara_ocp.verification.clearance import clearance_figures
 from test_cycle_planner import check_exported_cycle, library_cycle
 from test_planner_next import arguments as successive_arguments, lines_of, successive_tasks
 from test_planner import (DURATION_RTOL, MISSING, N_TEST, VIOLATION_TOLERANCE, build,
@@ -48,6 +54,12 @@ ROBOT = "irb910sc"
 ZONES = (scara_ocp.Cylinder((0.38, 0.0), 0.03, (0.0, 0.15)),
          scara_ocp.Box((-0.01, -2.0, -1.0), (0.01, -0.3, 2.0)))
 ACROSS_THE_WALL = scara_ocp.PickAndPlace((-0.35, -0.3, 0.05), (0.35, -0.3, 0.05))
+# Round the wall's end, 2 cm nearer the base: at N = 20 the stage-1 optimum has nodes 7
+# and 8 on either side of the wall, 5 mm clear, and the links between them through it
+# (measured: link axis2 40 mm inside; the library's plan of the task does the same).
+THROUGH_THE_WALL = scara_ocp.PickAndPlace((-0.3, -0.28, 0.05), (0.3, -0.28, 0.05),
+                                          payload=1.0)
+CROSSES_ZONE = 9  # <prefix>_planner.h's <PREFIX>_PLAN_CROSSES_ZONE
 # The rows' distances are smooth, sqrt(d² + ε²): within a few ε of the exact ones.
 SMOOTH_TOLERANCE = 4 * SMOOTHING_M
 # IPOPT holds the rows to its tolerance (1e-8 here), far below this.
@@ -113,6 +125,11 @@ ZONE_FILES = {
     "not a table": ('keep_out = [1.0]\n', r"keep_out\[0\]: expected a table, got 1\.0"),
     "no zone": ('[keep]\n', r"keep_out: expected \[\[keep_out\]\] tables"),
     "not TOML": ('[[keep_out]\n', r"malformed TOML"),
+    "both tables": ('[[keep_out]]\nshape = "box"\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]\n'
+                    '[[task.keep_out]]\nshape = "box"\nmin = [0.2, 0.0, 0.0]\n'
+                    'max = [0.3, 0.1, 0.1]\n',
+                    r"keep_out, task\.keep_out: expected the zones in one of \[\[keep_out\]\] "
+                    r"and \[\[task\.keep_out\]\], got both$"),
 }
 
 
@@ -126,15 +143,17 @@ def test_a_bad_keep_out_file_is_one_line_naming_the_field(tmp_path, case):
     assert str(error.value).startswith(f"{path}: ") and "\n" not in str(error.value)
 
 
-def test_the_cli_refuses_a_bad_keep_out_file_before_exporting(tmp_path):
+@pytest.mark.parametrize("case", ["negative radius", "both tables"])
+def test_the_cli_refuses_a_bad_keep_out_file_before_exporting(tmp_path, case):
+    text, message = ZONE_FILES[case]
     path = tmp_path / "zones.toml"
-    path.write_text(ZONE_FILES["negative radius"][0])
+    path.write_text(text)
     run = subprocess.run([sys.executable, "-m", "scara_ocp.cli", "export-planner", "--robot",
                           ROBOT, "--out", str(tmp_path / "out"), "--keep-out", str(path)],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 2, run.stderr
     lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and "keep_out[0].radius: expected a positive length" in lines[0]
+    assert len(lines) == 1 and re.search(message, lines[0]) and str(path) in lines[0], lines
     assert not (tmp_path / "out").exists()
 
 
@@ -204,8 +223,8 @@ def test_duration_equals_python_with_the_zones(fenced_planner, tmp_path):
     report = scara_ocp.verify(robot, trajectory, robot.limits, simulate=False, mujoco=False,
                               keep_out=ZONES)
     assert report["max_limit_violation"] <= VIOLATION_TOLERANCE, report["violations"]
-    # The nodes keep the margin; between them the margin covers the motion (clearance
-    # measured on the 1 kHz resampling, as for the library's plans).
+    # The nodes keep the margin, and the motion between them keeps clear (measured on
+    # the 1 kHz resampling, as the planner's own check and the library's verification).
     assert report["min_clearance_m"] > 0.0, report["clearance"]
     nodes = clearances(ZONES, robot.link_vertices(q), robot.description.link_radius)
     assert nodes.min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
@@ -249,7 +268,86 @@ def test_a_task_the_wall_blocks_is_a_status_as_in_python(fenced_planner):
     # (a signal is a negative return code) nor a refused input.
     assert run.returncode in (4, 5, 6), (run.returncode, run.stderr)
     assert len(run.stderr.strip().splitlines()) == 1, run.stderr
-    assert int(run.stdout.split()[-2]) == run.returncode
+    # No plan, no duration: nan, not IPOPT's last iterate's.
+    assert run.stdout.split()[:2] == ["nan", str(run.returncode)], run.stdout
+
+
+def plan_result(export, robot, task):
+    """``<prefix>_plan`` through the shared library, its whole result: a ctypes structure
+    of ``<prefix>_plan_result``'s fields in the header's order (the samples as arrays)."""
+    n, intervals = robot.n_joints, export.intervals
+    samples = (ctypes.c_double * n) * (intervals + 1)
+
+    class PlanResult(ctypes.Structure):
+        _fields_ = [("status", ctypes.c_int), ("message", ctypes.c_char * 200),
+                    *[(name, ctypes.c_double) for name in ("duration_s", "minimum_time_s")],
+                    ("phase_durations_s", ctypes.c_double * 3),
+                    *[(name, ctypes.c_double) for name in ("guess_duration_s", "solve_time_s")],
+                    *[(name, ctypes.c_int) for name in ("solver_return_status", "smoothed",
+                                                        "smoothing_status",
+                                                        "smoothing_return_status")],
+                    *[(name, ctypes.c_double) for name in ("max_constraint_violation", "cost",
+                                                           "smoothing_cost")],
+                    ("neighbour_start", ctypes.c_int),
+                    ("t", ctypes.c_double * (intervals + 1)),
+                    *[(name, samples) for name in ("q", "qd", "qdd", "tau")],
+                    ("jerk", (ctypes.c_double * n) * intervals)]
+
+    library = ctypes.CDLL(str(export.shared_library))
+    result = PlanResult()
+    vector = ctypes.c_double * 3
+    status = library[f"{export.prefix}_plan"](vector(*task.pick), vector(*task.place),
+                                              ctypes.c_double(task.lift),
+                                              ctypes.c_double(task.payload), ctypes.byref(result))
+    assert status == result.status
+    return result
+
+
+@needs_compiler
+def test_a_motion_through_a_zone_between_nodes_is_crosses_zone(fenced_planner):
+    robot, export = fenced_planner
+    result = plan_result(export, robot, THROUGH_THE_WALL)
+    assert result.status == CROSSES_ZONE, result.message
+    # The result keeps the stage-1 motion it refused (the structure's layout checked: its
+    # last node is at its duration); its nodes keep the margin from every zone.
+    t = np.array(result.t)
+    q, qd, qdd, jerk = (np.array(getattr(result, name)) for name in ("q", "qd", "qdd", "jerk"))
+    assert t[-1] == result.duration_s == result.minimum_time_s and not result.smoothed
+    nodes = clearances(ZONES, robot.link_vertices(q), robot.description.link_radius)
+    assert nodes.min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
+    # The Python verification of that motion (the cubics between the nodes, 1 kHz) finds
+    # what the C says: the zone, the body part, the depth and the time, between the nodes.
+    samples = Trajectory(float(t[-1]), piecewise_constant_jerk(t, q, qd, qdd, jerk), t).sample()
+    figures = clearance_figures(robot, ZONES, samples["t"], samples["q"])
+    where = figures["clearance"]
+    message = result.message.decode()
+    found = re.fullmatch(r"the motion enters keep_out\[(\d+)\] between nodes (\d+) and "
+                         r"(\d+): the robot's (.+) is ([\d.e+-]+) mm inside at t = ([\d.]+) s "
+                         r"\(export with a larger N\)", message)
+    assert found, message
+    zone, first, second, part, depth_mm, time_s = found.groups()
+    assert (int(zone), part) == (where["zone"], where["part"]), (message, where)
+    # The message's 3 digits (%.3g) and 4 decimals (%.4f s); the smooth distances agree
+    # with the exact ones within a few ε.
+    assert float(depth_mm) == pytest.approx(-figures["min_clearance_m"] * 1e3, rel=5e-3)
+    assert figures["min_clearance_m"] < -KEEP_OUT_MARGIN_M
+    assert float(time_s) == pytest.approx(where["time_s"], abs=5e-5)
+    assert int(second) == int(first) + 1 and t[int(first)] < where["time_s"] < t[int(second)]
+
+
+@needs_compiler
+def test_plan_prints_no_duration_for_a_task_through_a_zone(fenced_planner):
+    # The successive picks' lines (4 columns) too: the first task planned, the second nan.
+    robot, export = fenced_planner
+    tasks = [scara_ocp.standard_cycle(robot), THROUGH_THE_WALL]
+    run = run_raw(export, *successive_arguments(tasks))
+    assert run.returncode == CROSSES_ZONE, run.stderr
+    lines = run.stdout.strip().splitlines()
+    assert [line.split()[:2] for line in lines] == [[lines[0].split()[0], "0"],
+                                                    ["nan", str(CROSSES_ZONE)]], lines
+    assert float(lines[0].split()[0]) > 0.0
+    assert run.stderr.strip().startswith("plan: task 2: crosses_zone: the motion enters "
+                                         "keep_out[1]") and len(run.stderr.splitlines()) == 1
 
 
 @needs_compiler

@@ -5,7 +5,8 @@
  *
  * m, m, kg. With --csv the samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
- * is always "duration_s status solve_ms". --help (or -h) prints the usage line, exit 0.
+ * is always "duration_s status solve_ms", duration_s nan when status is not 0 (there is
+ * no plan; IPOPT's last iterate is not one). --help (or -h) prints the usage line, exit 0.
  * With --cycle FILE (a planner exported with --stops), it plans the whole cycle in FILE
  * with @prefix@_plan_cycle: a line "lift VALUE" (m), optionally "periodic 1" (an open
  * cycle without it), each at most once, and one line per stop "x y z dwell payload"
@@ -14,7 +15,7 @@
  * in the library) and a line "plan: warning: ..." on stderr says why.
  * Several tasks (up to MAX_TASKS) are planned in turn with one plan memory,
  * @prefix@_plan_next: each from the previous one's optimum. One line per task,
- * "duration_s status solve_ms neighbour_start"; the exit code is the first nonzero
+ * "duration_s status solve_ms neighbour_start" (nan as above); the exit code is the first nonzero
  * status. --csv takes one task.
  * Exit code: the planner's status (@prefix@_planner.h: 0 ok, 1 invalid input, 2 unreachable,
  * ...); a command line that does not parse is invalid input, 1.
@@ -49,6 +50,13 @@ static int number(const char *text, const char *field, double *value)
     return -1;
   }
   return 0;
+}
+
+/* The first column of a result line: the duration, s, of a plan; nan without one. */
+static void print_duration(double duration_s, int status)
+{
+  if (status == @PREFIX@_PLAN_OK) printf("%.17g", duration_s);
+  else printf("nan");
 }
 
 static void csv_header(int legs)
@@ -174,7 +182,8 @@ static int run_cycle(const char *path, int csv, int fastest)
       }
     }
   }
-  printf("%.17g %d %.3f\n", result.duration_s, status, 1e3 * result.solve_time_s);
+  print_duration(result.duration_s, status);
+  printf(" %d %.3f\n", status, 1e3 * result.solve_time_s);
   return status;
 }
 #endif
@@ -199,8 +208,8 @@ static int run_tasks(const double *values, int count, int fastest)
     } else if (!fastest && !result.smoothed) {
       fprintf(stderr, "plan: task %d: warning: %s\n", k + 1, result.message);
     }
-    printf("%.17g %d %.3f %d\n", result.duration_s, status, 1e3 * result.solve_time_s,
-           result.neighbour_start);
+    print_duration(result.duration_s, status);
+    printf(" %d %.3f %d\n", status, 1e3 * result.solve_time_s, result.neighbour_start);
   }
   @prefix@_plan_memory_free(memory);
   return first;
@@ -290,6 +299,7 @@ int main(int argc, char **argv)
       csv_row(rows, result.t[k]);
     }
   }
-  printf("%.17g %d %.3f\n", result.duration_s, status, 1e3 * result.solve_time_s);
+  print_duration(result.duration_s, status);
+  printf(" %d %.3f\n", status, 1e3 * result.solve_time_s);
   return status;
 }

@@ -555,8 +555,19 @@ static int plan(const double pick[3], const double place[3], double lift, double
   double *x, *g, *lam_x, *lam_g;
   char note[160];
   int neighbour;
+#if KEEP_OUT_ZONES > 0
+  @prefix@_plan_result *fastest;  /* stage 1's plan, kept while stage 2's motion is checked */
+  char crossing[160];
+#endif
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);
+#if KEEP_OUT_ZONES > 0
+  fastest = malloc(sizeof *fastest);
+  if (fastest == NULL) {
+    say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
+    return out->status;
+  }
+#endif
   problem = malloc(sizeof *problem);
   near = malloc(sizeof *near);
   x = malloc(sizeof(double) * N_VARIABLES);
@@ -591,6 +602,13 @@ static int plan(const double pick[3], const double place[3], double lift, double
     say(out, outcome.status, "%s", outcome.message);
     goto done;
   }
+#if KEEP_OUT_ZONES > 0
+  if (motion_clear(&work, out, crossing, sizeof crossing) != 0) {
+    /* As the library: a motion through a zone is not a plan (the rows hold at the nodes). */
+    say(out, @PREFIX@_PLAN_CROSSES_ZONE, "the motion %s", crossing);
+    goto done;
+  }
+#endif
   if (memory != NULL) keep_stage(&memory->stage[0], out, x, lam_x, lam_g, solved->time_scale);
   snprintf(out->message, sizeof out->message, "IPOPT converged%s: minimum time %.6g s%s%.120s",
            neighbour ? " from the previous plan" : "", out->minimum_time_s,
@@ -612,7 +630,20 @@ static int plan(const double pick[3], const double place[3], double lift, double
              out->minimum_time_s, @prefix@_plan_status_name(outcome.status), outcome.message);
     goto done;
   }
+#if KEEP_OUT_ZONES > 0
+  memcpy(fastest, out, sizeof *fastest);
+#endif
   unpack(x, solved, payload, &work, out);
+#if KEEP_OUT_ZONES > 0
+  if (motion_clear(&work, out, crossing, sizeof crossing) != 0) {
+    /* As a failed smoothing stage: the fastest motion is kept, and the message says why. */
+    memcpy(out, fastest, sizeof *out);
+    out->smoothing_status = @PREFIX@_PLAN_CROSSES_ZONE;
+    snprintf(out->message, sizeof out->message, "minimum time %.6g s; the smoothed motion %.130s, kept the fastest",
+             out->minimum_time_s, crossing);
+    goto done;
+  }
+#endif
   if (memory != NULL) keep_stage(&memory->stage[1], out, x, lam_x, lam_g, solved->time_scale);
   out->smoothed = 1;
   out->max_constraint_violation = outcome.violation;
@@ -628,6 +659,9 @@ done:
   free(g);
   free(lam_x);
   free(lam_g);
+#if KEEP_OUT_ZONES > 0
+  free(fastest);
+#endif
   return out->status;
 }
 
@@ -682,6 +716,7 @@ const char *@prefix@_plan_status_name(int status)
     case @PREFIX@_PLAN_MAX_ITERATIONS: return "max_iterations";
     case @PREFIX@_PLAN_OUT_OF_MEMORY: return "out_of_memory";
     case @PREFIX@_PLAN_BUSY: return "busy";
+    case @PREFIX@_PLAN_CROSSES_ZONE: return "crosses_zone";
     default: return "unknown";
   }
 }

@@ -47,7 +47,9 @@ enum @prefix@_plan_status {
   @PREFIX@_PLAN_INFEASIBLE = 5,     /* no motion within the limits was found */
   @PREFIX@_PLAN_MAX_ITERATIONS = 6, /* IPOPT stopped at its iteration limit */
   @PREFIX@_PLAN_OUT_OF_MEMORY = 7,
-  @PREFIX@_PLAN_BUSY = 8            /* every solver memory slot is in use */
+  @PREFIX@_PLAN_BUSY = 8,           /* every solver memory slot is in use */
+  @PREFIX@_PLAN_CROSSES_ZONE = 9    /* the motion enters a keep-out zone between the nodes,
+                                     * where the zones' rows do not hold (export a larger N) */
 };
 
 #define @PREFIX@_TIME_SLACK @time_slack@  /* stage 2's T <= (1 + this) T* */
@@ -83,7 +85,9 @@ typedef struct {
  * payload: kg, >= 0 (its CoM and inertia are the robot file's). Returns result->status:
  * 0 when the motion is planned, otherwise nonzero with result->message saying why. If
  * stage 2 fails, the status is still 0 with stage 1's motion (result->smoothed == 0,
- * result->smoothing_status and the message say why), as in the library. */
+ * result->smoothing_status and the message say why), as in the library; so too when
+ * stage 2's motion enters a keep-out zone between its nodes (smoothing_status
+ * @PREFIX@_PLAN_CROSSES_ZONE), while stage 1's doing so fails the plan. */
 int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
                   @prefix@_plan_result *result);
 

@@ -305,6 +305,30 @@ static void leg_view(struct cycle_problem *problem, int k, struct stage_view *vi
   view->w0 = problem->w0 + k * LEG_VARIABLES;
 }
 
+#if KEEP_OUT_ZONES > 0
+/* motion_clear for a cycle: every leg on the resampling of the whole cycle (its dwells
+ * are rests at the legs' end nodes, which the rows hold). 0, or -1 with the line of the
+ * least clear leg that enters a zone in message. */
+static int cycle_motion_clear(struct work *work, const @prefix@_cycle_result *out, char *message,
+                              size_t size)
+{
+  struct least_clearance least = {INFINITY, 0.0, 0, 0, 0};
+  char line[140];
+  int k, leg = 0;
+  for (k = 0; k < CYCLE_LEGS; ++k) {
+    double before = least.clearance;
+    resampled_clearance(work, out->t[k], (const double (*)[NJ]) out->q[k],
+                        (const double (*)[NJ]) out->qd[k], (const double (*)[NJ]) out->qdd[k],
+                        (const double (*)[NJ]) out->jerk[k], NL, out->duration_s, &least);
+    if (least.clearance < before) leg = k;
+  }
+  if (least.clearance >= 0.0) return 0;
+  crossing_message(&least, line, sizeof line);
+  snprintf(message, size, "leg %d %s", leg, line);
+  return -1;
+}
+#endif
+
 /* Each leg's nodes of a solution into out, t in cycle time; the durations and arrivals. */
 static void cycle_unpack(const double *x, const struct cycle_problem *problem,
                          const double payload_kg[], const double dwell_s[], struct work *work,
@@ -342,8 +366,19 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
   double *x = NULL, *g = NULL, segments[CYCLE_LEGS][3], features[N_SMOOTHING_FEATURES];
   double t[NL + 1], q[NL + 1][NJ], qd[NL + 1][NJ], qdd[NL + 1][NJ], starts[4], yaws[2];
   int k, m, stage;
+#if KEEP_OUT_ZONES > 0
+  @prefix@_cycle_result *fastest;  /* stage 1's cycle, kept while stage 2's motion is checked */
+  char crossing[180];
+#endif
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);
+#if KEEP_OUT_ZONES > 0
+  fastest = malloc(sizeof *fastest);
+  if (fastest == NULL) {
+    say_cycle(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
+    return out->status;
+  }
+#endif
   problem = malloc(sizeof *problem);
   x = malloc(sizeof(double) * CYCLE_VARIABLES);
   g = malloc(sizeof(double) * CYCLE_ROWS_MAX);
@@ -400,6 +435,13 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
         say_cycle(out, outcome.status, "%s", outcome.message);
         goto done;
       }
+#if KEEP_OUT_ZONES > 0
+      if (cycle_motion_clear(&work, out, crossing, sizeof crossing) != 0) {
+        /* As the library: a motion through a zone is not a plan (the rows hold at the nodes). */
+        say_cycle(out, @PREFIX@_PLAN_CROSSES_ZONE, "the motion's %s", crossing);
+        goto done;
+      }
+#endif
       say_cycle(out, @PREFIX@_PLAN_OK, "IPOPT converged over %d legs: minimum cycle time %.6g s", CYCLE_LEGS, out->minimum_time_s);
       if (!smooth) goto done;
       /* The smoothing stage's legs from stage 1's: their durations the time scales, their
@@ -431,7 +473,20 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
                   out->minimum_time_s, @prefix@_plan_status_name(outcome.status), outcome.message);
         goto done;
       }
+#if KEEP_OUT_ZONES > 0
+      memcpy(fastest, out, sizeof *fastest);
+#endif
       cycle_unpack(x, problem, payload_kg, dwell_s, &work, out);
+#if KEEP_OUT_ZONES > 0
+      if (cycle_motion_clear(&work, out, crossing, sizeof crossing) != 0) {
+        /* As a failed smoothing stage: the fastest cycle is kept, and the message says why. */
+        memcpy(out, fastest, sizeof *out);
+        out->smoothing_status = @PREFIX@_PLAN_CROSSES_ZONE;
+        say_cycle(out, @PREFIX@_PLAN_OK, "minimum cycle time %.6g s; the smoothed motion's %.120s, kept the fastest",
+                  out->minimum_time_s, crossing);
+        goto done;
+      }
+#endif
       out->smoothed = 1;
       out->max_constraint_violation = outcome.violation;
       out->smoothing_cost = outcome.cost;
@@ -444,6 +499,9 @@ done:
   free(problem);
   free(x);
   free(g);
+#if KEEP_OUT_ZONES > 0
+  free(fastest);
+#endif
   return out->status;
 }
 

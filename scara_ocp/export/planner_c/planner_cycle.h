@@ -51,7 +51,9 @@ typedef struct {
  * be @PREFIX@_N_STOPS; lift: m, > 0, every leg's clearance above the higher of its stops;
  * periodic: 1 when the cycle repeats (the last stop must be the first, and the motion ends
  * in the configuration it started from), 0 otherwise. Returns result->status as
- * @prefix@_plan; if stage 2 fails, 0 with stage 1's cycle (result->smoothed == 0). */
+ * @prefix@_plan; if stage 2 fails, 0 with stage 1's cycle (result->smoothed == 0), so too
+ * when stage 2's motion enters a keep-out zone between its nodes (stage 1's doing so is
+ * @PREFIX@_PLAN_CROSSES_ZONE). */
 int @prefix@_plan_cycle(const double stops[][3], const double dwell_s[], const double payload_kg[],
                         int n_stops, double lift, int periodic, @prefix@_cycle_result *result);
 

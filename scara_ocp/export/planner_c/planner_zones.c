@@ -69,3 +69,76 @@ static int body_clear(struct work *work, const double q[NJ], const char *label, 
   return 0;
 }
 #endif
+
+#if KEEP_OUT_ZONES > 0
+/* Where a motion is least clear of the zones on its resampling: the clearance (m,
+ * negative inside), the zone and body part, the time (s) and the interval it is in. */
+struct least_clearance {
+  double clearance, time_s;
+  int zone, part, interval;
+};
+
+/* clearance.py's clearance_figures on the verification's resampling, for the nodes'
+ * motion between its first and last node times t[0], t[intervals] (s, on a clock that
+ * starts at 0 and runs duration s): every sample of the uniform VERIFY_RATE_HZ grid over
+ * [0, duration] (Trajectory.sample's) in that span, each on the exact cubic of its interval
+ * (piecewise_constant_jerk: q_k + qd_k s + qdd_k s^2/2 + jerk_k s^3/6), against the body
+ * clearance rows the NLPs hold at the nodes. least is updated where a sample is less clear. */
+static void resampled_clearance(struct work *work, const double *t, const double (*q)[NJ],
+                                const double (*qd)[NJ], const double (*qdd)[NJ],
+                                const double (*jerk)[NJ], int intervals, double duration,
+                                struct least_clearance *least)
+{
+  double rows[KEEP_OUT_ROWS_PER_NODE], at[NJ];
+  int count = (int) ceil(duration * VERIFY_RATE_HZ) + 1, i, k = 0, j, r;
+  double step;
+  if (count < 2) count = 2;
+  step = duration / (count - 1);
+  work->arg[0] = at;
+  work->res[0] = rows;
+  for (i = (int) floor(t[0] / step); i < count; ++i) {
+    double time = i == count - 1 ? duration : i * step, s;
+    if (time < t[0]) continue;
+    if (time > t[intervals]) break;
+    while (k < intervals - 1 && t[k + 1] <= time) ++k;
+    s = time - t[k];
+    for (j = 0; j < NJ; ++j)
+      at[j] = q[k][j] + s * (qd[k][j] + s * (qdd[k][j] / 2 + s * jerk[k][j] / 6));
+    @prefix@_plan_body_clearances(work->arg, work->res, work->iw, work->w, 0);
+    for (r = 0; r < KEEP_OUT_ROWS_PER_NODE; ++r) {
+      if (rows[r] < least->clearance) {
+        least->clearance = rows[r];
+        least->time_s = time;
+        least->zone = KEEP_OUT_ROW_PART[r][0];
+        least->part = KEEP_OUT_ROW_PART[r][1];
+        least->interval = k;
+      }
+    }
+  }
+}
+
+/* The one line of a motion that enters a zone (least->clearance < 0): which zone, between
+ * which nodes, the body part, how deep and when. The rows hold at the nodes only. */
+static void crossing_message(const struct least_clearance *least, char *message, size_t size)
+{
+  snprintf(message, size, "enters keep_out[%d] between nodes %d and %d: the robot's %s is %.3g mm "
+           "inside at t = %.4f s (export with a larger N)", least->zone, least->interval,
+           least->interval + 1, KEEP_OUT_PART[least->part], -least->clearance * 1e3,
+           least->time_s);
+}
+
+/* The plan's motion (its nodes in out): 0 when it keeps clear of every zone on the
+ * resampling (clearance >= 0, the verification's and the studies' rule), else -1 with
+ * the crossing's line in message. */
+static int motion_clear(struct work *work, const @prefix@_plan_result *out, char *message,
+                        size_t size)
+{
+  struct least_clearance least = {INFINITY, 0.0, 0, 0, 0};
+  resampled_clearance(work, out->t, (const double (*)[NJ]) out->q, (const double (*)[NJ]) out->qd,
+                      (const double (*)[NJ]) out->qdd, (const double (*)[NJ]) out->jerk, NI,
+                      out->duration_s, &least);
+  if (least.clearance >= 0.0) return 0;
+  crossing_message(&least, message, size);
+  return -1;
+}
+#endif
