@@ -15,7 +15,9 @@
  *   6. unless only T* is asked for, the smoothing stage (solve.py's _smooth): the
  *      smoothest motion with T <= (1 + TIME_SLACK) T*, the end yaws fixed, from the
  *      stage-1 optimum (@prefix@_smooth_nlp.c); if it fails, the stage-1 motion is kept;
- *   7. the nodes' t, q, qd, qdd, the intervals' jerk and the efforts from the solution.
+ *   7. the nodes' t, q, qd, qdd, the intervals' jerk and the efforts from the solution;
+ *      with keep-out zones, each stage's motion resampled between the nodes against them
+ *      (planner_zones.c): stage 1's through a zone fails the plan, stage 2's is not kept.
  * @prefix@_plan_next does the same from a plan memory: each stage first from the
  * previous plan's solution moved onto the new task (planner_next.c), then, if that does
  * not converge, as above.
