@@ -75,6 +75,8 @@ def test_both_stages_start_from_the_neighbour(irb):
     cold = solve_ocp(robot, task, robot.limits, TimeOptimal(), _poly(robot, task), SETTINGS)
     warm = solve_ocp(robot, task, robot.limits, TimeOptimal(), previous, SETTINGS)
     assert warm.ok and cold.ok and warm.smoothing.status == "ok", warm.message
+    assert warm.details["start"] == warm.details["smoothing_start"] \
+        == "the neighbour's optimum and multipliers"
     assert warm.minimum_time_s == pytest.approx(cold.minimum_time_s, rel=1e-7)
     assert warm.duration == pytest.approx(cold.duration, rel=1e-6)
     assert warm.iterations < cold.iterations

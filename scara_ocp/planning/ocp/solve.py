@@ -153,7 +153,7 @@ def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
 
 
 _STAGE_ONE_DETAILS = ("solver", "fallback", "return_status", "compiled", "source",
-                      "compile_error")
+                      "compile_error", "start")
 
 
 def _two_stage_details(fastest: Mapping, smooth: Mapping) -> dict:
@@ -161,15 +161,16 @@ def _two_stage_details(fastest: Mapping, smooth: Mapping) -> dict:
     violation), the solver that found the minimum time under ``solver`` (with
     ``"auto"`` it may be fatrop, and its optimum a local one), and the smoothing
     stage's own solver as ``smoothing_solver`` and ``smoothing_return_status`` (and
-    ``smoothing_fallback``); ``compile_time_s`` is both stages'."""
+    ``smoothing_fallback``, ``smoothing_start``); ``compile_time_s`` is both stages'."""
     details = {key: value for key, value in smooth.items() if key not in _STAGE_ONE_DETAILS}
     details.update({key: fastest[key] for key in _STAGE_ONE_DETAILS if key in fastest})
     details["compile_time_s"] = (fastest.get("compile_time_s", 0.0)
                                  + smooth.get("compile_time_s", 0.0))
     details["smoothing_solver"] = smooth["solver"]
     details["smoothing_return_status"] = smooth["return_status"]
-    if "fallback" in smooth:
-        details["smoothing_fallback"] = smooth["fallback"]
+    for key in ("fallback", "start"):
+        if key in smooth:
+            details[f"smoothing_{key}"] = smooth[key]
     return details
 
 
