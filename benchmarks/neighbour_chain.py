@@ -5,8 +5,9 @@
 For each built-in robot, the tasks of ``robustness.py`` (random reachable picks and
 places anywhere in the workspace, at least 0.1 m apart; the same seed), ``time_optimal``
 at N = 100, IPOPT, compiled: each from its own poly4567 ("cold"), then each from the
-previous task's result ("chain": ``solve_ocp`` takes its solver point, the variables
-moved onto the new ends and the multipliers; the first from poly4567). Far neighbours
+previous task's result ("chain": ``OcpSettings(neighbour_start=True)``, its solver
+point, the variables moved onto the new ends and the multipliers, then the task's own
+poly4567 if that does not converge; the first from poly4567). Far neighbours
 are the hard case of the neighbour start: it must fall back, not fail, and reach the
 same optimum. Printed per robot: the tasks both solved, how many stages started from the
 neighbour and how many fell back, on how many tasks the minimum times agree within
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+from dataclasses import replace
 
 import numpy as np
 
@@ -34,6 +36,7 @@ def main() -> None:
     args = parser.parse_args()
     objective = TimeOptimal(time_slack=0.0) if args.stage_one else TimeOptimal()
     settings = OcpSettings(intervals=100, compile=True)
+    chained = replace(settings, neighbour_start=True)
     for name, payload in PAYLOADS.items():
         robot = scara_ocp.load_robot(name, payload_mass=payload)
         tasks, _ = random_tasks(robot, args.tasks, np.random.default_rng(SEED))
@@ -42,7 +45,7 @@ def main() -> None:
             poly = plan_poly4567(robot, waypoints, robot.limits)
             cold = solve_ocp(robot, task, robot.limits, objective, poly, settings)
             chain = solve_ocp(robot, task, robot.limits, objective,
-                              poly if previous is None else previous, settings)
+                              poly if previous is None else previous, chained)
             rows.append((k, cold, chain))
             if chain.ok:
                 previous = chain
@@ -50,14 +53,15 @@ def main() -> None:
         starts = sum(str(w.details.get("start", "")).startswith("the neighbour")
                      + str(w.details.get("smoothing_start", "")).startswith("the neighbour")
                      for _, _, w in solved)
-        fallbacks = sum("neighbour's optimum" in str(w.details.get(key, ""))
-                        for _, _, w in solved for key in ("fallback", "smoothing_fallback"))
+        fallbacks = sum(not str(w.details[key]).startswith("the neighbour")
+                        for _, _, w in solved for key in ("start", "smoothing_start")
+                        if key in w.details)
         apart = [(k, c.minimum_time_s, w.minimum_time_s) for k, c, w in solved
                  if abs(w.minimum_time_s - c.minimum_time_s) > SAME_OPTIMUM * c.minimum_time_s]
         print(f"{name}: {len(solved)}/{len(rows)} tasks solved both ways "
               f"(cold failed {sum(not c.ok for _, c, _ in rows)}, chain failed "
               f"{sum(not w.ok for _, _, w in rows)}); stages from the neighbour {starts}, "
-              f"fallen back {fallbacks}; T* within {SAME_OPTIMUM:g} on "
+              f"from their own start {fallbacks}; T* within {SAME_OPTIMUM:g} on "
               f"{len(solved) - len(apart)}; iterations median cold "
               f"{statistics.median(c.iterations for _, c, _ in solved)}, chain "
               f"{statistics.median(w.iterations for _, _, w in solved)}", flush=True)

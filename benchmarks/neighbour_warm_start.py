@@ -9,11 +9,12 @@ stages (``TimeOptimal()``). The standard cycle is solved first; then ``--tasks``
 whose place is moved by up to ``--shift`` m in x and y, each solved three ways:
 
 - **cold**: from its own poly4567, the library's ordinary start;
-- **motion**: from the standard cycle's optimum without its solver point (its motion
+- **motion**: from the standard cycle's optimum as a plain warm start (its motion
   resampled onto the new grid, IPOPT's own initial multipliers and barrier);
-- **neighbour**: from the standard cycle's optimum as ``solve_ocp`` takes it
+- **neighbour**: from it with ``OcpSettings(neighbour_start=True)``
   (:mod:`scara_ocp.planning.ocp.neighbour`: its variables moved onto the new ends, its
-  multipliers, μ₀ = 1e-7).
+  multipliers, μ₀ = 1e-7); a task whose neighbour start is not used, or does not
+  converge, is printed.
 
 Printed: the iterations per task (both stages summed), the median wall time of each
 start (set-up and solve; the machine's load changes it, not the iterations) and the
@@ -65,23 +66,28 @@ def main() -> None:
         for stages, objective in STAGES.items():
             previous = solve_ocp(robot, standard, robot.limits, objective, poly(standard),
                                  settings)
-            starts = {"cold": poly, "motion": lambda _: replace(previous, solver_points={}),
-                      "neighbour": lambda _: previous}
+            neighbour = replace(settings, neighbour_start=True)
+            starts = {"cold": (poly, settings), "motion": (lambda _: previous, settings),
+                      "neighbour": (lambda _: previous, neighbour)}
             iterations = {start: [] for start in starts}
             seconds = {start: [] for start in starts}
             gaps = []
             for task in neighbour_tasks(standard, args.tasks, args.shift):
                 results = {}
-                for start, warm_start in starts.items():
+                for start, (warm_start, chosen) in starts.items():
                     began = time.perf_counter()
                     results[start] = solve_ocp(robot, task, robot.limits, objective,
-                                               warm_start(task), settings)
+                                               warm_start(task), chosen)
                     seconds[start].append(time.perf_counter() - began)
                     iterations[start].append(results[start].iterations)
                 if not all(result.ok for result in results.values()):
                     print(f"  {name} {stages}: "
                           + ", ".join(f"{s} {r.status}" for s, r in results.items()))
                     continue
+                used = [results["neighbour"].details.get(key, "")
+                        for key in ("start", "smoothing_start")]
+                if not all(u.startswith("the neighbour") for u in used if u):
+                    print(f"  {name} {stages}: the neighbour's point not used: {used}")
                 gaps.append(abs(results["neighbour"].minimum_time_s
                                 - results["cold"].minimum_time_s)
                             / results["cold"].minimum_time_s)

@@ -20,7 +20,7 @@ from ..model.robot import Robot
 from ..planning.baselines.limit_check import MIN_VERIFY_SAMPLES, VERIFY_RATE_HZ
 from ..planning.baselines.poly4567 import (DURATION_TOLERANCE, MAX_DOUBLINGS, PROFILE_SAMPLES,
                                            STRETCH_TOLERANCE)
-from ..planning.ocp.neighbour import END_TOLERANCE, NEWTON_STEPS
+from ..planning.ocp.neighbour import END_TOLERANCE, LIMIT_TOLERANCE, NEWTON_STEPS
 from ..planning.ocp.path_constraints import YAW_STEPS
 from ..planning.ocp.shooting_stages import parameter_layout
 from ..planning.ocp.solver_status import FEASIBILITY_TOLERANCE
@@ -104,7 +104,8 @@ def data_header(robot: Robot, layout, transcription, smoothing,
         f"#define FEASIBILITY_TOLERANCE {c_number(FEASIBILITY_TOLERANCE)}",
         f"#define FLOOR_Z {c_number(FLOOR_Z)}",
         f"#define NEWTON_STEPS {NEWTON_STEPS}  /* neighbour.moved_configuration */",
-        f"#define END_TOLERANCE {c_number(END_TOLERANCE)}", "",
+        f"#define END_TOLERANCE {c_number(END_TOLERANCE)}",
+        f"#define LIMIT_TOLERANCE {c_number(LIMIT_TOLERANCE)}", "",
         f"/* The poly4567 baseline (planning/polynomials.py, baselines/poly4567.py). */",
         f"#define PROFILE_SAMPLES {PROFILE_SAMPLES}",
         f"#define PROFILE_TERMS {len(PROFILES[PROFILE])}",

@@ -29,6 +29,17 @@ def planner(request, tmp_path_factory):
     return built_planner(request.param, tmp_path_factory)
 
 
+_PYTHON: dict = {}
+
+
+def library_durations(robot, task) -> tuple[float, float]:
+    """python_time_optimal, once per robot and task (both tests of a robot ask for it)."""
+    key = (robot.name, task)
+    if key not in _PYTHON:
+        _PYTHON[key] = python_time_optimal(robot, task)
+    return _PYTHON[key]
+
+
 def successive_tasks(robot) -> list[scara_ocp.PickAndPlace]:
     standard = scara_ocp.standard_cycle(robot)
     return [standard.with_(place=tuple(np.add(standard.place, (*shift, 0.0))))
@@ -61,7 +72,7 @@ def test_successive_picks_reach_the_library_optimum(planner, stages):
     assert rows[0][3] == 0
     for k, (task, (duration, status, _, neighbour)) in enumerate(zip(tasks, rows)):
         assert status == 0
-        smoothed, minimum = python_time_optimal(robot, task)
+        smoothed, minimum = library_durations(robot, task)
         expected = minimum if stages == "minimum_time" else smoothed
         assert duration == pytest.approx(expected, rel=DURATION_RTOL), f"task {k}"
     # On the irb910sc every stage of the near tasks starts from its neighbour (measured:

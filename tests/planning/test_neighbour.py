@@ -13,15 +13,16 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.ocp import OcpSettings, TimeOptimal, solve_ocp
+from scara_ocp.errors import InvalidArgument
 from scara_ocp.planning.ocp.neighbour import (END_TOLERANCE, moved_configuration,
-                                              moved_nodes, neighbour_start)
+                                              moved_nodes, neighbour_start, off_branch)
 from scara_ocp.planning.ocp.path_constraints import yaw_step_values, yaw_steps
 from scara_ocp.planning.ocp.transcription import transcription_of
 
 from conftest import OCP_TEST_INTERVALS as N_TEST
 
 N = 20
-SETTINGS = OcpSettings(intervals=N)
+SETTINGS = OcpSettings(intervals=N, neighbour_start=True)
 FASTEST = TimeOptimal(time_slack=0.0)
 SHIFT = (0.012, -0.008, 0.0)   # m, the neighbour's place is this far from the standard's
 
@@ -87,7 +88,7 @@ def test_the_seed_reaches_the_same_minimum_time_from_a_neighbour(seed_case, seed
     # (benchmarks/README.md), but it must still reach the same minimum time.
     robot, task, _, _ = seed_case
     moved = task.with_(place=tuple(np.add(task.place, SHIFT)))
-    settings = OcpSettings(intervals=N_TEST)   # seed_fastest's grid
+    settings = OcpSettings(intervals=N_TEST, neighbour_start=True)   # seed_fastest's grid
     cold = solve_ocp(robot, moved, robot.limits, FASTEST, _poly(robot, moved), settings)
     warm = solve_ocp(robot, moved, robot.limits, FASTEST, seed_fastest, settings)
     assert warm.ok and cold.ok, (warm.message, cold.message)
@@ -95,13 +96,44 @@ def test_the_seed_reaches_the_same_minimum_time_from_a_neighbour(seed_case, seed
     assert warm.duration == pytest.approx(cold.duration, rel=1e-6)
 
 
-def test_a_point_of_another_grid_is_not_used(irb):
+def test_a_point_of_another_grid_is_not_used_and_the_result_says_why(irb):
     robot, _, previous, task, _ = irb
     other = solve_ocp(robot, task, robot.limits, FASTEST, previous,
-                      OcpSettings(intervals=N - 4))
+                      OcpSettings(intervals=N - 4, neighbour_start=True))
     assert other.ok, other.message
-    assert "start" not in other.details
+    # Solved from the task's own poly4567, as without a neighbour, saying why.
+    assert other.details["start"] == ("poly4567's motion (the neighbour's NLP is "
+                                      "another (grid, objective, rows or formulation))")
+    assert other.warm_start == "poly4567"
     assert other.message.startswith("ipopt converged")
+
+
+def test_without_neighbour_start_the_point_is_not_used(irb):
+    # Off by default: a previous result is a warm start by its motion, as before.
+    robot, _, previous, task, _ = irb
+    plain = solve_ocp(robot, task, robot.limits, FASTEST, previous, OcpSettings(intervals=N))
+    assert plain.ok and "start" not in plain.details
+    assert plain.iterations > 4
+
+
+def test_a_neighbour_on_the_other_elbow_branch_is_not_used(irb):
+    # The task asks for the elbow branch -1; the standard cycle's optimum is on +1. A
+    # solve started there would stay on +1 and return the other elbow's motion and
+    # minimum time. With neighbour_start its point is not used (the task's own poly4567
+    # is, on -1); as a plain warm start, its motion is refused, naming the branch.
+    robot, _, previous, task, _ = irb
+    other_branch = task.with_(branch=-1)
+    cold = solve_ocp(robot, other_branch, robot.limits, FASTEST, _poly(robot, other_branch),
+                     OcpSettings(intervals=N))
+    warm = solve_ocp(robot, other_branch, robot.limits, FASTEST, previous, SETTINGS)
+    assert cold.ok and warm.ok, (cold.message, warm.message)
+    assert "other elbow branch" in warm.details["start"]
+    assert not off_branch(robot, other_branch, warm.q[0])
+    assert warm.duration == pytest.approx(cold.duration, rel=1e-9)
+    with pytest.raises(InvalidArgument, match=r"other elbow branch .*branch = -1"):
+        solve_ocp(robot, other_branch, robot.limits, FASTEST, previous, OcpSettings(intervals=N))
+    assert off_branch(robot, other_branch, previous.q[0])
+    assert not off_branch(robot, task, previous.q[0])   # "auto": either branch
 
 
 def test_moved_nodes_start_at_the_new_pick_and_end_at_the_new_place_at_rest(irb):
@@ -130,12 +162,13 @@ def test_an_unreachable_end_or_a_point_that_is_not_finite_is_not_used(irb):
     transcription = transcription_of(SETTINGS).build(
         robot, task, robot.limits, FASTEST, SETTINGS, time_scale=point.time_scale,
         end_yaws=(None, None))
-    assert neighbour_start(transcription, robot, task, point) is not None
+    assert neighbour_start(transcription, robot, task, point)[0] is not None
     broken = type(point)(point.structure, point.time_scale, point.x * np.nan,
                          point.lam_x, point.lam_g)
-    assert neighbour_start(transcription, robot, task, broken) is None
-    assert neighbour_start(transcription, robot, task.with_(place=out_of_reach),
-                           point) is None
+    assert neighbour_start(transcription, robot, task, broken) == \
+        (None, "the neighbour's solver point is not finite")
+    start, why = neighbour_start(transcription, robot, task.with_(place=out_of_reach), point)
+    assert start is None and "cannot be moved" in why
 
 
 def test_moved_configuration_is_the_least_norm_step_onto_the_target():

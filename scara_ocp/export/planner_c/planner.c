@@ -527,7 +527,7 @@ static const struct problem *solve_stage(const struct stage_solve *stage, const 
     } else {
       memcpy(near, stage->problem, sizeof *near);
     }
-    if (moved_start(stage->kept, pick, place, payload, near, work) == 0) {
+    if (moved_start(stage->kept, pick, place, payload, stage->problem, near, work) == 0) {
       multipliers.lam_x0 = stage->kept->lam_x;
       multipliers.lam_g0 = stage->kept->lam_g;
       solve(stage->solver, near, work, &multipliers, stage->x, stage->g, outcome);
@@ -537,7 +537,7 @@ static const struct problem *solve_stage(const struct stage_solve *stage, const 
       }
       snprintf(note, 160, "from the previous plan: %s", outcome->message);
     } else {
-      snprintf(note, 160, "from the previous plan: its ends could not be moved onto this task's");
+      snprintf(note, 160, "from the previous plan: its ends could not be moved onto this task's (reach, range or elbow branch)");
     }
   }
   multipliers.lam_x0 = NULL;

@@ -40,17 +40,45 @@ static int moved_configuration(const double start[NJ], const double target[3], d
   return -1;
 }
 
+/* scara_layout.branch_of(q, phi_given=False): the sign of the elbow angle. */
+static int elbow_branch(const double q[NJ])
+{
+  double a1 = IK_ANGLE_OFFSET[0], a2 = IK_ANGLE_OFFSET[1];
+  int j;
+  for (j = 0; j < NJ; ++j) {
+    a1 += IK_ANGLE_SIGN[0][j] * q[j];
+    a2 += IK_ANGLE_SIGN[1][j] * q[j];
+  }
+  return IK_ANGLE_SIGN[1][IK_ELBOW] * wrap_half_open_above(a2 - a1) >= 0.0 ? 1 : -1;
+}
+
+/* neighbour._on_the_task_branch: within the position limits (LIMIT_TOLERANCE) and on
+ * the elbow branch of the reference configuration (the stage's own start). */
+static int fits(const double q[NJ], const double reference[NJ])
+{
+  int j;
+  for (j = 0; j < NJ; ++j)
+    if (!(POSITION_LIMIT[j][0] - LIMIT_TOLERANCE <= q[j]
+          && q[j] <= POSITION_LIMIT[j][1] + LIMIT_TOLERANCE)) return 0;
+  return elbow_branch(q) == elbow_branch(reference);
+}
+
 /* neighbour.moved_nodes: problem->w0 from a kept solution moved onto the task's ends
- * (problem's bounds and parameters already set); 0, or -1 if an end cannot be moved. */
+ * (problem's bounds and parameters already set); 0, or -1 if an end cannot be moved
+ * or leaves the branch of the stage's own start (own->w0: poly4567's via points, or
+ * stage 1's optimum). */
 static int moved_start(const struct kept_stage *kept, const double pick[3],
-                       const double place[3], double payload, struct problem *problem,
-                       struct work *work)
+                       const double place[3], double payload, const struct problem *own,
+                       struct problem *problem, struct work *work)
 {
   double first[NJ], last[NJ], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ];
   double duration = kept->t[NI];
+  const double *own_first = own->w0 + STATE_Q;
+  const double *own_last = own->w0 + NI * (STATE_SIZE + CONTROL_SIZE) + STATE_Q;
   int k, j;
   if (moved_configuration(kept->q[0], pick, first, work) != 0
-      || moved_configuration(kept->q[NI], place, last, work) != 0) return -1;
+      || moved_configuration(kept->q[NI], place, last, work) != 0
+      || !fits(first, own_first) || !fits(last, own_last)) return -1;
   for (j = 0; j < NJ; ++j) {
     first[j] -= kept->q[0][j];
     last[j] -= kept->q[NI][j];

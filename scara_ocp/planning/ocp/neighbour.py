@@ -19,7 +19,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ...errors import NotPlanarScara
+from ...model.ik.scara_layout import detect_planar_scara
 from ...model.robot import Robot
+from ..baselines.poly4567 import plan_poly4567
 from ..task import PickAndPlace
 
 END_TOLERANCE = 1e-9
@@ -27,6 +30,9 @@ END_TOLERANCE = 1e-9
 a neighbour whose ends cannot be moved that close (out of reach) is not used."""
 NEWTON_STEPS = 8
 """Gauss-Newton steps of :func:`moved_configuration`, each a least-norm joint step."""
+LIMIT_TOLERANCE = 1e-9
+"""m or rad, how far beyond a position limit a moved end configuration may lie (the
+solver's bounds then clip it)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +73,13 @@ def structure_of(transcription) -> tuple | None:
             int(transcription.lbg.size))
 
 
+def own_baseline(robot: Robot, task: PickAndPlace, limits, previous):
+    """The task's own poly4567 (on its via points and branch), the start a solve from a
+    neighbour's point falls back on; ``previous`` itself if poly4567 fails."""
+    baseline = plan_poly4567(task.carried_by(robot), task.waypoints(robot), limits)
+    return baseline if baseline.ok else previous
+
+
 def solver_points(transcription, solution, kind: str) -> dict[str, SolverPoint]:
     """``{kind: point}``, the :class:`SolverPoint` of ``solution`` (an ``nlpsol``'s
     output) for :attr:`MethodResult.solver_points`; empty without a structure."""
@@ -79,18 +92,34 @@ def solver_points(transcription, solution, kind: str) -> dict[str, SolverPoint]:
 
 
 def neighbour_start(transcription, robot: Robot, task: PickAndPlace,
-                    point: SolverPoint | None) -> dict | None:
-    """``x0``, ``lam_x0`` and ``lam_g0`` for ``transcription`` from ``point``, or None
-    when ``point`` is of another structure, not finite, or its ends cannot be moved onto
-    ``task``'s."""
-    if point is None or point.structure != structure_of(transcription):
-        return None
+                    point: SolverPoint | None) -> tuple[dict | None, str]:
+    """``({x0, lam_x0, lam_g0}, "")`` for ``transcription`` from ``point``, or
+    ``(None, why)`` when it cannot serve: none given, another structure, not finite,
+    or an end that cannot be moved onto ``task``'s (:func:`moved_nodes`)."""
+    if point is None:
+        return None, "the neighbour has no solver point of this objective"
+    if point.structure != structure_of(transcription):
+        return None, "the neighbour's NLP is another (grid, objective, rows or formulation)"
     if not all(np.isfinite(v).all() for v in (point.x, point.lam_x, point.lam_g)):
-        return None
+        return None, "the neighbour's solver point is not finite"
     x0 = moved_nodes(transcription, robot, task, point.x)
     if x0 is None:
-        return None
-    return {"x0": x0, "lam_x0": point.lam_x, "lam_g0": point.lam_g}
+        return None, ("its ends cannot be moved onto this task's: out of reach, beyond a "
+                      "joint's range or on the other elbow branch")
+    return {"x0": x0, "lam_x0": point.lam_x, "lam_g0": point.lam_g}, ""
+
+
+def solver_attempts(names: tuple[str, ...], arguments: dict,
+                    neighbour: dict | None) -> list[tuple[str, bool, dict]]:
+    """``(solver, warm, arguments)`` in turn: each solver from the warm start's motion,
+    preceded for IPOPT by ``neighbour`` (:func:`neighbour_start`'s start) when there is
+    one; fatrop takes no multipliers."""
+    attempts = []
+    for name in names:
+        if name == "ipopt" and neighbour is not None:
+            attempts.append((name, True, {**arguments, **neighbour}))
+        attempts.append((name, False, arguments))
+    return attempts
 
 
 def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
@@ -108,13 +137,16 @@ def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
     Returns
     -------
     (n_x,) ndarray or None
-        None when an end cannot be moved within :data:`END_TOLERANCE`.
+        None when an end cannot be moved within :data:`END_TOLERANCE`, or moves beyond a
+        joint's position limits, or onto the other elbow branch than the task's own via
+        points (:func:`off_branch`; ``"auto"`` resolved as the via points resolve it).
     """
     nodes = transcription.unpack(x)
     t, q = nodes["t"], nodes["q"]
     starts = [moved_configuration(robot, q[index], target)
               for index, target in ((0, task.pick), (-1, task.place))]
-    if any(step is None for step in starts):
+    if any(step is None for step in starts) \
+            or not _on_the_task_branch(robot, task, starts):
         return None
     first, last = (moved - q[index] for moved, index in zip(starts, (0, -1)))
     duration = float(t[-1])
@@ -128,6 +160,48 @@ def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
     jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
     return transcription.pack(q + first + blend * change, nodes["qd"] + rate * change, qdd,
                               jerk, nodes["phase_durations"], nodes["end_yaws"])
+
+
+_LAYOUTS: "weakref.WeakKeyDictionary[Robot, object]" = weakref.WeakKeyDictionary()
+
+
+def _on_the_task_branch(robot: Robot, task: PickAndPlace, ends: list[np.ndarray]) -> bool:
+    """Whether both end configurations lie within the joints' position limits and on
+    the elbow branch of the task's own via points (``"auto"``: the one it finds)."""
+    lower, upper = np.asarray(robot.limits.position, dtype=float).T
+    if any(np.any(q < lower - LIMIT_TOLERANCE) or np.any(q > upper + LIMIT_TOLERANCE)
+           for q in ends):
+        return False
+    resolved = task.with_(branch=_branch_of_task(robot, task))
+    return not any(off_branch(robot, resolved, q, end) for q, end in zip(ends, (0, -1)))
+
+
+def _branch_of_task(robot: Robot, task: PickAndPlace):
+    """The branch the task's via points take: its own, or the one ``"auto"`` finds."""
+    if task.branch != "auto" or _layout(robot) is None:
+        return task.branch
+    return _layout(robot).branch_of(task.waypoints(robot)[0], phi_given=False)
+
+
+def _layout(robot: Robot):
+    if robot not in _LAYOUTS:
+        try:
+            _LAYOUTS[robot] = detect_planar_scara(robot)
+        except NotPlanarScara:
+            _LAYOUTS[robot] = None
+    return _LAYOUTS[robot]
+
+
+def off_branch(robot: Robot, task: PickAndPlace, q: np.ndarray, end: int = 0) -> bool:
+    """Whether (n,) ``q`` lies on the other elbow branch than the via point ``end``
+    (0 the pick, -1 the place) of a task with an explicit ``branch`` (+1 or -1): a
+    solve started there stays on that branch. False for ``branch="auto"`` (either
+    branch is the task's) and for a robot without a planar-SCARA layout."""
+    layout = _layout(robot)
+    if task.branch == "auto" or layout is None:
+        return False
+    via = task.waypoints(robot)[end]
+    return layout.branch_of(q, phi_given=False) != layout.branch_of(via, phi_given=False)
 
 
 def moved_configuration(robot: Robot, q: np.ndarray, target) -> np.ndarray | None:

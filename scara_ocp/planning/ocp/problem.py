@@ -281,6 +281,14 @@ class OcpSettings:
         (:mod:`scara_ocp.planning.ocp.compiled`; multiple shooting only). The first solve of a new
         structure pays the compilation, about 10 s at N = 100; later solves, in any
         process, load it in milliseconds and solve about 2.5 times faster.
+    neighbour_start : bool
+        Given a previous OCP result of the same structure as the warm start, start IPOPT
+        from its solution (variables moved onto the new ends, multipliers; successive
+        picks, :mod:`scara_ocp.planning.ocp.neighbour`) before its motion. Off by
+        default: it pays on tasks near the previous one of a robot without a redundant
+        arm (the irb910sc: 3-5 iterations instead of about 42); elsewhere it can be
+        slower, and on a redundant arm (the seed) it can land on another local optimum
+        (docs/api.md, "Successive picks").
     """
 
     intervals: int = 100
@@ -293,6 +301,7 @@ class OcpSettings:
     verbose: bool = False
     continuation: bool = True
     compile: bool = False
+    neighbour_start: bool = False
 
     def __post_init__(self):
         # The one validation of the solver settings; problem files rely on it too.
@@ -326,8 +335,10 @@ class OcpSettings:
             if value and collocation:
                 raise InvalidSetting(name, 'expected false with transcription = "collocation" '
                                      f"({reason}), got true")
-        if not isinstance(self.verbose, bool):
-            raise InvalidSetting("verbose", f"expected true or false, got {self.verbose!r}")
+        for name in ("verbose", "neighbour_start"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidSetting(name, f"expected true or false, got "
+                                     f"{getattr(self, name)!r}")
         if not isinstance(self.continuation, bool):
             raise InvalidSetting("continuation", f"expected true or false, "
                                  f"got {self.continuation!r}")

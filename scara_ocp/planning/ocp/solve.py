@@ -30,7 +30,8 @@ from .compiled import solver_options
 from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .keep_out_rows import add_keep_out_rows
-from .neighbour import neighbour_start, solver_points
+from .neighbour import (neighbour_start, off_branch, own_baseline, solver_attempts,
+                        solver_points)
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from .solver_status import FEASIBILITY_TOLERANCE, return_status, status_of
@@ -71,7 +72,8 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     Raises
     ------
     InvalidArgument
-        If ``warm_start`` is not a :class:`MethodResult` (None, say).
+        If ``warm_start`` is not a :class:`MethodResult` (None, say), or its motion
+        starts on the other elbow branch than a task with an explicit ``branch``.
     """
     if not isinstance(warm_start, MethodResult):
         raise InvalidArgument(f"warm_start: expected a MethodResult (a baseline's), got "
@@ -88,24 +90,33 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     else:
         task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
         robot = task.carried_by(robot)
+        points = warm_start.solver_points if settings.neighbour_start else {}
+        if points:  # the neighbour's point first, then the task's own poly4567
+            warm_start = own_baseline(robot, task, limits, warm_start)
+        elif off_branch(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0][0]):
+            raise InvalidArgument(f"warm_start: {warm_start.method}'s motion starts on the "
+                                  f"other elbow branch than the task's (branch = "
+                                  f"{task.branch:+d}): start from its own baseline")
         result = _solve_stage(robot, task, limits, objective, warm_start, settings,
-                              minimum_duration)
+                              minimum_duration, points=points)
     if objective.minimises_time and result.ok:
         result = replace(result, minimum_time_s=result.duration)
         if objective.time_slack > 0 and transcription_of(settings).smooths:
             result = _smooth(robot, task, limits, objective, result, settings,
-                             warm_start.solver_points)
+                             {} if is_cycle(task) else points)
     return result
 
 
 def _solve_stage(robot, task, limits, objective, warm_start, settings,
-                 minimum_duration, end_yaws=None) -> MethodResult:
+                 minimum_duration, end_yaws=None, points=None) -> MethodResult:
+    # A neighbour's optimum is on the fine grid already: no continuation from it.
+    direct = objective.kind in (points or {})
     if settings.continuation and settings.intervals > CONTINUATION_ABOVE \
-            and transcription_of(settings).continues:
+            and transcription_of(settings).continues and not direct:
         return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
                                       minimum_duration, end_yaws)
     return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration,
-                       end_yaws)
+                       end_yaws, points)
 
 
 def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
@@ -217,8 +228,8 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
 
 def _solve_once(robot, task, limits, objective, warm_start, settings,
                 minimum_duration, end_yaws=None, points=None) -> MethodResult:
-    """One solve on one grid. ``points`` (by objective kind) are a neighbour's
-    :class:`~.neighbour.SolverPoint`; by default ``warm_start``'s own."""
+    """One solve on one grid; ``points`` (by objective kind) are a neighbour's
+    :class:`~.neighbour.SolverPoint` (``settings.neighbour_start``)."""
     started = time.perf_counter()
     segments = np.asarray(warm_start.segment_durations_s, dtype=float)
     if segments.size != 3:
@@ -232,7 +243,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
     method = transcription_of(settings)
     # A neighbour's optimum is used in its own scaling (SolverPoint.time_scale).
-    point = (points or warm_start.solver_points).get(objective.kind)
+    point = (points or {}).get(objective.kind) if settings.neighbour_start else None
     transcription = method.build(robot, task, limits, objective, settings,
                                  time_scale=target if point is None else point.time_scale,
                                  end_yaws=end_yaws)
@@ -246,7 +257,9 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         arguments["p"] = transcription.parameters
     setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
     names, skipped = _solvers_to_try(settings, task, objective)
-    attempts = _attempts(names, arguments, neighbour_start(transcription, robot, task, point))
+    neighbour, unused = neighbour_start(transcription, robot, task, point) \
+        if settings.neighbour_start else (None, "")
+    attempts = solver_attempts(names, arguments, neighbour)
     for name, warm, start in attempts:
         # Keep-out rows are added after the build: no cached solver has them.
         solver, solver_info = method.solver(transcription, replace(settings, solver=name),
@@ -283,7 +296,9 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "solver": name, "transcription": settings.transcription,
         **({"fallback": fallback} if fallback else {}),
         "return_status": return_status(name, stats),
-        **({"start": "the neighbour's optimum and multipliers"} if warm else {}),
+        **({"start": "the neighbour's optimum and multipliers" if warm else
+            f"{warm_start.method}'s motion ({unused or 'the neighbour did not converge'})"}
+           if settings.neighbour_start else {}),
         "max_constraint_violation": worst,
         "variables": int(transcription.lbx.size),
         "constraints": int(transcription.lbg.size),
@@ -306,19 +321,6 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     message = _diagnosis(objective, status, details, active, violation, minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, **_failed_facts(facts))
-
-
-def _attempts(names: tuple[str, ...], arguments: dict,
-              neighbour: dict | None) -> list[tuple[str, bool, dict]]:
-    """``(solver, warm, arguments)`` in turn: each solver from the warm start's motion,
-    preceded for IPOPT by a start from the neighbour's optimum and multipliers when one
-    fits (:func:`~.neighbour.neighbour_start`; fatrop takes no multipliers)."""
-    attempts = []
-    for name in names:
-        if name == "ipopt" and neighbour is not None:
-            attempts.append((name, True, {**arguments, **neighbour}))
-        attempts.append((name, False, arguments))
-    return attempts
 
 
 def _solvers_to_try(settings: OcpSettings, task,
