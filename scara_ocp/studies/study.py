@@ -31,7 +31,7 @@ from ..model.robot import Robot, load_robot
 from ..planning.task import is_cycle
 from ..planning.result import MethodResult, Status
 from ..units import column, trajectory_columns, units_table
-from ..verification.clearance import clearance_figures, through_zone_message
+from ..verification.clearance import clearance_figures, flag_zone_crossing
 from ..verification.payloads import efforts_along, payload_pieces
 from .summary_text import method_line, summary_markdown
 
@@ -139,18 +139,16 @@ def plan_all(study: Study, robot: Robot,
 
 def _outside_zones(robot: Robot, task, result: MethodResult) -> MethodResult:
     """``result``, or, when its motion enters one of the task's keep-out zones on the
-    1 kHz resampling, the same motion with status ``"keep_out"`` and where it enters.
+    1 kHz resampling, the same motion with status ``"keep_out"`` and where it enters
+    (:func:`~scara_ocp.verification.clearance.flag_zone_crossing`).
 
     The baselines know no zones; such a motion still warm-starts the OCPs, which do.
     """
     if not task.keep_out or not result.ok:
         return result
     samples = result.trajectory.sample(1000.0)
-    figures = clearance_figures(robot, task.keep_out, samples["t"], samples["q"])
-    if figures["min_clearance_m"] >= 0.0:
-        return result
-    return result.with_status(Status.KEEP_OUT,
-                              f"{through_zone_message(figures)}; {result.message}")
+    return flag_zone_crossing(result, clearance_figures(robot, task.keep_out, samples["t"],
+                                                        samples["q"]))
 
 
 def _usable(result: MethodResult) -> bool:

@@ -4,7 +4,8 @@ The tool point and the points along each link (its column along the joint axis a
 arm, :mod:`scara_ocp.planning.keep_out`) are
 measured against every zone at each sample; ``min_clearance_m`` is the smallest
 clearance, negative where the robot enters a zone, with where and when that happens.
-This module measures; the study decides what a negative clearance means for a method.
+It measures, and :func:`flag_zone_crossing` is the one rule for what a negative
+clearance means for a method: not ``ok``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..planning.keep_out import body_part, clearances
+from ..planning.result import Status
 
 
 def clearance_figures(robot: Any, zones: tuple, t: np.ndarray, q: np.ndarray) -> dict[str, Any]:
@@ -48,4 +50,20 @@ def through_zone_message(figures: dict[str, Any]) -> str:
             f"{np.round(where['position'], 4).tolist()} m)")
 
 
-__all__ = ["clearance_figures", "through_zone_message"]
+def flag_zone_crossing(result, figures: dict[str, Any]):
+    """``result``, or, when it is ``ok`` and ``figures`` (:func:`clearance_figures` of
+    its motion's resampling, or a verification report holding them; without zones
+    neither holds any) find it inside a keep-out zone (a negative
+    ``min_clearance_m``), the same motion with status ``keep_out`` and where it enters.
+
+    The one rule for every method: a baseline knows no zones; an OCP keeps clear at its
+    nodes only (``keep_out_rows``), so between them a link can still pass through a
+    zone, and a finer grid checks more points.
+    """
+    if not result.ok or figures.get("min_clearance_m", 0.0) >= 0.0:
+        return result
+    return result.with_status(Status.KEEP_OUT,
+                              f"{through_zone_message(figures)}; {result.message}")
+
+
+__all__ = ["clearance_figures", "flag_zone_crossing", "through_zone_message"]

@@ -43,7 +43,7 @@ from ..model.drives import DRIVE_KINDS
 from ..planning.result import MethodResult, Status
 from ..planning.trajectory import Trajectory
 from .jerk import acceleration_jumps, jerk_jump_fields, jerk_samples
-from .clearance import clearance_figures
+from .clearance import clearance_figures, flag_zone_crossing
 from .drive_checks import drive_violations, electrical_figures
 from .payloads import efforts_along, payload_pieces, piecewise_replay
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
@@ -269,8 +269,10 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
     are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
     ``mujoco``). ``task``, if given, is the one source of the payload: each part of the
     motion is checked with the payload its leg carries (``task.payload_schedule`` at the
-    result's ``stop_times_s``). An ``ok`` result that exceeds a limit it honours by more
-    than :data:`HONOURED_TOLERANCE` gets the status ``limit_exceeded`` and a message
+    result's ``stop_times_s``), and of its keep-out zones. An ``ok`` result that exceeds
+    a limit it honours by more than :data:`HONOURED_TOLERANCE` gets the status
+    ``limit_exceeded``, one whose motion enters a zone the status ``keep_out``
+    (:func:`~scara_ocp.verification.clearance.flag_zone_crossing`), each with a message
     saying where.
 
     Returns
@@ -298,7 +300,7 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
         options["keep_out"] = task.keep_out
     verified = result.with_verification(verify(robot, result.trajectory, limits,
                                                honours=honours, **options))
-    return _flag_honoured_excess(verified)
+    return flag_zone_crossing(_flag_honoured_excess(verified), verified.verification)
 
 
 def _flag_honoured_excess(result: MethodResult) -> MethodResult:

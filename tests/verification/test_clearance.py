@@ -84,3 +84,26 @@ def test_the_message_says_where_and_how_deep(seed):
         f"passes through keep_out[1] (box from [0.6, -0.05, 0.0] to [0.7, 0.05, 0.1] m): "
         f"its link b4 is {depth_mm:.3g} mm inside at t = 0.2500 s "
         f"(tool at [0.65, 0.0, {round(TOOL_Z, 4)}] m)")
+
+
+def test_an_ocp_that_keeps_clear_at_its_nodes_only_is_flagged_keep_out():
+    # The newcomer's wall: 20 mm thick across the irb910sc_drives' way, which no motion
+    # can go round (axis 1 cannot reach round the back). At N = 20 the OCP's rows keep
+    # each node 5 mm clear, and IPOPT converges; between two nodes link axis2 sweeps
+    # 40 mm into the wall. The verification must say so: status keep_out, not ok.
+    robot = scara_ocp.load_robot("irb910sc_drives")
+    wall = Box((0.3, -0.01, -1.0), (2.0, 0.01, 2.0))
+    task = scara_ocp.PickAndPlace((0.3, -0.4, 0.06), (0.3, 0.4, 0.06), payload=1.0,
+                                  keep_out=(wall,))
+    carried = task.carried_by(robot)
+    poly = scara_ocp.plan_poly4567(carried, task.waypoints(robot), robot.limits)
+    result = scara_ocp.solve_ocp(robot, task, robot.limits,
+                                 scara_ocp.TimeOptimal(time_slack=0.0), poly,
+                                 scara_ocp.OcpSettings(intervals=20))
+    assert result.ok, result.message
+    verified = scara_ocp.verify_result(robot, result, robot.limits, task=task,
+                                       simulate=False, mujoco=False)
+    assert verified.verification["min_clearance_m"] < -0.03
+    assert verified.status == "keep_out"
+    assert verified.message.startswith("passes through keep_out[0]")
+    assert verified.trajectory is result.trajectory

@@ -9,9 +9,10 @@ expression, so that CasADi's generated C of an NLP with zones stays the size of 
 node's rows (the exported C planner's zones).
 The rows are appended to a transcription's NLP after it is built, so the
 transcriptions stay as they are, and the NLP is then solved symbolically (a cached or
-compiled solver knows no zones). Between the nodes nothing is imposed: the margin is
-what covers the motion in between, and the verification measures the clearance on the
-1 kHz resampling.
+compiled solver knows no zones). Between the nodes nothing is imposed: the margin covers
+small moves between two nodes, not long ones, so the verification measures the
+clearance on the 1 kHz resampling and gives a motion that enters a zone the status
+``keep_out`` (:func:`scara_ocp.verification.clearance.flag_zone_crossing`).
 """
 
 from __future__ import annotations
