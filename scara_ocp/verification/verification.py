@@ -300,7 +300,8 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
         options["keep_out"] = task.keep_out
     verified = result.with_verification(verify(robot, result.trajectory, limits,
                                                honours=honours, **options))
-    return flag_zone_crossing(_flag_honoured_excess(verified), verified.verification)
+    # A motion through a zone is the worse fault: said first, before any limit excess.
+    return _flag_honoured_excess(flag_zone_crossing(verified, verified.verification))
 
 
 def _flag_honoured_excess(result: MethodResult) -> MethodResult:

@@ -8,6 +8,8 @@ ordinary path): both are IPOPT optima of the same NLP, so they agree to IPOPT's
 tolerance where the optimum is unique.
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -108,6 +110,28 @@ def test_a_point_of_another_grid_is_not_used_and_the_result_says_why(irb):
     assert other.message.startswith("ipopt converged")
 
 
+def test_an_ocp_result_without_a_point_gives_way_to_the_tasks_own_poly4567(irb):
+    # neighbour_start with a previous OCP result that has no solver point (collocation,
+    # say): the task is solved from its own poly4567, not the neighbour's motion.
+    robot, _, previous, task, cold = irb
+    result = solve_ocp(robot, task, robot.limits, FASTEST, replace(previous, solver_points={}),
+                       SETTINGS)
+    assert result.ok and result.warm_start == "poly4567"
+    assert result.details["start"] == ("poly4567's motion (the neighbour has no solver "
+                                       "point of this objective)")
+    assert result.iterations == cold.iterations
+
+
+def test_under_auto_ipopt_takes_the_neighbour_first(irb):
+    # fatrop takes no multipliers: with a neighbour, IPOPT from it runs before fatrop.
+    robot, _, previous, task, cold = irb
+    result = solve_ocp(robot, task, robot.limits, FASTEST, previous,
+                       replace(SETTINGS, solver="auto"))
+    assert result.ok and result.details["solver"] == "ipopt"
+    assert result.details["start"] == "the neighbour's optimum and multipliers"
+    assert result.duration == pytest.approx(cold.duration, rel=1e-7)
+
+
 def test_without_neighbour_start_the_point_is_not_used(irb):
     # Off by default: a previous result is a warm start by its motion, as before.
     robot, _, previous, task, _ = irb
@@ -129,9 +153,15 @@ def test_a_neighbour_on_the_other_elbow_branch_is_not_used(irb):
     assert cold.ok and warm.ok, (cold.message, warm.message)
     assert "other elbow branch" in warm.details["start"]
     assert not off_branch(robot, other_branch, warm.q[0])
-    assert warm.duration == pytest.approx(cold.duration, rel=1e-9)
+    # The very solve from poly4567, in its own scaling: the same steps.
+    assert warm.iterations == cold.iterations
+    assert warm.duration == pytest.approx(cold.duration, rel=1e-12)
     with pytest.raises(InvalidArgument, match=r"other elbow branch .*branch = -1"):
         solve_ocp(robot, other_branch, robot.limits, FASTEST, previous, OcpSettings(intervals=N))
+    # A cycle too: the check comes before the solve.
+    cycle = scara_ocp.standard_cycle(robot, payload=3.0, round_trip=True).with_(branch=-1)
+    with pytest.raises(InvalidArgument, match=r"other elbow branch"):
+        solve_ocp(robot, cycle, robot.limits, FASTEST, previous, OcpSettings(intervals=N))
     assert off_branch(robot, other_branch, previous.q[0])
     assert not off_branch(robot, task, previous.q[0])   # "auto": either branch
 

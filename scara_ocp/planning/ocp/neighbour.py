@@ -96,7 +96,7 @@ def neighbour_start(transcription, robot: Robot, task: PickAndPlace,
     """``({x0, lam_x0, lam_g0}, "")`` for ``transcription`` from ``point``, or
     ``(None, why)`` when it cannot serve: none given, another structure, not finite,
     or an end that cannot be moved onto ``task``'s (:func:`moved_nodes`)."""
-    if point is None:
+    if point is None or transcription is None:
         return None, "the neighbour has no solver point of this objective"
     if point.structure != structure_of(transcription):
         return None, "the neighbour's NLP is another (grid, objective, rows or formulation)"
@@ -109,17 +109,14 @@ def neighbour_start(transcription, robot: Robot, task: PickAndPlace,
     return {"x0": x0, "lam_x0": point.lam_x, "lam_g0": point.lam_g}, ""
 
 
-def solver_attempts(names: tuple[str, ...], arguments: dict,
-                    neighbour: dict | None) -> list[tuple[str, bool, dict]]:
-    """``(solver, warm, arguments)`` in turn: each solver from the warm start's motion,
-    preceded for IPOPT by ``neighbour`` (:func:`neighbour_start`'s start) when there is
-    one; fatrop takes no multipliers."""
-    attempts = []
-    for name in names:
-        if name == "ipopt" and neighbour is not None:
-            attempts.append((name, True, {**arguments, **neighbour}))
-        attempts.append((name, False, arguments))
-    return attempts
+def solver_attempts(names: tuple[str, ...], own: tuple, neighbour: tuple) -> list[tuple]:
+    """``(solver, warm, arguments, transcription)`` in turn: IPOPT from the neighbour's
+    start first when there is one (``neighbour``: its transcription and arguments, or
+    None) and IPOPT is among ``names`` (fatrop takes no multipliers), then each solver
+    of ``names`` from the stage's own start (``own``)."""
+    near, start = neighbour
+    first = [("ipopt", True, start, near)] if start is not None and "ipopt" in names else []
+    return first + [(name, False, own[1], own[0]) for name in names]
 
 
 def moved_nodes(transcription, robot: Robot, task: PickAndPlace,

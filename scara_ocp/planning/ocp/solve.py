@@ -34,7 +34,7 @@ from .neighbour import (neighbour_start, off_branch, own_baseline, solver_attemp
                         solver_points)
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
-from .solver_status import FEASIBILITY_TOLERANCE, return_status, status_of
+from .solver_status import diagnosis, return_status, status_of
 from .transcription import transcription_of
 
 CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
@@ -84,19 +84,24 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
                             f"({warm_start.status}: {warm_start.message})",
                             warm_start=warm_start.method)
     settings = settings or OcpSettings()
+    first = task.legs()[0]  # a two-stop sequence without dwells is its one leg
+    # An OCP's result (not a baseline's) as a single leg's neighbour: its point first,
+    # then the task's own poly4567; a cycle keeps no point.
+    neighbour = settings.neighbour_start and warm_start.active_limits is not None \
+        and not is_cycle(task)
+    points = warm_start.solver_points if neighbour else {}
+    if neighbour:
+        warm_start = own_baseline(first.carried_by(robot), first, limits, warm_start)
+    elif off_branch(first.carried_by(robot), first,
+                    warm_start.trajectory.evaluate(np.zeros(1))[0][0]):
+        raise InvalidArgument(f"warm_start: {warm_start.method}'s motion starts on the "
+                              f"other elbow branch than the task's (branch = "
+                              f"{first.branch:+d}): start from its own baseline")
     if is_cycle(task):
         result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
                               minimum_duration)
     else:
-        task = task.legs()[0]  # a two-stop sequence without dwells is its one leg
-        robot = task.carried_by(robot)
-        points = warm_start.solver_points if settings.neighbour_start else {}
-        if points:  # the neighbour's point first, then the task's own poly4567
-            warm_start = own_baseline(robot, task, limits, warm_start)
-        elif off_branch(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0][0]):
-            raise InvalidArgument(f"warm_start: {warm_start.method}'s motion starts on the "
-                                  f"other elbow branch than the task's (branch = "
-                                  f"{task.branch:+d}): start from its own baseline")
+        task, robot = first, first.carried_by(robot)
         result = _solve_stage(robot, task, limits, objective, warm_start, settings,
                               minimum_duration, points=points)
     if objective.minimises_time and result.ok:
@@ -242,25 +247,30 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
     if end_yaws is None:
         end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
     method = transcription_of(settings)
-    # A neighbour's optimum is used in its own scaling (SolverPoint.time_scale).
-    point = (points or {}).get(objective.kind) if settings.neighbour_start else None
-    transcription = method.build(robot, task, limits, objective, settings,
-                                 time_scale=target if point is None else point.time_scale,
-                                 end_yaws=end_yaws)
-    add_keep_out_rows(transcription, robot, task.keep_out)
+
+    def built(time_scale):
+        made = method.build(robot, task, limits, objective, settings, time_scale=time_scale,
+                            end_yaws=end_yaws)
+        add_keep_out_rows(made, robot, task.keep_out)
+        return made
+
+    own = built(target)
     stretch = target / baseline_duration
-    w0 = transcription.initial_guess(time_scaled(warm_start.trajectory, stretch),
-                                     segments * stretch)
-    arguments = {"x0": w0, "lbx": transcription.lbx, "ubx": transcription.ubx,
-                 "lbg": transcription.lbg, "ubg": transcription.ubg}
-    if transcription.parameters is not None:
-        arguments["p"] = transcription.parameters
+    arguments = _arguments(own, own.initial_guess(time_scaled(warm_start.trajectory, stretch),
+                                                  segments * stretch))
     setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
     names, skipped = _solvers_to_try(settings, task, objective)
-    neighbour, unused = neighbour_start(transcription, robot, task, point) \
+    # A neighbour's optimum is used in its own scaling (SolverPoint.time_scale).
+    point = (points or {}).get(objective.kind) if settings.neighbour_start else None
+    near = built(point.time_scale) if point is not None else None
+    neighbour, unused = neighbour_start(near, robot, task, point) \
         if settings.neighbour_start else (None, "")
-    attempts = solver_attempts(names, arguments, neighbour)
-    for name, warm, start in attempts:
+    if neighbour is not None:
+        neighbour = {**_arguments(near, neighbour.pop("x0")), **neighbour}
+    attempts = solver_attempts(names, (own, arguments), (near, neighbour))
+    if neighbour is not None and not any(warm for _, warm, _, _ in attempts):
+        unused = "fatrop takes no multipliers"
+    for name, warm, start, transcription in attempts:
         # Keep-out rows are added after the build: no cached solver has them.
         solver, solver_info = method.solver(transcription, replace(settings, solver=name),
                                             augmented=bool(task.keep_out), warm=warm)
@@ -297,7 +307,9 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         **({"fallback": fallback} if fallback else {}),
         "return_status": return_status(name, stats),
         **({"start": "the neighbour's optimum and multipliers" if warm else
-            f"{warm_start.method}'s motion ({unused or 'the neighbour did not converge'})"}
+            ("the task's stage-1 optimum" if objective.kind == "smooth_time_optimal"
+             else f"{warm_start.method}'s motion")
+            + f" ({unused or 'the neighbour did not converge'})"}
            if settings.neighbour_start else {}),
         "max_constraint_violation": worst,
         "variables": int(transcription.lbx.size),
@@ -318,9 +330,18 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
                    + "; binding: " + (", ".join(active) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
                             setup_time, solve_time, details, **facts)
-    message = _diagnosis(objective, status, details, active, violation, minimum_duration)
+    message = diagnosis(objective, status, details, active, violation, minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, **_failed_facts(facts))
+
+
+def _arguments(transcription, x0: np.ndarray) -> dict:
+    """The solver's inputs for ``transcription`` from the start ``x0``."""
+    arguments = {"x0": x0, "lbx": transcription.lbx, "ubx": transcription.ubx,
+                 "lbg": transcription.lbg, "ubg": transcription.ubg}
+    if transcription.parameters is not None:
+        arguments["p"] = transcription.parameters
+    return arguments
 
 
 def _solvers_to_try(settings: OcpSettings, task,
@@ -399,7 +420,7 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
                    + "; binding: " + (", ".join(facts["active_limits"]) or "none"))
         return MethodResult(objective.name, "ok", message, trajectory, cost, iterations,
                             setup_time, solve_time, details, **facts)
-    message = _diagnosis(objective, status, details, facts["active_limits"], violation,
+    message = diagnosis(objective, status, details, facts["active_limits"], violation,
                          minimum_duration)
     return MethodResult(objective.name, status, message, None, cost, iterations,
                         setup_time, solve_time, details, **_failed_facts(facts))
@@ -469,26 +490,3 @@ def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) ->
             for j in np.flatnonzero(reached.any(axis=0)):
                 active.add(f"{kind} {robot.joint_names[j]}")
     return sorted(active)
-
-
-def _diagnosis(objective, status: str, details: dict, active: list[str],
-               violation: dict[str, float], minimum_duration: float | None) -> str:
-    ranked = sorted(((v, k) for k, v in violation.items() if v > FEASIBILITY_TOLERANCE),
-                    reverse=True)[:3]
-    parts = [f"{details['solver']} stopped with {details['return_status']} ({status})"]
-    if ranked:
-        parts.append("most violated: " + ", ".join(f"{k} by {v:.2g}" for v, k in ranked))
-    if active:
-        parts.append("at their limits: " + ", ".join(active))
-    if not objective.minimises_time and minimum_duration is not None \
-            and objective.duration < minimum_duration:
-        parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
-                     f"time-optimal {minimum_duration:.4g} s: use at least that")
-    elif not objective.minimises_time and status == "infeasible":
-        parts.append(f"try a longer duration than {objective.duration:.4g} s")
-    elif status == "max_iterations":
-        parts.append("try more iterations or fewer intervals")
-    else:
-        parts.append("a numerical failure, not a proof of infeasibility: try the other "
-                     "transcription or another N")
-    return "; ".join(parts)

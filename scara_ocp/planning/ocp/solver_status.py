@@ -56,5 +56,30 @@ def status_of(solver: str, stats: dict, worst_violation: float) -> str:
     return status
 
 
+def diagnosis(objective, status: str, details: dict, active: list[str],
+              violation: dict[str, float], minimum_duration: float | None) -> str:
+    """A failed solve's message: how the solver stopped, the rows violated most at its
+    point, the limits there, and what to try."""
+    ranked = sorted(((v, k) for k, v in violation.items() if v > FEASIBILITY_TOLERANCE),
+                    reverse=True)[:3]
+    parts = [f"{details['solver']} stopped with {details['return_status']} ({status})"]
+    if ranked:
+        parts.append("most violated: " + ", ".join(f"{k} by {v:.2g}" for v, k in ranked))
+    if active:
+        parts.append("at their limits: " + ", ".join(active))
+    if not objective.minimises_time and minimum_duration is not None \
+            and objective.duration < minimum_duration:
+        parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
+                     f"time-optimal {minimum_duration:.4g} s: use at least that")
+    elif not objective.minimises_time and status == "infeasible":
+        parts.append(f"try a longer duration than {objective.duration:.4g} s")
+    elif status == "max_iterations":
+        parts.append("try more iterations or fewer intervals")
+    else:
+        parts.append("a numerical failure, not a proof of infeasibility: try the other "
+                     "transcription or another N")
+    return "; ".join(parts)
+
+
 __all__ = ["FATROP_RETURN_FLAGS", "FATROP_STATUS", "FEASIBILITY_TOLERANCE", "IPOPT_STATUS",
-           "return_status", "status_of"]
+           "diagnosis", "return_status", "status_of"]
