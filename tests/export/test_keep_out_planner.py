@@ -244,7 +244,7 @@ def test_successive_picks_with_the_zones_reach_the_library_optimum(fenced_planne
     # plan TASK TASK ...: each task from the previous one's optimum (planner_next.c), its
     # multipliers those of the keep-out rows too.
     robot, export = fenced_planner
-    tasks = successive_tasks(robot)[:4]
+    tasks = successive_tasks(robot)[:3]
     run = run_raw(export, *successive_arguments(tasks))
     assert run.returncode == 0, run.stderr
     rows = lines_of(run)

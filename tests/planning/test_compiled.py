@@ -224,7 +224,7 @@ def test_continuation_records_each_grid_once(monkeypatch):
     calls = []
 
     def fake_solve_once(robot_, task_, limits, objective, warm_start, settings, minimum,
-                        end_yaws=None, points=None):
+                        end_yaws=None, points=None, own=None):
         calls.append((settings.intervals, warm_start.method))
         ok = not (settings.intervals == 400 and warm_start.method == "time_optimal")
         return MethodResult("time_optimal", "ok" if ok else "max_iterations", "stub", None,

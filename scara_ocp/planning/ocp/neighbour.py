@@ -109,14 +109,23 @@ def neighbour_start(transcription, robot: Robot, task: PickAndPlace,
     return {"x0": x0, "lam_x0": point.lam_x, "lam_g0": point.lam_g}, ""
 
 
-def solver_attempts(names: tuple[str, ...], own: tuple, neighbour: tuple) -> list[tuple]:
-    """``(solver, warm, arguments, transcription)`` in turn: IPOPT from the neighbour's
-    start first when there is one (``neighbour``: its transcription and arguments, or
-    None) and IPOPT is among ``names`` (fatrop takes no multipliers), then each solver
-    of ``names`` from the stage's own start (``own``)."""
-    near, start = neighbour
-    first = [("ipopt", True, start, near)] if start is not None and "ipopt" in names else []
-    return first + [(name, False, own[1], own[0]) for name in names]
+def solver_attempts(names: tuple[str, ...], own_start, neighbour: tuple) -> list[tuple]:
+    """``(solver, warm, start)`` in turn, ``start()`` giving ``(transcription,
+    arguments)``: IPOPT from the neighbour's start first when there is one
+    (``neighbour``: its transcription and arguments, or None) and IPOPT is among
+    ``names`` (fatrop takes no multipliers), then each solver of ``names`` from the
+    stage's own start (``own_start()``, made once, when first asked for)."""
+    near, arguments = neighbour
+    made = []
+
+    def own():
+        if not made:
+            made.append(own_start())
+        return made[0]
+
+    first = [("ipopt", True, lambda: (near, arguments))] \
+        if arguments is not None and "ipopt" in names else []
+    return first + [(name, False, own) for name in names]
 
 
 def moved_nodes(transcription, robot: Robot, task: PickAndPlace,
@@ -164,20 +173,17 @@ _LAYOUTS: "weakref.WeakKeyDictionary[Robot, object]" = weakref.WeakKeyDictionary
 
 def _on_the_task_branch(robot: Robot, task: PickAndPlace, ends: list[np.ndarray]) -> bool:
     """Whether both end configurations lie within the joints' position limits and on
-    the elbow branch of the task's own via points (``"auto"``: the one it finds)."""
+    the elbow branch of the task's own via points (``"auto"``: the one they take)."""
     lower, upper = np.asarray(robot.limits.position, dtype=float).T
     if any(np.any(q < lower - LIMIT_TOLERANCE) or np.any(q > upper + LIMIT_TOLERANCE)
            for q in ends):
         return False
-    resolved = task.with_(branch=_branch_of_task(robot, task))
-    return not any(off_branch(robot, resolved, q, end) for q, end in zip(ends, (0, -1)))
-
-
-def _branch_of_task(robot: Robot, task: PickAndPlace):
-    """The branch the task's via points take: its own, or the one ``"auto"`` finds."""
-    if task.branch != "auto" or _layout(robot) is None:
-        return task.branch
-    return _layout(robot).branch_of(task.waypoints(robot)[0], phi_given=False)
+    layout = _layout(robot)
+    if layout is None:
+        return True
+    via = task.waypoints(robot)
+    return all(layout.branch_of(q, phi_given=False) == layout.branch_of(v, phi_given=False)
+               for q, v in zip(ends, (via[0], via[-1])))
 
 
 def _layout(robot: Robot):

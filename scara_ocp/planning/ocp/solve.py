@@ -11,7 +11,6 @@ wrong trajectory.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 import time
 from dataclasses import replace
@@ -21,7 +20,6 @@ import numpy as np
 
 from ...errors import InvalidArgument, InvalidSetting
 from ...model.description import Limits
-from ...model.drives import drives_of, envelope_joints, thermal_joints
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
 from ..result import ContinuationStage, MethodResult, SmoothingStage, Status
@@ -29,6 +27,7 @@ from ..trajectory import time_scaled
 from .compiled import solver_options
 from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
+from .active_limits import active_limits
 from .keep_out_rows import add_keep_out_rows
 from .neighbour import (neighbour_start, off_branch, own_baseline, solver_attempts,
                         solver_points)
@@ -90,9 +89,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     neighbour = settings.neighbour_start and warm_start.active_limits is not None \
         and not is_cycle(task)
     points = warm_start.solver_points if neighbour else {}
-    if neighbour:
-        warm_start = own_baseline(first.carried_by(robot), first, limits, warm_start)
-    elif off_branch(first.carried_by(robot), first,
+    if not neighbour and off_branch(first.carried_by(robot), first,
                     warm_start.trajectory.evaluate(np.zeros(1))[0][0]):
         raise InvalidArgument(f"warm_start: {warm_start.method}'s motion starts on the "
                               f"other elbow branch than the task's (branch = "
@@ -102,8 +99,9 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
                               minimum_duration)
     else:
         task, robot = first, first.carried_by(robot)
+        own = (lambda: own_baseline(robot, task, limits, warm_start)) if neighbour else None
         result = _solve_stage(robot, task, limits, objective, warm_start, settings,
-                              minimum_duration, points=points)
+                              minimum_duration, points=points, own=own)
     if objective.minimises_time and result.ok:
         result = replace(result, minimum_time_s=result.duration)
         if objective.time_slack > 0 and transcription_of(settings).smooths:
@@ -113,7 +111,7 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
 
 
 def _solve_stage(robot, task, limits, objective, warm_start, settings,
-                 minimum_duration, end_yaws=None, points=None) -> MethodResult:
+                 minimum_duration, end_yaws=None, points=None, own=None) -> MethodResult:
     # A neighbour's optimum is on the fine grid already: no continuation from it.
     direct = objective.kind in (points or {})
     if settings.continuation and settings.intervals > CONTINUATION_ABOVE \
@@ -121,7 +119,7 @@ def _solve_stage(robot, task, limits, objective, warm_start, settings,
         return _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
                                       minimum_duration, end_yaws)
     return _solve_once(robot, task, limits, objective, warm_start, settings, minimum_duration,
-                       end_yaws, points)
+                       end_yaws, points, own)
 
 
 def _smooth(robot, task, limits, objective: TimeOptimal, fastest: MethodResult,
@@ -232,20 +230,29 @@ def _solve_by_continuation(robot, task, limits, objective, warm_start, settings,
 
 
 def _solve_once(robot, task, limits, objective, warm_start, settings,
-                minimum_duration, end_yaws=None, points=None) -> MethodResult:
+                minimum_duration, end_yaws=None, points=None, own=None) -> MethodResult:
     """One solve on one grid; ``points`` (by objective kind) are a neighbour's
-    :class:`~.neighbour.SolverPoint` (``settings.neighbour_start``)."""
+    :class:`~.neighbour.SolverPoint` (``settings.neighbour_start``), and ``own()``, if
+    given, makes the stage's own start (the task's poly4567), else ``warm_start`` is it."""
     started = time.perf_counter()
-    segments = np.asarray(warm_start.segment_durations_s, dtype=float)
-    if segments.size != 3:
-        raise ValueError("warm_start: expected a baseline with three segments "
-                         "(rise, transfer, descent)")
-    baseline_duration = float(segments.sum())
-    # A bound (the smoothing stage) starts from the stage-1 optimum, already in time.
-    target = baseline_duration if objective.fixed_duration is None \
-        or objective.duration_is_bound else objective.fixed_duration
-    if end_yaws is None:
-        end_yaws = end_yaw_targets(robot, task, warm_start.trajectory.evaluate(np.zeros(1))[0])
+    sources = []
+
+    def source():  # the own start, made when first needed: not when the neighbour serves
+        if not sources:
+            made = own() if own is not None else warm_start
+            segments = np.asarray(made.segment_durations_s, dtype=float)
+            if segments.size != 3:
+                raise ValueError("warm_start: expected a baseline with three segments "
+                                 "(rise, transfer, descent)")
+            sources.append((made, segments))
+        return sources[0]
+
+    if own is None:
+        source()
+    if end_yaws is None:  # poly4567 starts at the task's first via point
+        first = task.waypoints(robot)[:1] if own is not None else \
+            warm_start.trajectory.evaluate(np.zeros(1))[0]
+        end_yaws = end_yaw_targets(robot, task, first)
     method = transcription_of(settings)
 
     def built(time_scale):
@@ -254,10 +261,16 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         add_keep_out_rows(made, robot, task.keep_out)
         return made
 
-    own = built(target)
-    stretch = target / baseline_duration
-    arguments = _arguments(own, own.initial_guess(time_scaled(warm_start.trajectory, stretch),
-                                                  segments * stretch))
+    def own_start():
+        made, segments = source()
+        # A bound (the smoothing stage) starts from the stage-1 optimum, already in time.
+        target = float(segments.sum()) if objective.fixed_duration is None \
+            or objective.duration_is_bound else objective.fixed_duration
+        stretch = target / float(segments.sum())
+        transcription = built(target)
+        return transcription, _arguments(transcription, transcription.initial_guess(
+            time_scaled(made.trajectory, stretch), segments * stretch))
+
     setup_time, solve_time, spent_iterations, fallback = 0.0, 0.0, 0, None
     names, skipped = _solvers_to_try(settings, task, objective)
     # A neighbour's optimum is used in its own scaling (SolverPoint.time_scale).
@@ -267,10 +280,11 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         if settings.neighbour_start else (None, "")
     if neighbour is not None:
         neighbour = {**_arguments(near, neighbour.pop("x0")), **neighbour}
-    attempts = solver_attempts(names, (own, arguments), (near, neighbour))
-    if neighbour is not None and not any(warm for _, warm, _, _ in attempts):
+    attempts = solver_attempts(names, own_start, (near, neighbour))
+    if neighbour is not None and not any(warm for _, warm, _ in attempts):
         unused = "fatrop takes no multipliers"
-    for name, warm, start, transcription in attempts:
+    for name, warm, start in attempts:
+        transcription, start = start()
         # Keep-out rows are added after the build: no cached solver has them.
         solver, solver_info = method.solver(transcription, replace(settings, solver=name),
                                             augmented=bool(task.keep_out), warm=warm)
@@ -299,6 +313,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
                     f"{int(stats.get('iter_count', -1))} iterations")
         started = time.perf_counter()
     fallback = fallback or skipped
+    started_from = sources[0][0].method if sources else warm_start.method
     w = np.array(solution["x"]).ravel()
     trajectory, phase_durations = transcription.trajectory(robot, w)
     details = {
@@ -308,7 +323,7 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "return_status": return_status(name, stats),
         **({"start": "the neighbour's optimum and multipliers" if warm else
             ("the task's stage-1 optimum" if objective.kind == "smooth_time_optimal"
-             else f"{warm_start.method}'s motion")
+             else f"{started_from}'s motion")
             + f" ({unused or 'the neighbour did not converge'})"}
            if settings.neighbour_start else {}),
         "max_constraint_violation": worst,
@@ -316,15 +331,16 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
         "constraints": int(transcription.lbg.size),
         **solver_info,
     }
-    active = _active_limits(robot, transcription, g, w)
+    active = active_limits(robot, transcription, g, w)
     cost = float(solution["f"])
     # The whole effort, a failed fatrop attempt included (its own count is in the message).
     iterations = int(stats.get("iter_count", -1)) + spent_iterations
     facts = {"honours": transcription.honours, "segment_durations_s": phase_durations,
-             "warm_start": warm_start.method, "active_limits": active}
+             "warm_start": warm_start.method if warm else started_from,
+             "active_limits": active}
     if status == "ok":
         facts["solver_points"] = solver_points(transcription, solution, objective.kind)
-        then = label if warm else f"{name} from {warm_start.method}'s motion"
+        then = label if warm else f"{name} from {started_from}'s motion"
         message = (f"{label} converged in {int(stats.get('iter_count', -1))} iterations"
                    + (f" ({fallback}; then {then})" if fallback else "")
                    + "; binding: " + (", ".join(active) or "none"))
@@ -389,7 +405,7 @@ def _solve_cycle(robot, task, limits, objective, warm_start, settings, minimum_d
     for transcription, carrier, w_leg, g_leg in cycle.leg_values(w, g):
         for name, value in _violations(transcription, g_leg).items():
             violation[name] = max(violation.get(name, 0.0), value)
-        active.update(_active_limits(carrier, transcription, g_leg, w_leg))
+        active.update(active_limits(carrier, transcription, g_leg, w_leg))
         honours = per_leg_honours(transcription.honours)
     worst = max(violation.values(), default=0.0)
     status = status_of("ipopt", stats, worst)
@@ -452,41 +468,3 @@ def _violations(transcription, g: np.ndarray) -> dict[str, float]:
     return result
 
 
-def _active_limits(robot: Robot, transcription, g: np.ndarray, w: np.ndarray) -> list[str]:
-    """Limits reached to 99.9 % somewhere: efforts (rows; ``peak torque`` where the bound
-    is the drive's ``|r| peak_torque``), the drive envelope's falling part (rows), the
-    thermal rows of multiple shooting (within 0.1 % of the cycle), and the node
-    accelerations and interval jerks of multiple shooting (variables)."""
-    n, active = robot.n_joints, set()
-    names = robot.joint_names
-    peak = np.abs([d.gear_ratio * d.peak_torque for d in drives_of(robot.description)])
-    falling = envelope_joints(robot.description)
-    heated = thermal_joints(robot.description)
-    for name, _, rows in transcription.constraint_groups:
-        if name == "thermal":   # ∫ (τ_m/τ_rated)² dt − T ≤ 0, over t_s (about 1)
-            for j in np.flatnonzero(g[rows] >= -1e-3):
-                active.add(f"thermal {names[heated[j]]}")
-            continue
-        if name not in ("effort", "envelope"):
-            continue
-        values, lower, upper = g[rows], transcription.lbg[rows], transcription.ubg[rows]
-        for j in np.flatnonzero((values >= 0.999 * upper) | (values <= 0.999 * lower)):
-            if name == "envelope":   # two rows per joint of envelope_joints, per point
-                active.add(f"envelope {names[falling[(j % (2 * len(falling))) // 2]]}")
-                continue
-            joint = j % n
-            side = upper[j] if values[j] >= 0.999 * upper[j] else lower[j]
-            bound = abs(side) * transcription.scales["effort"][joint]
-            drive_bound = math.isclose(bound, peak[joint], rel_tol=1e-9)
-            active.add(f"{'peak torque' if drive_bound else 'effort'} {names[joint]}")
-    if "jerk" in transcription.honours:
-        nodes = transcription.unpack(w)
-        limits = transcription.limits
-        for kind, values in (("acceleration", nodes["qdd"]), ("jerk", nodes["jerk"])):
-            bounds = getattr(limits, kind) if limits is not None else None
-            if bounds is None:
-                continue
-            reached = (values >= 0.999 * bounds[:, 1]) | (values <= 0.999 * bounds[:, 0])
-            for j in np.flatnonzero(reached.any(axis=0)):
-                active.add(f"{kind} {robot.joint_names[j]}")
-    return sorted(active)
