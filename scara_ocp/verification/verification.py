@@ -269,11 +269,10 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
     are the real ones. ``options`` are passed on (``rate_hz``, ``simulate``,
     ``mujoco``). ``task``, if given, is the one source of the payload: each part of the
     motion is checked with the payload its leg carries (``task.payload_schedule`` at the
-    result's ``stop_times_s``), and of its keep-out zones. An ``ok`` result that exceeds
-    a limit it honours by more than :data:`HONOURED_TOLERANCE` gets the status
-    ``limit_exceeded``, one whose motion enters a zone the status ``keep_out``
-    (:func:`~scara_ocp.verification.clearance.flag_zone_crossing`), each with a message
-    saying where.
+    result's ``stop_times_s``), and of its keep-out zones. An ``ok`` result whose motion
+    enters a zone gets the status ``keep_out`` (:func:`.clearance.flag_zone_crossing`),
+    else one beyond an honoured limit by more than :data:`HONOURED_TOLERANCE`
+    ``limit_exceeded``, each with a message saying where.
 
     Returns
     -------
@@ -300,7 +299,6 @@ def verify_result(robot: Any, result: MethodResult, limits: Limits, ignored: Any
         options["keep_out"] = task.keep_out
     verified = result.with_verification(verify(robot, result.trajectory, limits,
                                                honours=honours, **options))
-    # A motion through a zone is the worse fault: said first, before any limit excess.
     return _flag_honoured_excess(flag_zone_crossing(verified, verified.verification))
 
 
