@@ -25,6 +25,8 @@ import scara_ocp
 from scara_ocp.export.keep_out_planner import read_keep_out_file
 from scara_ocp.export.planner import export_planner
 
+from c_planner import run_plan
+
 ROOT = Path(__file__).resolve().parents[1]
 PAYLOADS = {"seed": 0.5, "irb910sc": 3.0}
 ZONES = {
@@ -33,14 +35,6 @@ ZONES = {
     "irb910sc": (scara_ocp.Cylinder((0.38, 0.0), 0.03, (0.0, 0.15)),
                  scara_ocp.Box((-0.01, -2.0, -1.0), (0.01, -0.3, 2.0))),
 }
-
-
-def run_plan(program: Path, task, *extra: str) -> tuple[float, int, float]:
-    arguments = [repr(v) for v in (*task.pick, *task.place, task.lift, task.payload)]
-    run = subprocess.run([str(program), *arguments, *extra], capture_output=True, text=True,
-                         env={})
-    duration, status, solve_ms = run.stdout.split()[-3:]
-    return float(duration), int(status), float(solve_ms)
 
 
 def main() -> None:
