@@ -43,6 +43,7 @@ from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings
 from .shooting_stages import parameter_layout
 from .transcription import transcription_of
+from .warm_start import check_warm_start
 
 INF = np.inf
 _LAYOUT = parameter_layout(1)
@@ -142,19 +143,20 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
     ------
     InvalidSetting
         If ``settings.solver`` is fatrop (``"auto"`` solves a cycle with IPOPT).
+    InvalidArgument
+        If the warm start cannot start the cycle (:func:`.warm_start.check_warm_start`:
+        another robot's joint count, the other elbow branch, other than three
+        segments per leg).
     ValueError
-        If the warm start is not a cycle of as many legs, or a fixed duration leaves no
-        time to move after the dwells.
+        If a fixed duration leaves no time to move after the dwells.
     """
     if settings.solver == "fatrop":  # "auto" takes IPOPT here
         raise InvalidSetting("solver", f'a cycle of several legs is solved with "ipopt" only, '
                              f"got {settings.solver!r}")
     legs, dwells = task.legs(), np.asarray(task.dwells, dtype=float)
     count = len(legs)
+    check_warm_start(robot, task, warm_start, settings)
     segments = np.asarray(warm_start.segment_durations_s, dtype=float)
-    if segments.size != 3 * count:
-        raise ValueError(f"warm_start: expected a cycle of {count} legs with three segments "
-                         f"each, got {segments.size} segments")
     leg_durations = segments.reshape(count, 3).sum(axis=1)
     departures = cycle_times(leg_durations, dwells)["departure_times_s"]
     fixed = objective.fixed_duration is not None

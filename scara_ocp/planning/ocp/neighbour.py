@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ...errors import NotPlanarScara
+from ...errors import InvalidArgument, NotPlanarScara
 from ...model.ik.scara_layout import detect_planar_scara
 from ...model.robot import Robot
 from ..baselines.poly4567 import plan_poly4567
@@ -61,6 +61,26 @@ class SolverPoint:
     x: np.ndarray
     lam_x: np.ndarray
     lam_g: np.ndarray
+
+    def __post_init__(self) -> None:
+        # The sizes the structure names are the ones a start of that structure is
+        # given to the solver with; a point that does not match them is not this NLP's.
+        # Not finite values are kept: neighbour_start declines them with its reason.
+        try:
+            n_x, n_g = (int(size) for size in self.structure[-2:])
+        except (TypeError, ValueError):
+            raise InvalidArgument(f"SolverPoint: structure: expected (fingerprint, n_x, "
+                                  f"n_g), got {self.structure!r:.80}") from None
+        if not (isinstance(self.time_scale, (int, float)) and np.isfinite(self.time_scale)
+                and self.time_scale > 0):
+            raise InvalidArgument(f"SolverPoint: time_scale: expected a duration > 0 s, "
+                                  f"got {self.time_scale!r:.80}")
+        for name, size in (("x", n_x), ("lam_x", n_x), ("lam_g", n_g)):
+            values = np.asarray(getattr(self, name), dtype=float)
+            if values.shape != (size,):
+                raise InvalidArgument(f"SolverPoint: {name}: expected shape ({size},) as "
+                                      f"its structure says, got {values.shape}")
+            object.__setattr__(self, name, values)
 
 
 def structure_of(transcription) -> tuple | None:

@@ -18,7 +18,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from ...errors import InvalidArgument, InvalidSetting
+from ...errors import InvalidSetting
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import PickAndPlace, StopSequence, is_cycle
@@ -29,12 +29,12 @@ from ..baselines.legs import per_leg_honours
 from .cycle import build_cycle, smoothing_end_yaws
 from .active_limits import active_limits
 from .keep_out_rows import add_keep_out_rows
-from .neighbour import (neighbour_start, off_branch, own_baseline, solver_attempts,
-                        solver_points)
+from .neighbour import neighbour_start, own_baseline, solver_attempts, solver_points
 from .path_constraints import end_yaw_targets, yaw_values
 from .problem import OcpSettings, SmoothTimeOptimal, TimeOptimal
 from .solver_status import diagnosis, return_status, status_of
 from .transcription import transcription_of
+from .warm_start import as_neighbour, check_warm_start
 
 CONTINUATION_ABOVE = 100  # intervals: finer grids are reached by halving, see below
 
@@ -71,29 +71,23 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
     Raises
     ------
     InvalidArgument
-        If ``warm_start`` is not a :class:`MethodResult` (None, say), or its motion
-        starts on the other elbow branch than a task with an explicit ``branch``.
+        If ``warm_start`` cannot start the task, with ``neighbour_start`` too: not a
+        :class:`MethodResult` (None, a Trajectory, an array), a motion of another
+        number of joints than the robot's (another robot's result), other than three
+        ``segment_durations_s`` per leg, a solver point that is not one, or (unless
+        taken as a neighbour) a motion that starts on the other elbow branch than a
+        task with an explicit ``branch`` (:func:`~.warm_start.check_warm_start`).
     """
-    if not isinstance(warm_start, MethodResult):
-        raise InvalidArgument(f"warm_start: expected a MethodResult (a baseline's), got "
-                              f"{warm_start!r:.80}")
+    settings = settings or OcpSettings()
+    check_warm_start(robot, task, warm_start, settings)
     if warm_start.trajectory is None:
         return MethodResult(objective.name, Status.NO_WARM_START,
                             f"not solved: its warm start {warm_start.method} failed "
                             f"({warm_start.status}: {warm_start.message})",
                             warm_start=warm_start.method)
-    settings = settings or OcpSettings()
     first = task.legs()[0]  # a two-stop sequence without dwells is its one leg
-    # An OCP's result (not a baseline's) as a single leg's neighbour: its point first,
-    # then the task's own poly4567; a cycle keeps no point.
-    neighbour = settings.neighbour_start and warm_start.active_limits is not None \
-        and not is_cycle(task)
+    neighbour = as_neighbour(task, warm_start, settings)
     points = warm_start.solver_points if neighbour else {}
-    if not neighbour and off_branch(first.carried_by(robot), first,
-                    warm_start.trajectory.evaluate(np.zeros(1))[0][0]):
-        raise InvalidArgument(f"warm_start: {warm_start.method}'s motion starts on the "
-                              f"other elbow branch than the task's (branch = "
-                              f"{first.branch:+d}): start from its own baseline")
     if is_cycle(task):
         result = _solve_cycle(robot, task, limits, objective, warm_start, settings,
                               minimum_duration)
@@ -239,12 +233,8 @@ def _solve_once(robot, task, limits, objective, warm_start, settings,
 
     def source():  # the own start, made when first needed: not when the neighbour serves
         if not sources:
-            made = own() if own is not None else warm_start
-            segments = np.asarray(made.segment_durations_s, dtype=float)
-            if segments.size != 3:
-                raise ValueError("warm_start: expected a baseline with three segments "
-                                 "(rise, transfer, descent)")
-            sources.append((made, segments))
+            made = own() if own is not None else warm_start  # both checked: 3 segments
+            sources.append((made, np.asarray(made.segment_durations_s, dtype=float)))
         return sources[0]
 
     if own is None:
