@@ -64,7 +64,8 @@ from .cycle_planner import check_stops, cycle_stage, reference_cycle
 from .export_c import _check_prefix
 from .keep_out_planner import add_rows, checked_zones, zone_functions, zones_comment
 from .planner_data import LAYOUT, c_number, data_header
-from .task_dependence import TIME_SLACK, planner_transcription, task_dependence
+from .task_dependence import (TIME_SLACK, planner_transcription, task_dependence,
+                              yaw_overrides)
 
 _UNITS = {"position": ("m", "rad"), "velocity": ("m/s", "rad/s"),
           "acceleration": ("m/s^2", "rad/s^2"), "effort": ("N", "N*m")}
@@ -167,6 +168,7 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
     casadi_dir = _casadi_dir()
     dependence = {"": task_dependence(robot, settings),
                   "SMOOTH_": task_dependence(robot, settings, smoothing=True)}
+    yaws = yaw_overrides(robot, settings, dependence[""])
     cycle = standard_cycle(robot, payload=0.0)
     transcription = planner_transcription(robot, cycle, settings, time_scale=1.0)
     smoothing = planner_transcription(robot, cycle, settings, time_scale=1.0,
@@ -192,8 +194,8 @@ def export_planner(robot: Robot, out_dir: str | Path, *, intervals: int = 100,
             _write_solver(f"{prefix}_cycle_smooth_nlp", f"{prefix}_plan_cycle_smooth_solver",
                           settings, cycle["smoothing"].nlp, staging)
         texts = {f"{prefix}_planner_data.h": data_header(robot, layout, transcription,
-                                                        smoothing, dependence, prefix, cycle,
-                                                        zones),
+                                                        smoothing, dependence, yaws, prefix,
+                                                        cycle, zones),
                  f"{prefix}_planner.h": _template("planner.h", fields),
                  f"{prefix}_planner.c": _template("planner.c", fields),
                  "plan.c": _template("plan.c", fields),

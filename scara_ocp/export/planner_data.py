@@ -28,7 +28,8 @@ from ..planning.polynomials import PEAKS, PROFILES
 from ..planning.task import FLOOR_Z
 from .cycle_planner import cycle_data_lines
 from .keep_out_planner import zone_data_lines, zone_functions
-from .task_dependence import FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS, AffineVector
+from .task_dependence import (FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS,
+                              AffineVector, YawOverride)
 
 PROFILE = "4567"  # the initial guess's polynomial family (plan_poly4567's default)
 
@@ -60,10 +61,13 @@ def _matrix(values: np.ndarray) -> str:
 
 
 def data_header(robot: Robot, layout, transcription, smoothing,
-                dependence: dict[str, dict[str, AffineVector]], prefix: str,
+                dependence: dict[str, dict[str, AffineVector]],
+                yaws: tuple[YawOverride, YawOverride], prefix: str,
                 cycle: dict | None = None, zones: tuple = ()) -> str:
-    """The text of ``<prefix>_planner_data.h``; ``cycle`` (``stops``, ``stage_one``,
-    ``smoothing``, ``leg``) adds a whole cycle's numbers, ``zones`` the keep-out zones'."""
+    """The text of ``<prefix>_planner_data.h``; ``yaws`` are what a given pick and place
+    yaw change in stage 1 (:func:`~scara_ocp.export.task_dependence.yaw_overrides`),
+    ``cycle`` (``stops``, ``stage_one``, ``smoothing``, ``leg``) adds a whole cycle's
+    numbers, ``zones`` the keep-out zones'."""
     n = robot.n_joints
     # The limits the poly4567 guess plans against: the joints' own, tightened by the
     # drives (plan_poly4567 does the same; a robot without drives keeps its own).
@@ -150,6 +154,7 @@ def data_header(robot: Robot, layout, transcription, smoothing,
     ]
     for stage, name in ((stage, name) for stage in dependence for name in VECTORS):
         lines += _term_lines(stage + name.upper(), dependence[stage][name], prefix)
+    lines += _override_lines(yaws, prefix)
     lines += zone_data_lines(robot, zones, zone_functions(robot, zones, prefix)[1]
                              if zones else None, c_number)
     if cycle is not None:
@@ -168,6 +173,28 @@ def _term_lines(label: str, vector: AffineVector, prefix: str) -> list[str]:
             f"#define {label}_TERM_COUNT {len(vector.terms)}",
             f"static const struct {prefix}_term {label}_TERMS[] = {{\n  "
             + ",\n  ".join(f"{{{e}, {f}, {c_number(c)}}}" for e, f, c in terms) + "\n};"]
+
+
+def _override_lines(yaws: tuple[YawOverride, YawOverride], prefix: str) -> list[str]:
+    """The entries a given pick (place) yaw sets in stage 1's vectors, GIVEN_PICK_YAW
+    (GIVEN_PLACE_YAW): each entry's constant, then its terms (``entry`` indexes the
+    entries)."""
+    lines = [f"/* What a given end yaw changes in stage 1 (task_dependence.yaw_overrides):",
+             f" * entries of {', '.join(VECTORS)} (vector 0-{len(VECTORS) - 1}), each the",
+             f" * constant plus its terms; the features those of the smoothing stage. */",
+             f"struct {prefix}_override {{ int vector; int entry; double constant; }};"]
+    for label, override in zip(("GIVEN_PICK_YAW", "GIVEN_PLACE_YAW"), yaws):
+        entries = override.entries or ((0, 0, 0.0),)
+        terms = override.terms or ((0, 0, 0.0),)
+        lines += [f"#define {label}_COUNT {len(override.entries)}",
+                  f"static const struct {prefix}_override {label}[] = {{\n  "
+                  + ",\n  ".join(f"{{{v}, {e}, {c_number(c)}}}" for v, e, c in entries)
+                  + "\n};",
+                  f"#define {label}_TERM_COUNT {len(override.terms)}",
+                  f"static const struct {prefix}_term {label}_TERMS[] = {{\n  "
+                  + ",\n  ".join(f"{{{e}, {f}, {c_number(c)}}}" for e, f, c in terms)
+                  + "\n};"]
+    return lines
 
 
 def _drive_lines(robot: Robot) -> list[str]:

@@ -76,12 +76,15 @@ def task_features(task: PickAndPlace, time_scale: float,
 
 
 def planner_transcription(robot: Robot, task: PickAndPlace, settings: OcpSettings,
-                          time_scale: float,
-                          end_yaws: tuple[float, float] | None = None) -> Transcription:
+                          time_scale: float, end_yaws: tuple[float, float] | None = None,
+                          given_yaws: tuple[float | None, float | None] = (None, None)
+                          ) -> Transcription:
     """The library's transcription of a task as :func:`scara_ocp.planning.ocp.solve.solve_ocp`
     builds it (the robot carries the task's payload, the limits are the robot's own).
 
-    Without ``end_yaws``: stage 1 of ``time_optimal``, the minimum time, end yaws free.
+    Without ``end_yaws``: stage 1 of ``time_optimal``, the minimum time, its end yaws
+    ``given_yaws`` (rad, the unwrapped targets of
+    :func:`~scara_ocp.planning.ocp.path_constraints.end_yaw_targets`; None: free).
     With them (rad): its smoothing stage, ``T ≤ (1 + TIME_SLACK)·time_scale`` with those
     end yaws fixed, ``time_scale`` being stage 1's minimum time T* (as ``solve_ocp``'s
     smoothing stage scales it: its warm start is the stage-1 optimum).
@@ -90,7 +93,7 @@ def planner_transcription(robot: Robot, task: PickAndPlace, settings: OcpSetting
     if end_yaws is None:
         return build_multiple_shooting(carried, task, carried.limits,
                                        TimeOptimal(time_slack=0.0), settings,
-                                       time_scale=time_scale, end_yaws=(None, None))
+                                       time_scale=time_scale, end_yaws=tuple(given_yaws))
     return build_multiple_shooting(carried, task, carried.limits,
                                    SmoothTimeOptimal((1.0 + TIME_SLACK) * time_scale), settings,
                                    time_scale=time_scale, end_yaws=tuple(end_yaws))
@@ -147,6 +150,118 @@ def task_dependence(robot: Robot, settings: OcpSettings, seed: int = 0,
     return fitted
 
 
+@dataclass(frozen=True)
+class YawOverride:
+    """The entries of stage 1's vectors that a given end yaw changes, each as an affine
+    map of :data:`SMOOTHING_FEATURES` (the yaw feature being the unwrapped target of
+    :func:`~scara_ocp.planning.ocp.path_constraints.end_yaw_targets`); the other entries
+    keep their free-yaw maps.
+
+    Attributes
+    ----------
+    entries : tuple of (int, int, float)
+        ``(vector index in VECTORS, entry, constant)`` of every changed entry.
+    terms : tuple of (int, int, float)
+        ``(index into entries, feature index in SMOOTHING_FEATURES, coefficient)``.
+    """
+
+    entries: tuple[tuple[int, int, float], ...]
+    terms: tuple[tuple[int, int, float], ...]
+
+    def apply(self, vectors: dict[str, np.ndarray], features: np.ndarray) -> None:
+        """Overwrite the changed entries of ``vectors`` (by name, as :data:`VECTORS`) with
+        their values at ``features`` (len(SMOOTHING_FEATURES),), in place."""
+        values = np.array([constant for _, _, constant in self.entries])
+        for index, feature, coefficient in self.terms:
+            values[index] += coefficient * features[feature]
+        for (vector, entry, _), value in zip(self.entries, values):
+            vectors[VECTORS[vector]][entry] = value
+
+
+def yaw_overrides(robot: Robot, settings: OcpSettings, free: dict[str, AffineVector],
+                  seed: int = 0) -> tuple[YawOverride, YawOverride]:
+    """What a given pick yaw and a given place yaw change in stage 1's vectors, checked.
+
+    Parameters
+    ----------
+    robot, settings
+        As :func:`task_dependence`.
+    free : dict
+        Stage 1's maps with both yaws free (``task_dependence(robot, settings)``).
+    seed : int
+        Seed of the random probe tasks (the result is deterministic).
+
+    Returns
+    -------
+    (pick, place) : tuple of YawOverride
+        Applied over ``free``'s values (both for both yaws given), they give the library's
+        stage-1 vectors with those yaws given: checked on tasks not fitted on, each end
+        alone and both together.
+
+    Raises
+    ------
+    ScaraOcpError
+        If a changed entry is not affine in the features, or the ends' overrides do not
+        compose (the message names the row group or variable).
+    """
+    rng = np.random.default_rng(seed)
+    carriers = [robot.with_payload(float(m)) for m in rng.uniform(0.0, 5.0, PAYLOADS)]
+    overrides = []
+    for end in (0, 1):
+        probes = []
+        for k in range(FIT_PROBES + CHECK_PROBES):
+            task, time_scale = _random_task(carriers[k % PAYLOADS], rng)
+            yaws = rng.uniform(-4.0, 4.0, 2)
+            given = tuple(float(yaws[i]) if i == end else None for i in (0, 1))
+            probes.append((task_features(task, time_scale, tuple(yaws)),
+                           planner_transcription(carriers[k % PAYLOADS], task, settings,
+                                                 time_scale, given_yaws=given),
+                           planner_transcription(carriers[k % PAYLOADS], task, settings,
+                                                 time_scale)))
+        features = np.array([f for f, _, _ in probes])
+        entries, terms = [], []
+        for vector, name in enumerate(VECTORS):
+            given = np.array([_vector(t, name) for _, t, _ in probes])
+            changed = np.flatnonzero(np.any(
+                given != np.array([_vector(t, name) for _, _, t in probes]), axis=0))
+            fitted = _fit(name, features[:FIT_PROBES], given[:FIT_PROBES], probes[0][1],
+                          SMOOTHING_FEATURES)
+            where = {int(e): len(entries) + i for i, e in enumerate(changed)}
+            entries += [(vector, int(e), float(fitted.constant[e])) for e in changed]
+            terms += [(where[e], f, c) for e, f, c in fitted.terms if e in where]
+        overrides.append(YawOverride(tuple(entries), tuple(terms)))
+        _check_overrides(free, overrides[-1:], [(f, t) for f, t, _ in probes[FIT_PROBES:]],
+                         "one end yaw given")
+    both = []
+    for k in range(CHECK_PROBES):
+        task, time_scale = _random_task(carriers[k % PAYLOADS], rng)
+        yaws = tuple(float(v) for v in rng.uniform(-4.0, 4.0, 2))
+        both.append((task_features(task, time_scale, yaws),
+                     planner_transcription(carriers[k % PAYLOADS], task, settings, time_scale,
+                                           given_yaws=yaws)))
+    _check_overrides(free, overrides, both, "both end yaws given")
+    return overrides[0], overrides[1]
+
+
+def _check_overrides(free: dict[str, AffineVector], overrides: list[YawOverride],
+                     probes: list, case: str) -> None:
+    """Refuse unless ``free`` with ``overrides`` applied gives each probe's vectors."""
+    for features, transcription in probes:
+        vectors = {name: free[name].evaluate(features[:len(FEATURES)]) for name in VECTORS}
+        for override in overrides:
+            override.apply(vectors, features)
+        for name in VECTORS:
+            expected, value = _vector(transcription, name), vectors[name]
+            finite = np.isfinite(expected)
+            error = np.where(value == expected, 0.0, np.inf)  # an infinite entry: equal
+            error[finite] = (np.abs(value[finite] - expected[finite])
+                             / np.maximum(1.0, np.abs(expected[finite])))
+            if np.max(error, initial=0.0) > RELATIVE_TOLERANCE:
+                _refuse(name, int(np.argmax(error)), transcription,
+                        f"not the free-yaw map with the given yaws' entries ({case}; off by "
+                        f"{np.max(error):.2g} relative on a check task)")
+
+
 def _same_where(vector: AffineVector, source: AffineVector, mask: np.ndarray) -> AffineVector:
     """``vector`` with its entries where ``mask`` replaced by those of ``source``."""
     constant = np.where(mask, source.constant, vector.constant)
@@ -159,14 +274,19 @@ def _probe(carrier: Robot, settings: OcpSettings, rng: np.random.Generator,
            smoothing: bool = False) -> tuple[np.ndarray, Transcription]:
     """A random task carried by ``carrier`` (need not be reachable: the bounds are built
     without IK), with random end yaws for the smoothing stage."""
+    task, time_scale = _random_task(carrier, rng)
+    yaws = tuple(float(v) for v in rng.uniform(-4.0, 4.0, 2)) if smoothing else None
+    return (task_features(task, time_scale, yaws),
+            planner_transcription(carrier, task, settings, time_scale, yaws))
+
+
+def _random_task(carrier: Robot, rng: np.random.Generator) -> tuple[PickAndPlace, float]:
+    """A random task carried by ``carrier`` and a random time scale (s)."""
     pick = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     place = rng.uniform([0.1, -0.4, 0.0], [0.6, 0.4, 0.3])
     task = PickAndPlace(tuple(pick), tuple(place), lift=float(rng.uniform(0.005, 0.2)),
                         payload=carrier.payload.mass)
-    time_scale = float(rng.uniform(0.1, 5.0))
-    yaws = tuple(float(v) for v in rng.uniform(-4.0, 4.0, 2)) if smoothing else None
-    return (task_features(task, time_scale, yaws),
-            planner_transcription(carrier, task, settings, time_scale, yaws))
+    return task, float(rng.uniform(0.1, 5.0))
 
 
 def _vector(transcription: Transcription, name: str) -> np.ndarray:
@@ -234,5 +354,5 @@ def _where(name: str, entry: int, transcription: Transcription) -> str:
 
 
 __all__ = ["AffineVector", "CHECK_PROBES", "FEATURES", "FIT_PROBES", "SMOOTHING_FEATURES",
-           "TIME_SLACK", "VECTORS",
-           "planner_transcription", "task_dependence", "task_features"]
+           "TIME_SLACK", "VECTORS", "YawOverride",
+           "planner_transcription", "task_dependence", "task_features", "yaw_overrides"]

@@ -221,6 +221,71 @@ def test_durations_equal_python_time_optimal(planner):
             <= 1.0 + TIME_SLACK + FEASIBILITY_TOLERANCE
 
 
+# Given end yaws per robot, reachable on the standard cycle: both, the pick's alone, the
+# place's alone (the seed's arm has no wrist: its yaw fixes the arm; the irb910sc's pair
+# crosses ±π, turning the short way through it). The drives' Python solve is the slowest.
+GIVEN_YAWS = {"seed": [(-1.0, 0.25), (0.3, None), (None, -1.0)],
+              "irb910sc": [(2.9, -2.9), (0.3, None), (None, -1.0)],
+              "irb910sc_drives": [(0.3, -1.2)]}
+
+
+def plan_with_yaws(export, task, yaws, function: str = "plan_with_yaws") -> ResultHead:
+    """``<prefix>_plan_with_yaws`` through the shared library (yaws None: a NULL array)."""
+    library = ctypes.CDLL(str(export.shared_library))
+    result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct
+    vector = ctypes.c_double * 3
+    given = None if yaws is None else (ctypes.c_double * 2)(
+        *(float("nan") if yaw is None else yaw for yaw in yaws))
+    status = library[f"{export.prefix}_{function}"](
+        vector(*task.pick), vector(*task.place), given, ctypes.c_double(task.lift),
+        ctypes.c_double(task.payload), result)
+    head = ResultHead.from_buffer_copy(result.raw[:ctypes.sizeof(ResultHead)])
+    assert status == head.status
+    return head
+
+
+@needs_compiler
+def test_given_yaws_equal_python_time_optimal(planner, tmp_path):
+    # <prefix>_plan_with_yaws is the library's time_optimal of a task with pick_yaw and
+    # place_yaw: the same T* and T, and the motion ends at the given yaws (mod 2π).
+    robot, export = planner
+    cycle = scara_ocp.standard_cycle(robot)
+    for pick_yaw, place_yaw in GIVEN_YAWS[robot.name]:
+        task = cycle.with_(pick_yaw=pick_yaw, place_yaw=place_yaw)
+        result = plan_with_yaws(export, task, (pick_yaw, place_yaw))
+        assert result.status == 0, result.message
+        expected_duration, expected_minimum = python_time_optimal(robot, task)
+        assert result.minimum_time_s == pytest.approx(expected_minimum, rel=DURATION_RTOL)
+        assert result.duration_s == pytest.approx(expected_duration, rel=DURATION_RTOL)
+        yaws = ["free" if yaw is None else repr(yaw) for yaw in (pick_yaw, place_yaw)]
+        run = run_plan(export, task, "--csv", "--yaws", *yaws)
+        assert run.returncode == 0, run.stderr
+        duration, _, columns = parse(run, tmp_path)
+        assert duration == pytest.approx(result.duration_s, rel=1e-12)
+        q = np.column_stack([columns[f"q_{name}"] for name in robot.joint_names])
+        for given, node in ((pick_yaw, 0), (place_yaw, -1)):
+            if given is not None:
+                turn = float(robot.yaw(q[node])) - given
+                assert abs((turn + np.pi) % (2 * np.pi) - np.pi) < 1e-7
+    # A NULL yaws array leaves both free: _plan.
+    assert plan_with_yaws(export, cycle, None, "plan_with_yaws_minimum_time").duration_s == \
+        pytest.approx(plan_in_c(export, cycle, "plan_minimum_time").duration_s, rel=1e-12)
+
+
+@needs_compiler
+def test_a_given_yaw_out_of_reach_is_unreachable(planner):
+    robot, export = planner
+    if robot.name != "seed":
+        pytest.skip("the irb910sc's wrist turns the tool to any yaw")
+    # The seed's arm, its yaw fixed at 2.9 rad, would need its elbow 0.64 m from the rail.
+    task = scara_ocp.standard_cycle(robot).with_(pick_yaw=2.9)
+    with pytest.raises(scara_ocp.UnreachableError, match="pick at"):
+        task.waypoints(robot)
+    result = plan_with_yaws(export, task, (2.9, None))
+    assert result.status == 2
+    assert b"pick at" in result.message and b"with the given yaw" in result.message
+
+
 @needs_compiler
 def test_plan_minimum_time_is_stage_one(planner, tmp_path):
     # plan --minimum-time (<prefix>_plan_minimum_time, no Python in the process) returns
@@ -319,9 +384,17 @@ BAD_INPUTS = {
     "not a number": (["0.4", "x", *ARGUMENTS[2:]], 1, "plan: pick_y: expected a number, got 'x'"),
     "too few numbers": (["0.4", "0.1"], 1, "plan: expected 8 numbers, got 2 (usage: plan "),
     "unknown option": ([*ARGUMENTS, "--fast"], 1, "plan: unknown option '--fast' (usage: plan "),
+    "infinite yaw": ([*ARGUMENTS, "--yaws", "inf", "free"], 1,
+                     "pick_yaw: expected an angle (rad) or NaN (free), got inf"),
+    "yaw not a number": ([*ARGUMENTS, "--yaws", "0.1", "x"], 1,
+                         "plan: --yaws: place_yaw: expected a number, got 'x'"),
+    "one yaw": ([*ARGUMENTS, "--yaws", "0.1"], 1, "plan: --yaws: expected two angles"),
+    "yaws of several tasks": ([*ARGUMENTS, *ARGUMENTS, "--yaws", "0", "0"], 1,
+                              "plan: --yaws takes one task, not several"),
 }
 # Refused by plan's parser, before the planner is called (no last line).
-PARSER_CASES = ("not a number", "too few numbers", "unknown option")
+PARSER_CASES = ("not a number", "too few numbers", "unknown option", "yaw not a number",
+                "one yaw", "yaws of several tasks")
 
 
 def bad_arguments(case: str, robot) -> list[str]:
@@ -364,7 +437,8 @@ def test_help_prints_the_usage_and_exits_0(planner, flag):
 
 
 @needs_compiler
-@pytest.mark.parametrize("function", ["plan", "plan_minimum_time", "initial_guess"])
+@pytest.mark.parametrize("function", ["plan", "plan_minimum_time", "plan_with_yaws",
+                                      "initial_guess"])
 def test_null_pointers_return_invalid_input(planner, function):
     # The C API called with NULL where an array belongs: status 1 (invalid input), and
     # with a result to fill, a message naming the argument; never a crash.
@@ -381,6 +455,10 @@ def test_null_pointers_return_invalid_input(planner, function):
         calls = {"pick, place": (None, place, lift, payload, pointer, ctypes.byref(scale), result),
                  "w, time_scale": (pick, place, lift, payload, None, None, result),
                  None: (pick, place, lift, payload, pointer, ctypes.byref(scale), None)}
+    elif function == "plan_with_yaws":
+        yaws = (ctypes.c_double * 2)(0.1, float("nan"))
+        calls = {"pick, place": (None, place, yaws, lift, payload, result),
+                 None: (pick, place, yaws, lift, payload, None)}
     else:
         calls = {"pick, place": (pick, None, lift, payload, result),
                  None: (pick, place, lift, payload, None)}

@@ -7,9 +7,11 @@ import pytest
 
 import scara_ocp
 from scara_ocp.errors import ScaraOcpError
-from scara_ocp.export.task_dependence import (FEATURES, SMOOTHING_FEATURES, AffineVector,
-                                              _fit, _same_where, planner_transcription,
-                                              task_features)
+from scara_ocp.export.planner_data import LAYOUT
+from scara_ocp.export.task_dependence import (FEATURES, SMOOTHING_FEATURES, VECTORS,
+                                              AffineVector, _fit, _same_where,
+                                              planner_transcription, task_dependence,
+                                              task_features, yaw_overrides)
 
 TASK = scara_ocp.PickAndPlace((0.40, -0.15, 0.10), (0.35, 0.15, 0.12), lift=0.03,
                               payload=0.5)
@@ -95,3 +97,29 @@ def test_an_entry_infinite_for_some_tasks_only_is_refused(reference):
                                             r"'dynamics' at node 0\) is infinite for some "
                                             r"tasks only; the C planner cannot compute it$"):
         _fit("lbg", features, values, reference)
+
+
+def test_yaw_overrides_give_the_librarys_vectors_with_given_yaws():
+    # Independently of the export's own check: on a task it never probed, the free-yaw
+    # maps with the given yaws' entries are the library's stage-1 vectors with those
+    # yaws, each end alone and both; here they are the first node's yaw states, fixed.
+    robot = scara_ocp.load_robot("seed")
+    settings = scara_ocp.OcpSettings(intervals=12)
+    free = task_dependence(robot, settings)
+    pick, place = yaw_overrides(robot, settings, free)
+    layout = LAYOUT(robot.n_joints)
+    for override, entry in ((pick, layout["STATE_YAWS"]), (place, layout["STATE_YAWS"] + 1)):
+        assert sorted((VECTORS[v], e) for v, e, _ in override.entries) == [("lbx", entry),
+                                                                           ("ubx", entry)]
+    carried = robot.with_payload(TASK.payload)
+    for yaws, overrides in (((0.3, None), (pick,)), ((None, -2.0), (place,)),
+                            ((3.5, -3.1), (pick, place))):
+        features = task_features(TASK, 0.8, tuple(0.0 if y is None else y for y in yaws))
+        vectors = {name: free[name].evaluate(features[:len(FEATURES)]) for name in VECTORS}
+        for override in overrides:
+            override.apply(vectors, features)
+        expected = planner_transcription(carried, TASK, settings, 0.8, given_yaws=yaws)
+        for name in VECTORS:
+            np.testing.assert_allclose(vectors[name], np.asarray(
+                expected.parameters if name == "p" else getattr(expected, name)),
+                rtol=1e-12, atol=1e-12, err_msg=f"{yaws} {name}")

@@ -1,9 +1,11 @@
 /* plan: plan one pick and place with @prefix@_plan and print the result.
  *
  *   ./plan pick_x pick_y pick_z place_x place_y place_z lift payload [--csv] [--minimum-time]
+ *          [--yaws PICK_YAW PLACE_YAW]
  *   ./plan TASK TASK ... [--minimum-time]   (each TASK those 8 numbers)
  *
- * m, m, kg. With --csv the samples come first, one row per node, with units in the
+ * m, m, kg. --yaws gives the tool yaw at the pick and at the place (rad; 'free' or nan
+ * leaves one free) to @prefix@_plan_with_yaws. With --csv the samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
  * is always "duration_s status solve_ms", duration_s nan when status is not 0 (there is
  * no plan; IPOPT's last iterate is not one). --help (or -h) prints the usage line, exit 0.
@@ -21,6 +23,7 @@
  * ...); a command line that does not parse is invalid input, 1.
  */
 #include <ctype.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,7 +37,8 @@ static const char *const UNITS[4][@PREFIX@_N_JOINTS] = {
 #define MAX_TASKS 64
 
 static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y place_z lift payload "
-                            "[more tasks of 8 numbers] [--csv] [--minimum-time]   (m, m, kg)"
+                            "[more tasks of 8 numbers] [--csv] [--minimum-time] "
+                            "[--yaws PICK_YAW PLACE_YAW]   (m, m, kg; rad or 'free')"
 #ifdef @PREFIX@_N_STOPS
                             "; or plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
                             "'periodic 0|1', one 'x y z dwell payload' line per stop)"
@@ -223,7 +227,8 @@ int main(int argc, char **argv)
   static @prefix@_plan_result result;
   static const char *positional[8 * MAX_TASKS];
   static double values[8 * MAX_TASKS];
-  int csv = 0, fastest = 0, given = 0, k, status;
+  double yaws[2] = {NAN, NAN};
+  int csv = 0, fastest = 0, given = 0, with_yaws = 0, k, status;
   for (k = 1; k < argc; ++k) {
     if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
       printf("%s\n", USAGE);
@@ -232,6 +237,23 @@ int main(int argc, char **argv)
       csv = 1;
     } else if (strcmp(argv[k], "--minimum-time") == 0) {
       fastest = 1;
+    } else if (strcmp(argv[k], "--yaws") == 0) {
+      static const char *const YAWS[2] = {"--yaws: pick_yaw", "--yaws: place_yaw"};
+      int end;
+      if (k + 2 >= argc || strncmp(argv[k + 1], "--", 2) == 0 || strncmp(argv[k + 2], "--", 2) == 0) {
+        fprintf(stderr, "plan: --yaws: expected two angles (rad, or 'free') (%s)\n", USAGE);
+        return 1;
+      }
+      if (with_yaws) {
+        fprintf(stderr, "plan: --yaws given twice\n");
+        return 1;
+      }
+      for (end = 0; end < 2; ++end) {
+        ++k;
+        if (strcmp(argv[k], "free") == 0) yaws[end] = NAN;
+        else if (number(argv[k], YAWS[end], &yaws[end]) != 0) return 1;
+      }
+      with_yaws = 1;
 #ifdef @PREFIX@_N_STOPS
     } else if (strcmp(argv[k], "--cycle") == 0) {
       if (k + 1 == argc) {
@@ -254,6 +276,10 @@ int main(int argc, char **argv)
               MAX_TASKS, argv[k]);
       return 1;
     }
+  }
+  if (with_yaws && (cycle != NULL || given > 8)) {
+    fprintf(stderr, "plan: --yaws takes one task, not %s\n", cycle != NULL ? "a cycle" : "several");
+    return 1;
   }
   if (cycle != NULL && given > 0) {
     fprintf(stderr, "plan: --cycle takes no numbers on the command line, got '%s'\n",
@@ -285,8 +311,8 @@ int main(int argc, char **argv)
     }
     return run_tasks(values, given / 8, fastest);
   }
-  status = fastest ? @prefix@_plan_minimum_time(values, values + 3, values[6], values[7], &result)
-                   : @prefix@_plan(values, values + 3, values[6], values[7], &result);
+  status = fastest ? @prefix@_plan_with_yaws_minimum_time(values, values + 3, yaws, values[6], values[7], &result)
+                   : @prefix@_plan_with_yaws(values, values + 3, yaws, values[6], values[7], &result);
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
   } else if (!fastest && !result.smoothed) {

@@ -113,7 +113,7 @@ static double tool_yaw(const double q[NJ])  /* unwrapped: linear in q on a plana
 /* ------------------------------------------------------------------ the API */
 
 static int check_task(const double pick[3], const double place[3], double lift, double payload,
-                      struct work *work, @prefix@_plan_result *out)
+                      const double *yaws, struct work *work, @prefix@_plan_result *out)
 {
   int k;
   if (pick == NULL || place == NULL) {
@@ -154,6 +154,14 @@ static int check_task(const double pick[3], const double place[3], double lift, 
     char text[32];
     say(out, @PREFIX@_PLAN_INVALID_INPUT, "payload: expected a finite mass >= 0 kg, got %s", shortest(payload, text));
     return -1;
+  }
+  for (k = 0; yaws != NULL && k < 2; ++k) {
+    char text[32];
+    if (isinf(yaws[k])) {  /* NaN: free */
+      say(out, @PREFIX@_PLAN_INVALID_INPUT, "%s: expected an angle (rad) or NaN (free), got %s",
+          k == 0 ? "pick_yaw" : "place_yaw", shortest(yaws[k], text));
+      return -1;
+    }
   }
   if (fabs(pick[0] - place[0]) <= 1e-6 + 1e-5 * fabs(place[0])
       && fabs(pick[1] - place[1]) <= 1e-6 + 1e-5 * fabs(place[1])) {
@@ -213,15 +221,33 @@ static void work_free(struct work *work)
   free(work->w);
 }
 
-/* Steps 1-5 without the solve: stage 1's numbers and its initial guess. */
-static int set_up(const double pick[3], const double place[3], double lift, double payload,
-                  struct problem *problem, struct work *work, @prefix@_plan_result *out)
+static double wrap_half_open_below(double angle)  /* into [-pi, pi), as path_constraints.wrap */
 {
-  double points[4][3], waypoints[4][NJ], segments[3], features[N_SMOOTHING_FEATURES], yaws[2];
+  return angle - TWO_PI * floor((angle + PI) / TWO_PI);
+}
+
+/* path_constraints.end_yaw_targets: the unwrapped end yaws to fix, rad, from the given
+ * ones (NaN: free, left NaN) and the start configuration's unwrapped yaw. */
+static void end_yaw_targets(const double yaws[2], const double start[NJ], double targets[2])
+{
+  double origin = tool_yaw(start);
+  targets[0] = isnan(yaws[0]) ? NAN : origin + wrap_half_open_below(yaws[0] - origin);
+  if (!isnan(targets[0])) origin = targets[0];
+  targets[1] = isnan(yaws[1]) ? NAN : origin + wrap_half_open_below(yaws[1] - origin);
+}
+
+/* Steps 1-5 without the solve: stage 1's numbers and its initial guess; yaws (NULL: both
+ * free) the given end yaws, rad, NaN where free. */
+static int set_up(const double pick[3], const double place[3], double lift, double payload,
+                  const double *yaws, struct problem *problem, struct work *work,
+                  @prefix@_plan_result *out)
+{
+  double points[4][3], waypoints[4][NJ], segments[3], features[N_SMOOTHING_FEATURES];
   double t[NI + 1], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ], starts[4];
+  double targets[2] = {NAN, NAN}, end_yaws[2];
   char zone_message[200] = "";
   int k, branch, found = -1;
-  if (check_task(pick, place, lift, payload, work, out) != 0) return -1;
+  if (check_task(pick, place, lift, payload, yaws, work, out) != 0) return -1;
   for (k = 0; k < 3; ++k) {
     points[0][k] = pick[k];
     points[1][k] = pick[k];
@@ -230,7 +256,7 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   }
   points[1][2] = points[2][2] = fmax(pick[2], place[2]) + lift;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
-    int failed = waypoints_on_branch((const double (*)[3]) points, branch, NULL, waypoints);
+    int failed = waypoints_on_branch((const double (*)[3]) points, branch, NULL, yaws, waypoints);
 #if KEEP_OUT_ZONES > 0
     char attempt[200];
     if (failed == 0 && (body_clear(work, waypoints[0], "pick", attempt, sizeof attempt) != 0
@@ -248,17 +274,23 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   }
   if (found != 0) {
     static const char *const LABELS[4] = {"pick", "lift: above the pick", "lift: above the place", "place"};
+    const double *given = yaws == NULL ? NULL : &yaws[found <= 2 ? 0 : 1];
     snprintf(out->message, sizeof out->message,
-             "%s at (%.4g, %.4g, %.4g) m: out of reach, or needs a joint beyond its range, on either elbow branch",
-             LABELS[found - 1], points[found - 1][0], points[found - 1][1], points[found - 1][2]);
+             "%s at (%.4g, %.4g, %.4g) m: out of reach, or needs a joint beyond its range, on either elbow branch%s",
+             LABELS[found - 1], points[found - 1][0], points[found - 1][1], points[found - 1][2],
+             given != NULL && !isnan(*given) ? " with the given yaw" : "");
     out->status = @PREFIX@_PLAN_UNREACHABLE;
     return -1;
   }
   if (segment_durations((const double (*)[NJ]) waypoints, payload, work, segments, out) != 0) return -1;
   problem->time_scale = segments[0] + segments[1] + segments[2];
   out->guess_duration_s = problem->time_scale;
-  task_features(pick, place, lift, payload, problem->time_scale, NULL, features);
+  if (yaws != NULL) end_yaw_targets(yaws, waypoints[0], targets);
+  for (k = 0; k < 2; ++k) end_yaws[k] = isnan(targets[k]) ? 0.0 : targets[k];
+  task_features(pick, place, lift, payload, problem->time_scale, end_yaws, features);
   stage_one_numbers(features, problem);
+  for (k = 0; k < 2; ++k)
+    if (!isnan(targets[k])) given_yaw_numbers(k, features, problem);
   /* The baseline on the NLP's grid (Transcription.initial_guess, plan_poly4567). */
   node_times(segments, t);
   starts[0] = 0.0;
@@ -269,10 +301,10 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
     polynomial(waypoints[segment], waypoints[segment + 1], segments[segment],
                t[k] - starts[segment], q[k], qd[k], qdd[k]);
   }
-  yaws[0] = tool_yaw(q[0]);
-  yaws[1] = tool_yaw(q[NI]);
+  end_yaws[0] = isnan(targets[0]) ? tool_yaw(q[0]) : targets[0];
+  end_yaws[1] = isnan(targets[1]) ? tool_yaw(q[NI]) : targets[1];
   pack(problem, t, (const double (*)[NJ]) q, (const double (*)[NJ]) qd,
-       (const double (*)[NJ]) qdd, segments, yaws, payload, work);
+       (const double (*)[NJ]) qdd, segments, end_yaws, payload, work);
   return 0;
 }
 
@@ -290,7 +322,7 @@ int @prefix@_initial_guess(const double pick[3], const double place[3], double l
     say(out, @PREFIX@_PLAN_INVALID_INPUT, "w, time_scale: expected two arrays to fill, got NULL");
   } else if (problem == NULL || work_alloc(&work, NULL, 0) != 0) {
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
-  } else if (set_up(pick, place, lift, payload, problem, &work, out) == 0) {
+  } else if (set_up(pick, place, lift, payload, NULL, problem, &work, out) == 0) {
     memcpy(w, problem->w0, sizeof problem->w0);
     *time_scale = problem->time_scale;
     say(out, @PREFIX@_PLAN_OK, "initial guess from the poly4567 baseline");
@@ -546,8 +578,11 @@ static const struct problem *solve_stage(const struct stage_solve *stage, const 
   return stage->problem;
 }
 
-static int plan(const double pick[3], const double place[3], double lift, double payload,
-                int smooth, @prefix@_plan_memory *memory, @prefix@_plan_result *out)
+/* Both stages (smooth) or stage 1, from memory's previous plan when memory is not NULL
+ * (then yaws is NULL: the end yaws are free). */
+static int plan(const double pick[3], const double place[3], const double *yaws, double lift,
+                double payload, int smooth, @prefix@_plan_memory *memory,
+                @prefix@_plan_result *out)
 {
   struct problem *problem, *near;
   struct work work = {0, 0, 0, 0};
@@ -581,7 +616,7 @@ static int plan(const double pick[3], const double place[3], double lift, double
     say(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
     goto done;
   }
-  if (set_up(pick, place, lift, payload, problem, &work, out) != 0) goto done;
+  if (set_up(pick, place, lift, payload, yaws, problem, &work, out) != 0) goto done;
   stage.solver = &STAGE_ONE;
   stage.problem = problem;
   stage.near = near;
@@ -670,13 +705,26 @@ done:
 int @prefix@_plan(const double pick[3], const double place[3], double lift, double payload,
                   @prefix@_plan_result *result)
 {
-  return plan(pick, place, lift, payload, 1, NULL, result);
+  return plan(pick, place, NULL, lift, payload, 1, NULL, result);
 }
 
 int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
                                double payload, @prefix@_plan_result *result)
 {
-  return plan(pick, place, lift, payload, 0, NULL, result);
+  return plan(pick, place, NULL, lift, payload, 0, NULL, result);
+}
+
+int @prefix@_plan_with_yaws(const double pick[3], const double place[3], const double yaws[2],
+                            double lift, double payload, @prefix@_plan_result *result)
+{
+  return plan(pick, place, yaws, lift, payload, 1, NULL, result);
+}
+
+int @prefix@_plan_with_yaws_minimum_time(const double pick[3], const double place[3],
+                                         const double yaws[2], double lift, double payload,
+                                         @prefix@_plan_result *result)
+{
+  return plan(pick, place, yaws, lift, payload, 0, NULL, result);
 }
 
 static int plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
@@ -688,7 +736,7 @@ static int plan_next(@prefix@_plan_memory *memory, const double pick[3], const d
     say(result, @PREFIX@_PLAN_INVALID_INPUT, "memory: expected a plan memory (@prefix@_plan_memory_new), got NULL");
     return result->status;
   }
-  return plan(pick, place, lift, payload, smooth, memory, result);
+  return plan(pick, place, NULL, lift, payload, smooth, memory, result);
 }
 
 int @prefix@_plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],

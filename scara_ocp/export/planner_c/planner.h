@@ -15,9 +15,9 @@
  * scara_ocp's time_optimal: stage 1 finds the minimum time T* (the tool yaw free at both
  * ends), stage 2 the smoothest motion within T <= (1 + time slack) T* (its end yaws those
  * of stage 1). @prefix@_plan_minimum_time stops after stage 1 (faster; its motion may
- * chatter between effort limits). Whole cycles of stops come with an export --stops K
- * (@prefix@_plan_cycle, at the end of this header when present); given end yaws are not
- * exported (scara_ocp plans them in Python).
+ * chatter between effort limits). @prefix@_plan_with_yaws takes given end yaws. Whole
+ * cycles of stops come with an export --stops K (@prefix@_plan_cycle, at the end of this
+ * header when present); their stop yaws are free.
 @keep_out_zones@
  *
  * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
@@ -95,6 +95,18 @@ int @prefix@_plan(const double pick[3], const double place[3], double lift, doub
 int @prefix@_plan_minimum_time(const double pick[3], const double place[3], double lift,
                                double payload, @prefix@_plan_result *result);
 
+/* @prefix@_plan and @prefix@_plan_minimum_time with given end yaws: yaws[0] the tool yaw
+ * at the pick, yaws[1] at the place, rad, each NaN where free (yaws NULL: both free), as
+ * PickAndPlace's pick_yaw and place_yaw. The tool turns the short way between them (the
+ * library's end_yaw_targets), and a free end takes the other's yaw where it reaches both
+ * its via points with it. A given yaw the arm cannot reach at its via points is
+ * @PREFIX@_PLAN_UNREACHABLE; an infinite one invalid input. */
+int @prefix@_plan_with_yaws(const double pick[3], const double place[3], const double yaws[2],
+                            double lift, double payload, @prefix@_plan_result *result);
+int @prefix@_plan_with_yaws_minimum_time(const double pick[3], const double place[3],
+                                         const double yaws[2], double lift, double payload,
+                                         @prefix@_plan_result *result);
+
 /* Successive picks. A plan memory keeps the last plan's solution of each stage (about
  * 2 (N_VARIABLES + rows) doubles); @prefix@_plan_next plans the next task from it: the
  * end configurations moved onto the new pick and place, the multipliers as they were,
@@ -104,7 +116,7 @@ int @prefix@_plan_minimum_time(const double pick[3], const double place[3], doub
  * the irb910sc at N = 100, stage 1 took 3-5 IPOPT iterations instead of about 42 from
  * poly4567 for a place 2 cm away; a redundant rail gains nothing. The first call, with
  * an empty memory, is @prefix@_plan. result->neighbour_start says which stages started
- * from the memory. A memory serves one caller at a time. */
+ * from the memory. A memory serves one caller at a time; the end yaws are free. */
 typedef struct @prefix@_plan_memory @prefix@_plan_memory;
 
 /* A new, empty plan memory (NULL when out of memory); free it with

@@ -161,7 +161,8 @@ static int cycle_waypoints_on_branch(const double stops[][3], double lift, int b
     if (inverse_kinematics(stops[k], 0, 0.0, branch, q) != 0) return 1 + k;
   for (k = 0; k < CYCLE_LEGS; ++k) {
     leg_points(stops, k, lift, points);
-    failed = waypoints_on_branch((const double (*)[3]) points, branch, k > 0 ? waypoints[3 * k] : NULL, leg);
+    failed = waypoints_on_branch((const double (*)[3]) points, branch, k > 0 ? waypoints[3 * k] : NULL, NULL,
+                                 leg);
     if (failed != 0) return 1 + CYCLE_STOPS + 4 * k + (failed - 1);
     memcpy(waypoints[3 * k], leg, sizeof leg);
   }

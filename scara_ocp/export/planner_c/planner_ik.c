@@ -247,21 +247,36 @@ static void short_way(const double previous[NJ], double q[NJ])
   memcpy(q, best, sizeof best);
 }
 
-/* PickAndPlace._waypoints with both end yaws free, on one branch: 0, or 1 + the index of
- * the first via point out of reach. start (NULL, or the configuration the previous leg
- * of a cycle arrived in) is then the pick's, and its yaw the pick yaw to keep. */
+/* PickAndPlace._waypoints on one branch: 0, or 1 + the index of the first via point out
+ * of reach. start (NULL, or the configuration the previous leg of a cycle arrived in) is
+ * then the pick's, and its yaw the pick yaw to keep. yaws (NULL: both free) are the given
+ * pick and place yaws, rad, NaN where free; a free end takes the other end's yaw where it
+ * reaches both its via points with it, else its own. */
 static int waypoints_on_branch(const double points[4][3], int branch, const double *start,
-                               double waypoints[4][NJ])
+                               const double *yaws, double waypoints[4][NJ])
 {
   double q[NJ], pick_yaw = 0.0, place_yaw = 0.0;
+  int pick_fixed = yaws != NULL && !isnan(yaws[0]), place_fixed = yaws != NULL && !isnan(yaws[1]);
   int pick_given, place_given, k;
-  if (start == NULL && inverse_kinematics(points[0], 0, 0.0, branch, q) != 0) return 1;
-  pick_yaw = wrap_half_open_above(tool_yaw(start != NULL ? start : q));
-  pick_given = inverse_kinematics(points[0], 1, pick_yaw, branch, q) == 0
-               && inverse_kinematics(points[1], 1, pick_yaw, branch, q) == 0;
-  place_given = pick_given && inverse_kinematics(points[3], 1, pick_yaw, branch, q) == 0
-                && inverse_kinematics(points[2], 1, pick_yaw, branch, q) == 0;
-  place_yaw = pick_yaw;
+  if (pick_fixed) {
+    pick_yaw = yaws[0];
+    pick_given = 1;
+  } else {
+    if (start != NULL) pick_yaw = wrap_half_open_above(tool_yaw(start));
+    else if (place_fixed) pick_yaw = yaws[1];
+    else if (inverse_kinematics(points[0], 0, 0.0, branch, q) != 0) return 1;
+    else pick_yaw = wrap_half_open_above(tool_yaw(q));
+    pick_given = inverse_kinematics(points[0], 1, pick_yaw, branch, q) == 0
+                 && inverse_kinematics(points[1], 1, pick_yaw, branch, q) == 0;
+  }
+  if (place_fixed) {
+    place_yaw = yaws[1];
+    place_given = 1;
+  } else {
+    place_yaw = pick_yaw;
+    place_given = pick_given && inverse_kinematics(points[3], 1, pick_yaw, branch, q) == 0
+                  && inverse_kinematics(points[2], 1, pick_yaw, branch, q) == 0;
+  }
   for (k = 0; k < 4; ++k) {
     int given = k < 2 ? pick_given : place_given;
     if (k == 0 && start != NULL) {
