@@ -18,9 +18,12 @@ clear of those zones, as the library plans a task whose ``keep_out`` they are:
   with status 9, ``crosses_zone``, naming the zone, body part, time and depth; a stage-2
   one is not kept, as a failed smoothing stage.
 
-The checks use the rows' smooth distances (``sqrt(d² + ε²)``, ε = 1e-6 m) where the
-library's task checks use the exact ones: they agree but within about ε of a zone's
-surface. This module builds no solver and writes no file.
+The checks use the exact distances (the zones' expressions with no smoothing, where the
+NLPs' rows are smooth, ``sqrt(d² + ε²)``) and the library's rule, inside where below 0
+(:data:`scara_ocp.planning.keep_out.INSIDE_BELOW_M`): the same arithmetic as the task's
+own checks, so that a stop on a zone's surface, or just inside or outside it, gets the
+same answer from the C as from the library (tests/export/test_keep_out_planner.py). This
+module builds no solver and writes no file.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ from ..errors import InvalidArgument, ScaraOcpError
 from ..model.kinematics import link_segments
 from ..model.robot import Robot
 from ..planning.baselines.limit_check import VERIFY_RATE_HZ
-from ..planning.keep_out import body_part, clearance_expressions, zone_from_table
+from ..planning.keep_out import (INSIDE_BELOW_M, body_part, clearance_expressions,
+                                 zone_from_table)
 from ..planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
                                           clearance_function)
 from ..planning.via_points import check_zones
@@ -129,7 +133,8 @@ def zone_functions(robot: Robot, zones: tuple, prefix: str) -> tuple[list, np.nd
     functions : list of casadi.Function
         ``<prefix>_plan_zone_distances(point (3,) m) -> (Z,) m`` and
         ``<prefix>_plan_body_clearances(q (n,)) -> (R,) m``, the rows of one node
-        (:func:`~scara_ocp.planning.ocp.keep_out_rows.clearance_function`, the NLPs' own).
+        (:func:`~scara_ocp.planning.ocp.keep_out_rows.clearance_function`, the NLPs'
+        own), both exact (no smoothing): the arithmetic of the library's checks.
     parts : (R, 2) ndarray of int
         Per row its zone and body part (link i, or n for the tool point), as
         :func:`scara_ocp.planning.keep_out.clearances` orders them.
@@ -137,9 +142,10 @@ def zone_functions(robot: Robot, zones: tuple, prefix: str) -> tuple[list, np.nd
     n = robot.n_joints
     point = ca.SX.sym("point", 3)
     distances = ca.Function(f"{prefix}_plan_zone_distances", [point],
-                            [ca.vertcat(*[zone.distance_expression(point) for zone in zones])],
+                            [ca.vertcat(*[zone.distance_expression(point, smoothing=0.0)
+                                          for zone in zones])],
                             ["point"], ["distances"], {"cse": True})
-    body = clearance_function(robot, zones, f"{prefix}_plan_body_clearances")
+    body = clearance_function(robot, zones, f"{prefix}_plan_body_clearances", smoothing=0.0)
     # The rows of one zone are its links' points, link by link, then the tool point's:
     # the first i + 1 links' rows (less their tool row) count those of links 0 to i.
     q = ca.SX.sym("q", n)
@@ -179,7 +185,9 @@ def zone_data_lines(robot: Robot, zones: tuple, parts: np.ndarray, number) -> li
     """The zones' part of ``<prefix>_planner_data.h`` (``number``: a C number)."""
     lines = ["", "/* Keep-out zones (keep_out_planner.py), fixed at export time. */",
              f"#define KEEP_OUT_ZONES {len(zones)}",
-             f"#define KEEP_OUT_MARGIN {number(KEEP_OUT_MARGIN_M)}"]
+             f"#define KEEP_OUT_MARGIN {number(KEEP_OUT_MARGIN_M)}",
+             "/* Inside a zone where the distance is below this (the library's rule). */",
+             f"#define KEEP_OUT_INSIDE_BELOW {number(INSIDE_BELOW_M)}"]
     if not zones:
         return lines
     lines += [f"#define KEEP_OUT_ROWS_PER_NODE {len(parts)}",

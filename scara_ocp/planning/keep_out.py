@@ -5,6 +5,13 @@ axis-aligned :class:`Box` (a fixture, a wall). Each gives the signed distance of
 to it, m (negative inside), in numbers (the verification) or as a CasADi expression (the
 OCP's rows).
 
+A zone contains a point where its signed distance is below 0 (:data:`INSIDE_BELOW_M`): its
+surface is outside, as the verification counts a clearance of 0 as clear. That is the
+one rule of a stop in a zone (the tasks' check) and of a body part in one; the exported C
+planner applies it with the same comparison to the same arithmetic (the CasADi
+expressions below with ``smoothing=0``, generated to C), so that a stop on a zone's
+surface, or a rounding error inside or outside it, gets the same answer there and here.
+
 The robot's body is the tool point and its links. Link ``i`` (moved by joint ``i``) follows
 the DH geometry: the polyline ``O_i → E_i → O_{i+1}`` from the origin of its joint frame
 up (or down) the joint's axis by the offset ``b``, then along the common normal by the
@@ -33,6 +40,9 @@ POINTS_PER_LINK = 9
 """Points along each link segment, both ends included."""
 SMOOTHING_M = 1e-6
 """m, the ε of sqrt(x² + ε²) that keeps the OCP's distance rows differentiable at 0."""
+INSIDE_BELOW_M = 0.0
+"""m: a point is inside a zone where its signed distance is below this (``d < 0``), on
+its surface (``d == 0``) outside; the C planner's checks compare ``< 0.0`` too."""
 
 
 def _positive(value: Any, name: str) -> float:
@@ -72,21 +82,25 @@ class Cylinder:
     def signed_distance(self, points: Any) -> np.ndarray:
         """(K,) m from (K, 3) points, negative inside."""
         points = np.atleast_2d(np.asarray(points, dtype=float))
-        radial = np.hypot(points[:, 0] - self.center[0],
-                          points[:, 1] - self.center[1]) - self.radius
+        # sqrt(dx² + dy²), not hypot: the arithmetic of distance_expression, bit for bit.
+        dx, dy = points[:, 0] - self.center[0], points[:, 1] - self.center[1]
+        radial = np.sqrt(dx * dx + dy * dy) - self.radius
         vertical = np.maximum(self.z[0] - points[:, 2], points[:, 2] - self.z[1])
         return _box_like(np.stack([radial, vertical], axis=1))
 
     def contains(self, point: Any) -> bool:
-        return bool(self.signed_distance(point)[0] < 0)
+        """Whether the (3,) ``point``, m, is inside (:data:`INSIDE_BELOW_M`)."""
+        return bool(self.signed_distance(point)[0] < INSIDE_BELOW_M)
 
-    def distance_expression(self, point: Any) -> Any:
-        """The distance of a symbolic (3,) point, m: smooth outside the zone's top and
-        bottom faces' rims, negative inside."""
-        radial = ca.sqrt((point[0] - self.center[0])**2 + (point[1] - self.center[1])**2
-                         + SMOOTHING_M**2) - self.radius
+    def distance_expression(self, point: Any, smoothing: float = SMOOTHING_M) -> Any:
+        """The distance of a symbolic (3,) point, m, negative inside: with ``smoothing``
+        ε > 0 (the OCP's rows) smooth outside the zone's top and bottom faces' rims and
+        within about ε of :meth:`signed_distance`; with 0 its exact arithmetic."""
+        dx, dy = point[0] - self.center[0], point[1] - self.center[1]
+        squares = dx * dx + dy * dy
+        radial = ca.sqrt(squares + smoothing**2 if smoothing else squares) - self.radius
         vertical = ca.fmax(self.z[0] - point[2], point[2] - self.z[1])
-        return _box_like_expression([radial, vertical])
+        return _box_like_expression([radial, vertical], smoothing)
 
 
 @dataclass(frozen=True)
@@ -113,12 +127,14 @@ class Box:
         return _box_like(np.maximum(low - points, points - high))
 
     def contains(self, point: Any) -> bool:
-        return bool(self.signed_distance(point)[0] < 0)
+        """Whether the (3,) ``point``, m, is inside (:data:`INSIDE_BELOW_M`)."""
+        return bool(self.signed_distance(point)[0] < INSIDE_BELOW_M)
 
-    def distance_expression(self, point: Any) -> Any:
-        """The distance of a symbolic (3,) point, m, negative inside."""
+    def distance_expression(self, point: Any, smoothing: float = SMOOTHING_M) -> Any:
+        """The distance of a symbolic (3,) point, m, negative inside: smooth outside its
+        edges with ``smoothing`` ε > 0 (the OCP's rows), exact with 0."""
         return _box_like_expression([ca.fmax(self.min[i] - point[i], point[i] - self.max[i])
-                                     for i in range(3)])
+                                     for i in range(3)], smoothing)
 
 
 Zone = Cylinder | Box
@@ -131,8 +147,9 @@ def _box_like(gaps: np.ndarray) -> np.ndarray:
     return outside + np.minimum(gaps.max(axis=1), 0.0)
 
 
-def _box_like_expression(gaps: list) -> Any:
-    outside = ca.sqrt(sum(ca.fmax(g, 0.0)**2 for g in gaps) + SMOOTHING_M**2) - SMOOTHING_M
+def _box_like_expression(gaps: list, smoothing: float) -> Any:
+    squares = sum(ca.fmax(g, 0.0)**2 for g in gaps)
+    outside = ca.sqrt(squares + smoothing**2) - smoothing if smoothing else ca.sqrt(squares)
     largest = gaps[0]
     for g in gaps[1:]:
         largest = ca.fmax(largest, g)
@@ -221,9 +238,10 @@ def body_part(index: int, joint_names: Any) -> str:
 
 
 def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
-                          segments: Any = None) -> Any:
+                          segments: Any = None, smoothing: float = SMOOTHING_M) -> Any:
     """The clearance rows at one node, m: per zone, each link point less its radius and the
-    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``.
+    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``;
+    ``smoothing`` as in the zones' ``distance_expression`` (0: exact, for checks).
 
     ``segments`` (L pairs of bool, :func:`scara_ocp.model.kinematics.link_segments`), if
     given, says which of each link's column and arm have a length: the points of one
@@ -244,10 +262,10 @@ def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
                     if segments[i][0 if k < POINTS_PER_LINK else 1]] or [0.0]
             for fraction in kept:
                 point = _point_on_link(start, elbow, end, float(fraction))
-                rows.append(zone.distance_expression(point) - float(radii[i]))
-        rows.append(zone.distance_expression(columns[-1]))
+                rows.append(zone.distance_expression(point, smoothing) - float(radii[i]))
+        rows.append(zone.distance_expression(columns[-1], smoothing))
     return ca.vertcat(*rows)
 
 
-__all__ = ["Box", "Cylinder", "POINTS_PER_LINK", "Zone", "body_part", "clearance_expressions",
-           "clearances", "link_points", "zone_from_table"]
+__all__ = ["Box", "Cylinder", "INSIDE_BELOW_M", "POINTS_PER_LINK", "Zone", "body_part",
+           "clearance_expressions", "clearances", "link_points", "zone_from_table"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..model.robot import Robot
-from .keep_out import Box, Cylinder, body_part, clearances
+from .keep_out import INSIDE_BELOW_M, Box, Cylinder, body_part, clearances
 
 
 def three_coordinates(value: Any) -> np.ndarray | None:
@@ -110,7 +110,7 @@ def _clear_at_stops(zones: tuple, robot: Robot, rows: np.ndarray,
     for k, label in enumerate(labels):
         for z, zone in enumerate(zones):
             part = int(np.argmin(values[k, z]))
-            if values[k, z, part] < 0:
+            if values[k, z, part] < INSIDE_BELOW_M:
                 raise UnreachableError(
                     f"keep_out[{z}]: the {zone.describe()} contains the robot's "
                     f"{body_part(part, robot.joint_names)} at {label} "

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planning.keep_out import body_part, clearances
+from ..planning.keep_out import INSIDE_BELOW_M, body_part, clearances
 from ..planning.result import Status
 
 
@@ -53,14 +53,15 @@ def through_zone_message(figures: dict[str, Any]) -> str:
 def flag_zone_crossing(result, figures: dict[str, Any]):
     """``result``, or, when it is ``ok`` and ``figures`` (:func:`clearance_figures` of
     its motion's resampling, or a verification report holding them; without zones
-    neither holds any) find it inside a keep-out zone (a negative
-    ``min_clearance_m``), the same motion with status ``keep_out`` and where it enters.
+    neither holds any) find it inside a keep-out zone (``min_clearance_m`` below
+    :data:`~scara_ocp.planning.keep_out.INSIDE_BELOW_M`, 0), the same motion with status
+    ``keep_out`` and where it enters.
 
     The one rule for every method: a baseline knows no zones; an OCP keeps clear at its
     nodes only (``keep_out_rows``), so between them a link can still pass through a
     zone, and a finer grid checks more points.
     """
-    if not result.ok or figures.get("min_clearance_m", 0.0) >= 0.0:
+    if not result.ok or figures.get("min_clearance_m", INSIDE_BELOW_M) >= INSIDE_BELOW_M:
         return result
     return result.with_status(Status.KEEP_OUT,
                               f"{through_zone_message(figures)}; {result.message}")

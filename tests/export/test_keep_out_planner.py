@@ -1,8 +1,8 @@
 """Tests of scara_ocp.export.keep_out_planner: keep-out zones in the C planner.
 
 Without a compiler: the generated distance and clearance functions the C checks call
-equal the library's exact geometry (``signed_distance``, ``clearances``) within the rows'
-smoothing, row by row mapped to the zone and body part ``clearances`` names; a bad zone
+equal the library's exact geometry (``signed_distance`` bit for bit, ``clearances`` to
+rounding), row by row mapped to the zone and body part ``clearances`` names; a bad zone
 (in Python or in a ``--keep-out`` file) is refused at export with one line naming the
 field; the cycle NLP exported with zones gives the library's bounds, rows and cost.
 
@@ -15,7 +15,7 @@ is a non-zero status, as in Python, and ``plan`` prints no duration for it (nan)
 task whose nodes clear the 20 mm wall but whose motion tunnels through it between two
 nodes is status 9, crosses_zone, where, how deep and when the Python verification of
 its motion says; a stop in a zone and a body in a zone at a stop are refused as the
-library refuses them. Whole cycles with zones are not built here (a
+library refuses them, on a zone's surface and a nanometre either side of it too. Whole cycles with zones are not built here (a
 second pair of NLPs would double the build): their exported numbers and rows are checked
 against the library's cycle without a compiler.
 """
@@ -35,7 +35,7 @@ from scara_ocp.errors import InvalidArgument
 from scara_ocp.export.cycle_planner import cycle_stage
 from scara_ocp.export.keep_out_planner import read_keep_out_file, zone_functions
 from scara_ocp.export.planner import export_planner
-from scara_ocp.planning.keep_out import SMOOTHING_M, clearances
+from scara_ocp.planning.keep_out import clearances
 from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.verification.clearance import clearance_figures
@@ -60,8 +60,10 @@ ACROSS_THE_WALL = scara_ocp.PickAndPlace((-0.35, -0.3, 0.05), (0.35, -0.3, 0.05)
 THROUGH_THE_WALL = scara_ocp.PickAndPlace((-0.3, -0.28, 0.05), (0.3, -0.28, 0.05),
                                           payload=1.0)
 CROSSES_ZONE = 9  # <prefix>_planner.h's <PREFIX>_PLAN_CROSSES_ZONE
-# The rows' distances are smooth, sqrt(d² + ε²): within a few ε of the exact ones.
-SMOOTH_TOLERANCE = 4 * SMOOTHING_M
+# The checks' functions are exact (no smoothing); the body's clearances come from link
+# points that CasADi's expression graph and numpy compute in other orders: 1e-16 m
+# differences were seen, 1e-15 m allows for them.
+ROUNDING_TOLERANCE = 1e-15
 # IPOPT holds the rows to its tolerance (1e-8 here), far below this.
 MARGIN_TOLERANCE = 1e-6
 
@@ -73,8 +75,8 @@ def test_generated_checks_equal_the_library_geometry():
     points = rng.uniform([-0.6, -0.6, -0.1], [0.6, 0.6, 0.4], (50, 3))
     for point in points:
         expected = [zone.signed_distance(point)[0] for zone in ZONES]
-        np.testing.assert_allclose(np.array(distances(point)).ravel(), expected,
-                                   atol=SMOOTH_TOLERANCE)
+        # The same arithmetic: the same numbers, so the same answer at a surface.
+        np.testing.assert_array_equal(np.array(distances(point)).ravel(), expected)
     lower, upper = robot.limits.position.T
     for q in rng.uniform(lower, upper, (20, robot.n_joints)):
         rows = np.array(body(q)).ravel()
@@ -87,9 +89,9 @@ def test_generated_checks_equal_the_library_geometry():
         # (A link's rows leave out its first point where it repeats the previous link's
         # end, so a single link's minimum may exceed clearances'; the body's may not.)
         np.testing.assert_allclose(least.min(axis=1), expected.min(axis=1),
-                                   atol=SMOOTH_TOLERANCE)
+                                   atol=ROUNDING_TOLERANCE)
         np.testing.assert_array_equal(least.argmin(axis=1), expected.argmin(axis=1))
-        np.testing.assert_allclose(least[:, -1], expected[:, -1], atol=SMOOTH_TOLERANCE)
+        np.testing.assert_allclose(least[:, -1], expected[:, -1], atol=ROUNDING_TOLERANCE)
 
 
 NOT_ZONES = {
@@ -327,8 +329,8 @@ def test_a_motion_through_a_zone_between_nodes_is_crosses_zone(fenced_planner):
     assert found, message
     zone, first, second, part, depth_mm, time_s = found.groups()
     assert (int(zone), part) == (where["zone"], where["part"]), (message, where)
-    # The message's 3 digits (%.3g) and 4 decimals (%.4f s); the smooth distances agree
-    # with the exact ones within a few ε.
+    # The message's 3 digits (%.3g) and 4 decimals (%.4f s); the distances are the
+    # library's exact ones.
     assert float(depth_mm) == pytest.approx(-figures["min_clearance_m"] * 1e3, rel=5e-3)
     assert figures["min_clearance_m"] < -KEEP_OUT_MARGIN_M
     assert float(time_s) == pytest.approx(where["time_s"], abs=5e-5)
@@ -361,6 +363,52 @@ def test_a_stop_in_a_zone_is_refused(fenced_planner):
     message = run.stderr.strip()
     assert len(message.splitlines()) == 1 and "contains pick at [0.38, 0.01, 0.05] m" in message
     assert str(library.value).split(" contains")[0] in message  # the zone, as the library
+
+
+# Stops on and about the zones' surfaces (ZONES: the column at x = 0.38 m, radius 0.03 m,
+# 0.15 m high; the wall's face at x = 0.01 m). As typed, 0.41 and 0.35 are both on the
+# column's side, but 0.41 - 0.38 rounds 3e-17 m below 0.03 (inside) and 0.38 - 0.35 3e-17
+# above (outside); (0.38, 0.03) and the top face are on the surface exactly (outside,
+# where the quill around the tool is inside: unreachable). The planner must give the
+# library's answer for each, whichever side the rounding falls.
+SURFACE_STOPS = {
+    "side 0.41, rounds in": (0.41, 0.0, 0.05),
+    "side 0.35, rounds out": (0.35, 0.0, 0.05),
+    "side, exactly": (0.38, 0.03, 0.05),
+    "a nanometre inside": (0.41 - 1e-9, 0.0, 0.05),
+    "a nanometre outside": (0.41 + 1e-9, 0.0, 0.05),
+    "top face, exactly": (0.38, 0.0, 0.15),
+    "a nanometre below the top": (0.38, 0.0, 0.15 - 1e-9),
+    "the wall's face, exactly": (0.01, -0.35, 0.05),
+    "a nanometre inside the wall": (0.01 - 1e-9, -0.35, 0.05),
+}
+
+
+def library_status(robot, task) -> int:
+    """The planner's status for what the library says of ``task`` (its zones ZONES):
+    1 for a stop in a zone (ValueError), 2 unreachable (UnreachableError), else 0."""
+    try:
+        task.with_(keep_out=ZONES).waypoints(robot)
+    except scara_ocp.UnreachableError:
+        return 2
+    except ValueError:
+        return 1
+    return 0
+
+
+@needs_compiler
+@pytest.mark.parametrize("stop", ["pick", "place"])
+@pytest.mark.parametrize("case", SURFACE_STOPS, ids=list(SURFACE_STOPS))
+def test_a_stop_on_or_about_a_zones_surface_gets_the_librarys_answer(fenced_planner, case,
+                                                                      stop):
+    robot, export = fenced_planner
+    task = scara_ocp.standard_cycle(robot).with_(**{stop: SURFACE_STOPS[case]})
+    expected = library_status(robot, task)
+    assert expected in (1, 2)   # each case is refused, one way or the other
+    run = run_plan(export, task)
+    assert run.returncode == expected, (run.returncode, run.stderr)
+    words = {1: f"contains {stop} at", 2: f"contains the robot's"}[expected]
+    assert words in run.stderr and len(run.stderr.strip().splitlines()) == 1, run.stderr
 
 
 @needs_compiler

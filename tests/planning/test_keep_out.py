@@ -44,6 +44,53 @@ def test_box_distance_is_the_closed_form(point, expected):
     assert value == pytest.approx(expected, abs=1e-6)
 
 
+# Points on and about the zones' surfaces. COLUMN's center and radius are not binary
+# fractions: 0.44 + 0.04 - 0.44 may round either side of 0.04, and whichever side it is,
+# contains and the exact expression (the exported C planner's) must say the same.
+SURFACE_ZONES = (COLUMN, Cylinder((0.375, 0.0), 0.03125, (0.0, 0.5)),
+                 Box((-0.01, -2.0, -1.0), (0.01, -0.3, 2.0)))
+
+
+def _near_surfaces(rng, count=400):
+    """(count, 3) points within a few rounding errors of, or a nanometre off, each zone's
+    side and top, m."""
+    points = []
+    for zone in SURFACE_ZONES:
+        for _ in range(count // len(SURFACE_ZONES)):
+            off = rng.choice([0.0, 1e-17, -1e-17, 1e-9, -1e-9])
+            if isinstance(zone, Cylinder):
+                angle = rng.choice([0.0, math.pi / 2, math.pi, rng.uniform(0, 2 * math.pi)])
+                r = zone.radius + off
+                points.append((zone.center[0] + r * math.cos(angle),
+                               zone.center[1] + r * math.sin(angle),
+                               rng.choice([rng.uniform(*zone.z), zone.z[1] + off])))
+            else:
+                x = rng.choice([zone.max[0] + off, rng.uniform(zone.min[0], zone.max[0])])
+                points.append((x, zone.max[1] + off, 0.05))
+    return np.array(points)
+
+
+def test_the_surface_is_outside_and_the_exact_expression_says_so_bit_for_bit():
+    # The one rule: inside where the signed distance is below 0. The surface itself (a
+    # binary-exact one: 0.40625 - 0.375 is 0.03125 exactly) is outside, a nanometre in
+    # is inside; the expression the exported planner generates (smoothing 0) computes the
+    # very same numbers, so its comparison gives the same answer at every rounding.
+    exact = SURFACE_ZONES[1]
+    assert not exact.contains((0.40625, 0.0, 0.25)) and not exact.contains((0.375, 0.0, 0.5))
+    assert exact.signed_distance((0.40625, 0.0, 0.25))[0] == 0.0
+    assert exact.contains((0.40625 - 1e-9, 0.0, 0.25))
+    assert not exact.contains((0.40625 + 1e-9, 0.0, 0.25))
+    points = _near_surfaces(np.random.default_rng(7))
+    symbol = ca.SX.sym("p", 3)
+    for zone in SURFACE_ZONES:
+        exact_expression = ca.Function("d", [symbol], [zone.distance_expression(symbol, 0.0)])
+        generated = np.array(exact_expression(points.T)).ravel()
+        np.testing.assert_array_equal(generated, zone.signed_distance(points))
+        assert [zone.contains(p) for p in points] == list(generated < 0.0)
+    # Both signs occur, so the comparison is exercised on both sides.
+    assert {bool(v) for z in SURFACE_ZONES for v in z.signed_distance(points) < 0} == {True, False}
+
+
 @pytest.mark.parametrize("table, message", [
     ({"shape": "cylinder", "center": [0.4, 0.0], "radius": -0.04, "z": [0, 1]},
      r"^radius: expected a positive length \(m\), got -0\.04$"),

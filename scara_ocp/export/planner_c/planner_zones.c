@@ -2,10 +2,13 @@
  * (scara_ocp/export/planner_c/planner_zones.c): the zones are fixed at export time and
  * their rows are in the NLPs; here a stop inside a zone is refused (the tasks'
  * check_zones) and a branch whose body at a stop is inside one is not taken
- * (via_points._clear_at_stops), from the distances CasADi generated. */
+ * (via_points._clear_at_stops), from the exact distances CasADi generated from the
+ * library's own expressions (keep_out.py, no smoothing), with the library's rule: inside
+ * where below KEEP_OUT_INSIDE_BELOW (keep_out.INSIDE_BELOW_M, 0: the surface is outside). */
 
 #if KEEP_OUT_ZONES > 0
-/* Each zone's distance to a point, m, negative inside. */
+/* Each zone's exact distance to a point, m, negative inside: keep_out.py's
+ * signed_distance, the same arithmetic. */
 static void zone_distances(struct work *work, const double point[3], double distances[KEEP_OUT_ZONES])
 {
   work->arg[0] = point;
@@ -27,7 +30,7 @@ static int points_clear(struct work *work, const double (*points)[3], int count,
       for (m = 0; m < 3; ++m) finite = finite && isfinite(points[k][m]);
       if (!finite) continue;  /* left to the coordinates' own check */
       zone_distances(work, points[k], distances);
-      if (distances[z] < 0.0) {
+      if (distances[z] < KEEP_OUT_INSIDE_BELOW) {
         if (labels != NULL) snprintf(label, sizeof label, "%s", labels[k]);
         else snprintf(label, sizeof label, "stops[%d]", k);
         snprintf(message, size, "keep_out[%d]: the %s contains %s at [%s, %s, %s] m", z,
@@ -60,7 +63,7 @@ static int body_clear(struct work *work, const double q[NJ], const char *label, 
     int part = 0;
     for (p = 1; p <= NJ; ++p)
       if (least[z][p] < least[z][part]) part = p;
-    if (least[z][part] < 0.0) {
+    if (least[z][part] < KEEP_OUT_INSIDE_BELOW) {
       snprintf(message, size, "keep_out[%d]: the %s contains the robot's %s at %s (%.3g mm inside)",
                z, KEEP_OUT_DESCRIPTION[z], KEEP_OUT_PART[part], label, -least[z][part] * 1e3);
       return -1;
@@ -117,7 +120,8 @@ static void resampled_clearance(struct work *work, const double *t, const double
   }
 }
 
-/* The one line of a motion that enters a zone (least->clearance < 0): which zone, between
+/* The one line of a motion that enters a zone (least->clearance below
+ * KEEP_OUT_INSIDE_BELOW): which zone, between
  * which nodes, the body part, how deep and when. The rows hold at the nodes only. */
 static void crossing_message(const struct least_clearance *least, char *message, size_t size)
 {
@@ -137,7 +141,7 @@ static int motion_clear(struct work *work, const @prefix@_plan_result *out, char
   resampled_clearance(work, out->t, (const double (*)[NJ]) out->q, (const double (*)[NJ]) out->qd,
                       (const double (*)[NJ]) out->qdd, (const double (*)[NJ]) out->jerk, NI,
                       out->duration_s, &least);
-  if (least.clearance >= 0.0) return 0;
+  if (least.clearance >= KEEP_OUT_INSIDE_BELOW) return 0;
   crossing_message(&least, message, size);
   return -1;
 }

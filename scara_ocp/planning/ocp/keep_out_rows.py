@@ -22,25 +22,27 @@ import numpy as np
 
 from ...model.kinematics import link_segments
 from ...model.robot import Robot
-from ..keep_out import clearance_expressions
+from ..keep_out import SMOOTHING_M, clearance_expressions
 
 KEEP_OUT_MARGIN_M = 0.005
 """m, the clearance the OCP keeps at its nodes from every keep-out zone."""
 
 
-def clearance_function(robot: Robot, zones: tuple,
-                       name: str = "keep_out_clearances") -> ca.Function:
+def clearance_function(robot: Robot, zones: tuple, name: str = "keep_out_clearances",
+                       smoothing: float = SMOOTHING_M) -> ca.Function:
     """The clearance rows of one node: ``q`` (n,) m or rad → ``clearances`` (R,) m.
 
     Per zone, each link point less the link's radius, then the tool point
     (:func:`~scara_ocp.planning.keep_out.clearance_expressions`, the points of segments
     without a length left out), negative inside the zone. An SX function, so that its
-    generated C and its derivatives are those of one node.
+    generated C and its derivatives are those of one node. ``smoothing`` ε, m: the
+    NLP's rows are smooth (ε > 0); the exported planner's checks take 0, the exact
+    distances of the library's own checks.
     """
     q = ca.SX.sym("q", robot.n_joints)
     rows = clearance_expressions(zones, robot.functions["link_vertices"](q),
                                  robot.description.link_radius, robot.n_joints,
-                                 link_segments(robot.description))
+                                 link_segments(robot.description), smoothing)
     return ca.Function(name, [q], [rows], ["q"], ["clearances"], {"cse": True})
 
 

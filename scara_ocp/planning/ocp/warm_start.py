@@ -83,9 +83,9 @@ def check_warm_start(robot: Robot, task: PickAndPlace | StopSequence,
     expected = SEGMENTS_PER_LEG * legs
     given = len(warm_start.segment_durations_s)
     if given != expected:
-        what = f"a cycle of {legs} leg{'s' * (legs != 1)} needs {expected} (rise, " \
-            f"transfer, descent per leg)" if is_cycle(task) else f"a single move needs {expected} (rise, " \
-            f"transfer, descent)"
+        what = (f"a cycle of {legs} leg{'s' * (legs != 1)} needs {expected} (rise, "
+                f"transfer, descent per leg)") if is_cycle(task) \
+            else f"a single move needs {expected} (rise, transfer, descent)"
         raise InvalidArgument(f"warm_start: {name} has {given} segment_durations_s, {what}")
     for kind, point in warm_start.solver_points.items():
         if not isinstance(point, SolverPoint):
