@@ -11,12 +11,14 @@ from typing import Any
 
 from ..model.description import LIMIT_KINDS
 from ..model.drives import DRIVE_KINDS
+from ..planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
 from ..verification.verification import KIND_LETTERS
 
 
 def method_line(entry: dict[str, Any], method: str) -> str:
     """One line of progress for a method's summary entry: status, duration, honoured
-    kinds, the violations (honoured and other) and the end error."""
+    kinds, the violations (honoured and other) and the end error; for a task with
+    keep-out zones, then its smallest clearance from them (:func:`clearance_text`)."""
     duration = entry.get("duration_s")
     text = f"{duration:.4f} s" if duration is not None else "   –    "
     extra = ""
@@ -27,7 +29,22 @@ def method_line(entry: dict[str, Any], method: str) -> str:
                  f"  violation "
                  f"{violation_text(entry)}  other {worst_other_violation(entry)}  end error "
                  + (f"{end_error:.1e} m" if end_error is not None else "–"))
+        if "min_clearance_m" in entry:
+            extra += f"  min clearance {clearance_text(entry, unit=' mm')}"
     return f"{method:24s} {entry['status']:16s} {text}{extra}"
+
+
+def clearance_text(entry: dict[str, Any], zones: int = 1, unit: str = "") -> str:
+    """The verification's ``min_clearance_m`` in mm, then ``unit``, and the body part it
+    is of: ``"4.99 (link theta3)"``, negative inside a zone; with several ``zones`` also
+    which (``"-12.3 (keep_out[1], tool)"``). ``"–"`` when not measured (no motion)."""
+    value = entry.get("min_clearance_m")
+    if value is None:
+        return "–"
+    where = entry.get("clearance") or {}
+    zone = f"keep_out[{where['zone']}], " if zones > 1 and "zone" in where else ""
+    part = f" ({zone}{where['part']})" if "part" in where else ""
+    return f"{value * 1e3:.3g}{unit}{part}"
 
 
 def honours_letters(kinds: Any, measured: Any = None) -> str:
@@ -84,13 +101,16 @@ def violation_text(entry: dict[str, Any]) -> str:
 
 
 def summary_markdown(summary: dict[str, Any]) -> str:
-    """The summary as a Markdown table (one row per method)."""
+    """The summary as a Markdown table (one row per method); a study whose task has
+    keep-out zones gets a *min clearance* column after *worst other violation*."""
     names = summary["joint_names"]
+    zones = len((summary.get("task") or {}).get("keep_out") or ())
     lines = [f"# {summary['study']} ({summary['robot']})", "",
              "| method | status | duration [s] | honours | peak effort / limit "
              "| RMS effort / limit | energy [J] | max limit violation | worst other violation "
-             "| yaw travel [rad] | end error [m] | iterations |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             + ("| min clearance [mm] " if zones else "")
+             + "| yaw travel [rad] | end error [m] | iterations |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if zones else "")]
     for method, entry in summary["methods"].items():
         def fmt(key, spec=".4g"):
             value = entry.get(key)
@@ -104,7 +124,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             f"{peak_text} | "
             f"{fmt('rms_effort_ratio', '.3f')} | {fmt('energy_J', '.3g')} | "
             f"{violation_text(entry)} | {worst_other_violation(entry)} | "
-            f"{fmt('yaw_travel_rad', '.3f')} | {fmt('end_error_m', '.1e')} | "
+            + (f"{clearance_text(entry, zones)} | " if zones else "")
+            + f"{fmt('yaw_travel_rad', '.3f')} | {fmt('end_error_m', '.1e')} | "
             f"{entry['iterations']} |")
     ignored = summary.get("ignored_limits") or []
     lines += ["", f"Peak effort ratios per joint in the order {', '.join(names)}. "
@@ -116,6 +137,12 @@ def summary_markdown(summary: dict[str, Any]) -> str:
               "worst over the rest, measured all the same (∞: the acceleration jumps, so the "
               "jerk is unbounded). Set-up and solve times depend on the machine: they are in "
               "`timings.json`.", ""]
+    if zones:
+        lines += ["*min clearance*: the smallest clearance of the tool point and the links "
+                  f"from the task's keep-out zone{'s' * (zones > 1)} on the same "
+                  "resampling (`min_clearance_m` in summary.json), and the body part it "
+                  "is of; negative inside a zone (status keep_out). The optimal control "
+                  f"problems keep {KEEP_OUT_MARGIN_M * 1e3:g} mm at their nodes only.", ""]
     electrical = {m: e["electrical_energy_J"] for m, e in summary["methods"].items()
                   if e.get("electrical_energy_J") is not None}
     if electrical:

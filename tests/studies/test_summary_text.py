@@ -124,3 +124,68 @@ def test_markdown_names_the_drive_letters_when_measured():
     assert "| PVA·E ·· |" not in text and "| PVA·E · |" in text
     assert "R the RMS (thermal) torque" in text
     assert "Ignored limits" not in text and "\n- **" not in text
+
+
+# A task with keep-out zones: the verification's min_clearance_m and where it is, as
+# summary.json holds them (a baseline through the zone, an OCP beside it, a failed one
+# with no motion).
+THROUGH = dict(RUCKIG, status="keep_out", min_clearance_m=-0.0300004,
+               clearance={"zone": 0, "part": "link theta3", "time_s": 0.406})
+BESIDE = dict(TOPPRA, min_clearance_m=0.0034512,
+              clearance={"zone": 1, "part": "tool", "time_s": 0.2})
+COLUMN = {"shape": "cylinder", "center": [0.44, 0.0], "radius": 0.04, "z": [0.0, 0.6]}
+
+
+def _zone_summary(zones):
+    return {"study": "around", "robot": "seed", "joint_names": ["b1", "b4"],
+            "task": {"pick": [0.4, -0.15, 0.1], "keep_out": zones},
+            "methods": {"ruckig": THROUGH, "time_optimal": BESIDE, "energy_minimal": FAILED}}
+
+
+def test_a_study_with_zones_has_a_min_clearance_column():
+    lines = summary_markdown(_zone_summary([COLUMN])).splitlines()
+    assert lines[2] == ("| method | status | duration [s] | honours | peak effort / limit "
+                        "| RMS effort / limit | energy [J] | max limit violation | worst "
+                        "other violation | min clearance [mm] | yaw travel [rad] | end error "
+                        "[m] | iterations |")
+    assert lines[3] == "|" + "---|" * 13
+    assert lines[4] == ("| ruckig | keep_out | 0.4 | PVAJ· | 5.90 / 1.00 | – | 2 | 0 | E 4.9 | "
+                        "-30 (link theta3) | 0.123 | – | 0 |")
+    assert lines[5] == ("| time_optimal | ok | 0.5123 | PVA·E | 0.99 / 0.46 | 0.512 | 1.23 | "
+                        "0.0012 | J ∞ | 3.45 (tool) | 0.000 | 3.2e-07 | 0 |")
+    assert lines[6] == ("| energy_minimal | solver_failed | – | PVAJE | – | – | – | – | – | "
+                        "– | – | – | 3000 |")
+    assert "*min clearance*: the smallest clearance of the tool point and the links from " \
+           "the task's keep-out zone on the same resampling" in "\n".join(lines)
+    # Several zones: the cell says which.
+    text = summary_markdown(_zone_summary([COLUMN, COLUMN]))
+    assert "| 3.45 (keep_out[1], tool) |" in text and "keep-out zones on" in text
+
+
+@pytest.mark.parametrize("task", [None, {}, {"pick": [0.4, -0.15, 0.1]}],
+                         ids=["no-task", "empty-task", "no-zones"])
+def test_a_study_without_zones_has_no_clearance_column(markdown, task):
+    summary = {"study": "demo", "robot": "seed", "joint_names": ["b1", "b4"],
+               "ignored_limits": ["jerk"],
+               "methods": {"toppra": TOPPRA, "ruckig": RUCKIG, "time_optimal": FAILED}}
+    if task is not None:
+        summary["task"] = task
+    assert summary_markdown(summary) == markdown
+    assert "clearance" not in markdown
+
+
+def test_the_committed_study_without_zones_is_written_as_it_is():
+    # results/seed_standard_cycle (no zones): its summary.md is what its summary.json
+    # gives, byte for byte, so adding the clearance column changed nothing there.
+    import json
+    from pathlib import Path
+    folder = Path(__file__).resolve().parents[2] / "results" / "seed_standard_cycle"
+    summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    assert "keep_out" not in summary["task"]
+    assert summary_markdown(summary) == (folder / "summary.md").read_text(encoding="utf-8")
+
+
+def test_the_method_line_ends_with_the_clearance_for_a_task_with_zones():
+    assert method_line(BESIDE, "time_optimal") == method_line(TOPPRA, "time_optimal") \
+        + "  min clearance 3.45 mm (tool)"
+    assert method_line(THROUGH, "ruckig").endswith("  min clearance -30 mm (link theta3)")
