@@ -319,17 +319,23 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None,
         record = records[task_id(values)]
         result.rows.extend({**{a: record["values"].get(a) for a in axes}, **row}
                            for row in record["rows"])
-    result.files.append(atomic_write_text(out / "sweep.csv", rows_csv(result.rows, axes)))
+    result.files.append(atomic_write_text(out / "sweep.csv", rows_csv(
+        result.rows, axes, zones=bool(sweep.study.task.keep_out))))
     if figures:
         from ..viz.sweep_plots import write_sweep_figures
         result.files.extend(write_sweep_figures(result.rows, sweep, out))
     return result
 
 
-def rows_csv(rows: list[dict], axes: list[str]) -> str:
-    """The tidy table: one row per task and method, the swept values first."""
+def rows_csv(rows: list[dict], axes: list[str], zones: bool = False) -> str:
+    """The tidy table: one row per task and method, the swept values first; with
+    ``zones`` (a task with keep-out zones) also ``min_clearance_m`` after
+    ``max_limit_violation``, empty where a method has no motion."""
+    fields = list(CSV_FIELDS[1:])
+    if zones:
+        fields.insert(fields.index("max_limit_violation") + 1, "min_clearance_m")
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=["task_id", *axes, *CSV_FIELDS[1:]],
+    writer = csv.DictWriter(buffer, fieldnames=["task_id", *axes, *fields],
                             lineterminator="\n", extrasaction="ignore")
     writer.writeheader()
     for row in rows:
@@ -383,6 +389,8 @@ def _row(identifier: str, method: str, result, limits, resistance,
                    electrical_energy_J=float(v.get("electrical_energy_J", math.nan)),
                    rms_effort_ratio=v["rms_effort_ratio"],
                    max_limit_violation=float(v["max_limit_violation"]))
+        if "min_clearance_m" in v:  # a task with keep-out zones: the verification's
+            row["min_clearance_m"] = float(v["min_clearance_m"])
     return {k: (None if isinstance(x, float) and not math.isfinite(x) else x)
             for k, x in row.items()}
 

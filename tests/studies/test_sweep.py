@@ -11,7 +11,7 @@ import pytest
 from scara_ocp import (EnergyMinimal, OcpSettings, load_robot, plan_poly4567, solve_ocp,
                        standard_cycle, verify_result)
 from scara_ocp.errors import ProblemFileError
-from scara_ocp.studies.sweep import _row, parse_sweep, run_sweep, task_id
+from scara_ocp.studies.sweep import _row, parse_sweep, rows_csv, run_sweep, task_id
 
 from conftest import SMALL_TASK, small_study_file
 
@@ -340,3 +340,31 @@ def test_a_sweep_over_stop_positions(tmp_path):
     assert rows[0.05]["duration_s"] < rows[0.15]["duration_s"]
     with pytest.raises(ProblemFileError, match=r"sweep\.stop3_y: the task has no stops\[3\]"):
         parse_sweep({**data, "sweep": {"stop3_y": [0.1]}}, source="sweep.toml")
+
+
+def test_a_sweep_around_a_zone_has_each_methods_min_clearance(tmp_path):
+    # The seed's short move past a column (problems/seed_keep_out.toml's): poly4567 goes
+    # through it at both places. Its min_clearance_m is the verification's of the same
+    # motion; a sweep without zones has no such column.
+    data = copy.deepcopy(BASE)
+    column = {"shape": "cylinder", "center": [0.44, 0.0], "radius": 0.04, "z": [0.0, 0.6]}
+    data["task"] = {**SMALL_TASK, "keep_out": [column]}
+    data["methods"]["run"] = ["poly4567"]
+    data["sweep"] = {"place_y": [0.1, 0.15]}
+    sweep = parse_sweep(data, source="sweep.toml")
+    result = run_sweep(sweep, out=tmp_path, executor="serial", progress=False, figures=False)
+    with open(result.out / "sweep.csv", newline="") as stream:
+        reader = csv.DictReader(stream)
+        rows = {row["place_y"]: row for row in reader}
+        header = reader.fieldnames
+    assert header.index("min_clearance_m") == header.index("max_limit_violation") + 1
+    robot = load_robot("seed", payload_mass=SMALL_TASK["payload"])
+    for place_y, row in rows.items():
+        task = sweep.study.task.with_(place=(0.40, float(place_y), 0.10))
+        motion = plan_poly4567(robot, task.waypoints(robot), robot.limits)
+        expected = verify_result(robot, motion, robot.limits, task=task, simulate=False,
+                                 mujoco=False).verification["min_clearance_m"]
+        assert row["status"] == "keep_out" and expected < 0
+        # The CSV's text is Python's repr of the float: the same number.
+        assert float(row["min_clearance_m"]) == expected
+    assert "min_clearance_m" not in rows_csv(result.rows, ["place_y"], zones=False)
