@@ -132,3 +132,60 @@ def test_a_malformed_list_of_tasks_is_one_line_and_status_1(planner, case):
     assert run.returncode == 1 and run.stdout == ""
     assert len(run.stderr.strip().splitlines()) == 1, run.stderr
     assert run.stderr.startswith("plan: "), run.stderr
+
+
+# Successive picks whose yaws change from task to task, as a camera gives each part's
+# orientation; a None is free. The seed's arm (no wrist) reaches few given yaws.
+NEXT_YAWS = {"seed": [(None, -1.0), (None, -0.9), (0.3, None), (None, None)],
+             "irb910sc": [(0.2, -0.5), (0.3, -0.5), (0.6, -0.2), (None, None)]}
+
+
+def result_type(export, joints: int) -> type:
+    """``<prefix>_plan_result`` (<prefix>_planner.h) up to its positions, in its order."""
+    samples = export.intervals + 1
+
+    class Result(ctypes.Structure):
+        _fields_ = [("status", ctypes.c_int), ("message", ctypes.c_char * 200),
+                    *((name, ctypes.c_double) for name in ("duration_s", "minimum_time_s")),
+                    ("phase_durations_s", ctypes.c_double * 3),
+                    *((name, ctypes.c_double) for name in ("guess_duration_s", "solve_time_s")),
+                    *((name, ctypes.c_int) for name in (
+                        "solver_return_status", "smoothed", "smoothing_status",
+                        "smoothing_return_status")),
+                    *((name, ctypes.c_double) for name in (
+                        "max_constraint_violation", "cost", "smoothing_cost")),
+                    ("neighbour_start", ctypes.c_int), ("t", ctypes.c_double * samples),
+                    ("q", ctypes.c_double * joints * samples)]
+    return Result
+
+
+@needs_compiler
+def test_successive_picks_with_given_yaws_reach_the_library_optimum(planner):
+    robot, export = planner
+    library = _library(export)
+    plan_next = ctypes.CDLL(str(export.shared_library))[
+        f"{export.prefix}_plan_next_with_yaws_minimum_time"]
+    memory = library["plan_memory_new"]()
+    vector, Result = ctypes.c_double * 3, result_type(export, robot.n_joints)
+    try:
+        for k, (task, yaws) in enumerate(zip(successive_tasks(robot), NEXT_YAWS[robot.name])):
+            task = task.with_(pick_yaw=yaws[0], place_yaw=yaws[1])
+            given = (ctypes.c_double * 2)(*(np.nan if yaw is None else yaw for yaw in yaws))
+            result = ctypes.create_string_buffer(1 << 20)  # larger than the result struct
+            status = plan_next(ctypes.c_void_p(memory), vector(*task.pick), vector(*task.place),
+                               given, ctypes.c_double(task.lift), ctypes.c_double(task.payload),
+                               result)
+            head = Result.from_buffer_copy(result.raw[:ctypes.sizeof(Result)])
+            assert status == 0, head.message
+            assert head.duration_s == pytest.approx(library_durations(robot, task)[1],
+                                                    rel=DURATION_RTOL), f"task {k}"
+            # The given yaws hold: the irb910sc's T* hardly depends on them (a wrist), so
+            # its duration alone would not show a yaw kept from the previous plan.
+            q = np.array(head.q)
+            for yaw, node in zip(yaws, (0, -1)):
+                if yaw is not None:
+                    assert float(robot.yaw(q[node])) == pytest.approx(yaw, abs=1e-7)
+            if robot.name == "irb910sc" and k > 0:  # measured: none falls back at N = 20
+                assert head.neighbour_start == 1, head.message
+    finally:
+        library["plan_memory_free"](memory)

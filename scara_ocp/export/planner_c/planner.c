@@ -236,13 +236,27 @@ static void end_yaw_targets(const double yaws[2], const double start[NJ], double
   targets[1] = isnan(yaws[1]) ? NAN : origin + wrap_half_open_below(yaws[1] - origin);
 }
 
+/* Stage 1's numbers for a task in a time scale (s), its given end yaws
+ * problem->yaw_targets (NaN where free). */
+static void stage_one_task_numbers(const double pick[3], const double place[3], double lift,
+                                   double payload, double time_scale, struct problem *problem)
+{
+  double features[N_SMOOTHING_FEATURES], yaws[2];
+  int k;
+  for (k = 0; k < 2; ++k) yaws[k] = isnan(problem->yaw_targets[k]) ? 0.0 : problem->yaw_targets[k];
+  task_features(pick, place, lift, payload, time_scale, yaws, features);
+  stage_one_numbers(features, problem);
+  for (k = 0; k < 2; ++k)
+    if (!isnan(problem->yaw_targets[k])) given_yaw_numbers(k, features, problem);
+}
+
 /* Steps 1-5 without the solve: stage 1's numbers and its initial guess; yaws (NULL: both
  * free) the given end yaws, rad, NaN where free. */
 static int set_up(const double pick[3], const double place[3], double lift, double payload,
                   const double *yaws, struct problem *problem, struct work *work,
                   @prefix@_plan_result *out)
 {
-  double points[4][3], waypoints[4][NJ], segments[3], features[N_SMOOTHING_FEATURES];
+  double points[4][3], waypoints[4][NJ], segments[3];
   double t[NI + 1], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ], starts[4];
   double targets[2] = {NAN, NAN}, end_yaws[2];
   char zone_message[200] = "";
@@ -286,11 +300,8 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   problem->time_scale = segments[0] + segments[1] + segments[2];
   out->guess_duration_s = problem->time_scale;
   if (yaws != NULL) end_yaw_targets(yaws, waypoints[0], targets);
-  for (k = 0; k < 2; ++k) end_yaws[k] = isnan(targets[k]) ? 0.0 : targets[k];
-  task_features(pick, place, lift, payload, problem->time_scale, end_yaws, features);
-  stage_one_numbers(features, problem);
-  for (k = 0; k < 2; ++k)
-    if (!isnan(targets[k])) given_yaw_numbers(k, features, problem);
+  memcpy(problem->yaw_targets, targets, sizeof targets);
+  stage_one_task_numbers(pick, place, lift, payload, problem->time_scale, problem);
   /* The baseline on the NLP's grid (Transcription.initial_guess, plan_poly4567). */
   node_times(segments, t);
   starts[0] = 0.0;
@@ -552,9 +563,8 @@ static const struct problem *solve_stage(const struct stage_solve *stage, const 
   if (stage->kept != NULL && stage->kept->valid) {
     struct problem *near = stage->near;
     if (stage->stage_one) {
-      double features[N_SMOOTHING_FEATURES];
-      task_features(pick, place, lift, payload, stage->kept->time_scale, NULL, features);
-      stage_one_numbers(features, near);
+      memcpy(near->yaw_targets, stage->problem->yaw_targets, sizeof near->yaw_targets);
+      stage_one_task_numbers(pick, place, lift, payload, stage->kept->time_scale, near);
       near->time_scale = stage->kept->time_scale;
     } else {
       memcpy(near, stage->problem, sizeof *near);
@@ -578,8 +588,7 @@ static const struct problem *solve_stage(const struct stage_solve *stage, const 
   return stage->problem;
 }
 
-/* Both stages (smooth) or stage 1, from memory's previous plan when memory is not NULL
- * (then yaws is NULL: the end yaws are free). */
+/* Both stages (smooth) or stage 1, from memory's previous plan when memory is not NULL. */
 static int plan(const double pick[3], const double place[3], const double *yaws, double lift,
                 double payload, int smooth, @prefix@_plan_memory *memory,
                 @prefix@_plan_result *out)
@@ -728,7 +737,8 @@ int @prefix@_plan_with_yaws_minimum_time(const double pick[3], const double plac
 }
 
 static int plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
-                     double lift, double payload, int smooth, @prefix@_plan_result *result)
+                     const double *yaws, double lift, double payload, int smooth,
+                     @prefix@_plan_result *result)
 {
   if (result == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   if (memory == NULL) {
@@ -736,20 +746,35 @@ static int plan_next(@prefix@_plan_memory *memory, const double pick[3], const d
     say(result, @PREFIX@_PLAN_INVALID_INPUT, "memory: expected a plan memory (@prefix@_plan_memory_new), got NULL");
     return result->status;
   }
-  return plan(pick, place, NULL, lift, payload, smooth, memory, result);
+  return plan(pick, place, yaws, lift, payload, smooth, memory, result);
 }
 
 int @prefix@_plan_next(@prefix@_plan_memory *memory, const double pick[3], const double place[3],
                        double lift, double payload, @prefix@_plan_result *result)
 {
-  return plan_next(memory, pick, place, lift, payload, 1, result);
+  return plan_next(memory, pick, place, NULL, lift, payload, 1, result);
 }
 
 int @prefix@_plan_next_minimum_time(@prefix@_plan_memory *memory, const double pick[3],
                                     const double place[3], double lift, double payload,
                                     @prefix@_plan_result *result)
 {
-  return plan_next(memory, pick, place, lift, payload, 0, result);
+  return plan_next(memory, pick, place, NULL, lift, payload, 0, result);
+}
+
+int @prefix@_plan_next_with_yaws(@prefix@_plan_memory *memory, const double pick[3],
+                                 const double place[3], const double yaws[2], double lift,
+                                 double payload, @prefix@_plan_result *result)
+{
+  return plan_next(memory, pick, place, yaws, lift, payload, 1, result);
+}
+
+int @prefix@_plan_next_with_yaws_minimum_time(@prefix@_plan_memory *memory,
+                                              const double pick[3], const double place[3],
+                                              const double yaws[2], double lift,
+                                              double payload, @prefix@_plan_result *result)
+{
+  return plan_next(memory, pick, place, yaws, lift, payload, 0, result);
 }
 
 @cycle@

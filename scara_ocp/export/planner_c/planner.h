@@ -116,7 +116,7 @@ int @prefix@_plan_with_yaws_minimum_time(const double pick[3], const double plac
  * the irb910sc at N = 100, stage 1 took 3-5 IPOPT iterations instead of about 42 from
  * poly4567 for a place 2 cm away; a redundant rail gains nothing. The first call, with
  * an empty memory, is @prefix@_plan. result->neighbour_start says which stages started
- * from the memory. A memory serves one caller at a time; the end yaws are free. */
+ * from the memory. A memory serves one caller at a time. */
 typedef struct @prefix@_plan_memory @prefix@_plan_memory;
 
 /* A new, empty plan memory (NULL when out of memory); free it with
@@ -131,6 +131,15 @@ int @prefix@_plan_next(@prefix@_plan_memory *memory, const double pick[3], const
 int @prefix@_plan_next_minimum_time(@prefix@_plan_memory *memory, const double pick[3],
                                     const double place[3], double lift, double payload,
                                     @prefix@_plan_result *result);
+/* The same with given end yaws, as @prefix@_plan_with_yaws: the moved ends keep the
+ * previous plan's yaws, and the solver fixes the given ones (as the library). */
+int @prefix@_plan_next_with_yaws(@prefix@_plan_memory *memory, const double pick[3],
+                                 const double place[3], const double yaws[2], double lift,
+                                 double payload, @prefix@_plan_result *result);
+int @prefix@_plan_next_with_yaws_minimum_time(@prefix@_plan_memory *memory,
+                                              const double pick[3], const double place[3],
+                                              const double yaws[2], double lift,
+                                              double payload, @prefix@_plan_result *result);
 
 /* The NLP's initial guess (scaled variables, @PREFIX@_N_VARIABLES) and time scale (s, the
  * poly4567 duration) for a task, without solving; returns a status as @prefix@_plan. */

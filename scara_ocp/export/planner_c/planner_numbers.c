@@ -35,6 +35,7 @@ struct problem {
   int rows;  /* N_ROWS or N_SMOOTH_ROWS */
   double lbx[N_VARIABLES], ubx[N_VARIABLES], lbg[N_ROWS_MAX], ubg[N_ROWS_MAX], p[N_PARAMETERS];
   double w0[N_VARIABLES];
+  double yaw_targets[2];  /* rad, stage 1's given end yaws (end_yaw_targets); NaN where free */
 };
 
 /* The task's features (task_dependence.task_features); yaws NULL for stage 1. */
