@@ -152,3 +152,17 @@ def test_given_stop_yaws_hold_at_every_stop():
     assert result.ok, result.message
     q = result.trajectory.evaluate(np.array(result.stop_times_s))[0]
     np.testing.assert_allclose(np.asarray(robot.yaw(q)), 0.3, atol=1e-7)
+
+
+def test_a_fixed_duration_within_the_dwells_is_refused_naming_it(seed):
+    # A user's bad argument of solve_ocp, refused before anything is built (as a warm
+    # start that cannot start the task is): 1 s for a cycle that rests 1.5 s.
+    stops = standard_cycle(seed, round_trip=True).stops
+    rests = scara_ocp.StopSequence(stops=tuple(scara_ocp.Stop(s.position, dwell=0.5)
+                                               for s in stops), periodic=True)
+    warm = plan_legs(scara_ocp.plan_poly4567, seed, rests, seed.limits)
+    with pytest.raises(scara_ocp.InvalidArgument,
+                       match=r"^duration: 1 s leaves no time to move after the dwells "
+                             r"\(1\.5 s\)$"):
+        scara_ocp.solve_ocp(seed, rests, seed.limits, scara_ocp.TorqueMinimal(1.0), warm,
+                            SETTINGS)

@@ -31,7 +31,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ...errors import InvalidSetting
+from ...errors import InvalidArgument, InvalidSetting
 from ...model.description import Limits
 from ...model.robot import Robot
 from ..task import StopSequence
@@ -146,9 +146,8 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
     InvalidArgument
         If the warm start cannot start the cycle (:func:`.warm_start.check_warm_start`:
         another robot's joint count, the other elbow branch, other than three
-        segments per leg).
-    ValueError
-        If a fixed duration leaves no time to move after the dwells.
+        segments per leg), or a fixed duration that leaves no time to move after the
+        dwells.
     """
     if settings.solver == "fatrop":  # "auto" takes IPOPT here
         raise InvalidSetting("solver", f'a cycle of several legs is solved with "ipopt" only, '
@@ -164,8 +163,8 @@ def build_cycle(robot: Robot, task: StopSequence, limits: Limits, objective: Any
     if fixed and not objective.duration_is_bound:
         stretch = (objective.duration - dwells.sum()) / float(leg_durations.sum())
         if stretch <= 0:
-            raise ValueError(f"duration: {objective.duration:.4g} s leaves no time to move "
-                             f"after the dwells ({dwells.sum():.4g} s)")
+            raise InvalidArgument(f"duration: {objective.duration:.4g} s leaves no time to "
+                                  f"move after the dwells ({dwells.sum():.4g} s)")
     per_leg = leg_settings(settings, count)
     parts = []
     for k, leg in enumerate(legs):
