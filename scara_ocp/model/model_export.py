@@ -36,6 +36,7 @@ import numpy as np
 
 from .description import ChainJoint, DHRow, Inertial, RobotDescription
 from .drive_table import Drive
+from .urdf import urdf_magnitude
 
 VISUAL_RADIUS = 0.02
 """m, radius of the MJCF visual capsules and spheres (they carry no mass)."""
@@ -154,10 +155,6 @@ def _vec(values) -> str:
 
 def _link_name(joint_name: str) -> str:
     return f"{joint_name}_link"
-
-
-def _symmetric_magnitude(pair: tuple[float, float]) -> float:
-    return min(-pair[0], pair[1])
 
 
 def _mjcf_drive(drive: Drive | None) -> str:
@@ -334,9 +331,11 @@ def to_urdf(description: RobotDescription) -> str:
 
     Notes
     -----
-    URDF has no gravity, rotor inertia, gear, envelope, acceleration or jerk: set gravity
-    in the consumer (e.g. ``model.gravity`` in Pinocchio) from ``description.gravity``,
-    and see :func:`scara_ocp.model.urdf.side_file_text` for the rest.
+    URDF has no gravity, rotor inertia, gear, envelope, acceleration or jerk, and its
+    effort and velocity are magnitudes (an asymmetric limit gets its smaller side, which
+    keeps a URDF consumer within it): set gravity in the consumer (e.g. ``model.gravity``
+    in Pinocchio) from ``description.gravity``, and see
+    :func:`scara_ocp.model.urdf.side_file_text` for the rest (asymmetric limits included).
     """
     d = description
     lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>",
@@ -348,8 +347,8 @@ def to_urdf(description: RobotDescription) -> str:
                                                        d.limits)):
         child = _link_name(name)
         kind = "revolute" if row.joint_type == "R" else "prismatic"
-        effort = _symmetric_magnitude(limits.effort)
-        velocity = _symmetric_magnitude(limits.velocity)
+        effort = urdf_magnitude(limits.effort)
+        velocity = urdf_magnitude(limits.velocity)
         lines += [
             f"  <joint name={quoteattr(name)} type=\"{kind}\">",
             f"    <parent link={quoteattr(parent)}/>",

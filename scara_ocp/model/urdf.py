@@ -3,9 +3,11 @@
 A URDF (the format robot vendors and ROS packages publish) gives the joints' origins
 (``xyz``, ``rpy``), axes and ``<limit>`` tags (``lower``, ``upper``, ``effort``,
 ``velocity``), the links' inertials (with their own origin and rotation) and
-``<dynamics damping friction>``. It lacks acceleration and jerk limits, gravity and the
-drives' gears, rotor inertias and envelopes: those come from an optional TOML side file
-(``arm.urdf.toml`` beside ``arm.urdf``, or ``side_file=``) or from keyword arguments.
+``<dynamics damping friction>``. It lacks acceleration and jerk limits, asymmetric
+velocity and effort limits (its ``effort`` and ``velocity`` are magnitudes), gravity and
+the drives' gears, rotor inertias and envelopes: those come from an optional TOML side
+file (``arm.urdf.toml`` beside ``arm.urdf``, or ``side_file=``) or from keyword arguments.
+:func:`side_file_limits` is the one rule of which limits the side file carries.
 The result is a general chain (:class:`~scara_ocp.model.description.ChainJoint`), not a DH
 table; the format is documented in ``docs/robot-format.md``.
 
@@ -26,7 +28,8 @@ import numpy as np
 
 from ..errors import RobotFileError
 from ..toml_io import read_toml
-from .description import ChainJoint, Inertial, JointLimits, RobotDescription, rpy_to_matrix
+from .description import (LIMIT_KINDS, ChainJoint, Inertial, JointLimits, RobotDescription,
+                          rpy_to_matrix)
 from .drive_table import DRIVE_KEYS, Drive, parse_drive
 from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
 
@@ -37,7 +40,55 @@ PAYLOAD_LINK = "payload"
 TOOL_LINK = "tool"
 
 _SIDE_KEYS = {"gravity", "tool_link", "joints"}
-_SIDE_JOINT_KEYS = {"acceleration", "jerk", "position", "drive"}
+_SIDE_JOINT_KEYS = {"acceleration", "jerk", "velocity", "effort", "position", "drive"}
+
+# What a URDF <limit> holds of each limit kind: position exactly (lower, upper), velocity
+# and effort as one magnitude (read as ±magnitude), acceleration and jerk not at all.
+MAGNITUDE_KINDS = ("velocity", "effort")
+SIDE_ONLY_KINDS = ("acceleration", "jerk")
+
+
+def urdf_magnitude(pair: tuple[float, float]) -> float:
+    """The magnitude a URDF ``<limit>`` gives of a velocity or effort limit.
+
+    Parameters
+    ----------
+    pair : (2,) tuple of float
+        ``(lower, upper)`` with ``lower < 0 < upper``, SI (m/s, rad/s, N or N·m).
+
+    Returns
+    -------
+    float
+        The smaller side's magnitude, ``min(-lower, upper)``: a URDF consumer that reads
+        ``±magnitude`` stays within the limit on both sides.
+    """
+    return min(-pair[0], pair[1])
+
+
+def side_file_limits(limits: JointLimits) -> dict[str, tuple[float, float]]:
+    """The limits of one joint that its URDF ``<limit>`` cannot hold: the side file's.
+
+    Parameters
+    ----------
+    limits : JointLimits
+        The joint's limits, SI.
+
+    Returns
+    -------
+    dict
+        ``(lower, upper)`` by limit kind: acceleration and jerk when finite, velocity
+        and effort when asymmetric (``lower != -upper``, which one magnitude cannot say).
+        Position is never here: :func:`~scara_ocp.model.model_export.to_urdf` writes
+        revolute and prismatic joints, whose ``<limit lower upper>`` holds it exactly.
+    """
+    carried = {}
+    for kind in LIMIT_KINDS:
+        lower, upper = getattr(limits, kind)
+        if kind in MAGNITUDE_KINDS and lower != -upper:
+            carried[kind] = (lower, upper)
+        elif kind in SIDE_ONLY_KINDS and (math.isfinite(lower) or math.isfinite(upper)):
+            carried[kind] = (lower, upper)
+    return carried
 
 
 @dataclass
@@ -372,11 +423,9 @@ def _limits(joint: dict, extra: dict, where: str, side_source: str, acceleration
     tag = joint["element"].find("limit")
     if tag is None:
         raise RobotFileError(f"{where} limit: missing required <limit effort velocity>")
-    effort = limit_pair(_float(tag.get("effort"), where + " limit effort"), where + " limit effort",
-                   1.0, symmetric=True)
-    velocity = limit_pair(_float(tag.get("velocity"), where + " limit velocity"),
-                     where + " limit velocity", 1.0, symmetric=True)
     side_where = f"{side_source}: joints.{joint['name']}"
+    velocity = _magnitude_limit(tag, "velocity", extra, where, side_where)
+    effort = _magnitude_limit(tag, "effort", extra, where, side_where)
     if joint["kind"] == "continuous":
         if "position" not in extra:
             raise RobotFileError(f"{side_where}.position: a continuous joint needs position "
@@ -402,6 +451,22 @@ def _limits(joint: dict, extra: dict, where: str, side_source: str, acceleration
         else:
             rates.append((-math.inf, math.inf))
     return JointLimits(position, velocity, rates[0], rates[1], effort)
+
+
+def _magnitude_limit(tag: ElementTree.Element, kind: str, extra: dict, where: str,
+                     side_where: str) -> tuple[float, float]:
+    """A velocity or effort limit: ``±`` the URDF's magnitude, or the side file's pair,
+    whose smaller side must then be that magnitude (the two may not disagree)."""
+    magnitude = _float(tag.get(kind), f"{where} limit {kind}")
+    pair = limit_pair(magnitude, f"{where} limit {kind}", 1.0, symmetric=True)
+    if kind not in extra:
+        return pair
+    given = limit_pair(extra[kind], f"{side_where}.{kind}", 1.0, symmetric=True)
+    if urdf_magnitude(given) != magnitude:
+        raise RobotFileError(
+            f"{side_where}.{kind}: expected [lower, upper] whose smaller magnitude is the "
+            f"URDF's <limit {kind}=\"{tag.get(kind)}\">, got [{given[0]!r}, {given[1]!r}]")
+    return given
 
 
 def _drive(joint: dict, extra: dict, where: str, side_source: str) -> Drive | None:
@@ -440,18 +505,17 @@ def _check_side(side: dict, source: str) -> dict:
 def side_file_text(description: RobotDescription) -> str:
     """The TOML side file of :func:`~scara_ocp.model.model_export.to_urdf`'s URDF.
 
-    It holds what URDF cannot: gravity, acceleration and jerk limits, and every drive
-    field but the friction (which the URDF's ``<dynamics>`` carries), so that the URDF
-    and this file load back into the same robot.
+    It holds what URDF cannot: gravity, the limits of :func:`side_file_limits`
+    (acceleration and jerk, asymmetric velocity and effort) and every drive field but the
+    friction (which the URDF's ``<dynamics>`` carries), so that the URDF and this file
+    load back into the same robot, every limit exactly.
     """
     lines = ["# Side file of a URDF written by scara_ocp: what URDF cannot hold (SI units).",
              f"gravity = [{', '.join(repr(float(g)) for g in description.gravity)}]", ""]
     for i, (name, limits) in enumerate(zip(description.joint_names, description.limits)):
         lines.append(f"[joints.{name}]")
-        for kind in ("acceleration", "jerk"):
-            lower, upper = getattr(limits, kind)
-            if math.isfinite(lower) or math.isfinite(upper):
-                lines.append(f"{kind} = [{lower!r}, {upper!r}]")
+        lines += [f"{kind} = [{lower!r}, {upper!r}]"
+                  for kind, (lower, upper) in side_file_limits(limits).items()]
         drive = description.drive(i)
         if drive is not None:
             fields = [(key, getattr(drive, key)) for key in sorted(DRIVE_KEYS)

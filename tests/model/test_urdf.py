@@ -2,7 +2,8 @@
 
 * Round trip: ``to_urdf`` plus its side file, loaded back, gives the same dynamics to
   1e-12 for three cases of tests/test_model_export.py that hold every feature (drives
-  included).
+  included), and the same limits, every kind exactly, on a robot whose limits are
+  asymmetric (velocity and effort through the side file).
 * A hand-written URDF with everything DH cannot say (tilted axes, rotated joint and
   inertial origins, fixed joints with massive links to merge, a continuous joint, friction)
   against Pinocchio's own URDF parser and RNEA to 1e-9.
@@ -19,7 +20,8 @@ import pytest
 import scara_ocp
 from conftest import CASES, make_robot, random_state
 from scara_ocp import RobotFileError
-from scara_ocp.model.urdf import parse_urdf, read_urdf, side_file_text
+from scara_ocp.model.description import LIMIT_KINDS
+from scara_ocp.model.urdf import MAGNITUDE_KINDS, parse_urdf, read_urdf, side_file_text
 
 NO_PINOCCHIO = "Pinocchio is not installed (pip install 'scara_ocp[test]', package 'pin')"
 # The round trip re-expresses frames and inertias (rpy, products of rotations): 1e-12
@@ -76,6 +78,45 @@ def test_round_trip_gives_the_same_dynamics(tmp_path, case):
     np.testing.assert_allclose(loaded.with_payload(1.7).inverse_dynamics(q, qd, qdd),
                                robot.with_payload(1.7).inverse_dynamics(q, qd, qdd),
                                rtol=ROUND_TRIP, atol=ROUND_TRIP)
+
+
+def asymmetric_description():
+    """irb910sc with drives, every limit kind asymmetric on some joint (the reviewer's
+    asym.toml: a shoulder faster one way, an elbow stronger one way)."""
+    d = make_robot("irb910sc_drives+3kg").description
+    limits = list(d.limits)
+    limits[0] = dataclasses.replace(limits[0], position=(-2.0, 2.4), velocity=(-2.6, 5.2),
+                                    acceleration=(-17.5, 26.0), jerk=(-400.0, 450.0))
+    limits[1] = dataclasses.replace(limits[1], effort=(-15.0, 40.0))
+    limits[3] = dataclasses.replace(limits[3], velocity=(-40.0, 30.0), effort=(-2.0, 1.5))
+    return dataclasses.replace(d, limits=tuple(limits))
+
+
+@pytest.fixture(scope="module")
+def asymmetric_round_trip(tmp_path_factory):
+    robot = scara_ocp.Robot(asymmetric_description())
+    path = write_urdf(tmp_path_factory.mktemp("asymmetric"), robot)
+    return robot.description, scara_ocp.load_robot(path).description, path
+
+
+@pytest.mark.parametrize("kind", LIMIT_KINDS, ids=LIMIT_KINDS)
+def test_round_trip_keeps_asymmetric_limits_exactly(asymmetric_round_trip, kind):
+    original, loaded, _ = asymmetric_round_trip
+    pairs = [getattr(limits, kind) for limits in original.limits]
+    assert any(lower != -upper for lower, upper in pairs)     # the case is asymmetric
+    assert [getattr(limits, kind) for limits in loaded.limits] == pairs
+
+
+def test_urdf_alone_holds_the_smaller_side_of_velocity_and_effort(asymmetric_round_trip):
+    # A URDF consumer reads <limit velocity effort> as ±magnitude: the smaller side keeps
+    # it within the limit both ways; the side file gives the rest back.
+    original, _, path = asymmetric_round_trip
+    alone = parse_urdf(path.read_text(encoding="utf-8"), str(path), side={})
+    for kind in MAGNITUDE_KINDS:
+        for ours, theirs in zip(original.limits, alone.limits):
+            lower, upper = getattr(ours, kind)
+            smaller = min(-lower, upper)
+            assert getattr(theirs, kind) == (-smaller, smaller)
 
 
 def test_urdf_robot_exports_again(tmp_path):
@@ -209,6 +250,15 @@ def test_hand_written_urdf_reads_its_fields():
     assert d.gravity == (0.5, -0.3, -9.7)
 
 
+def test_side_file_makes_velocity_and_effort_asymmetric():
+    # The URDF's elbow has <limit effort="40" velocity="4">: the side file may widen the
+    # other side, the magnitude staying the smaller one.
+    side = {**HAND_SIDE, "joints": {**HAND_SIDE["joints"],
+                                    "elbow": {"velocity": [-4.0, 6.5], "effort": [-55.0, 40.0]}}}
+    d = parse_urdf(HAND_WRITTEN, "hand.urdf", side=side, side_source="hand.urdf.toml")
+    assert d.limits[1].velocity == (-4.0, 6.5) and d.limits[1].effort == (-55.0, 40.0)
+
+
 def test_hand_written_urdf_matches_pinocchio():
     pinocchio = pytest.importorskip("pinocchio", reason=NO_PINOCCHIO)
     robot = hand_robot()
@@ -323,6 +373,11 @@ def test_bad_urdf_is_refused(edit, message):
      r"damping> gives it already"),
     ({"joints": {**HAND_SIDE["joints"], "elbw": {"jerk": 1.0}}}, {},
      r"^bad\.urdf\.toml: joints\.elbw: no moving joint of that name in bad\.urdf"),
+    ({"joints": {**HAND_SIDE["joints"], "elbow": {"velocity": [-5.0, 6.0]}}}, {},
+     r"^bad\.urdf\.toml: joints\.elbow\.velocity: expected \[lower, upper\] whose smaller "
+     r"magnitude is the URDF's <limit velocity=\"4\">, got \[-5\.0, 6\.0\]"),
+    ({"joints": {**HAND_SIDE["joints"], "elbow": {"effort": [5.0, 60.0]}}}, {},
+     r"^bad\.urdf\.toml: joints\.elbow\.effort: expected lower < 0 < upper, got \[5\.0, 60\.0\]"),
     (HAND_SIDE, {"acceleration": {"shoulder": 5.0}},
      r"^bad\.urdf\.toml: joints\.shoulder\.acceleration: also given as a keyword argument"),
     (HAND_SIDE, {"jerk": {"wrsit": 5.0}}, r"^jerk: no moving joint named 'wrsit' in bad\.urdf"),
@@ -332,7 +387,7 @@ def test_bad_urdf_is_refused(edit, message):
      r"^bad\.urdf\.toml: tool_link: expected a link fixed to the last moving joint's child "
      r"'flange', got 'camera_mount'"),
 ], ids=["continuous-position", "unknown-side-field", "position-twice", "friction-twice",
-        "unknown-side-joint", "acceleration-twice", "unknown-keyword-joint",
+        "unknown-side-joint", "velocity-disagrees", "effort-not-straddling", "acceleration-twice", "unknown-keyword-joint",
         "negative-acceleration", "bad-tool-link"])
 def test_bad_side_input_is_refused(side, options, message):
     with pytest.raises(RobotFileError, match=message):
