@@ -160,7 +160,8 @@ def data_header(robot: Robot, layout, transcription, smoothing,
     if cycle is not None:
         lines += cycle_data_lines(cycle["stage_one"], cycle["smoothing"], cycle["stops"],
                                   cycle["leg"], c_number, _array,
-                                  lambda label, vector: _term_lines(label, vector, prefix))
+                                  lambda label, vector: _term_lines(label, vector, prefix),
+                                  lambda label, yaws: _override_lines(yaws, prefix, label))
     lines += ["", "#endif", ""]
     return "\n".join(lines)
 
@@ -175,15 +176,18 @@ def _term_lines(label: str, vector: AffineVector, prefix: str) -> list[str]:
             + ",\n  ".join(f"{{{e}, {f}, {c_number(c)}}}" for e, f, c in terms) + "\n};"]
 
 
-def _override_lines(yaws: tuple[YawOverride, YawOverride], prefix: str) -> list[str]:
+def _override_lines(yaws: tuple[YawOverride, YawOverride], prefix: str,
+                    label_prefix: str = "") -> list[str]:
     """The entries a given pick (place) yaw sets in stage 1's vectors, GIVEN_PICK_YAW
-    (GIVEN_PLACE_YAW): each entry's constant, then its terms (``entry`` indexes the
-    entries)."""
-    lines = [f"/* What a given end yaw changes in stage 1 (task_dependence.yaw_overrides):",
-             f" * entries of {', '.join(VECTORS)} (vector 0-{len(VECTORS) - 1}), each the",
-             f" * constant plus its terms; the features those of the smoothing stage. */",
-             f"struct {prefix}_override {{ int vector; int entry; double constant; }};"]
-    for label, override in zip(("GIVEN_PICK_YAW", "GIVEN_PLACE_YAW"), yaws):
+    (GIVEN_PLACE_YAW) after ``label_prefix``: each entry's constant, then its terms
+    (``entry`` indexes the entries). Without a ``label_prefix``, the struct too."""
+    lines = [] if label_prefix else [
+        f"/* What a given end yaw changes in stage 1 (task_dependence.yaw_overrides):",
+        f" * entries of {', '.join(VECTORS)} (vector 0-{len(VECTORS) - 1}), each the",
+        f" * constant plus its terms; the features those of the smoothing stage. */",
+        f"struct {prefix}_override {{ int vector; int entry; double constant; }};"]
+    for label, override in zip((label_prefix + "GIVEN_PICK_YAW",
+                                label_prefix + "GIVEN_PLACE_YAW"), yaws):
         entries = override.entries or ((0, 0, 0.0),)
         terms = override.terms or ((0, 0, 0.0),)
         lines += [f"#define {label}_COUNT {len(override.entries)}",

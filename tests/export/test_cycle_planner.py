@@ -17,6 +17,7 @@ schedule; bad input gives a non-zero status and one line, through ``plan`` and t
 from __future__ import annotations
 
 import ctypes
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -26,7 +27,7 @@ import scara_ocp
 from scara_ocp.errors import InvalidArgument
 from scara_ocp.export.cycle_planner import (MAX_STOPS, check_stops, cycle_file_text,
                                             cycle_stage)
-from scara_ocp.export.task_dependence import TIME_SLACK, VECTORS, task_features
+from scara_ocp.export.task_dependence import FEATURES, TIME_SLACK, VECTORS, task_features
 from scara_ocp.planning.baselines.legs import per_leg_honours, plan_legs
 from scara_ocp.planning.ocp.cycle import build_cycle, smoothing_end_yaws
 from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
@@ -93,14 +94,20 @@ def exported_stages():
                    for smoothing in (False, True)}
 
 
-def exported_numbers(stage, task, time_scales, yaws=None) -> dict[str, np.ndarray]:
+def exported_numbers(stage, task, time_scales, yaws=None,
+                     targets=None) -> dict[str, np.ndarray]:
     """The stacked NLP's numbers as the C computes them (planner_cycle.c's leg_numbers
     and coupling_numbers, a leg's keep-out rows included); an open cycle's periodic rows
-    dropped, as the library has none."""
+    dropped, as the library has none. ``yaws``: the smoothing stage's end yaws per leg;
+    ``targets``: stage 1's given end yaw targets per leg (None where free)."""
     vectors = {name: [] for name in VECTORS}
     for k, leg in enumerate(task.legs()):
-        features = task_features(leg, time_scales[k], None if yaws is None else yaws[k])
-        values = {name: stage.dependence[name].evaluate(features) for name in VECTORS}
+        given = (None, None) if targets is None else targets[k]
+        features = task_features(leg, time_scales[k], yaws[k] if yaws is not None else
+                                 tuple(0.0 if v is None else v for v in given))
+        values = {name: stage.dependence[name].evaluate(features[:len(FEATURES)]
+                                                        if yaws is None else features)
+                  for name in VECTORS}
         # A leg's keep-out rows follow its affine maps' (planner_numbers.c's keep_out_bounds).
         extra = stage.leg_rows - values["lbg"].size
         values["lbg"] = np.concatenate([values["lbg"], np.full(extra, KEEP_OUT_MARGIN_M)])
@@ -108,6 +115,13 @@ def exported_numbers(stage, task, time_scales, yaws=None) -> dict[str, np.ndarra
         freed = np.concatenate([stage.freed[k]]
                                + ([stage.freed_if_periodic[k]] if task.periodic else []))
         values["lbg"][freed], values["ubg"][freed] = -np.inf, np.inf
+        for end, override in enumerate(stage.yaw_overrides):
+            if given[end] is not None:
+                override.apply(values, features)
+        for leg_index, row, stop, periodic_only in stage.yaw_freed:
+            if leg_index == k and task.stops[stop].yaw is not None \
+                    and (task.periodic or not periodic_only):
+                values["lbg"][row], values["ubg"][row] = -np.inf, np.inf
         for name in VECTORS:
             vectors[name].append(values[name])
     keep = np.ones(stage.coupling_lbg.size, dtype=bool)
@@ -120,13 +134,27 @@ def exported_numbers(stage, task, time_scales, yaws=None) -> dict[str, np.ndarra
     return numbers
 
 
+# Stop yaws the seed reaches on its round trip (its arm has no wrist); a None is free.
+ROUND_TRIP_YAWS = [(-1.0, 0.25, -1.0), (None, 0.25, None), (-1.0, None, -1.0)]
+
+
+def with_stop_yaws(task: scara_ocp.StopSequence, yaws) -> scara_ocp.StopSequence:
+    return replace(task, stops=tuple(replace(stop, yaw=yaw)
+                                     for stop, yaw in zip(task.stops, yaws)))
+
+
 @pytest.mark.parametrize("smoothing", [False, True], ids=["stage_one", "smoothing"])
-@pytest.mark.parametrize("kind", ["round_trip", "open"])
+@pytest.mark.parametrize("kind", ["round_trip", "open", "round_trip_yaws", "open_yaws"])
 def test_exported_numbers_equal_build_cycle(exported_stages, kind, smoothing):
     robot, stages = exported_stages
-    task = (scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0) if kind == "round_trip"
-            else random_cycles(robot, 2)[1])
-    assert task.periodic == (kind == "round_trip")
+    task = (scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0)
+            if kind.startswith("round_trip") else random_cycles(robot, 2)[1])
+    if kind == "round_trip_yaws":    # every stop given, the pick and place yaw rows freed
+        task = with_stop_yaws(task, ROUND_TRIP_YAWS[0])
+    elif kind == "open_yaws":        # the middle stop given: a later leg's pick yaw freed
+        task = with_stop_yaws(task, (None, -1.2, None))
+        task.waypoints(robot)
+    assert task.periodic == kind.startswith("round_trip")
     check_exported_cycle(stages[smoothing], task, *library_cycle(robot, task, smoothing))
 
 
@@ -138,19 +166,19 @@ def library_cycle(robot, task, smoothing: bool) -> tuple:
     scales = np.array(warm.leg_durations_s)
     if not smoothing:
         cycle = build_cycle(robot, task, robot.limits, scara_ocp.TimeOptimal(), warm, settings)
-        return cycle, scales, None
+        return cycle, scales, None, [t.end_yaws for t, _ in cycle.legs]
     # solve.py's _smooth from a cycle of that timing
     yaws = smoothing_end_yaws(robot, warm, len(scales))
     bound = warm.duration + TIME_SLACK * (warm.duration - sum(task.dwells))
     cycle = build_cycle(robot, task, robot.limits, SmoothTimeOptimal(bound), warm, settings,
                         yaws)
-    return cycle, scales, yaws
+    return cycle, scales, yaws, None
 
 
-def check_exported_cycle(stage, task, cycle, scales, yaws) -> None:
+def check_exported_cycle(stage, task, cycle, scales, yaws, targets) -> None:
     """The exported stage's numbers for ``task`` (as the C computes them) and its rows and
     cost at the library's guess equal those of the library's ``cycle``."""
-    numbers = exported_numbers(stage, task, scales, yaws)
+    numbers = exported_numbers(stage, task, scales, yaws, targets)
     for name in ("lbx", "ubx", "lbg", "ubg"):
         expected = cycle.bounds[name]
         np.testing.assert_array_equal(np.isinf(numbers[name]), np.isinf(expected), err_msg=name)
@@ -184,6 +212,10 @@ def test_the_cycle_file_reads_back_exactly():
     assert lines[:3] == ["# two lines", f"lift {task.lift!r}", f"periodic {int(task.periodic)}"]
     rows = [[float(v) for v in line.split()] for line in lines[3:]]
     assert rows == [[*stop.position, stop.dwell, stop.payload] for stop in task.stops]
+    # With a stop yaw, every line gets a sixth column: the yaw, or free.
+    task = with_stop_yaws(scara_ocp.standard_cycle(robot, round_trip=True), ROUND_TRIP_YAWS[1])
+    assert [line.split()[5] for line in cycle_file_text(task).splitlines()[3:]] == \
+        ["free", "0.25", "free"]
 
 
 # ------------------------------------------------------------------ compiled
@@ -211,6 +243,29 @@ def test_cycle_durations_equal_python_time_optimal(cycle_planner, tmp_path):
             f"cycle {k}"
         assert parse(fastest, tmp_path)[0] == pytest.approx(expected.minimum_time_s,
                                                             rel=DURATION_RTOL), f"cycle {k}"
+
+
+@needs_compiler
+def test_cycles_with_given_stop_yaws_equal_python_time_optimal(cycle_planner, tmp_path):
+    # plan --cycle with a yaw column (<prefix>_plan_cycle_with_yaws) is the library's
+    # time_optimal of the StopSequence with those stop yaws: the same cycle times, and
+    # each leg arrives at and leaves each stop at its given yaw (mod 2π).
+    robot, export = cycle_planner
+    round_trip = scara_ocp.standard_cycle(robot, round_trip=True, payload=1.0)
+    for k, yaws in enumerate(ROUND_TRIP_YAWS[:2]):
+        task = with_stop_yaws(round_trip, yaws)
+        run = run_raw(export, "--cycle", cycle_file(task, tmp_path / f"yaws{k}.txt"), "--csv")
+        assert run.returncode == 0, run.stderr
+        duration, _, columns = parse(run, tmp_path)
+        expected = python_cycle(robot, task)
+        assert duration == pytest.approx(expected.duration, rel=DURATION_RTOL), yaws
+        for leg in range(len(task.legs())):
+            q = np.column_stack([columns[f"q_{name}"][columns["leg"] == leg]
+                                 for name in robot.joint_names])
+            for yaw, node in ((yaws[leg], 0), (yaws[leg + 1], -1)):
+                if yaw is not None:
+                    turn = float(robot.yaw(q[node])) - yaw
+                    assert abs((turn + np.pi) % (2 * np.pi) - np.pi) < 1e-7, (yaws, leg)
 
 
 @needs_compiler
@@ -289,7 +344,11 @@ def bad_cycle(robot, case: str) -> str:
         stops[1][0] = float("nan")
     elif case == "keyword glued to its value":
         head[1] = "periodic1"
-    return "\n".join(head + [" ".join(repr(v) for v in stop) for stop in stops]) + "\n"
+    # The optional sixth column: each stop's yaw (rad) or free.
+    yaws = {"infinite yaw": ["free", "inf", "free"], "periodic yaws differ": ["-1.0", "0.25", "free"],
+            "yaw not a number": ["free", "x", "free"], "unreachable yaw": ["free", "2.9", "free"]}
+    return "\n".join(head + [" ".join([*(repr(v) for v in stop), *yaws.get(case, ["", "", ""])[k:k + 1]])
+                             .rstrip() for k, stop in enumerate(stops)]) + "\n"
 
 
 BAD_CYCLES = {
@@ -306,7 +365,14 @@ BAD_CYCLES = {
     "too few stops": (1, f"n_stops: expected {CYCLE_STOPS} (the planner was exported with "
                          f"--stops {CYCLE_STOPS}), got 2"),
     "too many stops": (1, f"expected {CYCLE_STOPS} stops"),
-    "not a stop": (1, "line 4: expected 'x y z dwell payload'"),
+    "not a stop": (1, "line 4: expected 'x y z dwell payload [yaw]'"),
+    "infinite yaw": (1, "stop_yaws[1]: expected an angle (rad) or NaN (free), got inf"),
+    "periodic yaws differ": (1, "periodic: expected the last stop's yaw to equal the first's, "
+                                "got nan and -1"),
+    "yaw not a number": (1, "line 4: expected 'x y z dwell payload [yaw]'"),
+    # The seed's arm has no wrist: at yaw 2.9 rad its elbow would be 0.64 m from the rail.
+    "unreachable yaw": (2, "stops[1]: out of reach, or needs a joint beyond its range, on "
+                           "either elbow branch with the given yaw"),
     "two lift lines": (1, "line 3: a second 'lift' line"),
     "misspelt keyword": (1, "line 1: unknown keyword 'lfit'"),
     "keyword glued to its value": (1, "line 2: unknown keyword 'periodic1'"),
@@ -315,7 +381,7 @@ BAD_CYCLES = {
 }
 # Refused by plan's reader of the file, before the planner is called (no last line).
 READER_CASES = ("no lift", "too many stops", "not a stop", "two lift lines",
-                "misspelt keyword", "keyword glued to its value")
+                "misspelt keyword", "keyword glued to its value", "yaw not a number")
 
 
 @needs_compiler

@@ -11,8 +11,9 @@
  * no plan; IPOPT's last iterate is not one). --help (or -h) prints the usage line, exit 0.
  * With --cycle FILE (a planner exported with --stops), it plans the whole cycle in FILE
  * with @prefix@_plan_cycle: a line "lift VALUE" (m), optionally "periodic 1" (an open
- * cycle without it), each at most once, and one line per stop "x y z dwell payload"
- * (m, m, m, s, kg); '#' starts a comment. --csv then prints each leg's nodes with the
+ * cycle without it), each at most once, and one line per stop "x y z dwell payload [yaw]"
+ * (m, m, m, s, kg, and the stop's tool yaw in rad or 'free', free when left out); '#'
+ * starts a comment. --csv then prints each leg's nodes with the
  * leg's index first. When the smoothing stage fails, the plan is stage 1's (status 0, as
  * in the library) and a line "plan: warning: ..." on stderr says why.
  * Several tasks (up to MAX_TASKS) are planned in turn with one plan memory,
@@ -41,7 +42,7 @@ static const char USAGE[] = "usage: plan pick_x pick_y pick_z place_x place_y pl
                             "[--yaws PICK_YAW PLACE_YAW]   (m, m, kg; rad or 'free')"
 #ifdef @PREFIX@_N_STOPS
                             "; or plan --cycle FILE [--csv] [--minimum-time]   (FILE: 'lift m', "
-                            "'periodic 0|1', one 'x y z dwell payload' line per stop)"
+                            "'periodic 0|1', one 'x y z dwell payload [yaw]' line per stop)"
 #endif
                             ;
 
@@ -84,8 +85,8 @@ static void csv_row(const double *rows[4], double t)
 
 #ifdef @PREFIX@_N_STOPS
 /* Read a cycle file (see the top of this file); 0, or -1 with a message naming the line. */
-static int read_cycle(const char *path, double stops[][3], double dwell[], double payload[],
-                      int *count, double *lift, int *periodic)
+static int read_cycle(const char *path, double stops[][3], double yaws[], double dwell[],
+                      double payload[], int *count, double *lift, int *periodic)
 {
   char line[512];
   int number = 0, have_lift = 0, have_periodic = 0;
@@ -98,7 +99,7 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
   }
   while (fgets(line, sizeof line, file) != NULL) {
     char *text = line, *end, *hash = strchr(line, '#');
-    double values[5];
+    double values[5], yaw;
     int k;
     ++number;
     if (hash != NULL) *hash = '\0';
@@ -111,7 +112,7 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
       double value;
       if (!is_lift && !(length == 8 && strncmp(text, "periodic", 8) == 0)) {
         fprintf(stderr, "plan: %s line %d: unknown keyword '%.*s' (expected 'lift VALUE', "
-                "'periodic 0|1' or 'x y z dwell payload')\n", path, number, (int) length, text);
+                "'periodic 0|1' or 'x y z dwell payload [yaw]')\n", path, number, (int) length, text);
         fclose(file);
         return -1;
       }
@@ -138,9 +139,17 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
       if (end == text) break;
       text = end;
     }
+    while (*text == ' ' || *text == '\t') ++text;
+    yaw = NAN;  /* an optional sixth column: the stop's yaw, rad, or 'free' */
+    if (k == 5 && strncmp(text, "free", 4) == 0) text += 4;
+    else if (k == 5 && *text != '\0' && *text != '\n' && *text != '\r') {
+      yaw = strtod(text, &end);
+      if (end == text) k = 0;
+      text = end;
+    }
     while (*text == ' ' || *text == '\t' || *text == '\n' || *text == '\r') ++text;
     if (k < 5 || *text != '\0') {
-      fprintf(stderr, "plan: %s line %d: expected 'x y z dwell payload' (m, m, m, s, kg)\n", path, number);
+      fprintf(stderr, "plan: %s line %d: expected 'x y z dwell payload [yaw]' (m, m, m, s, kg, rad or 'free')\n", path, number);
       fclose(file);
       return -1;
     }
@@ -151,6 +160,7 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
       return -1;
     }
     for (k = 0; k < 3; ++k) stops[*count][k] = values[k];
+    yaws[*count] = yaw;
     dwell[*count] = values[3];
     payload[*count] = values[4];
     ++*count;
@@ -166,11 +176,12 @@ static int read_cycle(const char *path, double stops[][3], double dwell[], doubl
 static int run_cycle(const char *path, int csv, int fastest)
 {
   static @prefix@_cycle_result result;
-  double stops[@PREFIX@_N_STOPS][3], dwell[@PREFIX@_N_STOPS], payload[@PREFIX@_N_STOPS], lift = 0.0;
+  double stops[@PREFIX@_N_STOPS][3], yaws[@PREFIX@_N_STOPS], dwell[@PREFIX@_N_STOPS], payload[@PREFIX@_N_STOPS];
+  double lift = 0.0;
   int count = 0, periodic = 0, status, k, m;
-  if (read_cycle(path, stops, dwell, payload, &count, &lift, &periodic) != 0) return 1;
-  status = fastest ? @prefix@_plan_cycle_minimum_time((const double (*)[3]) stops, dwell, payload, count, lift, periodic, &result)
-                   : @prefix@_plan_cycle((const double (*)[3]) stops, dwell, payload, count, lift, periodic, &result);
+  if (read_cycle(path, stops, yaws, dwell, payload, &count, &lift, &periodic) != 0) return 1;
+  status = fastest ? @prefix@_plan_cycle_with_yaws_minimum_time((const double (*)[3]) stops, yaws, dwell, payload, count, lift, periodic, &result)
+                   : @prefix@_plan_cycle_with_yaws((const double (*)[3]) stops, yaws, dwell, payload, count, lift, periodic, &result);
   if (status != @PREFIX@_PLAN_OK) {
     fprintf(stderr, "plan: %s: %s\n", @prefix@_plan_status_name(status), result.message);
   } else if (!fastest && !result.smoothed) {

@@ -55,9 +55,9 @@ static void say_cycle(@prefix@_cycle_result *out, int status, const char *format
 }
 
 /* Stop and StopSequence's checks, in their order; 0, or -1 with out's status set. */
-static int check_cycle(const double stops[][3], const double dwell_s[], const double payload_kg[],
-                       int n_stops, double lift, int periodic, struct work *work,
-                       @prefix@_cycle_result *out)
+static int check_cycle(const double stops[][3], const double *stop_yaws, const double dwell_s[],
+                       const double payload_kg[], int n_stops, double lift, int periodic,
+                       struct work *work, @prefix@_cycle_result *out)
 {
   char a[32], b[32], c[32], d[32], e[32], f[32];
   int k, m;
@@ -87,6 +87,11 @@ static int check_cycle(const double stops[][3], const double dwell_s[], const do
         return -1;
       }
     }
+    if (stop_yaws != NULL && isinf(stop_yaws[k])) {  /* NaN: free */
+      say_cycle(out, @PREFIX@_PLAN_INVALID_INPUT, "stop_yaws[%d]: expected an angle (rad) or NaN (free), got %s", k,
+                shortest(stop_yaws[k], a));
+      return -1;
+    }
     if (!(isfinite(dwell_s[k]) && dwell_s[k] >= 0.0)) {
       say_cycle(out, @PREFIX@_PLAN_INVALID_INPUT, "dwell_s[%d]: expected a time >= 0 s, got %s", k, shortest(dwell_s[k], a));
       return -1;
@@ -101,6 +106,12 @@ static int check_cycle(const double stops[][3], const double dwell_s[], const do
     return -1;
   }
   if (periodic) {
+    if (stop_yaws != NULL && !(isnan(stop_yaws[0]) ? isnan(stop_yaws[n_stops - 1])
+                                                   : stop_yaws[n_stops - 1] == stop_yaws[0])) {
+      say_cycle(out, @PREFIX@_PLAN_INVALID_INPUT, "periodic: expected the last stop's yaw to equal the first's, got %s and %s",
+                shortest(stop_yaws[n_stops - 1], a), shortest(stop_yaws[0], b));
+      return -1;
+    }
     for (m = 0; m < 3; ++m) {
       if (!(fabs(stops[n_stops - 1][m] - stops[0][m]) <= PERIODIC_ATOL + PERIODIC_RTOL * fabs(stops[0][m]))) {
         say_cycle(out, @PREFIX@_PLAN_INVALID_INPUT, "periodic: expected the last stop to equal the first, got (%s, %s, %s) and (%s, %s, %s)",
@@ -152,17 +163,19 @@ static void leg_points(const double stops[][3], int k, double lift, double point
  * CYCLE_STOPS), or 1 + CYCLE_STOPS + 4 leg + the via point of a leg out of reach, or
  * NOT_PERIODIC. As in the library, a periodic cycle's return is checked on each branch
  * (the other branch may still close it). */
-static int cycle_waypoints_on_branch(const double stops[][3], double lift, int branch,
-                                     int periodic, double waypoints[][NJ])
+static int cycle_waypoints_on_branch(const double stops[][3], const double *stop_yaws, double lift,
+                                     int branch, int periodic, double waypoints[][NJ])
 {
   double q[NJ], points[4][3], leg[4][NJ];
   int k, j, failed;
-  for (k = 0; k < CYCLE_STOPS; ++k)
-    if (inverse_kinematics(stops[k], 0, 0.0, branch, q) != 0) return 1 + k;
+  for (k = 0; k < CYCLE_STOPS; ++k) {
+    int given = stop_yaws != NULL && !isnan(stop_yaws[k]);
+    if (inverse_kinematics(stops[k], given, given ? stop_yaws[k] : 0.0, branch, q) != 0) return 1 + k;
+  }
   for (k = 0; k < CYCLE_LEGS; ++k) {
     leg_points(stops, k, lift, points);
-    failed = waypoints_on_branch((const double (*)[3]) points, branch, k > 0 ? waypoints[3 * k] : NULL, NULL,
-                                 leg);
+    failed = waypoints_on_branch((const double (*)[3]) points, branch, k > 0 ? waypoints[3 * k] : NULL,
+                                 stop_yaws != NULL ? stop_yaws + k : NULL, leg);
     if (failed != 0) return 1 + CYCLE_STOPS + 4 * k + (failed - 1);
     memcpy(waypoints[3 * k], leg, sizeof leg);
   }
@@ -177,14 +190,14 @@ static int cycle_waypoints_on_branch(const double stops[][3], double lift, int b
 }
 
 /* Steps 2-3: the waypoints and each leg's baseline durations; 0, or -1 with out set. */
-static int cycle_baseline(const double stops[][3], const double payload_kg[], double lift,
-                          int periodic, struct cycle_problem *problem, double segments[][3],
-                          struct work *work, @prefix@_cycle_result *out)
+static int cycle_baseline(const double stops[][3], const double *stop_yaws, const double payload_kg[],
+                          double lift, int periodic, struct cycle_problem *problem,
+                          double segments[][3], struct work *work, @prefix@_cycle_result *out)
 {
   char zone_message[200] = "";
   int found = -1, branch, k;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
-    int failed = cycle_waypoints_on_branch(stops, lift, branch, periodic, problem->waypoints);
+    int failed = cycle_waypoints_on_branch(stops, stop_yaws, lift, branch, periodic, problem->waypoints);
 #if KEEP_OUT_ZONES > 0
     for (k = 0; failed == 0 && k < CYCLE_STOPS; ++k) {
       char attempt[200], label[32];
@@ -214,7 +227,8 @@ static int cycle_baseline(const double stops[][3], const double payload_kg[], do
       stop = (stop - CYCLE_STOPS) / 4 + (point >= 2);
     }
     snprintf(where, sizeof where, point == 1 || point == 2 ? "above stops[%d] (lift)" : "stops[%d]", stop);
-    say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "%s: out of reach, or needs a joint beyond its range, on either elbow branch", where);
+    say_cycle(out, @PREFIX@_PLAN_UNREACHABLE, "%s: out of reach, or needs a joint beyond its range, on either elbow branch%s", where,
+              stop_yaws != NULL && !isnan(stop_yaws[stop]) ? " with the given yaw" : "");
     return -1;
   }
   for (k = 0; k < CYCLE_LEGS; ++k) {
@@ -234,10 +248,15 @@ static int cycle_baseline(const double stops[][3], const double payload_kg[], do
   return 0;
 }
 
+static const struct override_table LEG_GIVEN_YAW[2] = {
+  {LEG_GIVEN_PICK_YAW, LEG_GIVEN_PICK_YAW_COUNT, LEG_GIVEN_PICK_YAW_TERMS, LEG_GIVEN_PICK_YAW_TERM_COUNT},
+  {LEG_GIVEN_PLACE_YAW, LEG_GIVEN_PLACE_YAW_COUNT, LEG_GIVEN_PLACE_YAW_TERMS, LEG_GIVEN_PLACE_YAW_TERM_COUNT}};
+
 /* Step 4 for leg k of one stage: its numbers from its task's features, the rows the
- * coupling replaces freed. */
+ * coupling replaces freed; stage 1's given stop yaws (stop_yaws NULL, or NaN where free)
+ * fix its yaw states and free the yaw rows the coupling makes redundant. */
 static void leg_numbers(int smoothing, int k, int periodic, const double *features,
-                        struct cycle_problem *problem)
+                        const double *stop_yaws, struct cycle_problem *problem)
 {
   double *lbx = problem->lbx + k * LEG_VARIABLES, *ubx = problem->ubx + k * LEG_VARIABLES;
   double *p = problem->p + k * N_PARAMETERS;
@@ -254,6 +273,18 @@ static void leg_numbers(int smoothing, int k, int periodic, const double *featur
       if (CYCLE_FREED[m][0] == k && (!CYCLE_FREED[m][2] || periodic)) {
         lbg[CYCLE_FREED[m][1]] = -INFINITY;
         ubg[CYCLE_FREED[m][1]] = INFINITY;
+      }
+    }
+    if (stop_yaws != NULL) {
+      double *const vectors[5] = {lbx, ubx, lbg, ubg, p};
+      for (m = 0; m < 2; ++m)
+        if (!isnan(stop_yaws[k + m])) apply_override(&LEG_GIVEN_YAW[m], features, vectors);
+      for (m = 0; m < CYCLE_YAW_FREED_COUNT; ++m) {
+        if (CYCLE_YAW_FREED[m][0] == k && !isnan(stop_yaws[CYCLE_YAW_FREED[m][2]])
+            && (!CYCLE_YAW_FREED[m][3] || periodic)) {
+          lbg[CYCLE_YAW_FREED[m][1]] = -INFINITY;
+          ubg[CYCLE_YAW_FREED[m][1]] = INFINITY;
+        }
       }
     }
   } else {
@@ -355,8 +386,9 @@ static void cycle_unpack(const double *x, const struct cycle_problem *problem,
   out->duration_s = clock + dwell_s[CYCLE_LEGS];
 }
 
-static int plan_cycle(const double stops[][3], const double dwell_s[], const double payload_kg[],
-                      int n_stops, double lift, int periodic, int smooth, @prefix@_cycle_result *out)
+static int plan_cycle(const double stops[][3], const double *stop_yaws, const double dwell_s[],
+                      const double payload_kg[], int n_stops, double lift, int periodic, int smooth,
+                      @prefix@_cycle_result *out)
 {
   static const work_size CYCLE_SIZES[2] = {@prefix@_plan_cycle_solver_work, @prefix@_plan_cycle_smooth_solver_work};
   struct cycle_problem *problem;
@@ -365,7 +397,7 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
   struct nlp_numbers numbers;
   struct stage_view view;
   double *x = NULL, *g = NULL, segments[CYCLE_LEGS][3], features[N_SMOOTHING_FEATURES];
-  double t[NL + 1], q[NL + 1][NJ], qd[NL + 1][NJ], qdd[NL + 1][NJ], starts[4], yaws[2];
+  double t[NL + 1], q[NL + 1][NJ], qd[NL + 1][NJ], qdd[NL + 1][NJ], starts[4], yaws[2], targets[2];
   int k, m, stage;
 #if KEEP_OUT_ZONES > 0
   @prefix@_cycle_result *fastest;  /* stage 1's cycle, kept while stage 2's motion is checked */
@@ -387,9 +419,9 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
     say_cycle(out, @PREFIX@_PLAN_OUT_OF_MEMORY, "out of memory");
     goto done;
   }
-  if (check_cycle(stops, dwell_s, payload_kg, n_stops, lift, periodic, &work, out) != 0) goto done;
+  if (check_cycle(stops, stop_yaws, dwell_s, payload_kg, n_stops, lift, periodic, &work, out) != 0) goto done;
   memcpy(out->dwells_s, dwell_s, sizeof out->dwells_s);
-  if (cycle_baseline(stops, payload_kg, lift, periodic, problem, segments, &work, out) != 0) goto done;
+  if (cycle_baseline(stops, stop_yaws, payload_kg, lift, periodic, problem, segments, &work, out) != 0) goto done;
   /* Stage 1: each leg's baseline on its grid (cycle.build_cycle's guess). */
   out->guess_duration_s = 0.0;
   for (k = 0; k < CYCLE_STOPS; ++k) out->guess_duration_s += dwell_s[k];
@@ -397,8 +429,12 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
     const double (*legs)[NJ] = (const double (*)[NJ]) (problem->waypoints + 3 * k);
     problem->time_scale[k] = segments[k][0] + segments[k][1] + segments[k][2];
     out->guess_duration_s += problem->time_scale[k];
-    leg_features(stops, k, lift, payload_kg[k], problem->time_scale[k], NULL, features);
-    leg_numbers(0, k, periodic, features, problem);
+    /* A given stop yaw is the leg's end yaw target from its first configuration (cycle.build_cycle). */
+    targets[0] = targets[1] = NAN;
+    if (stop_yaws != NULL) end_yaw_targets(stop_yaws + k, legs[0], targets);
+    for (m = 0; m < 2; ++m) yaws[m] = isnan(targets[m]) ? 0.0 : targets[m];
+    leg_features(stops, k, lift, payload_kg[k], problem->time_scale[k], yaws, features);
+    leg_numbers(0, k, periodic, features, stop_yaws, problem);
     node_times_on(LEG_PHASES, segments[k], t);
     starts[0] = 0.0;
     for (m = 0; m < 3; ++m) starts[m + 1] = starts[m] + segments[k][m];
@@ -408,8 +444,8 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
       polynomial(legs[segment], legs[segment + 1], segments[k][segment], t[m] - starts[segment],
                  q[m], qd[m], qdd[m]);
     }
-    yaws[0] = tool_yaw(q[0]);
-    yaws[1] = tool_yaw(q[NL]);
+    yaws[0] = isnan(targets[0]) ? tool_yaw(q[0]) : targets[0];
+    yaws[1] = isnan(targets[1]) ? tool_yaw(q[NL]) : targets[1];
     leg_view(problem, k, &view);
     pack_nodes(&view, t, (const double (*)[NJ]) q, (const double (*)[NJ]) qd,
                (const double (*)[NJ]) qdd, segments[k], yaws, payload_kg[k], &work);
@@ -460,7 +496,7 @@ static int plan_cycle(const double stops[][3], const double dwell_s[], const dou
         yaws[0] = tool_yaw(q[0]);
         yaws[1] = tool_yaw(q[NL]);
         leg_features(stops, k, lift, payload_kg[k], problem->time_scale[k], yaws, features);
-        leg_numbers(1, k, periodic, features, problem);
+        leg_numbers(1, k, periodic, features, NULL, problem);
         leg_view(problem, k, &view);
         pack_nodes(&view, t, (const double (*)[NJ]) q, (const double (*)[NJ]) qd,
                    (const double (*)[NJ]) qdd, out->phase_durations_s[k], yaws, payload_kg[k], &work);
@@ -511,12 +547,27 @@ done:
 int @prefix@_plan_cycle(const double stops[][3], const double dwell_s[], const double payload_kg[],
                         int n_stops, double lift, int periodic, @prefix@_cycle_result *result)
 {
-  return plan_cycle(stops, dwell_s, payload_kg, n_stops, lift, periodic, 1, result);
+  return plan_cycle(stops, NULL, dwell_s, payload_kg, n_stops, lift, periodic, 1, result);
 }
 
 int @prefix@_plan_cycle_minimum_time(const double stops[][3], const double dwell_s[],
                                      const double payload_kg[], int n_stops, double lift,
                                      int periodic, @prefix@_cycle_result *result)
 {
-  return plan_cycle(stops, dwell_s, payload_kg, n_stops, lift, periodic, 0, result);
+  return plan_cycle(stops, NULL, dwell_s, payload_kg, n_stops, lift, periodic, 0, result);
+}
+
+int @prefix@_plan_cycle_with_yaws(const double stops[][3], const double stop_yaws[],
+                                  const double dwell_s[], const double payload_kg[], int n_stops,
+                                  double lift, int periodic, @prefix@_cycle_result *result)
+{
+  return plan_cycle(stops, stop_yaws, dwell_s, payload_kg, n_stops, lift, periodic, 1, result);
+}
+
+int @prefix@_plan_cycle_with_yaws_minimum_time(const double stops[][3], const double stop_yaws[],
+                                               const double dwell_s[], const double payload_kg[],
+                                               int n_stops, double lift, int periodic,
+                                               @prefix@_cycle_result *result)
+{
+  return plan_cycle(stops, stop_yaws, dwell_s, payload_kg, n_stops, lift, periodic, 0, result);
 }

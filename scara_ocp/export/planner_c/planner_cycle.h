@@ -5,7 +5,7 @@
  * pick-and-place NLP on @PREFIX@_LEG_INTERVALS intervals, its own payload in its
  * dynamics), the legs joined at rest in the same configuration at each stop, and for a
  * periodic cycle the last configuration the first. Stage 1 minimises the sum of the legs'
- * durations (every stop yaw free), stage 2 smooths the cycle within
+ * durations (the stop yaws free, or given with @prefix@_plan_cycle_with_yaws), stage 2 smooths the cycle within
  * (1 + @PREFIX@_TIME_SLACK) times that sum, each leg's end yaws those of stage 1. The dwells
  * are fixed rests between the legs: they add to the cycle time and change no leg.
  * One elbow branch for the whole cycle: +1 if it reaches every via point, else -1; a
@@ -61,3 +61,15 @@ int @prefix@_plan_cycle(const double stops[][3], const double dwell_s[], const d
 int @prefix@_plan_cycle_minimum_time(const double stops[][3], const double dwell_s[],
                                      const double payload_kg[], int n_stops, double lift,
                                      int periodic, @prefix@_cycle_result *result);
+
+/* The same with given stop yaws: stop_yaws (n_stops,) rad, the tool yaw at each stop, NaN
+ * where free (stop_yaws NULL: all free), as scara_ocp.Stop's yaw. The tool turns the short
+ * way between consecutive given yaws; a yaw the arm cannot reach at its stop or above it
+ * is @PREFIX@_PLAN_UNREACHABLE, an infinite one invalid input. */
+int @prefix@_plan_cycle_with_yaws(const double stops[][3], const double stop_yaws[],
+                                  const double dwell_s[], const double payload_kg[], int n_stops,
+                                  double lift, int periodic, @prefix@_cycle_result *result);
+int @prefix@_plan_cycle_with_yaws_minimum_time(const double stops[][3], const double stop_yaws[],
+                                               const double dwell_s[], const double payload_kg[],
+                                               int n_stops, double lift, int periodic,
+                                               @prefix@_cycle_result *result);

@@ -90,25 +90,38 @@ static void smoothing_numbers(const double *features, struct problem *problem)
   affine(SMOOTH_P_CONSTANT, SMOOTH_P_TERMS, SMOOTH_P_TERM_COUNT, N_PARAMETERS, features, problem->p);
 }
 
-/* Stage 1's entries that a given end yaw changes (task_dependence.yaw_overrides), over
- * stage_one_numbers' values: end 0 the pick yaw's, 1 the place yaw's; features those of
- * the smoothing stage, with the end yaw targets (end_yaw_targets). */
+/* What a given end yaw changes in stage 1's vectors (task_dependence.yaw_overrides). */
+struct override_table {
+  const struct @prefix@_override *entries;
+  int count;
+  const struct @prefix@_term *terms;
+  int term_count;
+};
+
+static const struct override_table GIVEN_YAW[2] = {
+  {GIVEN_PICK_YAW, GIVEN_PICK_YAW_COUNT, GIVEN_PICK_YAW_TERMS, GIVEN_PICK_YAW_TERM_COUNT},
+  {GIVEN_PLACE_YAW, GIVEN_PLACE_YAW_COUNT, GIVEN_PLACE_YAW_TERMS, GIVEN_PLACE_YAW_TERM_COUNT}};
+
+/* Set a table's entries of vectors (lbx, ubx, lbg, ubg, p: task_dependence.VECTORS'
+ * order) at features, those of the smoothing stage with the end yaw targets. */
+static void apply_override(const struct override_table *table, const double *features,
+                           double *const vectors[5])
+{
+  int k, t;
+  for (k = 0; k < table->count; ++k) {
+    double value = table->entries[k].constant;
+    for (t = 0; t < table->term_count; ++t)
+      if (table->terms[t].entry == k) value += table->terms[t].coefficient * features[table->terms[t].feature];
+    vectors[table->entries[k].vector][table->entries[k].entry] = value;
+  }
+}
+
+/* Stage 1's entries that a given end yaw changes, over stage_one_numbers' values: end 0
+ * the pick yaw's, 1 the place yaw's. */
 static void given_yaw_numbers(int end, const double *features, struct problem *problem)
 {
-  const struct @prefix@_override *entries = end == 0 ? GIVEN_PICK_YAW : GIVEN_PLACE_YAW;
-  const struct @prefix@_term *terms = end == 0 ? GIVEN_PICK_YAW_TERMS : GIVEN_PLACE_YAW_TERMS;
-  const int count = end == 0 ? GIVEN_PICK_YAW_COUNT : GIVEN_PLACE_YAW_COUNT;
-  const int term_count = end == 0 ? GIVEN_PICK_YAW_TERM_COUNT : GIVEN_PLACE_YAW_TERM_COUNT;
-  double *vectors[5];
-  int k, t;
-  vectors[0] = problem->lbx; vectors[1] = problem->ubx; vectors[2] = problem->lbg;
-  vectors[3] = problem->ubg; vectors[4] = problem->p;  /* task_dependence.VECTORS' order */
-  for (k = 0; k < count; ++k) {
-    double value = entries[k].constant;
-    for (t = 0; t < term_count; ++t)
-      if (terms[t].entry == k) value += terms[t].coefficient * features[terms[t].feature];
-    vectors[entries[k].vector][entries[k].entry] = value;
-  }
+  double *const vectors[5] = {problem->lbx, problem->ubx, problem->lbg, problem->ubg, problem->p};
+  apply_override(&GIVEN_YAW[end], features, vectors);
 }
 
 /* One NLP's (or one leg's) numbers that pack reads and fills: its grid, its time scale
