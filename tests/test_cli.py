@@ -104,7 +104,7 @@ BAD_FILES = {
     "duration_toppra_not_run": r"methods\.energy_minimal\.duration: \"toppra\" needs toppra "
                                r"in methods\.run",
     "duration_too_short": r"methods\.torque_minimal\.duration: 0\.1 s is shorter than the "
-                          r"time-optimal 0\.\d+ s for this task$",
+                          r"minimum time T\* = 0\.\d+ s of time_optimal for this task$",
     "weights_negative": r"methods\.torque_minimal\.weights\[1\]: expected a number >= 0, "
                         r"got -1\.0$",
     "weights_wrong_length": r"methods\.torque_minimal\.weights: expected 4 numbers \(one per "

@@ -74,7 +74,8 @@ def plan_all(study: Study, robot: Robot,
     Raises
     ------
     ProblemFileError
-        If the task is unreachable or a fixed duration is shorter than the time-optimal.
+        If the task is unreachable or a fixed duration is shorter than the minimum time
+        T* (``time_optimal``'s ``minimum_time_s``, before smoothing).
     """
     task = study.task
     # Every planner gets the same limits: the robot's, overridden, less the ignored kinds.
@@ -108,12 +109,13 @@ def plan_all(study: Study, robot: Robot,
         add(baseline(plan_ruckig))
         add(baseline(plan_ruckig, torque_feasible=True))
     warm = _best_baseline(results)
-    # The time-optimal duration is also the lower bound a fixed duration is checked against.
+    # The minimum time T* (stage 1, before smoothing) is the lower bound a fixed duration
+    # is checked against: a duration between T* and the smoothed cycle is feasible.
     if wanted & {"time_optimal", "torque_minimal", "energy_minimal"}:
         add(_time_optimal(robot, task, limits, study, results) if warm is not None
             else _no_warm_start("time_optimal", results))
     optimum = results.get("time_optimal")
-    minimum = optimum.duration if optimum is not None and optimum.ok else None
+    minimum = optimum.minimum_time_s if optimum is not None and optimum.ok else None
     for method, objective_type in (("torque_minimal", TorqueMinimal),
                                    ("energy_minimal", EnergyMinimal)):
         if method not in wanted:
@@ -121,8 +123,8 @@ def plan_all(study: Study, robot: Robot,
         duration = _duration(study, method, results)
         if minimum is not None and duration < minimum * (1 - 1e-6):
             raise ProblemFileError(
-                f"{study.source}: methods.{method}.duration: {duration:.4g} s is shorter "
-                f"than the time-optimal {minimum:.4g} s for this task")
+                f"{study.source}: methods.{method}.duration: {duration:.6g} s is shorter "
+                f"than the minimum time T* = {minimum:.6g} s of time_optimal for this task")
         key = "weights" if method == "torque_minimal" else "resistance"
         objective = objective_type(duration, **{key: study.weights.get(method)})
         if warm is None:

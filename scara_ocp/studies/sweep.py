@@ -222,9 +222,9 @@ def run_task(sweep: Sweep, values: dict) -> dict:
                                           resistance=study.weights.get("energy_minimal"))
                 warm = min((r for r in results.values() if r.ok), key=lambda r: r.duration)
                 planning = study.planning_limits(robot.limits, robot.joint_names)
-                results["energy_minimal"] = solve_ocp(robot, study.task, planning, objective,
-                                                      warm, study.settings,
-                                                      minimum_duration=optimum.duration)
+                results["energy_minimal"] = solve_ocp(
+                    robot, study.task, planning, objective, warm, study.settings,
+                    minimum_duration=optimum.minimum_time_s)
             results = {m: results[m] for m in ("poly4567", "time_optimal", "energy_minimal")
                        if m in results}
         for method, result in results.items():

@@ -50,12 +50,13 @@ def test_smoothing_stage_keeps_the_time_and_calms_the_efforts(seed_case, seed_fa
 
 def test_too_short_duration_is_a_diagnosed_failure(seed_case):
     robot, task, base, optimum = seed_case
-    result = solve_ocp(robot, task, robot.limits, TorqueMinimal(0.5 * optimum.duration),
+    minimum = optimum.minimum_time_s
+    result = solve_ocp(robot, task, robot.limits, TorqueMinimal(0.5 * minimum),
                        base, OcpSettings(intervals=N_TEST, max_iterations=200),
-                       minimum_duration=optimum.duration)
+                       minimum_duration=minimum)
     assert not result.ok
     assert result.trajectory is None
-    assert "shorter than the time-optimal" in result.message
+    assert f"shorter than the minimum time T* = {minimum:.6g} s" in result.message
 
 
 def test_fatrop_matches_ipopt_on_collocation(seed_case):

@@ -72,11 +72,37 @@ def test_a_duration_in_seconds_is_kept(fixed_durations):
     assert energy.duration == pytest.approx(1.0, rel=DURATION_TOLERANCE)
 
 
-def test_a_duration_below_the_time_optimal_is_refused_naming_the_field():
-    study = study_of(["torque_minimal"], torque_minimal={"duration": 0.01})
-    with pytest.raises(ProblemFileError, match=r"^study\.toml: methods\.torque_minimal\."
-                                               r"duration: 0\.01 s is shorter than the "
-                                               r"time-optimal \d\.\d+ s for this task$"):
+@pytest.fixture(scope="module")
+def time_optimal():
+    """time_optimal alone: its minimum time T* and its smoothed (longer) duration."""
+    study = study_of(["time_optimal"])
+    return plan_all(study, robot_of(study))["time_optimal"]
+
+
+@pytest.mark.parametrize("method", ["torque_minimal", "energy_minimal"],
+                         ids=["torque_minimal", "energy_minimal"])
+def test_a_duration_between_the_minimum_time_and_the_smoothed_one_is_solved(time_optimal,
+                                                                            method):
+    # The bound is T* (stage 1): the smoothing stage only lengthens the motion within
+    # 0.5 %, so a duration between the two is feasible (the reviewer's 0.974 s between
+    # T* = 0.9716 s and 0.9765 s).
+    assert time_optimal.ok, time_optimal.message
+    minimum, smoothed = time_optimal.minimum_time_s, time_optimal.duration
+    assert minimum < smoothed                        # else the case tests nothing
+    duration = 0.5 * (minimum + smoothed)
+    study = study_of(["time_optimal", method], **{method: {"duration": duration}})
+    result = plan_all(study, robot_of(study))[method]
+    assert result.ok, result.message
+    assert result.duration == pytest.approx(duration, rel=DURATION_TOLERANCE)
+
+
+def test_a_duration_below_the_minimum_time_is_refused_naming_it(time_optimal):
+    minimum = time_optimal.minimum_time_s
+    duration = minimum * (1 - 1e-4)
+    study = study_of(["torque_minimal"], torque_minimal={"duration": duration})
+    with pytest.raises(ProblemFileError, match=(
+            rf"^study\.toml: methods\.torque_minimal\.duration: {duration:.6g} s is shorter "
+            rf"than the minimum time T\* = {minimum:.6g} s of time_optimal for this task$")):
         plan_all(study, robot_of(study))
 
 

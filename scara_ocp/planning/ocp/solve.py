@@ -65,8 +65,8 @@ def solve_ocp(robot: Robot, task: PickAndPlace | StopSequence, limits: Limits, o
         its status and message.
     settings : OcpSettings, optional
     minimum_duration : float, optional
-        The time-optimal duration, s, if known: quoted in the diagnosis of a fixed-duration
-        problem that fails.
+        The minimum time T*, s, if known (``time_optimal``'s ``minimum_time_s``): quoted
+        in the diagnosis of a fixed-duration problem that fails.
 
     Raises
     ------

@@ -70,7 +70,7 @@ def diagnosis(objective, status: str, details: dict, active: list[str],
     if not objective.minimises_time and minimum_duration is not None \
             and objective.duration < minimum_duration:
         parts.append(f"the duration {objective.duration:.4g} s is shorter than the "
-                     f"time-optimal {minimum_duration:.4g} s: use at least that")
+                     f"minimum time T* = {minimum_duration:.6g} s: use at least that")
     elif not objective.minimises_time and status == "infeasible":
         parts.append(f"try a longer duration than {objective.duration:.4g} s")
     elif status == "max_iterations":
