@@ -242,8 +242,8 @@ def summarize(robot: Robot, results: dict[str, MethodResult], limits) -> dict[st
     """The per-method summary written to ``summary.json``.
 
     The figures are the verification's (:func:`scara_ocp.verification.verification.verify`),
-    e.g. ``rms_effort_ratio``, the RMS over joints of each joint's RMS effort divided by its
-    effort limit: one dimensionless number per method. ``honours`` are the kinds the
+    e.g. ``rms_effort_ratio``, the RMS over joints of each joint's RMS of τ over the
+    effort limit on τ's side: one dimensionless number per method. ``honours`` are the kinds the
     verification counted in ``max_limit_violation`` (the method's, less any ignored).
     """
     summary: dict[str, Any] = {}

@@ -154,8 +154,11 @@ def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = 
         ``rms_effort`` : (n,) ndarray
             N or N·m, sqrt((1/T) ∫ τ² dt), trapezoidal over the samples.
         ``rms_effort_ratio`` : float
-            The RMS over joints of each joint's RMS effort divided by its effort limit
-            (the smaller of the two bounds): one dimensionless number per motion.
+            The RMS over joints of each joint's RMS of τ / (the effort bound on τ's
+            side), sqrt((1/T) ∫ (τ/τ_side)² dt), trapezoidal: the samples of
+            ``peak_effort_ratio``, each normalised on its own side, so that an asymmetric
+            limit weighs the effort against the bound it pushes on; for a symmetric limit,
+            the RMS effort over the limit. One dimensionless number per motion.
         ``energy_J`` : float
             J, the positive mechanical work ∫ Σᵢ max(τᵢ q̇ᵢ, 0) dt: each joint's motor
             pays for driving its joint and recovers nothing while braking, and no joint
@@ -431,14 +434,28 @@ def effort_figures(t: Any, qd: Any, tau: Any, effort_limits: Any) -> dict[str, A
     return {
         "peak_effort_ratio": (limit_excess(tau, effort_limits, "torque") + 1.0).max(axis=0),
         "rms_effort": rms,
-        "rms_effort_ratio": float(np.sqrt(np.mean(
-            (rms / np.minimum(-bounds[:, 0], bounds[:, 1])) ** 2))),
+        "rms_effort_ratio": _rms_effort_ratio(t, tau, bounds),
         "energy_J": float(_trapezoid(power, t)),
         "effort_squared_integral": float(_trapezoid((tau**2).sum(axis=1), t)),
     }
 
 
 # --------------------------------------------------------------------------- internals
+
+
+def _rms_effort_ratio(t: np.ndarray, tau: np.ndarray, bounds: np.ndarray) -> float:
+    """The RMS over joints of each joint's RMS of τ / (the effort bound on τ's side).
+
+    Written as the RMS of τ · (smaller bound / bound on τ's side), over the smaller bound:
+    the same number, which for a symmetric limit (the factor exactly 1) is bit for bit
+    the RMS effort over the limit, and 0 for a joint without an effort limit (inf).
+    """
+    smaller = np.minimum(-bounds[:, 0], bounds[:, 1])
+    side = np.where(tau >= 0.0, bounds[:, 1], -bounds[:, 0])
+    factor = np.divide(smaller, side, out=np.ones_like(tau), where=side != smaller)
+    scaled = tau * factor
+    per_joint = np.sqrt(_trapezoid(scaled**2, t) / (t[-1] - t[0])) / smaller
+    return float(np.sqrt(np.mean(per_joint**2)))
 
 
 def _check_limits(limits: Limits, n: int) -> None:

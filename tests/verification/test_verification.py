@@ -191,6 +191,30 @@ def test_rms_effort_and_energy_of_the_rail_move(seed):
     assert abs(trapezoid_bias) < 1e-4 * work
 
 
+@pytest.mark.parametrize("upper_per_lower", [2.0, 0.5], ids=["stronger-up", "stronger-down"])
+def test_rms_effort_ratio_weighs_each_sample_on_its_own_side(seed, upper_per_lower):
+    # The rail of test_rms_effort_and_energy_of_the_rail_move pushes up (+) while it
+    # speeds up and down (−) while it brakes, and s'' is odd about the middle: each half
+    # holds half the mean square. With the bounds [−L, U], the rail's RMS ratio is
+    # sqrt(½ ms / U² + ½ ms / L²); the RMS over min(L, U) is 26 % higher here.
+    delta, duration = 0.3, 0.5
+    trajectory = polynomial_trajectory(seed_rail_configuration(-0.1),
+                                       seed_rail_configuration(-0.1 + delta), duration)
+    effort = np.array(seed.limits.effort)
+    assert effort[3, 0] == -effort[3, 1]                            # the quill's: symmetric
+    lower_magnitude = effort[0, 1]
+    effort[0] = [-lower_magnitude, upper_per_lower * lower_magnitude]
+    limits = dataclasses.replace(seed.limits, effort=effort)
+    report = verification.verify(seed, trajectory, limits, simulate=False)
+    mean_square = (RAIL_MASS * delta / duration**2) ** 2 * (S_4567.deriv(2) ** 2).integ()(1.0)
+    rail = math.sqrt(0.5 * mean_square / effort[0, 1] ** 2 + 0.5 * mean_square / effort[0, 0] ** 2)
+    quill = QUILL_WEIGHT / effort[3, 1]
+    expected = math.sqrt(np.mean([rail**2, 0.0, 0.0, quill**2]))
+    # The same trapezoidal rule as the RMS effort above (ends and the sign change at T/2,
+    # a sample, have zero slope of τ²): 1e-9 as there.
+    assert report["rms_effort_ratio"] == pytest.approx(expected, rel=1e-9)
+
+
 # --------------------------------------------------------------------------- simulation
 
 
