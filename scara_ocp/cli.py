@@ -214,6 +214,8 @@ def _command_robot(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     description, limits = robot.description, robot.limits
     tightened = drive_limits(description, limits)   # what every planner plans against
+    # The drives' own bounds: the same rule on joint limits that bound nothing.
+    motor = drive_limits(description, limits.relaxed(TIGHTENED_KINDS))
     length, angle = description.file_units
     scale = {"P": 1.0 / LENGTH_UNITS[length], "R": 1.0 / ANGLE_UNITS[angle]}
     print(f"{robot.name}: {robot.n_joints} joints ({''.join(robot.joint_types)}), "
@@ -231,9 +233,9 @@ def _command_robot(args: argparse.Namespace) -> int:
               f"  link mass {description.links[k].mass:g} kg")
         drive = description.drive(k)
         if drive is not None:
+            units = {"velocity": (f, f"{unit}/s"), "effort": (1.0, effort)}
             print("           drive (SI; torque and speed motor side): " + _drive_text(drive, kind)
-                  + f"; tightens velocity to {_bound(tightened.velocity[k] * f)} {unit}/s"
-                  f" and effort to {_bound(tightened.effort[k])} {effort}")
+                  + "; " + _tightening(k, limits, tightened, motor, units))
     space = reach(robot)
     f = scale["P"]
     near, far = space.radius_range(description.base_position[:2])
@@ -243,6 +245,34 @@ def _command_robot(args: argparse.Namespace) -> int:
         f"{axis} [{lo * f:.4g}, {hi * f:.4g}]" for axis, lo, hi in
         zip("xyz", space.low, space.high)) + f" {length}")
     return 0
+
+
+TIGHTENED_KINDS = ("velocity", "effort")
+"""The joint limit kinds a drive tightens (:func:`scara_ocp.model.drives.drive_limits`)."""
+
+
+def _tightening(k: int, limits, tightened, motor, units: dict) -> str:
+    """What joint ``k``'s drive tightens, in the file's units: each kind it makes
+    stricter (from the joint's own limit), or nothing, with the bounds the motor allows."""
+    def text(source, kind: str) -> str:
+        factor, unit = units[kind]
+        return f"{_bound(getattr(source, kind)[k] * factor)} {unit}"
+
+    def pair(source, kind: str) -> tuple[float, ...]:
+        return tuple(float(v) for v in getattr(source, kind)[k])
+
+    changed = [kind for kind in TIGHTENED_KINDS if pair(tightened, kind) != pair(limits, kind)]
+    # A kind the drive leaves alone, and bounds at all: the motor's bound is looser.
+    looser = {kind: text(motor, kind) for kind in TIGHTENED_KINDS if kind not in changed
+              and any(math.isfinite(v) for v in pair(motor, kind))}
+    if not changed:
+        return "tightens nothing" + (
+            f" (the motor allows {' and '.join(looser.values())}; the joint's own limits "
+            f"are tighter)" if looser else "")
+    parts = [f"{kind} to {text(tightened, kind)} (from {text(limits, kind)})"
+             for kind in changed]
+    return "tightens " + " and ".join(parts) + "".join(
+        f", not the {kind} (the motor allows {bound})" for kind, bound in looser.items())
 
 
 def _drive_text(drive, kind: str) -> str:

@@ -692,7 +692,22 @@ def test_robot_prints_each_drive_and_the_limits_it_tightens(capsys):
     # joint, above its own ±415 deg/s, so the joint limit stays; peak 4.46 N·m · 80 =
     # 356.8 N·m, above its ±100 N·m.
     assert "gear 80 rad/rad" in lines[0] and "peak 4.46 N·m" in lines[0]
-    assert "tightens velocity to ±415 deg/s and effort to ±100 N·m" in lines[0]
+    assert lines[0].endswith("; tightens nothing (the motor allows ±450.001 deg/s and "
+                             "±356.8 N·m; the joint's own limits are tighter)")
     assert "gear 314.16 rad/m" in lines[2] and "N·s/m viscous" in lines[2]
     assert main(["robot", "irb910sc"]) == 0
     assert "drive (SI" not in capsys.readouterr().out
+
+
+def test_robot_says_which_limit_its_drive_tightens(capsys, tmp_path):
+    # axis1 at 600 deg/s: its motor's 628.32 rad/s through gear 80 is 450.001 deg/s, so
+    # the velocity is tightened; the effort's ±100 N·m stays under 4.46 · 80 = 356.8 N·m.
+    text = builtin_robot_path("irb910sc_drives").read_text(encoding="utf-8")
+    assert text.count("velocity = 415.0 ") == 1
+    path = tmp_path / "fast_axis1.toml"
+    path.write_text(text.replace("velocity = 415.0 ", "velocity = 600.0 "), encoding="utf-8")
+    assert main(["robot", str(path)]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "drive (SI" in line]
+    assert lines[0].endswith("; tightens velocity to ±450.001 deg/s (from ±600 deg/s), "
+                             "not the effort (the motor allows ±356.8 N·m)")
+    assert "tightens nothing" in lines[1]
