@@ -9,11 +9,13 @@ clear of those zones, as the library plans a task whose ``keep_out`` they are:
 * a stop inside a zone is refused as the task refuses it (``keep_out[k]: the ... contains
   pick at ...``), and a branch whose body at a stop is inside a zone is not taken
   (:func:`scara_ocp.planning.via_points.on_a_branch`), from two functions CasADi
-  generates here: each zone's distance to a point, and the body's clearance rows at a
-  configuration with the zone and body part of each row;
+  generates here: each zone's distance to a point, and the body's vertices at a
+  configuration; each link segment's smallest distance is then found as
+  :func:`scara_ocp.planning.keep_out.segment_minimum` finds it (the same golden-section
+  steps, planner_zones.c);
 * the rows hold at the nodes only, so each stage's motion is then resampled as the
   verification resamples it (``VERIFY_RATE_HZ``, the exact cubics between the nodes) and
-  measured with those body clearances (planner_zones.c): a stage-1 motion that enters a
+  measured with those body clearances: a stage-1 motion that enters a
   zone there (a clearance below 0, the verification's ``min_clearance_m``) fails the plan
   with status 9, ``crosses_zone``, naming the zone, body part, time and depth; a stage-2
   one is not kept, as a failed smoothing stage.
@@ -35,13 +37,11 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InvalidArgument, ScaraOcpError
-from ..model.kinematics import link_segments
 from ..model.robot import Robot
 from ..planning.baselines.limit_check import VERIFY_RATE_HZ
-from ..planning.keep_out import (INSIDE_BELOW_M, body_part, clearance_expressions,
+from ..planning.keep_out import (GOLDEN_STEPS, INSIDE_BELOW_M, INVERSE_GOLDEN, body_part,
                                  zone_from_table)
-from ..planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
-                                          clearance_function)
+from ..planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M, add_keep_out_rows
 from ..planning.via_points import check_zones
 from ..toml_io import read_toml
 
@@ -125,42 +125,24 @@ def add_rows(transcription, robot: Robot, zones: tuple, shared=None) -> None:
         transcription.nlp = shared.symbolic()
 
 
-def zone_functions(robot: Robot, zones: tuple, prefix: str) -> tuple[list, np.ndarray]:
-    """The generated functions of the C checks, and each clearance row's (zone, part).
-
-    Returns
-    -------
-    functions : list of casadi.Function
-        ``<prefix>_plan_zone_distances(point (3,) m) -> (Z,) m`` and
-        ``<prefix>_plan_body_clearances(q (n,)) -> (R,) m``, the rows of one node
-        (:func:`~scara_ocp.planning.ocp.keep_out_rows.clearance_function`, the NLPs'
-        own), both exact (no smoothing): the arithmetic of the library's checks.
-    parts : (R, 2) ndarray of int
-        Per row its zone and body part (link i, or n for the tool point), as
-        :func:`scara_ocp.planning.keep_out.clearances` orders them.
-    """
-    n = robot.n_joints
+def zone_functions(robot: Robot, zones: tuple, prefix: str) -> list:
+    """The generated functions of the C checks: ``<prefix>_plan_zone_distances(point (3,)
+    m) -> (Z,) m``, each zone's exact signed distance (the zones' expressions without
+    smoothing: the arithmetic of :meth:`signed_distance`), and
+    ``<prefix>_plan_link_vertices(q (n,)) -> (3, 2n + 1) m``, the body's vertices
+    (``robot.functions``, :meth:`Robot.link_vertices`'s). The C takes each link segment's
+    smallest distance as :func:`~scara_ocp.planning.keep_out.segment_minimum` does."""
     point = ca.SX.sym("point", 3)
     distances = ca.Function(f"{prefix}_plan_zone_distances", [point],
                             [ca.vertcat(*[zone.distance_expression(point, smoothing=0.0)
                                           for zone in zones])],
                             ["point"], ["distances"], {"cse": True})
-    body = clearance_function(robot, zones, f"{prefix}_plan_body_clearances", smoothing=0.0)
-    # The rows of one zone are its links' points, link by link, then the tool point's:
-    # the first i + 1 links' rows (less their tool row) count those of links 0 to i.
-    q = ca.SX.sym("q", n)
-    vertices = robot.functions["link_vertices"](q)
-    radii, segments = robot.description.link_radius, link_segments(robot.description)
-    counts = [int(clearance_expressions((zones[0],), vertices, radii, i + 1,
-                                        segments[:i + 1]).shape[0]) - 1 for i in range(n)]
-    per_zone = [p for i, count in enumerate(counts)
-                for p in [i] * (count - (counts[i - 1] if i else 0))] + [n]
-    parts = np.array([(z, p) for z in range(len(zones)) for p in per_zone], dtype=int)
-    if parts.shape[0] != body.size1_out(0):
-        raise ScaraOcpError(f"export-planner: the keep-out rows of one node are "
-                            f"{body.size1_out(0)}, their parts {parts.shape[0]}; "
-                            f"update keep_out_planner.zone_functions")
-    return [distances, body], parts.reshape(-1, 2)
+    q = ca.SX.sym("q", robot.n_joints)
+    vertices = ca.Function(f"{prefix}_plan_link_vertices", [q],
+                           [ca.densify(robot.functions["link_vertices"](q))], ["q"],
+                           ["vertices"],
+                           {"cse": True})
+    return [distances, vertices]
 
 
 def zones_comment(zones: tuple) -> str:
@@ -181,7 +163,7 @@ def zones_comment(zones: tuple) -> str:
     return "\n".join(lines)
 
 
-def zone_data_lines(robot: Robot, zones: tuple, parts: np.ndarray, number) -> list[str]:
+def zone_data_lines(robot: Robot, zones: tuple, number) -> list[str]:
     """The zones' part of ``<prefix>_planner_data.h`` (``number``: a C number)."""
     lines = ["", "/* Keep-out zones (keep_out_planner.py), fixed at export time. */",
              f"#define KEEP_OUT_ZONES {len(zones)}",
@@ -190,14 +172,16 @@ def zone_data_lines(robot: Robot, zones: tuple, parts: np.ndarray, number) -> li
              f"#define KEEP_OUT_INSIDE_BELOW {number(INSIDE_BELOW_M)}"]
     if not zones:
         return lines
-    lines += [f"#define KEEP_OUT_ROWS_PER_NODE {len(parts)}",
+    lines += ["/* keep_out.segment_minimum's golden-section search. */",
+              f"#define GOLDEN_STEPS {GOLDEN_STEPS}",
+              f"#define INVERSE_GOLDEN {number(INVERSE_GOLDEN)}",
+              f"static const double LINK_RADIUS[{robot.n_joints}] = {{"
+              + ", ".join(number(r) for r in robot.description.link_radius) + "};",
               "static const char *const KEEP_OUT_DESCRIPTION[KEEP_OUT_ZONES] = {"
               + ", ".join(f'"{zone.describe()}"' for zone in zones) + "};",
               f"static const char *const KEEP_OUT_PART[{robot.n_joints + 1}] = {{"
               + ", ".join(f'"{body_part(k, robot.joint_names)}"'
-                          for k in range(robot.n_joints + 1)) + "};",
-              "static const int KEEP_OUT_ROW_PART[KEEP_OUT_ROWS_PER_NODE][2] = {"
-              + ", ".join(f"{{{z}, {p}}}" for z, p in parts) + "};"]
+                          for k in range(robot.n_joints + 1)) + "};"]
     return lines
 
 

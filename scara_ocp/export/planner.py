@@ -299,7 +299,7 @@ def _write_nlp(robot: Robot, prefix: str, settings: OcpSettings, transcription,
                  # plan_next's end configurations (neighbour.moved_configuration).
                  _dense(f"{prefix}_plan_newton_step", newton_step_function(robot))]
     if zones:
-        functions += zone_functions(robot, zones, prefix)[0]
+        functions += zone_functions(robot, zones, prefix)
     _write_solver(f"{prefix}_nlp", f"{prefix}_plan_solver", settings, transcription.symbolic(),
                   folder, functions)
 

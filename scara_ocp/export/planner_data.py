@@ -27,7 +27,7 @@ from ..planning.ocp.solver_status import FEASIBILITY_TOLERANCE
 from ..planning.polynomials import PEAKS, PROFILES
 from ..planning.task import FLOOR_Z
 from .cycle_planner import cycle_data_lines
-from .keep_out_planner import zone_data_lines, zone_functions
+from .keep_out_planner import zone_data_lines
 from .task_dependence import (FEATURES, SMOOTHING_FEATURES, TIME_SLACK, VECTORS,
                               AffineVector, YawOverride)
 
@@ -155,8 +155,7 @@ def data_header(robot: Robot, layout, transcription, smoothing,
     for stage, name in ((stage, name) for stage in dependence for name in VECTORS):
         lines += _term_lines(stage + name.upper(), dependence[stage][name], prefix)
     lines += _override_lines(yaws, prefix)
-    lines += zone_data_lines(robot, zones, zone_functions(robot, zones, prefix)[1]
-                             if zones else None, c_number)
+    lines += zone_data_lines(robot, zones, c_number)
     if cycle is not None:
         lines += cycle_data_lines(cycle["stage_one"], cycle["smoothing"], cycle["stops"],
                                   cycle["leg"], c_number, _array,

@@ -20,11 +20,16 @@ this geometry for the OCP's rows, the verification and the figures). The column 
 the axis is part of the link's body (the joint housing is there), with the same radius:
 each segment is a capsule of the link's radius (``[joints.link] radius`` in the robot
 file, default :data:`scara_ocp.model.description.DEFAULT_LINK_RADIUS_M`). A chain read
-from a URDF is split the same way along each joint's axis. Each segment is represented
-by :data:`POINTS_PER_LINK` points along it: the clearance of a link is the smallest
-distance of its points less its radius, which misses at most half the spacing of the
-points on a segment that grazes a zone edge-on (documented, not hidden). Nothing here
-plans or judges.
+from a URDF is split the same way along each joint's axis.
+
+A link's clearance is the smallest signed distance of its two segments less its radius:
+exact, because a zone is convex, so its signed distance is convex along a segment and a
+golden-section search finds the minimum (:func:`segment_minimum`, :data:`GOLDEN_STEPS`;
+the verification and the checks of the stops, and the exported C planner's checks the
+same way). The OCP's rows, which must be smooth, measure :data:`POINTS_PER_LINK` points
+along each segment instead (:func:`clearance_expressions`): between two of them (up to
+an eighth of the segment apart) a zone narrower than their spacing can reach a link that
+the rows see clear, and the verification then finds it. Nothing here plans or judges.
 """
 
 from __future__ import annotations
@@ -37,7 +42,13 @@ import casadi as ca
 import numpy as np
 
 POINTS_PER_LINK = 9
-"""Points along each link segment, both ends included."""
+"""Points along each link segment of the OCP's rows, both ends included."""
+GOLDEN_STEPS = 40
+"""Golden-section steps of :func:`segment_minimum`, one distance each: the bracket shrinks to
+0.618^40 ≈ 4e-9 of the segment, so the minimum found is within a few nanometres on any
+arm (the distance changes by at most the bracket's length within it)."""
+INVERSE_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+"""1/φ, the golden section's shrink factor per step."""
 SMOOTHING_M = 1e-6
 """m, the ε of sqrt(x² + ε²) that keeps the OCP's distance rows differentiable at 0."""
 INSIDE_BELOW_M = 0.0
@@ -206,27 +217,63 @@ def _point_on_link(start: Any, elbow: Any, end: Any, fraction: float) -> Any:
 
 
 def link_points(vertices: np.ndarray) -> np.ndarray:
-    """(K, L, 2 POINTS_PER_LINK, 3) points along the L links, m, from the (K, 2L + 1, 3)
-    body vertices of :meth:`Robot.link_vertices` (link ``i``: vertices ``2i, 2i+1,
-    2i+2``)."""
+    """(K, L, 2 POINTS_PER_LINK, 3) the OCP rows' points along the L links, m, from the
+    (K, 2L + 1, 3) body vertices of :meth:`Robot.link_vertices` (link ``i``: vertices
+    ``2i, 2i+1, 2i+2``)."""
     vertices = np.asarray(vertices, dtype=float)
     start, elbow, end = (vertices[:, k:-1 if k < 2 else None:2, None, :] for k in range(3))
     return np.concatenate([_point_on_link(start, elbow, end, f) for f in _fractions()],
                           axis=2)
 
 
+def segment_minimum(zone: Zone, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """(M,) the smallest signed distance of ``zone`` along M segments ``start`` → ``end``
+    ((M, 3) m each), m, negative where a segment enters it.
+
+    Exact: a convex zone's signed distance is convex along a line, so :data:`GOLDEN_STEPS`
+    steps of a golden-section search on the fraction along the segment bracket its
+    minimum, and the ends are compared too. The exported C planner's ``segment_minimum``
+    takes the same steps.
+    """
+    start, end = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (start, end))
+    along = end - start
+
+    def at(fraction):
+        return zone.signed_distance(start + fraction[:, None] * along)
+
+    low, high = np.zeros(len(start)), np.ones(len(start))
+    left, right = high - INVERSE_GOLDEN, low + INVERSE_GOLDEN
+    at_left, at_right = at(left), at(right)
+    for _ in range(GOLDEN_STEPS):
+        # The minimum is in [low, right] (right ← left, a new left), else in [left, high]
+        # (left ← right, a new right): one new distance per step.
+        lower = at_left < at_right
+        high, low = np.where(lower, right, high), np.where(lower, low, left)
+        new = np.where(lower, high - INVERSE_GOLDEN * (high - low),
+                       low + INVERSE_GOLDEN * (high - low))
+        value = at(new)
+        left, right = np.where(lower, new, right), np.where(lower, left, new)
+        at_left, at_right = (np.where(lower, value, at_right),
+                             np.where(lower, at_left, value))
+    return np.minimum.reduce([at_left, at_right, at(np.zeros(len(start))),
+                              at(np.ones(len(start)))])
+
+
 def clearances(zones: tuple, vertices: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """(K, Z, L + 1) clearance, m: per sample, zone and body part (the L links, less their
-    radii (L,), m, then the tool point, the last vertex), negative where it is inside the
-    zone; ``vertices`` (K, 2L + 1, 3) m from :meth:`Robot.link_vertices`."""
+    """(K, Z, L + 1) clearance, m: per sample, zone and body part (the L links, the
+    smallest distance of their two segments (:func:`segment_minimum`) less their radii
+    (L,), m, then the tool point, the last vertex), negative where it is inside the zone;
+    ``vertices`` (K, 2L + 1, 3) m from :meth:`Robot.link_vertices`."""
     vertices = np.asarray(vertices, dtype=float)
-    points = link_points(vertices)
-    count, links = points.shape[:2]
+    count, links = vertices.shape[0], (vertices.shape[1] - 1) // 2
+    starts, elbows, ends = (vertices[:, k:-1 if k < 2 else None:2, :].reshape(-1, 3)
+                            for k in range(3))
     tool = vertices[:, -1, :]
     out = np.empty((count, len(zones), links + 1))
     for z, zone in enumerate(zones):
-        distance = zone.signed_distance(points.reshape(-1, 3)).reshape(count, links, -1)
-        out[:, z, :links] = distance.min(axis=2) - np.asarray(radii)[None, :]
+        column = segment_minimum(zone, starts, elbows).reshape(count, links)
+        arm = segment_minimum(zone, elbows, ends).reshape(count, links)
+        out[:, z, :links] = np.minimum(column, arm) - np.asarray(radii)[None, :]
         out[:, z, links] = zone.signed_distance(tool)
     return out
 
@@ -239,9 +286,10 @@ def body_part(index: int, joint_names: Any) -> str:
 
 def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
                           segments: Any = None, smoothing: float = SMOOTHING_M) -> Any:
-    """The clearance rows at one node, m: per zone, each link point less its radius and the
-    tool point; ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``;
-    ``smoothing`` as in the zones' ``distance_expression`` (0: exact, for checks).
+    """The OCP's clearance rows at one node, m: per zone, each of the link points
+    (:data:`POINTS_PER_LINK` per segment) less its link's radius, and the tool point;
+    ``vertices`` the (3, 2L + 1) symbolic output of ``link_vertices``; ``smoothing`` as in
+    the zones' ``distance_expression``.
 
     ``segments`` (L pairs of bool, :func:`scara_ocp.model.kinematics.link_segments`), if
     given, says which of each link's column and arm have a length: the points of one
@@ -267,5 +315,6 @@ def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
     return ca.vertcat(*rows)
 
 
-__all__ = ["Box", "Cylinder", "INSIDE_BELOW_M", "POINTS_PER_LINK", "Zone", "body_part",
-           "clearance_expressions", "clearances", "link_points", "zone_from_table"]
+__all__ = ["Box", "Cylinder", "GOLDEN_STEPS", "INSIDE_BELOW_M", "INVERSE_GOLDEN",
+           "POINTS_PER_LINK", "Zone", "body_part", "clearance_expressions", "clearances",
+           "link_points", "segment_minimum", "zone_from_table"]

@@ -1,8 +1,8 @@
 """How far a motion stays from the task's keep-out zones, on its resampling.
 
-The tool point and the points along each link (its column along the joint axis and its
-arm, :mod:`scara_ocp.planning.keep_out`) are
-measured against every zone at each sample; ``min_clearance_m`` is the smallest
+The tool point and each link's two segments (its column along the joint axis and its
+arm, each segment's exact smallest distance: :func:`scara_ocp.planning.keep_out.clearances`)
+are measured against every zone at each sample; ``min_clearance_m`` is the smallest
 clearance, negative where the robot enters a zone, with where and when that happens.
 It measures, and :func:`flag_zone_crossing` is the one rule for what a negative
 clearance means for a method: not ``ok``.
@@ -58,8 +58,8 @@ def flag_zone_crossing(result, figures: dict[str, Any]):
     ``keep_out`` and where it enters.
 
     The one rule for every method: a baseline knows no zones; an OCP keeps clear at its
-    nodes only (``keep_out_rows``), so between them a link can still pass through a
-    zone, and a finer grid checks more points.
+    nodes only, and at points along its links (``keep_out_rows``), so between them a
+    link can still pass through a zone.
     """
     if not result.ok or figures.get("min_clearance_m", INSIDE_BELOW_M) >= INSIDE_BELOW_M:
         return result

@@ -1,8 +1,9 @@
 """Tests of scara_ocp.export.keep_out_planner: keep-out zones in the C planner.
 
-Without a compiler: the generated distance and clearance functions the C checks call
-equal the library's exact geometry (``signed_distance`` bit for bit, ``clearances`` to
-rounding), row by row mapped to the zone and body part ``clearances`` names; a bad zone
+Without a compiler: the generated distance and vertex functions the C checks call
+equal the library's exact geometry (``signed_distance`` and ``link_vertices`` bit for
+bit; the C's search along each segment is ``segment_minimum``'s, checked through the
+build below); a bad zone
 (in Python or in a ``--keep-out`` file) is refused at export with one line naming the
 field; the cycle NLP exported with zones gives the library's bounds, rows and cost.
 
@@ -35,8 +36,7 @@ from scara_ocp.errors import InvalidArgument
 from scara_ocp.export.cycle_planner import cycle_stage
 from scara_ocp.export.keep_out_planner import read_keep_out_file, zone_functions
 from scara_ocp.export.planner import export_planner
-from scara_ocp.planning.keep_out import clearances
-from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M
+from scara_ocp.planning.ocp.keep_out_rows import KEEP_OUT_MARGIN_M, clearance_function
 from scara_ocp.planning.trajectory import Trajectory, piecewise_constant_jerk
 from scara_ocp.verification.clearance import clearance_figures
 from test_cycle_planner import check_exported_cycle, library_cycle
@@ -60,17 +60,13 @@ ACROSS_THE_WALL = scara_ocp.PickAndPlace((-0.35, -0.3, 0.05), (0.35, -0.3, 0.05)
 THROUGH_THE_WALL = scara_ocp.PickAndPlace((-0.3, -0.28, 0.05), (0.3, -0.28, 0.05),
                                           payload=1.0)
 CROSSES_ZONE = 9  # <prefix>_planner.h's <PREFIX>_PLAN_CROSSES_ZONE
-# The checks' functions are exact (no smoothing); the body's clearances come from link
-# points that CasADi's expression graph and numpy compute in other orders: 1e-16 m
-# differences were seen, 1e-15 m allows for them.
-ROUNDING_TOLERANCE = 1e-15
 # IPOPT holds the rows to its tolerance (1e-8 here), far below this.
 MARGIN_TOLERANCE = 1e-6
 
 
 def test_generated_checks_equal_the_library_geometry():
     robot = scara_ocp.load_robot(ROBOT)
-    (distances, body), parts = zone_functions(robot, ZONES, "test")
+    distances, vertices = zone_functions(robot, ZONES, "test")
     rng = np.random.default_rng(2)
     points = rng.uniform([-0.6, -0.6, -0.1], [0.6, 0.6, 0.4], (50, 3))
     for point in points:
@@ -79,19 +75,8 @@ def test_generated_checks_equal_the_library_geometry():
         np.testing.assert_array_equal(np.array(distances(point)).ravel(), expected)
     lower, upper = robot.limits.position.T
     for q in rng.uniform(lower, upper, (20, robot.n_joints)):
-        rows = np.array(body(q)).ravel()
-        least = np.full((len(ZONES), robot.n_joints + 1), np.inf)
-        for (z, part), value in zip(parts, rows):
-            least[z, part] = min(least[z, part], value)
-        expected = clearances(ZONES, robot.link_vertices(q[None, :]),
-                              robot.description.link_radius)[0]
-        # Per zone the body's clearance and the part that sets it; the tool point's own.
-        # (A link's rows leave out its first point where it repeats the previous link's
-        # end, so a single link's minimum may exceed clearances'; the body's may not.)
-        np.testing.assert_allclose(least.min(axis=1), expected.min(axis=1),
-                                   atol=ROUNDING_TOLERANCE)
-        np.testing.assert_array_equal(least.argmin(axis=1), expected.argmin(axis=1))
-        np.testing.assert_allclose(least[:, -1], expected[:, -1], atol=ROUNDING_TOLERANCE)
+        # The body's vertices, column by column, as the C reads them (vertex k at 3k).
+        np.testing.assert_array_equal(np.array(vertices(q)).T, robot.link_vertices(q))
 
 
 NOT_ZONES = {
@@ -228,8 +213,7 @@ def test_duration_equals_python_with_the_zones(fenced_planner, tmp_path):
     # The nodes keep the margin, and the motion between them keeps clear (measured on
     # the 1 kHz resampling, as the planner's own check and the library's verification).
     assert report["min_clearance_m"] > 0.0, report["clearance"]
-    nodes = clearances(ZONES, robot.link_vertices(q), robot.description.link_radius)
-    assert nodes.min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
+    assert node_rows(robot, q).min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
     # Without the zones the plan goes through the column: the C plan went round it.
     free = task.with_(keep_out=())
     warm = scara_ocp.plan_poly4567(robot, free.waypoints(robot), robot.limits)
@@ -305,6 +289,12 @@ def plan_result(export, robot, task):
     return result
 
 
+def node_rows(robot, q: np.ndarray) -> np.ndarray:
+    """The NLPs' keep-out rows (the sampled link points) at the nodes ``q`` (K, n), m."""
+    rows = clearance_function(robot, ZONES)
+    return np.array(rows.map(q.shape[0])(q.T))
+
+
 @needs_compiler
 def test_a_motion_through_a_zone_between_nodes_is_crosses_zone(fenced_planner):
     robot, export = fenced_planner
@@ -315,8 +305,7 @@ def test_a_motion_through_a_zone_between_nodes_is_crosses_zone(fenced_planner):
     t = np.array(result.t)
     q, qd, qdd, jerk = (np.array(getattr(result, name)) for name in ("q", "qd", "qdd", "jerk"))
     assert t[-1] == result.duration_s == result.minimum_time_s and not result.smoothed
-    nodes = clearances(ZONES, robot.link_vertices(q), robot.description.link_radius)
-    assert nodes.min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
+    assert node_rows(robot, q).min() >= KEEP_OUT_MARGIN_M - MARGIN_TOLERANCE
     # The Python verification of that motion (the cubics between the nodes, 1 kHz) finds
     # what the C says: the zone, the body part, the depth and the time, between the nodes.
     samples = Trajectory(float(t[-1]), piecewise_constant_jerk(t, q, qd, qdd, jerk), t).sample()

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import scara_ocp
-from scara_ocp.planning.keep_out import (Box, Cylinder, clearance_expressions, clearances,
-                                       link_points, zone_from_table)
+from scara_ocp.planning.keep_out import (POINTS_PER_LINK, Box, Cylinder, clearance_expressions,
+                                       clearances, link_points, segment_minimum,
+                                       zone_from_table)
 from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.verification.clearance import clearance_figures
 
@@ -233,3 +234,41 @@ def test_the_ocp_leaves_out_only_repeated_points(name):
         all_rows, kept = np.array(full(q)).ravel(), np.array(fewer(q)).ravel()
         # Every left-out row repeats a kept one (same point, same radius).
         assert np.all(np.min(np.abs(all_rows[:, None] - kept[None, :]), axis=1) < 1e-12)
+
+
+@pytest.mark.parametrize("zone", [Cylinder((0.1, -0.05), 0.02, (0.0, 0.3)),
+                                  Box((0.05, -0.1, 0.1), (0.15, 0.0, 0.2))],
+                         ids=["cylinder", "box"])
+def test_a_segments_minimum_is_that_of_a_dense_sampling(zone):
+    # The golden-section search against 200 001 points along each of 200 random segments
+    # (through, beside and over the zone): the same minimum, to the sampling's own
+    # resolution (a Lipschitz-1 distance, so at most half the step below the samples').
+    rng = np.random.default_rng(4)
+    start = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (200, 3))
+    end = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (200, 3))
+    found = segment_minimum(zone, start, end)
+    fractions = np.linspace(0.0, 1.0, 200_001)
+    for a, b, value in zip(start, end, found):
+        dense = zone.signed_distance(a + fractions[:, None] * (b - a)).min()
+        step = np.linalg.norm(b - a) / (fractions.size - 1)
+        assert dense - step / 2 - 1e-12 <= value <= dense + 1e-12
+
+
+def test_a_link_through_a_thin_rod_between_its_points_is_inside():
+    # The newcomer's case: links of 3 mm radius and a rod of 5 mm radius on link theta2's
+    # centre line, midway between two of the OCP rows' points (an eighth of the link
+    # apart, 31 mm), which see it 7 mm clear; the segment itself runs through the rod's
+    # axis, so the link is 8 mm inside.
+    robot = scara_ocp.load_robot("irb910sc")
+    radii = np.full(robot.n_joints, 0.003)
+    q = np.array([0.3, 0.5, 0.1, 0.0])
+    vertices = robot.link_vertices(q[None])
+    elbow, end = vertices[0, 3], vertices[0, 4]           # link theta2's arm
+    spacing = np.linalg.norm(end - elbow) / (POINTS_PER_LINK - 1)
+    middle = elbow + (0.5 + 0.5 / (POINTS_PER_LINK - 1)) * (end - elbow)
+    rod = Cylinder(tuple(middle[:2]), 0.005, (middle[2] - 0.1, middle[2] + 0.1))
+    sampled = rod.signed_distance(link_points(vertices)[0, 1]).min() - radii[1]
+    assert sampled == pytest.approx(spacing / 2 - 0.005 - radii[1], abs=1e-9)
+    assert sampled > 0.0                                  # the points see it clear
+    exact = clearances((rod,), vertices, radii)[0, 0, 1]
+    assert exact == pytest.approx(-(0.005 + radii[1]), abs=1e-9)

@@ -11,12 +11,12 @@ import pytest
 
 import scara_ocp
 from scara_ocp.model.kinematics import link_segments
-from scara_ocp.planning.keep_out import Box, Cylinder, clearance_expressions, clearances
+from scara_ocp.planning.keep_out import (Box, Cylinder, clearance_expressions, clearances,
+                                       link_points)
 from scara_ocp.planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
                                                   clearance_function)
 from scara_ocp.planning.ocp.transcription import transcription_of
 from scara_ocp.planning.standard_cycle import standard_cycle
-from scara_ocp.verification.clearance import clearance_figures
 
 COLUMN = Cylinder((0.44, 0.0), 0.04, (0.0, 0.6))   # m: where the seed's transfer passes
 ZONES = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
@@ -65,11 +65,19 @@ def test_rows_at_every_node_are_the_clearances(seed, symbolic):
     assert transcription.ubg[0] == 1.0 and np.all(np.isinf(transcription.ubg[1:]))
     assert transcription.equality == [False] * values.size
     assert values[0] == NODES[0, 0]                       # the existing row is kept
-    # Each node's smallest row is the numeric clearance of its configuration (2e-6 m:
-    # the rows' smoothing ε of the cylinder's distance).
-    numeric = clearances(ZONES, seed.link_vertices(NODES), seed.description.link_radius)
+    # Each node's smallest row is the clearance of its sampled link points, computed in
+    # numpy (2e-6 m: the rows' smoothing ε of the cylinder's distance); the exact
+    # clearance, along the whole segments, is at most that.
+    points = link_points(seed.link_vertices(NODES))                 # (K, L, P, 3)
+    radii = np.asarray(seed.description.link_radius)[None, :, None]
+    tool = seed.link_vertices(NODES)[:, -1, :]
+    sampled = np.min([np.minimum((zone.signed_distance(points.reshape(-1, 3))
+                                  .reshape(points.shape[:3]) - radii).min(axis=(1, 2)),
+                                 zone.signed_distance(tool)) for zone in ZONES], axis=0)
+    exact = clearances(ZONES, seed.link_vertices(NODES), seed.description.link_radius)
     for k, (_, _, rows) in enumerate(groups[1:]):
-        assert values[rows].min() == pytest.approx(numeric[k].min(), abs=2e-6)
+        assert values[rows].min() == pytest.approx(sampled[k], abs=2e-6)
+        assert exact[k].min() <= sampled[k] + 1e-12
 
 
 def test_no_zones_leave_the_transcription_alone(seed):
@@ -142,8 +150,8 @@ def test_the_ocp_goes_around_the_column(around):
     # Outside on the 1 kHz resampling, not only at the nodes, where it keeps 5 mm.
     assert report["min_clearance_m"] >= 0.0, report["clearance"]
     samples = result.trajectory.sample(1000.0)
-    values = clearance_figures(robot, task.keep_out, result.t, result.q)
-    assert values["min_clearance_m"] >= 0.005 - 1e-7   # the margin, to IPOPT's tolerance
+    rows = np.array(clearance_function(robot, task.keep_out).map(result.q.shape[0])(result.q.T))
+    assert np.min(rows) >= 0.005 - 1e-7   # the margin at the nodes, to IPOPT's tolerance
     assert robot.fk(samples["q"])[0][:, 0].min() < 0.40   # it moved in, towards the base
 
 

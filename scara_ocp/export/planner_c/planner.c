@@ -193,7 +193,7 @@ static int work_alloc(struct work *work, const work_size *extra, int extra_count
     @prefix@_plan_yaw_steps_work, @prefix@_plan_thermal_step_work,
     @prefix@_plan_newton_step_work
 #if KEEP_OUT_ZONES > 0
-    , @prefix@_plan_zone_distances_work, @prefix@_plan_body_clearances_work
+    , @prefix@_plan_zone_distances_work, @prefix@_plan_link_vertices_work
 #endif
   };
   const int count = (int) (sizeof SIZES / sizeof SIZES[0]);

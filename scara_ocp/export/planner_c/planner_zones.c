@@ -3,7 +3,8 @@
  * their rows are in the NLPs; here a stop inside a zone is refused (the tasks'
  * check_zones) and a branch whose body at a stop is inside one is not taken
  * (via_points._clear_at_stops), from the exact distances CasADi generated from the
- * library's own expressions (keep_out.py, no smoothing), with the library's rule: inside
+ * library's own expressions (keep_out.py, no smoothing) and each link segment's smallest
+ * distance (keep_out.segment_minimum's search), with the library's rule: inside
  * where below KEEP_OUT_INSIDE_BELOW (keep_out.INSIDE_BELOW_M, 0: the surface is outside). */
 
 #if KEEP_OUT_ZONES > 0
@@ -43,22 +44,70 @@ static int points_clear(struct work *work, const double (*points)[3], int count,
   return 0;
 }
 
+/* Zone z's distance at the fraction t along the segment a -> b, m. */
+static double distance_along(struct work *work, int z, const double a[3], const double b[3], double t)
+{
+  double point[3], distances[KEEP_OUT_ZONES];
+  int m;
+  for (m = 0; m < 3; ++m) point[m] = a[m] + t * (b[m] - a[m]);
+  zone_distances(work, point, distances);
+  return distances[z];
+}
+
+/* keep_out.segment_minimum: zone z's smallest distance along the segment a -> b, m (exact:
+ * the distance is convex along a line), by the same golden-section steps, one new
+ * distance each. */
+static double segment_minimum(struct work *work, int z, const double a[3], const double b[3])
+{
+  double low = 0.0, high = 1.0, left = 1.0 - INVERSE_GOLDEN, right = INVERSE_GOLDEN;
+  double at_left = distance_along(work, z, a, b, left), at_right = distance_along(work, z, a, b, right);
+  int step;
+  for (step = 0; step < GOLDEN_STEPS; ++step) {
+    if (at_left < at_right) {  /* the minimum is in [low, right] */
+      high = right;
+      right = left;
+      at_right = at_left;
+      left = high - INVERSE_GOLDEN * (high - low);
+      at_left = distance_along(work, z, a, b, left);
+    } else {                   /* in [left, high] */
+      low = left;
+      left = right;
+      at_left = at_right;
+      right = low + INVERSE_GOLDEN * (high - low);
+      at_right = distance_along(work, z, a, b, right);
+    }
+  }
+  return fmin(fmin(at_left, at_right), fmin(distance_along(work, z, a, b, 0.0),
+                                            distance_along(work, z, a, b, 1.0)));
+}
+
+/* keep_out.clearances at one configuration: per zone, each link's clearance (its two
+ * segments' smallest distance less its radius) and the tool point's, m. */
+static void body_clearances(struct work *work, const double q[NJ], double clearance[KEEP_OUT_ZONES][NJ + 1])
+{
+  double vertices[2 * NJ + 1][3], distances[KEEP_OUT_ZONES];
+  int z, i;
+  work->arg[0] = q;
+  work->res[0] = &vertices[0][0];  /* (3, 2n + 1) column-major: vertex k is vertices[k] */
+  @prefix@_plan_link_vertices(work->arg, work->res, work->iw, work->w, 0);
+  zone_distances(work, vertices[2 * NJ], distances);
+  for (z = 0; z < KEEP_OUT_ZONES; ++z) {
+    for (i = 0; i < NJ; ++i)
+      clearance[z][i] = fmin(segment_minimum(work, z, vertices[2 * i], vertices[2 * i + 1]),
+                             segment_minimum(work, z, vertices[2 * i + 1], vertices[2 * i + 2]))
+                        - LINK_RADIUS[i];
+    clearance[z][NJ] = distances[z];
+  }
+}
+
 /* via_points._clear_at_stops at one stop: 0, or -1 with message set when the robot's
  * body in configuration q is inside a zone (the part closest to being outside named). */
 static int body_clear(struct work *work, const double q[NJ], const char *label, char *message,
                       size_t size)
 {
-  double rows[KEEP_OUT_ROWS_PER_NODE], least[KEEP_OUT_ZONES][NJ + 1];
-  int z, p, r;
-  for (z = 0; z < KEEP_OUT_ZONES; ++z)
-    for (p = 0; p <= NJ; ++p) least[z][p] = INFINITY;
-  work->arg[0] = q;
-  work->res[0] = rows;
-  @prefix@_plan_body_clearances(work->arg, work->res, work->iw, work->w, 0);
-  for (r = 0; r < KEEP_OUT_ROWS_PER_NODE; ++r) {
-    double *slot = &least[KEEP_OUT_ROW_PART[r][0]][KEEP_OUT_ROW_PART[r][1]];
-    *slot = fmin(*slot, rows[r]);
-  }
+  double least[KEEP_OUT_ZONES][NJ + 1];
+  int z, p;
+  body_clearances(work, q, least);
   for (z = 0; z < KEEP_OUT_ZONES; ++z) {
     int part = 0;
     for (p = 1; p <= NJ; ++p)
@@ -85,20 +134,18 @@ struct least_clearance {
  * motion between its first and last node times t[0], t[intervals] (s, on a clock that
  * starts at 0 and runs duration s): every sample of the uniform VERIFY_RATE_HZ grid over
  * [0, duration] (Trajectory.sample's) in that span, each on the exact cubic of its interval
- * (piecewise_constant_jerk: q_k + qd_k s + qdd_k s^2/2 + jerk_k s^3/6), against the body
- * clearance rows the NLPs hold at the nodes. least is updated where a sample is less clear. */
+ * (piecewise_constant_jerk: q_k + qd_k s + qdd_k s^2/2 + jerk_k s^3/6), its body's exact
+ * clearances (body_clearances). least is updated where a sample is less clear. */
 static void resampled_clearance(struct work *work, const double *t, const double (*q)[NJ],
                                 const double (*qd)[NJ], const double (*qdd)[NJ],
                                 const double (*jerk)[NJ], int intervals, double duration,
                                 struct least_clearance *least)
 {
-  double rows[KEEP_OUT_ROWS_PER_NODE], at[NJ];
-  int count = (int) ceil(duration * VERIFY_RATE_HZ) + 1, i, k = 0, j, r;
+  double clearance[KEEP_OUT_ZONES][NJ + 1], at[NJ];
+  int count = (int) ceil(duration * VERIFY_RATE_HZ) + 1, i, k = 0, j, z, p;
   double step;
   if (count < 2) count = 2;
   step = duration / (count - 1);
-  work->arg[0] = at;
-  work->res[0] = rows;
   for (i = (int) floor(t[0] / step); i < count; ++i) {
     double time = i == count - 1 ? duration : i * step, s;
     if (time < t[0]) continue;
@@ -107,14 +154,16 @@ static void resampled_clearance(struct work *work, const double *t, const double
     s = time - t[k];
     for (j = 0; j < NJ; ++j)
       at[j] = q[k][j] + s * (qd[k][j] + s * (qdd[k][j] / 2 + s * jerk[k][j] / 6));
-    @prefix@_plan_body_clearances(work->arg, work->res, work->iw, work->w, 0);
-    for (r = 0; r < KEEP_OUT_ROWS_PER_NODE; ++r) {
-      if (rows[r] < least->clearance) {
-        least->clearance = rows[r];
-        least->time_s = time;
-        least->zone = KEEP_OUT_ROW_PART[r][0];
-        least->part = KEEP_OUT_ROW_PART[r][1];
-        least->interval = k;
+    body_clearances(work, at, clearance);
+    for (z = 0; z < KEEP_OUT_ZONES; ++z) {
+      for (p = 0; p <= NJ; ++p) {
+        if (clearance[z][p] < least->clearance) {
+          least->clearance = clearance[z][p];
+          least->time_s = time;
+          least->zone = z;
+          least->part = p;
+          least->interval = k;
+        }
       }
     }
   }
