@@ -11,7 +11,8 @@ The data flow, one subpackage per role (docs/architecture.md)::
 
 from .errors import (InvalidArgument, InvalidSetting, MissingDependency, NotPlanarScara,
                      OutputError, OutputExists, ProblemFileError, RobotFileError,
-                     ScaraOcpError, SolverFailed, UnreachableError, UntrustedCache)
+                     ScaraOcpError, SolverFailed, UnreachableError, UntrustedCache,
+                     YawUnreachable)
 from .export.export_c import CExport, export_c
 from .export.planner import PlannerExport, export_planner
 from .model.description import Limits, RobotDescription, parse_robot
@@ -39,7 +40,7 @@ __all__ = [
     "OutputExists", "PickAndPlace", "PlannerExport", "ProblemFileError", "Robot",
     "RobotDescription", "RobotFileError", "ScaraOcpError", "SolverFailed", "Status", "Stop",
     "StopSequence", "TimeOptimal", "TorqueMinimal", "Trajectory", "UnreachableError",
-    "UntrustedCache", "export_c", "export_planner", "load_robot", "parse_robot", "plan_legs",
+    "UntrustedCache", "YawUnreachable", "export_c", "export_planner", "load_robot", "parse_robot", "plan_legs",
     "plan_poly4567", "plan_ruckig", "plan_toppra", "read_robot_file",
     "run_study", "run_sweep", "solve_ocp", "standard_cycle", "verify", "verify_result",
 ]

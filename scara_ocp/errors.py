@@ -33,6 +33,24 @@ class UnreachableError(ScaraOcpError, ValueError):
     """A target pose lies outside the workspace or needs a joint beyond its limits."""
 
 
+class YawUnreachable(UnreachableError):
+    """A chain without a wrist roll cannot hold the tool yaw asked for at a position.
+
+    ``fact`` says where and which yaw the tool has there; ``free`` names the yaws that,
+    left free, let the target through, in the Python API's terms (``"phi"`` of
+    :meth:`Robot.ik`, ``"pick_yaw"``, ``"place_yaw"``, ``"stops[k].yaw"``). The message
+    ends with how to free them there (``pass phi=None``); a reader of files restates it
+    in the file's terms (``orientation = "free"``).
+    """
+
+    def __init__(self, fact: str, free: tuple[str, ...]):
+        self.fact, self.free = fact, tuple(free)
+        super().__init__(f"{fact}; pass " + " and ".join(f"{name}=None" for name in self.free))
+
+    def __reduce__(self):
+        return type(self), (self.fact, self.free)
+
+
 class NotPlanarScara(ScaraOcpError, ValueError):
     """The chain is not a planar SCARA, so it has no closed-form IK here."""
 

@@ -14,7 +14,7 @@ BUILT_INS = {"InvalidArgument": ValueError, "RobotFileError": ValueError,
              "NotPlanarScara": ValueError, "OutputExists": FileExistsError,
              "OutputError": OSError, "UntrustedCache": PermissionError,
              "MissingDependency": ImportError, "InvalidSetting": ValueError,
-             "SolverFailed": RuntimeError}
+             "SolverFailed": RuntimeError, "YawUnreachable": ValueError}
 
 
 def classes():
@@ -50,3 +50,14 @@ def test_invalid_setting_names_its_field():
     assert str(error) == "intervals: expected an integer >= 2, got 1"
     with pytest.raises(ValueError, match=r"^intervals: expected"):
         raise error
+
+
+def test_yaw_unreachable_says_its_fact_and_the_yaws_to_free():
+    import pickle
+    error = errors.YawUnreachable("the tool yaw is 0.49 rad, not 0.3 rad", ("pick_yaw",))
+    assert isinstance(error, errors.UnreachableError)
+    assert (error.fact, error.free) == ("the tool yaw is 0.49 rad, not 0.3 rad", ("pick_yaw",))
+    assert str(error) == "the tool yaw is 0.49 rad, not 0.3 rad; pass pick_yaw=None"
+    # A sweep's worker may send it to another process.
+    copy = pickle.loads(pickle.dumps(error))
+    assert (type(copy), copy.fact, copy.free) == (errors.YawUnreachable, error.fact, error.free)

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UnreachableError
+from ..errors import UnreachableError, YawUnreachable
 from ..model.robot import Robot
 from .keep_out import zones_as_dict
 from .short_way import short_way
@@ -192,11 +192,14 @@ class PickAndPlace:
         labels = ("pick", "above the pick (lift)", "above the place (lift)", "place")
 
         def solve(k: int, yaw: float | None) -> np.ndarray:
+            where = f"{labels[k]} at {np.round(points[k], 4).tolist()} m"
             try:
                 return robot.ik(points[k], phi=yaw, branch=branch)
+            except YawUnreachable as exc:   # a given yaw (a free one stays free instead)
+                raise YawUnreachable(f"{where}: {exc.fact}",
+                                     ("pick_yaw",) if k < 2 else ("place_yaw",)) from None
             except UnreachableError as exc:
-                raise UnreachableError(f"{labels[k]} at {np.round(points[k], 4).tolist()} "
-                                       f"m: {exc}") from None
+                raise UnreachableError(f"{where}: {exc}") from None
 
         pick_yaw, place_yaw = self.pick_yaw, self.place_yaw
         if pick_yaw is None and start is not None:
@@ -403,24 +406,23 @@ class StopSequence:
 
     def _waypoints(self, robot: Robot, branch: int) -> np.ndarray:
         for k, stop in enumerate(self.stops):  # the stops first: a clearer message
+            where = f"stops[{k}] at {list(stop.position)} m"
             try:
                 robot.ik(stop.position, phi=stop.yaw, branch=branch)
+            except YawUnreachable as exc:
+                raise YawUnreachable(f"{where}: {exc.fact}", (f"stops[{k}].yaw",)) from None
             except UnreachableError as exc:
-                raise UnreachableError(f"stops[{k}] at {list(stop.position)} m: "
-                                       f"{exc}") from None
+                raise UnreachableError(f"{where}: {exc}") from None
         rows, start = [], None
         for k, leg in enumerate(self.legs()):
             try:
                 configurations = leg._waypoints(robot, branch, start)
+            except YawUnreachable as exc:
+                stop_yaws = {"pick_yaw": f"stops[{k}].yaw", "place_yaw": f"stops[{k + 1}].yaw"}
+                raise YawUnreachable(_leg_to_stops(exc.fact, k),
+                                     tuple(stop_yaws[name] for name in exc.free)) from None
             except UnreachableError as exc:
-                message = str(exc)
-                for label, stop in (("above the pick", f"above stops[{k}]"),
-                                    ("above the place", f"above stops[{k + 1}]"),
-                                    ("pick", f"stops[{k}]"), ("place", f"stops[{k + 1}]")):
-                    if message.startswith(label):
-                        message = stop + message[len(label):]
-                        break
-                raise UnreachableError(message) from None
+                raise UnreachableError(_leg_to_stops(str(exc), k)) from None
             rows.extend(configurations if start is None else configurations[1:])
             start = configurations[-1]
         rows = np.array(rows)
@@ -432,6 +434,16 @@ class StopSequence:
                     f"{np.round(rows[0], 4).tolist()})")
             rows[-1] = rows[0]
         return rows
+
+
+def _leg_to_stops(message: str, k: int) -> str:
+    """A message of leg ``k`` (``"pick at ..."``) in the cycle's terms (``"stops[k] at ..."``)."""
+    for label, stop in (("above the pick", f"above stops[{k}]"),
+                        ("above the place", f"above stops[{k + 1}]"),
+                        ("pick", f"stops[{k}]"), ("place", f"stops[{k + 1}]")):
+        if message.startswith(label):
+            return stop + message[len(label):]
+    return message
 
 
 def is_cycle(task: PickAndPlace | StopSequence) -> bool:

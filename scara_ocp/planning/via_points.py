@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..errors import UnreachableError
+from ..errors import UnreachableError, YawUnreachable
 from ..model.robot import Robot
 from .keep_out import INSIDE_BELOW_M, Box, Cylinder, body_part, clearances
 
@@ -87,10 +87,15 @@ def on_a_branch(branch: int | str, waypoints_on: Callable[[int], np.ndarray], ro
         try:
             return _clear_at_stops(zones, robot, waypoints_on(choice), stop_labels)
         except UnreachableError as exc:
-            failures.append(str(exc))
-    if len(failures) == 2 and failures[1] != failures[0].replace("branch=+1", "branch=-1"):
-        raise UnreachableError(f"{failures[0]}; with branch=-1: {failures[1]}")
-    raise UnreachableError(failures[0])
+            failures.append(exc)
+    first = failures[0]
+    if len(failures) == 1 or str(failures[1]) == str(first).replace("branch=+1", "branch=-1"):
+        raise first
+    if all(isinstance(exc, YawUnreachable) for exc in failures):
+        # One cause, the yaws: name how to free them once, after both branches.
+        free = tuple(dict.fromkeys(first.free + failures[1].free))
+        raise YawUnreachable(f"{first.fact}; with branch=-1: {failures[1].fact}", free)
+    raise UnreachableError(f"{first}; with branch=-1: {failures[1]}")
 
 
 def _clear_at_stops(zones: tuple, robot: Robot, rows: np.ndarray,

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..model.description import LIMIT_KINDS, Limits, unknown_limit_kind
-from ..errors import InvalidSetting, ProblemFileError
+from ..errors import InvalidSetting, ProblemFileError, UnreachableError, YawUnreachable
 from ..input_bounds import MAX_DURATION_S, magnitude_problem, short_repr
 from ..toml_io import read_toml
 from ..planning.ocp.problem import OcpSettings
@@ -111,6 +111,25 @@ class Study:
         verification keeps measuring it against :meth:`limits_for`.
         """
         return self.limits_for(base, joint_names).relaxed(self.ignored_limits)
+
+
+def unreachable_in_file_terms(error: UnreachableError, task: PickAndPlace | StopSequence) -> str:
+    """Why ``task`` is out of reach, saying how to free a yaw in a study file's terms.
+
+    A :class:`~scara_ocp.errors.YawUnreachable` names the Python fields to free
+    (``pick_yaw=None``); a study file frees them with ``orientation = "free"`` (both ends
+    at one yaw), ``orientation.pick = "free"`` or ``stops[k].yaw = "free"``. Any other
+    cause reads the same in both.
+    """
+    if not isinstance(error, YawUnreachable):
+        return str(error)
+    ends = [name for name in error.free if name in ("pick_yaw", "place_yaw")]
+    if ends and isinstance(task, PickAndPlace) and task.pick_yaw == task.place_yaw:
+        fields = ["task.orientation"]          # one yaw at both ends frees as one
+    else:
+        fields = [f"task.orientation.{name[:-len('_yaw')]}" for name in ends]
+    fields += [f"task.{name}" for name in error.free if name not in ends]
+    return f"{error.fact}; set " + " and ".join(f'{name} = "free"' for name in fields)
 
 
 def read_problem_file(path: str | Path) -> Study:

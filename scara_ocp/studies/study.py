@@ -25,7 +25,7 @@ from ..model.description import LIMIT_KINDS
 from ..errors import ProblemFileError, UnreachableError
 from ..input_bounds import MAX_DURATION_S
 from ..planning.ocp import EnergyMinimal, TimeOptimal, TorqueMinimal, solve_ocp
-from .problem_file import Study, parse_problem, read_problem_file
+from .problem_file import Study, parse_problem, read_problem_file, unreachable_in_file_terms
 from ..results_io import atomic_folder, atomic_write_text, check_destination, csv_text
 from ..model.robot import Robot, load_robot
 from ..planning.task import is_cycle
@@ -83,7 +83,8 @@ def plan_all(study: Study, robot: Robot,
     try:
         waypoints = task.waypoints(robot)
     except UnreachableError as exc:
-        raise ProblemFileError(f"{study.source}: task: {exc}") from None
+        raise ProblemFileError(f"{study.source}: task: "
+                               f"{unreachable_in_file_terms(exc, task)}") from None
     results: dict[str, MethodResult] = {}
 
     def add(result: MethodResult) -> None:

@@ -32,7 +32,7 @@ from ..errors import (InvalidArgument, OutputError, ProblemFileError, ScaraOcpEr
 from ..input_bounds import MAX_SWEEP_TASKS
 from ..results_io import atomic_write_text, remove_stale_temporaries
 from ..toml_io import read_toml
-from .problem_file import Study, parse_problem
+from .problem_file import Study, parse_problem, unreachable_in_file_terms
 from .sweep_executors import EXECUTORS, execute
 from ..planning.ocp.compiled import cache_directory
 
@@ -211,7 +211,8 @@ def run_task(sweep: Sweep, values: dict) -> dict:
             limits = study.limits_for(robot.limits, robot.joint_names)
             study.task.waypoints(robot)
         except UnreachableError as exc:
-            return _failed(record, sweep.study.methods, "unreachable", str(exc))
+            return _failed(record, sweep.study.methods, "unreachable",
+                           unreachable_in_file_terms(exc, study.task))
         except ValueError as exc:  # e.g. pick and place at the same horizontal position
             return _failed(record, sweep.study.methods, "invalid", str(exc))
         results = plan_all(study, robot)

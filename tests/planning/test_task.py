@@ -7,7 +7,7 @@ import pytest
 import scara_ocp
 from scara_ocp.errors import UnreachableError
 from scara_ocp.planning.standard_cycle import standard_cycle
-from scara_ocp.planning.task import PickAndPlace, is_cycle
+from scara_ocp.planning.task import PickAndPlace, Stop, StopSequence, is_cycle
 
 from conftest import DESK_SCARA
 
@@ -129,3 +129,18 @@ def test_a_two_stop_sequence_is_its_pick_and_place():
     assert not is_cycle(sequence) and not is_cycle(one_way)
     np.testing.assert_array_equal(sequence.waypoints(robot), one_way.waypoints(robot))
     assert sequence.payload_schedule([0.0, 1.0]) == one_way.payload_schedule()
+
+
+def test_a_yaw_out_of_reach_says_how_to_free_it_in_python_terms():
+    # desk_scara has no wrist roll: the IK names its own argument, a task its own field.
+    from scara_ocp import YawUnreachable
+    robot = scara_ocp.load_robot(DESK_SCARA)
+    pick, place = (0.23, -0.15, 0.07), (0.23, 0.15, 0.07)
+    with pytest.raises(YawUnreachable, match=r"tool yaw is 0\.4904 rad, not 0\.3000 rad; "
+                                             r"pass phi=None$"):
+        robot.ik(pick, phi=0.3)
+    with pytest.raises(YawUnreachable, match=r"^pick at .*; with branch=-1: pick at .*; "
+                                             r"pass pick_yaw=None$"):
+        PickAndPlace(pick, place, 0.03, 0.3, None).waypoints(robot)
+    with pytest.raises(YawUnreachable, match=r"^stops\[1\] at .*; pass stops\[1\]\.yaw=None$"):
+        StopSequence((Stop(place), Stop(pick, yaw=0.3))).waypoints(robot)

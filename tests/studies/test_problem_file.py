@@ -31,7 +31,7 @@ from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.planning.task import PickAndPlace, Stop, StopSequence
 from scara_ocp.studies.study import plan_all
 
-from conftest import documented_toml_example
+from conftest import DESK_SCARA, documented_toml_example
 
 ROOT = Path(__file__).parents[2]
 # Sweep files (a [sweep] table on top of a study) are tested in tests/studies/test_sweep.py.
@@ -626,3 +626,27 @@ def test_a_zone_containing_a_stop_is_refused():
                                                r".* contains stops\[1\]"):
         parse_problem(with_stops({"position": OUT}, {"position": BACK},
                                  keep_out=[{**COLUMN_TABLE, "center": BACK[:2]}]))
+
+
+# --------------------------------------------------------------------------- a yaw out of reach
+
+# desk_scara has no wrist roll: at this pick the tool yaw is 0.4904 rad (branch +1) or
+# -1.6462 rad (branch -1), never 0.3 rad.
+DESK_PICK, DESK_PLACE = [0.23, -0.15, 0.07], [0.23, 0.15, 0.07]
+
+
+@pytest.mark.parametrize("task, field", [
+    ({"pick": DESK_PICK, "place": DESK_PLACE, "orientation": 0.3}, 'task.orientation = "free"'),
+    ({"pick": DESK_PICK, "place": DESK_PLACE, "orientation": {"pick": 0.3, "place": "free"}},
+     'task.orientation.pick = "free"'),
+    ({"stops": [{"position": DESK_PLACE}, {"position": DESK_PICK, "yaw": 0.3}]},
+     'task.stops[1].yaw = "free"'),
+], ids=["orientation", "orientation-pick", "stop-yaw"])
+def test_a_yaw_out_of_reach_says_how_to_free_it_in_the_files_terms(task, field):
+    study = parse_problem({"study": {"name": "desk_yaw", "robot": str(DESK_SCARA)},
+                           "task": task, "methods": {"run": ["poly4567"]}}, source="desk.toml")
+    with pytest.raises(ProblemFileError, match=r"^desk\.toml: task: .*no wrist roll: .* the tool "
+                                               r"yaw is 0\.4904 rad, not 0\.3000 rad; ") as info:
+        plan_all(study, load_robot(study.robot))
+    assert str(info.value).endswith(f"; set {field}")
+    assert "phi" not in str(info.value) and "None" not in str(info.value)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import NotPlanarScara, UnreachableError
+from ...errors import NotPlanarScara, UnreachableError, YawUnreachable
 
 TWO_PI = 2.0 * math.pi
 # How exactly FK must fit the planar-SCARA model (m, rad): far above rounding (1e-16),
@@ -321,9 +321,9 @@ def _closed_form(layout: PlanarScaraLayout, lower, upper, position, phi, branch,
         q[wrist] = (min(max(0.0, lower[wrist]), upper[wrist]) if phi is None
                     else (phi - arm_yaw) / signs[2][wrist])
     elif phi is not None and abs(float(_wrap(arm_yaw - phi))) > _GEOMETRY_TOL:
-        raise UnreachableError(
+        raise YawUnreachable(
             f"this chain has no wrist roll: at this position (branch={branch:+d}) the tool "
-            f"yaw is {float(_wrap(arm_yaw)):.4f} rad, not phi = {phi:.4f} rad; pass phi=None")
+            f"yaw is {float(_wrap(arm_yaw)):.4f} rad, not {phi:.4f} rad", free=("phi",))
     for i in (shoulder, elbow) + ((wrist,) if wrist is not None else ()):
         q[i] = _equivalent_within(q[i], lower[i], upper[i], 0.0)
     return q
