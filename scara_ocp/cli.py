@@ -209,7 +209,9 @@ def _command_robot(args: argparse.Namespace) -> int:
     from .model.robot import load_robot
     from .model.workspace import reach
 
+    from .errors import NotPlanarScara
     from .model.drives import drive_limits
+    from .model.ik.scara_layout import detect_planar_scara
 
     robot = load_robot(args.robot)
     description, limits = robot.description, robot.limits
@@ -238,9 +240,19 @@ def _command_robot(args: argparse.Namespace) -> int:
                   + "; " + _tightening(k, limits, tightened, motor, units))
     space = reach(robot)
     f = scale["P"]
-    near, far = space.radius_range(description.base_position[:2])
-    print(f"  reach of the tool point from the base axis: {near * f:.4g} to {far * f:.4g} "
-          f"{length} (sampled, {len(space.points)} configurations in the position limits)")
+    try:
+        layout = detect_planar_scara(robot)
+    except NotPlanarScara:
+        layout = None
+    if layout is not None:   # exact, and the bound the IK's "reach is .." message states
+        near, far = layout.shoulder_reach(*limits.position.T)
+        print(f"  reach of the tool point from the shoulder axis: {near * f:.4g} to "
+              f"{far * f:.4g} {length} (exact, within the joint limits)")
+    else:
+        near, far = space.radius_range(description.base_position[:2])
+        print(f"  reach of the tool point from the base axis: {near * f:.4g} to "
+              f"{far * f:.4g} {length} (sampled, {len(space.points)} configurations in the "
+              f"position limits)")
     print("  workspace bounding box: " + ", ".join(
         f"{axis} [{lo * f:.4g}, {hi * f:.4g}]" for axis, lo, hi in
         zip("xyz", space.low, space.high)) + f" {length}")

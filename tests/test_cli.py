@@ -72,7 +72,7 @@ BAD_FILES = {
     "place_below_floor": r"task: place: z = -0\.02 m is below the floor \(z = 0 m\)$",
     # needs the robot: refused after loading it, before any solver runs
     "pick_out_of_reach": r"task: pick at \[0\.8, -0\.15, 0\.1\] m: target is 0\.800 m from "
-                         r"the shoulder; reach is 0\.15\.\.0\.65 m",
+                         r"the shoulder; reach is 0\.222\.\.0\.65 m within the joint limits",
     "lift_beyond_stroke": r"task: above the pick \(lift\) at \[0\.4, -0\.15, 0\.3\] m: target "
                           r"needs joint b4 = -0\.0489 m, outside its range \[0, 0\.18\] m",
     # [limits]
@@ -674,13 +674,23 @@ def test_robot_prints_in_the_files_units_with_reach_and_box(tmp_path, capsys):
     assert "axis1    R  position [-140, 140] deg  velocity ±415 deg/s" in text
     assert "acceleration ±" in text and "jerk ±" in text and "payload 3 kg" in text
     # Closed form for an R-R arm of 400 + 250 mm with |axis2| <= 150°: the tool's distance
-    # from the base axis runs from sqrt(l1² + l2² + 2 l1 l2 cos 150°) = 222.2 mm to
-    # l1 + l2 = 650 mm; the sampled reach may fall short by a sampling gap (2 mm).
-    match = re.search(r"base axis: ([\d.]+) to ([\d.]+) mm", text)
-    near, far = float(match.group(1)), float(match.group(2))
-    assert near == pytest.approx(222.2, abs=2.0) and far == pytest.approx(650.0, abs=2.0)
+    # from the shoulder axis runs from sqrt(l1² + l2² + 2 l1 l2 cos 150°) = 222.02 mm to
+    # l1 + l2 = 650 mm (exact, printed to 4 digits).
+    assert "from the shoulder axis: 222 to 650 mm (exact, within the joint limits)" in text
     assert re.search(r"bounding box: x \[[-\d.]+, 650\], y \[-650, 650\], z \[20, 200\] mm",
                      text), text
+
+
+def test_robot_and_the_ik_state_the_same_reach(capsys):
+    # One reach, within the joint limits, in both: the IK's message (and so a study's or
+    # a sweep's) said "reach is 0.15..0.65 m", the arm without its elbow's range.
+    from scara_ocp import UnreachableError
+    assert main(["robot", "irb910sc"]) == 0
+    near, far = re.search(r"shoulder axis: ([\d.]+) to ([\d.]+) mm",
+                          capsys.readouterr().out).groups()
+    with pytest.raises(UnreachableError, match=rf"reach is {float(near) / 1e3:.4g}\.\."
+                                               rf"{float(far) / 1e3:.4g} m within the joint"):
+        load_robot("irb910sc").ik([0.9, 0.55, 0.16])
 
 
 def test_robot_prints_each_drive_and_the_limits_it_tightens(capsys):

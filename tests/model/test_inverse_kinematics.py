@@ -245,14 +245,18 @@ def test_seed_matches_the_report_on_fixed_targets(q):
 
 # --------------------------------------------------------------------------- errors
 
+# The seed's and the irb910sc's arms, 400 + 250 mm with |theta2|, |axis2| <= 150°, reach
+# sqrt(l1² + l2² + 2 l1 l2 cos 150°) = 0.222 m to l1 + l2 = 0.65 m within their limits.
+REACH = r"reach is 0\.222\.\.0\.65 m within the joint limits"
+
 
 @pytest.mark.parametrize("name, target, phi, options, message", [
     ("irb910sc", (0.712, 0.0, 0.1), None, {},
-     r"^target is 0\.712 m from the shoulder; reach is 0\.15\.\.0\.65 m$"),
+     r"^target is 0\.712 m from the shoulder; " + REACH + "$"),
     ("irb910sc", (0.05, 0.0, 0.1), 1.0, {},
-     r"^target is 0\.050 m from the shoulder; reach is 0\.15\.\.0\.65 m$"),
+     r"^target is 0\.050 m from the shoulder; " + REACH + "$"),
     ("seed", (0.9, 0.1, 0.1), None, {},
-     r"target is 0\.900 m from the shoulder; reach is 0\.15\.\.0\.65 m "
+     r"target is 0\.900 m from the shoulder; " + REACH + " "
      r"\(shoulder at b1 = 0\.1 m\)"),
     ("seed", (0.3, 0.6, 0.1), None, {"rail": -0.3},
      r"target is 0\.949 m from the shoulder.*\(shoulder at b1 = -0\.3 m\)"),
@@ -310,7 +314,7 @@ def test_a_refused_branch_names_the_branch_that_reaches(name, target, phi, branc
 
 
 @pytest.mark.parametrize("target, message", [
-    ((0.6, 0.6, 0.1), r"^target is 0\.671 m from the shoulder; reach is 0\.15\.\.0\.65 m "
+    ((0.6, 0.6, 0.1), r"^target is 0\.671 m from the shoulder; " + REACH + " "
                       r"\(shoulder at b1 = 0\.3 m\); no b1 position in \[-0\.3, 0\.3\] m "
                       r"brings it within reach$"),
     ((-0.6, 0.0, 0.1), r"^no b1 position in \[-0\.3, 0\.3\] m puts every joint within its "

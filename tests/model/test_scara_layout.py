@@ -206,3 +206,46 @@ def test_closed_form_reproduces_forward_kinematics(layouts, name):
 def test_equivalent_within(value, lower, upper, reference, expected):
     assert _equivalent_within(value, lower, upper, reference) == pytest.approx(expected,
                                                                                abs=ROUNDING)
+
+
+# --------------------------------------------------------------------------- reach
+
+def elbow_ranged(low_deg, high_deg, sign=1, offset_deg=0.0):
+    """irb910sc (400 + 250 mm arms) with axis2 limited to [low, high] deg."""
+    from scara_ocp import Robot, parse_robot
+    from test_inverse_kinematics import robot_data
+    data = robot_data("irb910sc")
+    data["joints"][1].update(position=[low_deg, high_deg], sign=sign, offset=offset_deg)
+    return Robot(parse_robot(data, source=f"axis2 in [{low_deg}, {high_deg}] deg"))
+
+
+def arm_distance(gamma_deg, l1=0.4, l2=0.25):
+    """The law of cosines: the tool point's distance from the shoulder at elbow angle γ."""
+    gamma = math.radians(gamma_deg)
+    return math.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * math.cos(gamma))
+
+
+@pytest.mark.parametrize("ranged, expected", [
+    ((-150, 150), (arm_distance(150), 0.65)),
+    ((-145, 100), (arm_distance(145), 0.65)),          # asymmetric, still stretches
+    ((30, 145), (arm_distance(145), arm_distance(30))),  # never stretched
+    ((-180, 180), (0.15, 0.65)),                        # folds fully: |l1 - l2|
+    ((170, 200), (0.15, arm_distance(200))),            # folds at 180 deg inside the range
+    ((-100, 145, -1, 17.0), (arm_distance(128), 0.65)),  # γ = 17 - axis2 in [-128, 117]
+], ids=["irb910sc", "asymmetric", "never stretched", "full fold", "fold inside",
+        "reversed with offset"])
+def test_shoulder_reach_is_the_law_of_cosines_over_the_elbow_range(ranged, expected):
+    robot = elbow_ranged(*ranged)
+    layout = detect_planar_scara(robot)
+    near, far = layout.shoulder_reach(*robot.limits.position.T)
+    assert (near, far) == pytest.approx(expected, abs=ROUNDING)
+    # Independently, the forward kinematics over the elbow's range (the shoulder, quill
+    # and wrist do not change the distance): its extremes lie within 1e-6 m of those
+    # (a 1e-3 deg grid), never outside them.
+    lower, upper = robot.limits.position.T
+    q = np.tile(0.5 * (lower + upper), (200_001, 1))
+    q[:, 1] = np.linspace(lower[1], upper[1], q.shape[0])
+    position = np.asarray(robot.fk(q)[0])
+    distance = np.hypot(*(position[:, :2] - layout.shoulder_origin).T)
+    assert near - ROUNDING <= distance.min() <= near + 1e-6
+    assert far - 1e-6 <= distance.max() <= far + ROUNDING

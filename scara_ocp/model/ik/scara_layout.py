@@ -91,6 +91,43 @@ class PlanarScaraLayout:
         """(3,) world angles A1, A2 of the arm links and the tool yaw φ, rad, at (n,) q."""
         return _wrap(np.add(self.angle_offsets, np.array(self.angle_signs) @ np.asarray(q)))
 
+    def shoulder_reach(self, lower: Any, upper: Any) -> tuple[float, float]:
+        """The tool point's smallest and largest horizontal distance from the shoulder axis.
+
+        Exact over the joints' position limits: the distance is
+        ``sqrt(L1² + L2² + 2 L1 L2 cos γ)`` with ``γ = A2 − A1`` the elbow angle, affine in
+        the joints, so its range over the limit box is an interval, and cos γ is extreme
+        at its ends or where it holds a multiple of π (the stretched or folded arm).
+
+        Parameters
+        ----------
+        lower, upper : (n,) array_like
+            The position limits, m or rad.
+
+        Returns
+        -------
+        (float, float)
+            m: ``|L1 − L2|`` and ``L1 + L2`` when the elbow may fold and stretch fully,
+            otherwise what its range allows (the seed's and the IK's "reach is ..").
+        """
+        rates = np.subtract(self.angle_signs[1], self.angle_signs[0])
+        offset = self.angle_offsets[1] - self.angle_offsets[0]
+        low = offset + float(np.sum(np.minimum(rates * lower, rates * upper)))
+        high = offset + float(np.sum(np.maximum(rates * lower, rates * upper)))
+
+        def holds(angle: float) -> bool:   # angle + 2πk in [low, high] for some k
+            return math.ceil((low - angle) / (2.0 * math.pi)) * 2.0 * math.pi + angle <= high
+
+        l1, l2 = self.link_lengths
+
+        def distance(cos_gamma: float) -> float:
+            return math.sqrt(max(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * cos_gamma, 0.0))
+
+        ends = (math.cos(low), math.cos(high))
+        inner = abs(l1 - l2) if holds(math.pi) else distance(min(ends))
+        outer = l1 + l2 if holds(0.0) else distance(max(ends))
+        return inner, outer
+
     def rail_fixed_by_yaw(self, phi_given: bool) -> bool:
         """Whether the yaw fixes the rail: a rail, no wrist roll and φ given (the seed)."""
         return self.rail is not None and self.wrist is None and phi_given
@@ -305,8 +342,11 @@ def _closed_form(layout: PlanarScaraLayout, lower, upper, position, phi, branch,
             note = f" (shoulder at {lay.joint_names[lay.rail]} = {rail:.4g} m)"
         distance, inner, outer = math.hypot(dx, dy), abs(l1 - l2), l1 + l2
         if not inner - _REACH_TOL <= distance <= outer + _REACH_TOL:
+            # The reach stated is the one within the joint limits (`scara-ocp robot`'s);
+            # a target inside it but beyond the elbow's range fails the range check.
+            near, far = lay.shoulder_reach(lower, upper)
             raise UnreachableError(f"target is {distance:.3f} m from the shoulder; reach is "
-                                   f"{inner:.3g}..{outer:.3g} m{note}")
+                                   f"{near:.4g}..{far:.4g} m within the joint limits{note}")
         # The elbow angle from the stretched arm, as the half-angle form of the law of
         # cosines: better conditioned than arccos near the stretched and folded arm.
         gamma = signs[1][elbow] * branch * 2.0 * math.atan2(
