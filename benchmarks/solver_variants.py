@@ -82,6 +82,8 @@ VARIANTS = {
     "mumps_pivot_order 0 (AMD)": {"mumps_pivot_order": 0},
     "mumps_pivot_order 2 (AMF)": {"mumps_pivot_order": 2},
     "mumps_pivot_order 6 (QAMD)": {"mumps_pivot_order": 6},
+    "mumps_pivot_order 4 (PORD)": {"mumps_pivot_order": 4},
+    "mumps_pivot_order 5 (METIS)": {"mumps_pivot_order": 5},
 }
 HEADER = (f"{'robot':9s} {'variant':34s} {'status':16s} {'wall ms':>8s} {'CPU ms':>7s} "
           f"{'iter':>5s} {'T* [s]':>10s} {'ΔT*/T*':>9s} {'violation':>9s} {'1 kHz':>8s}")
@@ -204,8 +206,14 @@ class CPlanner:
                 statistics.median(self.cpu), "–", float(duration), "–", "–")
 
 
-def variants_table(repeats: int) -> None:
+def variants_table(repeats: int, only: list[str] | None = None) -> None:
+    """The table; ``only`` (labels of VARIANTS) keeps those rows alone, without the C
+    planner's and the peer tools'."""
     os.environ.setdefault("SCARA_OCP_CACHE", tempfile.mkdtemp(prefix="scara_ocp_bench_"))
+    unknown = sorted(set(only or ()) - set(VARIANTS))
+    if unknown:
+        raise SystemExit(f"--only: no variant {unknown[0]!r} (the variants: "
+                         f"{', '.join(VARIANTS)})")
     payloads = {"seed": 0.5, "irb910sc": 3.0}
     print(f"N = {INTERVALS}, standard cycles, time-optimal stage 1 from poly4567, compiled "
           f"NLP (-O1); median of {repeats} solves, the variants taking turns")
@@ -221,15 +229,17 @@ def variants_table(repeats: int) -> None:
         w0 = transcription.initial_guess(base.trajectory, segments)
         library, _, _ = compiled_library(transcription)
         rows = {label: PythonVariant(transcription, library, w0, options)
-                for label, options in VARIANTS.items()}
-        if shutil.which("make") and shutil.which(os.environ.get("CC", "cc")):
-            rows["C planner (export-planner)"] = CPlanner(robot, task,
-                                                          Path(tempfile.mkdtemp()) / name)
-        rows["casadi.Opti (naive_reference.py)"] = NaiveOpti(carried, task)
-        if importlib.util.find_spec("rockit") is not None:
-            rows["rockit (rockit_reference.py)"] = Rockit(carried, task)
-        else:
-            print(f"{name}: rockit is not installed (pip install rockit-meco): no rockit row")
+                for label, options in VARIANTS.items() if not only or label in only}
+        if not only:
+            if shutil.which("make") and shutil.which(os.environ.get("CC", "cc")):
+                rows["C planner (export-planner)"] = CPlanner(robot, task,
+                                                              Path(tempfile.mkdtemp()) / name)
+            rows["casadi.Opti (naive_reference.py)"] = NaiveOpti(carried, task)
+            if importlib.util.find_spec("rockit") is not None:
+                rows["rockit (rockit_reference.py)"] = Rockit(carried, task)
+            else:
+                print(f"{name}: rockit is not installed (pip install rockit-meco): "
+                      f"no rockit row")
         for _ in range(repeats):  # in turns: a change of the machine's load hits them all
             for variant in rows.values():
                 variant.run_once()

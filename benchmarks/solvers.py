@@ -1,7 +1,7 @@
 """Every way to plan the time-optimal standard cycles, in one table, in one run.
 
     python benchmarks/solvers.py [--repeats K] [--robots seed irb910sc]
-    python benchmarks/solvers.py --variants [--repeats K]
+    python benchmarks/solvers.py --variants [--repeats K] [--only VARIANT ...]
 
 With ``--variants``: IPOPT option variants and the exported C planner on the compiled
 N = 100 NLP (benchmarks/solver_variants.py). Without: for each built-in robot's
@@ -409,13 +409,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--robots", nargs="+", choices=sorted(PAYLOADS), default=list(PAYLOADS))
     parser.add_argument("--variants", action="store_true")
+    parser.add_argument("--only", nargs="+", metavar="VARIANT",
+                        help="with --variants: these IPOPT variants alone (labels of "
+                             "solver_variants.VARIANTS), without the C planner and the peers")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats: expected an integer >= 1, got {args.repeats}")
     os.environ["SCARA_OCP_CACHE"] = tempfile.mkdtemp(prefix="scara_ocp_bench_cache_")
     if args.variants:
         from solver_variants import variants_table
-        variants_table(args.repeats)
+        variants_table(args.repeats, args.only)
         return
     started = time.perf_counter()
     load = os.getloadavg()
