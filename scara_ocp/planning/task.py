@@ -31,10 +31,25 @@ from .via_points import check_zones, on_a_branch, reachable_yaw, three_coordinat
 
 FLOOR_Z = 0.0  # m: the world plane below which no tool target may lie
 YAW_TOLERANCE = math.radians(20.0)
+"""rad, the default of :attr:`PickAndPlace.yaw_tolerance`."""
+MIN_YAW_TOLERANCE = 1e-3
+"""rad (0.057°), the smallest :attr:`PickAndPlace.yaw_tolerance`. The OCPs bound the
+yaw's travel by its net change D, smoothed from below as sqrt(D² + ε²) − ε with ε this
+(``planning.ocp.path_constraints.NET_YAW_SMOOTHING``), plus the tolerance: with a
+smaller tolerance that bound falls below |D| itself (by up to ε − tolerance), which no
+motion meets (5e-4 rad on a 0.28 rad turn: IPOPT ends at max_iterations)."""
 # How closely a periodic cycle's last stop (m) and its arrival configuration (m, rad)
 # must repeat the first: numpy.allclose's tolerances (the C cycle planner's too).
 PERIODIC_RTOL, PERIODIC_ATOL = 1e-5, 1e-9
-"""rad, the default of :attr:`PickAndPlace.yaw_tolerance`."""
+
+
+def yaw_tolerance_problem(value) -> str | None:
+    """Why ``value`` is not a yaw tolerance (rad, at least :data:`MIN_YAW_TOLERANCE`,
+    finite), or None when it is: the one rule, for the tasks and the study files."""
+    if (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and value >= MIN_YAW_TOLERANCE):
+        return None
+    return f"expected an angle >= {MIN_YAW_TOLERANCE:g} rad (finite), got {value!r}"
 
 
 @dataclass(frozen=True)
@@ -55,9 +70,9 @@ class PickAndPlace:
         IK elbow branch used for the waypoints. ``"auto"`` (the default) takes +1 if it
         reaches all four via points within every joint range, else -1.
     yaw_tolerance : float
-        rad, > 0: how far the tool yaw may leave its short-way path between the end
-        yaws, and by how much its travel may exceed its net change (default
-        :data:`YAW_TOLERANCE`, 20°).
+        rad, at least :data:`MIN_YAW_TOLERANCE` (1e-3 rad): how far the tool yaw may
+        leave its short-way path between the end yaws, and by how much its travel may
+        exceed its net change (default :data:`YAW_TOLERANCE`, 20°).
     """
 
     pick: tuple[float, float, float]
@@ -94,10 +109,9 @@ class PickAndPlace:
                                           and not isinstance(self.branch, bool)
                                           and self.branch in (1, -1))):
             raise ValueError(f'branch: expected +1, -1 or "auto", got {self.branch!r}')
-        if not (isinstance(self.yaw_tolerance, (int, float))
-                and math.isfinite(self.yaw_tolerance) and self.yaw_tolerance > 0):
-            raise ValueError(f"yaw_tolerance: expected a positive angle (rad), "
-                             f"got {self.yaw_tolerance!r}")
+        problem = yaw_tolerance_problem(self.yaw_tolerance)
+        if problem is not None:
+            raise ValueError(f"yaw_tolerance: {problem}")
         if np.allclose(self.pick[:2], self.place[:2], atol=1e-6):
             raise ValueError("pick, place: expected different horizontal positions, "
                              f"got {self.pick} and {self.place}")
@@ -279,7 +293,8 @@ class StopSequence:
         IK elbow branch, one for the whole cycle (``"auto"``: +1 if every via point is
         reached on it, else -1).
     yaw_tolerance : float
-        rad, > 0, each leg's (:attr:`PickAndPlace.yaw_tolerance`).
+        rad, at least :data:`MIN_YAW_TOLERANCE`, each leg's
+        (:attr:`PickAndPlace.yaw_tolerance`).
     keep_out : tuple of Cylinder or Box
         Every leg's (:attr:`PickAndPlace.keep_out`); none may contain a stop.
     """

@@ -20,7 +20,8 @@ from ..toml_io import read_toml
 from ..planning.ocp.problem import OcpSettings
 from ..model.robot import BUILTIN_ROBOTS
 from ..planning.keep_out import zone_from_table
-from ..planning.task import YAW_TOLERANCE, PickAndPlace, Stop, StopSequence
+from ..planning.task import (YAW_TOLERANCE, PickAndPlace, Stop, StopSequence,
+                             yaw_tolerance_problem)
 
 
 METHODS = ("poly4567", "toppra", "ruckig", "time_optimal", "torque_minimal", "energy_minimal")
@@ -330,10 +331,12 @@ def _common_task_fields(check: _Checker, table: dict) -> dict[str, Any]:
     # 1.0 == 1 in Python, so the type is checked too: the branch is an integer or "auto".
     if not (branch == "auto" or (type(branch) is int and branch in (1, -1))):
         check.fail("task.branch", f'expected 1, -1 or "auto", got {branch!r}')
+    yaw_tolerance = check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
+                                 "task.yaw_tolerance")
+    if yaw_tolerance_problem(yaw_tolerance) is not None:
+        check.fail("task.yaw_tolerance", yaw_tolerance_problem(yaw_tolerance))
     return {"lift": check.number(table.get("lift", 0.025), "task.lift", positive=True),
-            "branch": branch,
-            "yaw_tolerance": check.number(table.get("yaw_tolerance", YAW_TOLERANCE),
-                                          "task.yaw_tolerance", positive=True),
+            "branch": branch, "yaw_tolerance": yaw_tolerance,
             "keep_out": _zones(check, table)}
 
 

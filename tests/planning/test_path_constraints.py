@@ -18,7 +18,7 @@ from scara_ocp.planning.ocp.path_constraints import (NET_YAW_SMOOTHING, angle_er
                                                      smooth_net_yaw, tool_rows, wrap,
                                                      yaw_band, yaw_steps, yaw_values)
 from scara_ocp.model.robot import builtin_robot_path
-from scara_ocp.planning.task import PickAndPlace
+from scara_ocp.planning.task import MIN_YAW_TOLERANCE, PickAndPlace
 
 @functools.cache
 def builtin(name):
@@ -168,3 +168,14 @@ def test_yaw_steps_are_the_control_polygon():
 def test_smooth_net_yaw_is_below_the_magnitude_by_at_most_epsilon(net):
     value = float(smooth_net_yaw(net))
     assert abs(net) - NET_YAW_SMOOTHING <= value <= abs(net)
+
+
+@pytest.mark.parametrize("net", [0.28, 1.0, -3.0], ids=["reviewer's turn", "1 rad", "neg"])
+def test_the_smallest_yaw_tolerance_is_the_one_the_travel_row_can_meet(net):
+    # The travel row asks Σ|steps| ≤ smooth(D) + tolerance, and Σ|steps| ≥ |D|: at
+    # MIN_YAW_TOLERANCE the bound still reaches |D|; at half of it, it falls short for a
+    # turn of 0.28 rad and more, so no motion meets it (the reviewer's 1e-9 ended in an
+    # IPOPT error; 5e-4 on a 0.28 rad turn at max_iterations).
+    shortfall = abs(net) - float(smooth_net_yaw(net))
+    assert shortfall <= MIN_YAW_TOLERANCE
+    assert shortfall > 0.5 * MIN_YAW_TOLERANCE

@@ -214,3 +214,23 @@ def test_an_ipopt_options_file_in_the_working_directory_is_not_read(tmp_path, mo
     assert result.ok, result.message
     assert result.iterations > 1
     assert sorted(path.name for path in tmp_path.iterdir()) == ["ipopt.opt"]
+
+
+def test_the_smallest_yaw_tolerance_solves_a_turning_task():
+    # At MIN_YAW_TOLERANCE multiple shooting's yaw band and travel row (the one that
+    # sets the bound) still admit a motion that turns 0.5 rad monotonically: both stages
+    # converge and the yaw travels within the net change plus the tolerance on the 1 kHz
+    # resampling (+1e-6: IPOPT's feasibility tolerance).
+    from scara_ocp.planning.task import MIN_YAW_TOLERANCE
+    robot = scara_ocp.load_robot("irb910sc")
+    task = scara_ocp.PickAndPlace((0.40, -0.15, 0.10), (0.40, 0.15, 0.12), pick_yaw=0.3,
+                                  place_yaw=-0.2, yaw_tolerance=MIN_YAW_TOLERANCE)
+    base = scara_ocp.plan_poly4567(robot, task.waypoints(robot), robot.limits)
+    result = scara_ocp.verify_result(robot, solve_ocp(
+        robot, task, robot.limits, TimeOptimal(), base,
+        OcpSettings(intervals=N_TEST)), robot.limits, task=task,
+        simulate=False, mujoco=False)
+    assert result.ok and result.smoothing.status == "ok", result.message
+    figures = result.verification
+    assert figures["yaw_travel_rad"] <= abs(figures["net_yaw_change_rad"]) + MIN_YAW_TOLERANCE \
+        + 1e-6

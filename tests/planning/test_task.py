@@ -144,3 +144,14 @@ def test_a_yaw_out_of_reach_says_how_to_free_it_in_python_terms():
         PickAndPlace(pick, place, 0.03, 0.3, None).waypoints(robot)
     with pytest.raises(YawUnreachable, match=r"^stops\[1\] at .*; pass stops\[1\]\.yaw=None$"):
         StopSequence((Stop(place), Stop(pick, yaw=0.3))).waypoints(robot)
+
+
+@pytest.mark.parametrize("value", [0.0, 1e-9, 9.99e-4, float("nan"), True],
+                         ids=["zero", "reviewer's 1e-9", "just below", "nan", "bool"])
+def test_a_yaw_tolerance_below_the_smallest_the_ocps_meet_is_refused(value):
+    from scara_ocp.planning.task import MIN_YAW_TOLERANCE
+    with pytest.raises(ValueError, match=rf"^yaw_tolerance: expected an angle >= "
+                                         rf"{MIN_YAW_TOLERANCE:g} rad \(finite\), got "):
+        PickAndPlace((0.4, -0.15, 0.1), (0.4, 0.15, 0.1), yaw_tolerance=value)
+    assert PickAndPlace((0.4, -0.15, 0.1), (0.4, 0.15, 0.1),
+                        yaw_tolerance=MIN_YAW_TOLERANCE).yaw_tolerance == MIN_YAW_TOLERANCE

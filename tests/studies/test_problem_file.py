@@ -28,7 +28,7 @@ from scara_ocp.studies.problem_file import (_FIXED_KEYS, _SECTIONS, _SOLVER_KEYS
                                     _TASK_KEYS, METHODS, parse_problem, read_problem_file)
 from scara_ocp.model.robot import builtin_robot_path
 from scara_ocp.planning.standard_cycle import standard_cycle
-from scara_ocp.planning.task import PickAndPlace, Stop, StopSequence
+from scara_ocp.planning.task import MIN_YAW_TOLERANCE, PickAndPlace, Stop, StopSequence
 from scara_ocp.studies.study import plan_all
 
 from conftest import DESK_SCARA, documented_toml_example
@@ -498,9 +498,16 @@ def test_ignore_and_yaw_tolerance_are_read():
     assert study.ignored_limits == ("jerk", "effort")       # in LIMIT_KINDS order
     assert study.task.yaw_tolerance == 0.1
     assert parse_problem(minimal()).task.yaw_tolerance == pytest.approx(math.radians(20))
-    data["task"]["yaw_tolerance"] = 0.0
-    with pytest.raises(ProblemFileError, match=r"task.yaw_tolerance: expected a number > 0"):
-        parse_problem(data)
+    # 0, and 1e-9 (the reviewer's: IPOPT ended in Error_In_Step_Computation), below the
+    # smallest tolerance the OCPs' yaw-travel row can meet (MIN_YAW_TOLERANCE).
+    for value in (0.0, 1e-9, 0.5 * MIN_YAW_TOLERANCE):
+        data["task"]["yaw_tolerance"] = value
+        with pytest.raises(ProblemFileError, match=rf"^<dict>: task\.yaw_tolerance: expected "
+                                                   rf"an angle >= 0\.001 rad \(finite\), "
+                                                   rf"got {value!r}$"):
+            parse_problem(data)
+    data["task"]["yaw_tolerance"] = MIN_YAW_TOLERANCE
+    assert parse_problem(data).task.yaw_tolerance == MIN_YAW_TOLERANCE
 
 
 def test_solver_verbose_is_accepted_and_checked():

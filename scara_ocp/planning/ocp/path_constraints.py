@@ -21,7 +21,7 @@ import numpy as np
 from ...errors import NotPlanarScara
 from ...model.ik.scara_layout import detect_planar_scara
 from ...model.robot import Robot
-from ..task import PickAndPlace
+from ..task import MIN_YAW_TOLERANCE, PickAndPlace
 
 INF = np.inf
 _LINEAR_YAW: "weakref.WeakKeyDictionary[Robot, tuple | None]" = weakref.WeakKeyDictionary()
@@ -186,9 +186,11 @@ def yaw_band(robot: Robot, task: PickAndPlace) -> float:
 
 YAW_STEPS = 3
 """Steps of the yaw's control polygon on one interval (the yaw of a cubic q is cubic)."""
-NET_YAW_SMOOTHING = 1e-3
+NET_YAW_SMOOTHING = MIN_YAW_TOLERANCE
 """rad, ε of the smooth net rotation ``sqrt(D² + ε²) − ε`` in the yaw-travel bound: at
-most ε below |D|, so the bound is at most ε stricter than ``|D| + task.yaw_tolerance``."""
+most ε below |D|, so the bound is at most ε stricter than ``|D| + task.yaw_tolerance``;
+hence the smallest tolerance a task takes (:data:`~scara_ocp.planning.task.MIN_YAW_TOLERANCE`),
+at which the bound still reaches |D|."""
 
 
 def yaw_steps(robot: Robot, q, qd, qdd, jerk, h, payload_mass=None):
