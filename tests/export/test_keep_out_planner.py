@@ -312,11 +312,12 @@ def test_a_motion_through_a_zone_between_nodes_is_crosses_zone(fenced_planner):
     figures = clearance_figures(robot, ZONES, samples["t"], samples["q"])
     where = figures["clearance"]
     message = result.message.decode()
-    found = re.fullmatch(r"the motion enters keep_out\[(\d+)\] between nodes (\d+) and "
-                         r"(\d+): the robot's (.+) is ([\d.e+-]+) mm inside at t = ([\d.]+) s "
-                         r"\(export with a larger N\)", message)
+    found = re.fullmatch(r"the motion enters keep_out\[(\d+)\]: the robot's (.+) is "
+                         r"([\d.e+-]+) mm inside at t = ([\d.]+) s, between nodes (\d+) and "
+                         r"(\d+) \(the rows see the nodes only, 9 points per link segment\)",
+                         message)
     assert found, message
-    zone, first, second, part, depth_mm, time_s = found.groups()
+    zone, part, depth_mm, time_s, first, second = found.groups()
     assert (int(zone), part) == (where["zone"], where["part"]), (message, where)
     # The message's 3 digits (%.3g) and 4 decimals (%.4f s); the distances are the
     # library's exact ones.

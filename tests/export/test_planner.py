@@ -390,7 +390,7 @@ BAD_INPUTS = {
                          "plan: --yaws: place_yaw: expected a number, got 'x'"),
     "one yaw": ([*ARGUMENTS, "--yaws", "0.1"], 1, "plan: --yaws: expected two angles"),
     "yaws of several tasks": ([*ARGUMENTS, *ARGUMENTS, "--yaws", "0", "0"], 1,
-                              "plan: --yaws takes one task, not several"),
+                              "plan: --yaws takes one task, got 2"),
 }
 # Refused by plan's parser, before the planner is called (no last line).
 PARSER_CASES = ("not a number", "too few numbers", "unknown option", "yaw not a number",

@@ -5,7 +5,8 @@
  *   ./plan TASK TASK ... [--minimum-time]   (each TASK those 8 numbers)
  *
  * m, m, kg. --yaws gives the tool yaw at the pick and at the place (rad; 'free' or nan
- * leaves one free) to @prefix@_plan_with_yaws. With --csv the samples come first, one row per node, with units in the
+ * leaves one free) to @prefix@_plan_with_yaws; it takes one task. With --csv the
+ * samples come first, one row per node, with units in the
  * header. --minimum-time stops after stage 1 (@prefix@_plan_minimum_time). The last line
  * is always "duration_s status solve_ms", duration_s nan when status is not 0 (there is
  * no plan; IPOPT's last iterate is not one). --help (or -h) prints the usage line, exit 0.
@@ -288,8 +289,8 @@ int main(int argc, char **argv)
       return 1;
     }
   }
-  if (with_yaws && (cycle != NULL || given > 8)) {
-    fprintf(stderr, "plan: --yaws takes one task, not %s\n", cycle != NULL ? "a cycle" : "several");
+  if (with_yaws && cycle != NULL) {
+    fprintf(stderr, "plan: --yaws takes one task, not a cycle (give the stops' yaws in the cycle file)\n");
     return 1;
   }
   if (cycle != NULL && given > 0) {
@@ -316,6 +317,11 @@ int main(int argc, char **argv)
     return 1;
   }
   if (given > 8) {
+    if (with_yaws) {
+      fprintf(stderr, "plan: --yaws takes one task, got %d (successive picks with yaws: "
+              "@prefix@_plan_next_with_yaws in C)\n", given / 8);
+      return 1;
+    }
     if (csv) {
       fprintf(stderr, "plan: --csv takes one task, got %d\n", given / 8);
       return 1;

@@ -260,7 +260,7 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   double t[NI + 1], q[NI + 1][NJ], qd[NI + 1][NJ], qdd[NI + 1][NJ], starts[4];
   double targets[2] = {NAN, NAN}, end_yaws[2];
   char zone_message[200] = "";
-  int k, branch, found = -1;
+  int k, branch, found = -1, failures[2] = {0, 0};
   if (check_task(pick, place, lift, payload, yaws, work, out) != 0) return -1;
   for (k = 0; k < 3; ++k) {
     points[0][k] = pick[k];
@@ -271,6 +271,7 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   points[1][2] = points[2][2] = fmax(pick[2], place[2]) + lift;
   for (branch = 1; branch >= -1 && found != 0; branch -= 2) {
     int failed = waypoints_on_branch((const double (*)[3]) points, branch, NULL, yaws, waypoints);
+    failures[branch > 0 ? 0 : 1] = failed;
 #if KEEP_OUT_ZONES > 0
     char attempt[200];
     if (failed == 0 && (body_clear(work, waypoints[0], "pick", attempt, sizeof attempt) != 0
@@ -288,11 +289,22 @@ static int set_up(const double pick[3], const double place[3], double lift, doub
   }
   if (found != 0) {
     static const char *const LABELS[4] = {"pick", "lift: above the pick", "lift: above the place", "place"};
+    const int other = failures[1];  /* the -1 branch's failure; found is the +1 branch's */
     const double *given = yaws == NULL ? NULL : &yaws[found <= 2 ? 0 : 1];
-    snprintf(out->message, sizeof out->message,
-             "%s at (%.4g, %.4g, %.4g) m: out of reach, or needs a joint beyond its range, on either elbow branch%s",
-             LABELS[found - 1], points[found - 1][0], points[found - 1][1], points[found - 1][2],
-             given != NULL && !isnan(*given) ? " with the given yaw" : "");
+    const char *with = given != NULL && !isnan(*given) ? " with the given yaw" : "";
+    if (other == found || other <= 0) {
+      snprintf(out->message, sizeof out->message,
+               "%s at (%.4g, %.4g, %.4g) m: out of reach, or needs a joint beyond its range, on either elbow branch%s",
+               LABELS[found - 1], points[found - 1][0], points[found - 1][1], points[found - 1][2], with);
+    } else {  /* as the library: each branch's own obstacle */
+      const double *also = yaws == NULL ? NULL : &yaws[other <= 2 ? 0 : 1];
+      snprintf(out->message, sizeof out->message,
+               "%s at (%.4g, %.4g, %.4g) m on elbow branch +1%s, %s at (%.4g, %.4g, %.4g) m on branch -1%s: "
+               "out of reach, or a joint beyond its range",
+               LABELS[found - 1], points[found - 1][0], points[found - 1][1], points[found - 1][2], with,
+               LABELS[other - 1], points[other - 1][0], points[other - 1][1], points[other - 1][2],
+               also != NULL && !isnan(*also) ? " with the given yaw" : "");
+    }
     out->status = @PREFIX@_PLAN_UNREACHABLE;
     return -1;
   }
@@ -603,7 +615,7 @@ static int plan(const double pick[3], const double place[3], const double *yaws,
   int neighbour;
 #if KEEP_OUT_ZONES > 0
   @prefix@_plan_result *fastest;  /* stage 1's plan, kept while stage 2's motion is checked */
-  char crossing[160];
+  char crossing[200];
 #endif
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);

@@ -16,8 +16,9 @@
  * ends), stage 2 the smoothest motion within T <= (1 + time slack) T* (its end yaws those
  * of stage 1). @prefix@_plan_minimum_time stops after stage 1 (faster; its motion may
  * chatter between effort limits). @prefix@_plan_with_yaws takes given end yaws. Whole
- * cycles of stops come with an export --stops K (@prefix@_plan_cycle, at the end of this
- * header when present); their stop yaws are free.
+ * cycles of stops come with an export --stops K (@prefix@_plan_cycle, and
+ * @prefix@_plan_cycle_with_yaws for given stop yaws, at the end of this header when
+ * present).
 @keep_out_zones@
  *
  * Units: SI; positions in the world frame (m), joint values m or rad, efforts N or N m.
@@ -48,8 +49,9 @@ enum @prefix@_plan_status {
   @PREFIX@_PLAN_MAX_ITERATIONS = 6, /* IPOPT stopped at its iteration limit */
   @PREFIX@_PLAN_OUT_OF_MEMORY = 7,
   @PREFIX@_PLAN_BUSY = 8,           /* every solver memory slot is in use */
-  @PREFIX@_PLAN_CROSSES_ZONE = 9    /* the motion enters a keep-out zone between the nodes,
-                                     * where the zones' rows do not hold (export a larger N) */
+  @PREFIX@_PLAN_CROSSES_ZONE = 9    /* the motion enters a keep-out zone on its 1 kHz
+                                     * resampling, where the zones' rows (at the nodes, at
+                                     * 9 points per link segment) do not see it */
 };
 
 #define @PREFIX@_TIME_SLACK @time_slack@  /* stage 2's T <= (1 + this) T* */

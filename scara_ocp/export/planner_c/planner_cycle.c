@@ -345,7 +345,7 @@ static int cycle_motion_clear(struct work *work, const @prefix@_cycle_result *ou
                               size_t size)
 {
   struct least_clearance least = {INFINITY, 0.0, 0, 0, 0};
-  char line[140];
+  char line[200];
   int k, leg = 0;
   for (k = 0; k < CYCLE_LEGS; ++k) {
     double before = least.clearance;
@@ -355,7 +355,7 @@ static int cycle_motion_clear(struct work *work, const @prefix@_cycle_result *ou
     if (least.clearance < before) leg = k;
   }
   if (least.clearance >= 0.0) return 0;
-  crossing_message(&least, line, sizeof line);
+  crossing_message(&least, out->t[leg], line, sizeof line);
   snprintf(message, size, "leg %d %s", leg, line);
   return -1;
 }
@@ -401,7 +401,7 @@ static int plan_cycle(const double stops[][3], const double *stop_yaws, const do
   int k, m, stage;
 #if KEEP_OUT_ZONES > 0
   @prefix@_cycle_result *fastest;  /* stage 1's cycle, kept while stage 2's motion is checked */
-  char crossing[180];
+  char crossing[200];
 #endif
   if (out == NULL) return @PREFIX@_PLAN_INVALID_INPUT;
   memset(out, 0, sizeof *out);

@@ -9,7 +9,8 @@
  * (1 + @PREFIX@_TIME_SLACK) times that sum, each leg's end yaws those of stage 1. The dwells
  * are fixed rests between the legs: they add to the cycle time and change no leg.
  * One elbow branch for the whole cycle: +1 if it reaches every via point, else -1; a
- * leg starts in the configuration the previous one arrived in, and keeps its yaw.
+ * leg starts in the configuration the previous one arrived in, and keeps its yaw unless
+ * its stop gives one.
  */
 #define @PREFIX@_N_STOPS @stops@
 #define @PREFIX@_N_LEGS (@PREFIX@_N_STOPS - 1)

@@ -170,14 +170,23 @@ static void resampled_clearance(struct work *work, const double *t, const double
 }
 
 /* The one line of a motion that enters a zone (least->clearance below
- * KEEP_OUT_INSIDE_BELOW): which zone, between
- * which nodes, the body part, how deep and when. The rows hold at the nodes only. */
-static void crossing_message(const struct least_clearance *least, char *message, size_t size)
+ * KEEP_OUT_INSIDE_BELOW): which zone, the body part, how deep on the 1 kHz resampling and
+ * when, and the nodes around that instant (at a node when it is one). The NLP's rows see
+ * its nodes only, at 9 points per link segment: between two nodes, or between two
+ * points, a zone can reach the body unseen. */
+static void crossing_message(const struct least_clearance *least, const double *t, char *message,
+                             size_t size)
 {
-  snprintf(message, size, "enters keep_out[%d] between nodes %d and %d: the robot's %s is %.3g mm "
-           "inside at t = %.4f s (export with a larger N)", least->zone, least->interval,
-           least->interval + 1, KEEP_OUT_PART[least->part], -least->clearance * 1e3,
-           least->time_s);
+  char where[64];
+  if (fabs(least->time_s - t[least->interval]) <= 1e-12)
+    snprintf(where, sizeof where, "at node %d", least->interval);
+  else if (fabs(least->time_s - t[least->interval + 1]) <= 1e-12)
+    snprintf(where, sizeof where, "at node %d", least->interval + 1);
+  else
+    snprintf(where, sizeof where, "between nodes %d and %d", least->interval, least->interval + 1);
+  snprintf(message, size, "enters keep_out[%d]: the robot's %s is %.3g mm inside at t = %.4f s, %s "
+           "(the rows see the nodes only, 9 points per link segment)", least->zone,
+           KEEP_OUT_PART[least->part], -least->clearance * 1e3, least->time_s, where);
 }
 
 /* The plan's motion (its nodes in out): 0 when it keeps clear of every zone on the
@@ -191,7 +200,7 @@ static int motion_clear(struct work *work, const @prefix@_plan_result *out, char
                       (const double (*)[NJ]) out->qdd, (const double (*)[NJ]) out->jerk, NI,
                       out->duration_s, &least);
   if (least.clearance >= KEEP_OUT_INSIDE_BELOW) return 0;
-  crossing_message(&least, message, size);
+  crossing_message(&least, out->t, message, size);
   return -1;
 }
 #endif
