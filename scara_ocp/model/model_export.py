@@ -36,7 +36,7 @@ import numpy as np
 
 from .description import ChainJoint, DHRow, Inertial, RobotDescription
 from .drive_table import Drive
-from .urdf import urdf_magnitude
+from .urdf_side import urdf_magnitude
 
 VISUAL_RADIUS = 0.02
 """m, radius of the MJCF visual capsules and spheres (they carry no mass)."""
@@ -335,7 +335,7 @@ def to_urdf(description: RobotDescription) -> str:
     effort and velocity are magnitudes (an asymmetric limit gets its smaller side, which
     keeps a URDF consumer within it): set gravity in the consumer (e.g. ``model.gravity``
     in Pinocchio) from ``description.gravity``, and see
-    :func:`scara_ocp.model.urdf.side_file_text` for the rest (asymmetric limits included).
+    :func:`scara_ocp.model.urdf_side.side_file_text` for the rest (asymmetric limits included).
     """
     d = description
     lines = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>",

@@ -7,7 +7,8 @@ A URDF (the format robot vendors and ROS packages publish) gives the joints' ori
 velocity and effort limits (its ``effort`` and ``velocity`` are magnitudes), gravity and
 the drives' gears, rotor inertias and envelopes: those come from an optional TOML side
 file (``arm.urdf.toml`` beside ``arm.urdf``, or ``side_file=``) or from keyword arguments.
-:func:`side_file_limits` is the one rule of which limits the side file carries.
+:func:`~scara_ocp.model.urdf_side.side_file_limits` is the one rule of which limits the side
+file carries (:mod:`scara_ocp.model.urdf_side`).
 The result is a general chain (:class:`~scara_ocp.model.description.ChainJoint`), not a DH
 table; the format is documented in ``docs/robot-format.md``.
 
@@ -28,68 +29,17 @@ import numpy as np
 
 from ..errors import RobotFileError
 from ..toml_io import read_toml
-from .description import (LIMIT_KINDS, ChainJoint, Inertial, JointLimits, RobotDescription,
+from .description import (ChainJoint, Inertial, JointLimits, RobotDescription,
                           rpy_to_matrix)
-from .drive_table import DRIVE_KEYS, Drive, parse_drive
-from .fields import check_keys, inertia_tensor, limit_pair, number, rows_tuple, vector
+from .drive_table import Drive, parse_drive
+from .fields import inertia_tensor, limit_pair, number, rows_tuple, vector
+from .urdf_side import check_side, urdf_magnitude
 
 MOVABLE = {"revolute": "R", "continuous": "R", "prismatic": "P"}
 SIDE_SUFFIX = ".toml"
 """The side file of ``arm.urdf`` is ``arm.urdf.toml``."""
 PAYLOAD_LINK = "payload"
 TOOL_LINK = "tool"
-
-_SIDE_KEYS = {"gravity", "tool_link", "joints"}
-_SIDE_JOINT_KEYS = {"acceleration", "jerk", "velocity", "effort", "position", "drive"}
-
-# What a URDF <limit> holds of each limit kind: position exactly (lower, upper), velocity
-# and effort as one magnitude (read as ±magnitude), acceleration and jerk not at all.
-MAGNITUDE_KINDS = ("velocity", "effort")
-SIDE_ONLY_KINDS = ("acceleration", "jerk")
-
-
-def urdf_magnitude(pair: tuple[float, float]) -> float:
-    """The magnitude a URDF ``<limit>`` gives of a velocity or effort limit.
-
-    Parameters
-    ----------
-    pair : (2,) tuple of float
-        ``(lower, upper)`` with ``lower < 0 < upper``, SI (m/s, rad/s, N or N·m).
-
-    Returns
-    -------
-    float
-        The smaller side's magnitude, ``min(-lower, upper)``: a URDF consumer that reads
-        ``±magnitude`` stays within the limit on both sides.
-    """
-    return min(-pair[0], pair[1])
-
-
-def side_file_limits(limits: JointLimits) -> dict[str, tuple[float, float]]:
-    """The limits of one joint that its URDF ``<limit>`` cannot hold: the side file's.
-
-    Parameters
-    ----------
-    limits : JointLimits
-        The joint's limits, SI.
-
-    Returns
-    -------
-    dict
-        ``(lower, upper)`` by limit kind: acceleration and jerk when finite, velocity
-        and effort when asymmetric (``lower != -upper``, which one magnitude cannot say).
-        Position is never here: :func:`~scara_ocp.model.model_export.to_urdf` writes
-        revolute and prismatic joints, whose ``<limit lower upper>`` holds it exactly.
-    """
-    carried = {}
-    for kind in LIMIT_KINDS:
-        lower, upper = getattr(limits, kind)
-        if kind in MAGNITUDE_KINDS and lower != -upper:
-            carried[kind] = (lower, upper)
-        elif kind in SIDE_ONLY_KINDS and (math.isfinite(lower) or math.isfinite(upper)):
-            carried[kind] = (lower, upper)
-    return carried
-
 
 @dataclass
 class _Body:
@@ -149,7 +99,7 @@ def parse_urdf(text: str, source: str = "<urdf>", side: dict | None = None,
     two in error messages.
     """
     root = _parse_xml(text, source)
-    side = _check_side(side or {}, side_source)
+    side = check_side(side or {}, side_source)
     links = {}
     for element in root.findall("link"):
         name = _name(element, "link", source)
@@ -484,46 +434,3 @@ def _drive(joint: dict, extra: dict, where: str, side_source: str) -> Drive | No
     if tag is None and "drive" not in extra:
         return None
     return parse_drive(table, f"{side_source}: joints.{joint['name']}.drive")
-
-
-# --------------------------------------------------------------------------- side file
-
-
-def _check_side(side: dict, source: str) -> dict:
-    check_keys(side, _SIDE_KEYS, source, "")
-    if "tool_link" in side and not isinstance(side["tool_link"], str):
-        raise RobotFileError(f"{source}: tool_link: expected a link name, "
-                             f"got {side['tool_link']!r}")
-    joints = side.get("joints", {})
-    if not isinstance(joints, dict) or not all(isinstance(v, dict) for v in joints.values()):
-        raise RobotFileError(f"{source}: joints: expected tables [joints.<name>], got {joints!r}")
-    for name, table in joints.items():
-        check_keys(table, _SIDE_JOINT_KEYS, source, f"joints.{name}")
-    return side
-
-
-def side_file_text(description: RobotDescription) -> str:
-    """The TOML side file of :func:`~scara_ocp.model.model_export.to_urdf`'s URDF.
-
-    It holds what URDF cannot: gravity, the limits of :func:`side_file_limits`
-    (acceleration and jerk, asymmetric velocity and effort) and every drive field but the
-    friction (which the URDF's ``<dynamics>`` carries), so that the URDF and this file
-    load back into the same robot, every limit exactly.
-    """
-    lines = ["# Side file of a URDF written by scara_ocp: what URDF cannot hold (SI units).",
-             f"gravity = [{', '.join(repr(float(g)) for g in description.gravity)}]", ""]
-    for i, (name, limits) in enumerate(zip(description.joint_names, description.limits)):
-        lines.append(f"[joints.{name}]")
-        lines += [f"{kind} = [{lower!r}, {upper!r}]"
-                  for kind, (lower, upper) in side_file_limits(limits).items()]
-        drive = description.drive(i)
-        if drive is not None:
-            fields = [(key, getattr(drive, key)) for key in sorted(DRIVE_KEYS)
-                      if key not in ("viscous_friction", "coulomb_friction")
-                      and getattr(drive, key) != getattr(Drive(), key)
-                      and not (key == "corner_speed" and drive.corner_speed == drive.max_speed)]
-            lines.append(f"[joints.{name}.drive]")
-            lines += [f"{key} = {float(value)!r}" for key, value in fields]
-        lines.append("")
-    return "\n".join(lines)
-

@@ -47,6 +47,7 @@ from .clearance import clearance_figures, flag_zone_crossing
 from .drive_checks import drive_violations, electrical_figures
 from .payloads import efforts_along, payload_pieces, piecewise_replay
 from .replay import CVODES_TOLERANCE, PLUGINS, RK_SUBSTEPS, casadi_simulate, replay_figures
+from .travel import travel_figures
 
 __all__ = ["CHECKED_KINDS", "KINDS", "CVODES_TOLERANCE", "PLUGINS", "RK_SUBSTEPS", "casadi_simulate",
            "verify", "verify_result", "summarize_violations", "acceleration_jumps",
@@ -76,9 +77,6 @@ accepts (1 %). Beyond it, :func:`verify_result` returns an ``ok`` result as
 for the limits, the motion leaves a limit it claims to keep."""
 
 _NAN = math.nan
-
-
-# --------------------------------------------------------------------------- public API
 
 
 def verify(robot: Any, trajectory: Trajectory, limits: Limits, rate_hz: float = RATE_HZ,
@@ -352,22 +350,6 @@ def summarize_violations(violations: dict[str, dict[str, Any]],
                                       if k not in honoured}}
 
 
-def travel_figures(robot: Any, q: Any) -> dict[str, Any]:
-    """The tool's yaw travel and each joint's travel over samples ``q`` (K, n).
-
-    Returns
-    -------
-    dict
-        ``yaw_travel_rad`` (rad, total variation of the unwrapped yaw),
-        ``net_yaw_change_rad`` (rad) and ``joint_travel`` (n,), m or rad.
-    """
-    q = np.asarray(q, dtype=float)
-    yaw = np.unwrap(np.asarray(robot.yaw(q), dtype=float).ravel())
-    return {"yaw_travel_rad": float(np.abs(np.diff(yaw)).sum()),
-            "net_yaw_change_rad": float(yaw[-1] - yaw[0]),
-            "joint_travel": np.abs(np.diff(q, axis=0)).sum(axis=0)}
-
-
 def limit_excess(values: Any, bounds: Any, kind: str) -> np.ndarray:
     """Normalised signed excess of values over their limits: > 0 beyond, ≤ 0 within.
 
@@ -438,9 +420,6 @@ def effort_figures(t: Any, qd: Any, tau: Any, effort_limits: Any) -> dict[str, A
         "energy_J": float(_trapezoid(power, t)),
         "effort_squared_integral": float(_trapezoid((tau**2).sum(axis=1), t)),
     }
-
-
-# --------------------------------------------------------------------------- internals
 
 
 def _rms_effort_ratio(t: np.ndarray, tau: np.ndarray, bounds: np.ndarray) -> float:

@@ -21,7 +21,8 @@ import scara_ocp
 from conftest import CASES, make_robot, random_state
 from scara_ocp import RobotFileError
 from scara_ocp.model.description import LIMIT_KINDS
-from scara_ocp.model.urdf import MAGNITUDE_KINDS, parse_urdf, read_urdf, side_file_text
+from scara_ocp.model.urdf import parse_urdf, read_urdf
+from scara_ocp.model.urdf_side import MAGNITUDE_KINDS, side_file_text
 
 NO_PINOCCHIO = "Pinocchio is not installed (pip install 'scara_ocp[test]', package 'pin')"
 # The round trip re-expresses frames and inertias (rpy, products of rotations): 1e-12

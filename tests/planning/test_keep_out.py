@@ -199,7 +199,7 @@ def test_a_urdf_chain_splits_its_links_along_the_joint_axes(tmp_path):
     # The irb910sc through URDF is a general chain whose base frame is already at the arm's
     # height (the URDF puts the DH offset b into the fixed pedestal, which is no link):
     # its links are the same polylines as the DH robot's, from the first joint frame on.
-    from scara_ocp.model.urdf import side_file_text
+    from scara_ocp.model.urdf_side import side_file_text
     path = tmp_path / "irb910sc.urdf"
     path.write_text(IRB.to_urdf(), encoding="utf-8")
     (tmp_path / "irb910sc.urdf.toml").write_text(side_file_text(IRB.description),
