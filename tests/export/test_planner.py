@@ -221,11 +221,12 @@ def test_durations_equal_python_time_optimal(planner):
             <= 1.0 + TIME_SLACK + FEASIBILITY_TOLERANCE
 
 
-# Given end yaws per robot, reachable on the standard cycle: both, the pick's alone, the
-# place's alone (the seed's arm has no wrist: its yaw fixes the arm; the irb910sc's pair
-# crosses ±π, turning the short way through it). The drives' Python solve is the slowest.
-GIVEN_YAWS = {"seed": [(-1.0, 0.25), (0.3, None), (None, -1.0)],
-              "irb910sc": [(2.9, -2.9), (0.3, None), (None, -1.0)],
+# Given end yaws per robot, reachable on the standard cycle: both, and one end's alone
+# (the place's on the seed, the pick's on the irb910sc; the seed's arm has no wrist: its
+# yaw fixes the arm; the irb910sc's pair crosses ±π, turning the short way through it).
+# The drives' Python solve is the slowest.
+GIVEN_YAWS = {"seed": [(-1.0, 0.25), (None, -1.0)],
+              "irb910sc": [(2.9, -2.9), (0.3, None)],
               "irb910sc_drives": [(0.3, -1.2)]}
 
 

@@ -79,16 +79,17 @@ def test_compiled_solve_equals_the_symbolic_one_and_survives_the_process(cache):
     assert fresh["source"] == "disk" and fresh["compiled"] is True
     assert fresh["duration"] == pytest.approx(compiled.duration, rel=1e-9)
 
-    # A damaged library (a crash mid-copy by another tool, a full disk) is rebuilt.
+    # A damaged library (a crash mid-copy by another tool, a full disk) is rebuilt: here
+    # the minimum time's (stage 1 alone, one library to build again, not two).
     for library in list(cache.glob("*.so")):
         library.unlink()  # a new file: the loaded one stays mapped in this process
         library.write_bytes(b"not a shared library")
     clear_process_cache()
-    rebuilt = solve_ocp(robot, task, robot.limits, TimeOptimal(), base,
+    rebuilt = solve_ocp(robot, task, robot.limits, TimeOptimal(time_slack=0.0), base,
                         OcpSettings(intervals=N_SMALL, compile=True))
     assert rebuilt.details["compiled"] is True
     assert rebuilt.details["source"] == "compiled now"
-    assert rebuilt.duration == pytest.approx(compiled.duration, rel=1e-9)
+    assert rebuilt.duration == pytest.approx(compiled.minimum_time_s, rel=1e-9)
 
 
 @pytest.mark.skipif(not ca.has_nlpsol("fatrop"), reason="this CasADi has no fatrop plugin")
@@ -122,8 +123,10 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     # reused solver must give what a solver built for the new case alone gives, and the
     # trajectory must end at the new place.
     robot, task, base = _seed()
+    # The minimum time alone (TimeOptimal(time_slack=0)): one NLP per objective to build.
+    fastest = TimeOptimal(time_slack=0.0)
     settings = OcpSettings(intervals=N_SMALL, compile=compile_)
-    solve_ocp(robot, task, robot.limits, TimeOptimal(), base, settings)
+    solve_ocp(robot, task, robot.limits, fastest, base, settings)
     solve_ocp(robot, task, robot.limits, TorqueMinimal(base.duration), base, settings)
     heavy = robot.with_payload(2.0)
     other = PickAndPlace((0.35, -0.2, 0.12), (0.45, 0.1, 0.08), payload=2.0)
@@ -132,10 +135,10 @@ def test_one_solver_serves_other_tasks_payloads_and_limits(cache, compile_):
     other_base = plan_poly4567(heavy, other.waypoints(heavy), limits)
     reused = solve_ocp(heavy, other, limits, TorqueMinimal(other_base.duration), other_base,
                        settings)
-    reused_twice = solve_ocp(heavy, other, limits, TimeOptimal(), other_base, settings)
+    reused_twice = solve_ocp(heavy, other, limits, fastest, other_base, settings)
     assert reused_twice.details["source"] == "process"
     clear_process_cache()
-    alone = solve_ocp(heavy, other, limits, TimeOptimal(), other_base,
+    alone = solve_ocp(heavy, other, limits, fastest, other_base,
                       OcpSettings(intervals=N_SMALL))
     torque_alone = solve_ocp(heavy, other, limits, TorqueMinimal(other_base.duration),
                              other_base, OcpSettings(intervals=N_SMALL))

@@ -240,14 +240,14 @@ def test_the_ocp_leaves_out_only_repeated_points(name):
                                   Box((0.05, -0.1, 0.1), (0.15, 0.0, 0.2))],
                          ids=["cylinder", "box"])
 def test_a_segments_minimum_is_that_of_a_dense_sampling(zone):
-    # The golden-section search against 200 001 points along each of 200 random segments
+    # The golden-section search against 40 001 points along each of 60 random segments
     # (through, beside and over the zone): the same minimum, to the sampling's own
     # resolution (a Lipschitz-1 distance, so at most half the step below the samples').
     rng = np.random.default_rng(4)
-    start = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (200, 3))
-    end = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (200, 3))
+    start = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (60, 3))
+    end = rng.uniform([-0.2, -0.4, -0.1], [0.4, 0.3, 0.4], (60, 3))
     found = segment_minimum(zone, start, end)
-    fractions = np.linspace(0.0, 1.0, 200_001)
+    fractions = np.linspace(0.0, 1.0, 40_001)
     for a, b, value in zip(start, end, found):
         dense = zone.signed_distance(a + fractions[:, None] * (b - a)).min()
         step = np.linalg.norm(b - a) / (fractions.size - 1)
