@@ -212,19 +212,19 @@ def yaw_overrides(robot: Robot, settings: OcpSettings, free: dict[str, AffineVec
         for k in range(FIT_PROBES + CHECK_PROBES):
             task, time_scale = _random_task(carriers[k % PAYLOADS], rng)
             yaws = rng.uniform(-4.0, 4.0, 2)
-            given = tuple(float(yaws[i]) if i == end else None for i in (0, 1))
+            this_end = tuple(float(yaws[i]) if i == end else None for i in (0, 1))
             probes.append((task_features(task, time_scale, tuple(yaws)),
                            planner_transcription(carriers[k % PAYLOADS], task, settings,
-                                                 time_scale, given_yaws=given),
+                                                 time_scale, given_yaws=this_end),
                            planner_transcription(carriers[k % PAYLOADS], task, settings,
                                                  time_scale)))
         features = np.array([f for f, _, _ in probes])
         entries, terms = [], []
         for vector, name in enumerate(VECTORS):
-            given = np.array([_vector(t, name) for _, t, _ in probes])
+            with_yaw = np.array([_vector(t, name) for _, t, _ in probes])
             changed = np.flatnonzero(np.any(
-                given != np.array([_vector(t, name) for _, _, t in probes]), axis=0))
-            fitted = _fit(name, features[:FIT_PROBES], given[:FIT_PROBES], probes[0][1],
+                with_yaw != np.array([_vector(t, name) for _, _, t in probes]), axis=0))
+            fitted = _fit(name, features[:FIT_PROBES], with_yaw[:FIT_PROBES], probes[0][1],
                           SMOOTHING_FEATURES)
             where = {int(e): len(entries) + i for i, e in enumerate(changed)}
             entries += [(vector, int(e), float(fitted.constant[e])) for e in changed]
