@@ -89,6 +89,11 @@ static double wrap_half_open_above(double angle)  /* into (-pi, pi], as numpy's 
   return PI - m;
 }
 
+static double wrap_half_open_below(double angle)  /* into [-pi, pi), as path_constraints.wrap */
+{
+  return angle - TWO_PI * floor((angle + PI) / TWO_PI);
+}
+
 static double clip(double value, double lower, double upper)
 {
   return value < lower ? lower : (value > upper ? upper : value);
@@ -219,11 +224,6 @@ static void work_free(struct work *work)
   free(work->res);
   free(work->iw);
   free(work->w);
-}
-
-static double wrap_half_open_below(double angle)  /* into [-pi, pi), as path_constraints.wrap */
-{
-  return angle - TWO_PI * floor((angle + PI) / TWO_PI);
 }
 
 /* path_constraints.end_yaw_targets: the unwrapped end yaws to fix, rad, from the given

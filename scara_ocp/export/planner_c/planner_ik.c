@@ -224,7 +224,7 @@ static void short_way(const double previous[NJ], double q[NJ])
     combinations *= counts[r];
   }
   change = wrap_half_open_above(tool_yaw(q)) - wrap_half_open_above(tool_yaw(previous));
-  shortest = change - TWO_PI * floor((change + PI) / TWO_PI);
+  shortest = wrap_half_open_below(change);
   memcpy(best, q, sizeof best);
   for (c = 0; c < combinations; ++c) {  /* the last joint varies fastest, as itertools.product */
     double rate_step = 0.0, travel = 0.0, flag;
