@@ -216,16 +216,6 @@ def _point_on_link(start: Any, elbow: Any, end: Any, fraction: float) -> Any:
     return elbow + (fraction - 1.0) * (end - elbow)
 
 
-def link_points(vertices: np.ndarray) -> np.ndarray:
-    """(K, L, 2 POINTS_PER_LINK, 3) the OCP rows' points along the L links, m, from the
-    (K, 2L + 1, 3) body vertices of :meth:`Robot.link_vertices` (link ``i``: vertices
-    ``2i, 2i+1, 2i+2``)."""
-    vertices = np.asarray(vertices, dtype=float)
-    start, elbow, end = (vertices[:, k:-1 if k < 2 else None:2, None, :] for k in range(3))
-    return np.concatenate([_point_on_link(start, elbow, end, f) for f in _fractions()],
-                          axis=2)
-
-
 def segment_minimum(zone: Zone, start: np.ndarray, end: np.ndarray) -> np.ndarray:
     """(M,) the smallest signed distance of ``zone`` along M segments ``start`` → ``end``
     ((M, 3) m each), m, negative where a segment enters it.
@@ -317,4 +307,4 @@ def clearance_expressions(zones: tuple, vertices: Any, radii: Any, links: int,
 
 __all__ = ["Box", "Cylinder", "GOLDEN_STEPS", "INSIDE_BELOW_M", "INVERSE_GOLDEN",
            "POINTS_PER_LINK", "Zone", "body_part", "clearance_expressions", "clearances",
-           "link_points", "segment_minimum", "zone_from_table"]
+           "segment_minimum", "zone_from_table"]

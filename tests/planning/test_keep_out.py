@@ -10,12 +10,22 @@ import pytest
 
 import scara_ocp
 from scara_ocp.planning.keep_out import (POINTS_PER_LINK, Box, Cylinder, clearance_expressions,
-                                       clearances, link_points, segment_minimum,
-                                       zone_from_table)
+                                       clearances, segment_minimum, zone_from_table)
 from scara_ocp.planning.standard_cycle import standard_cycle
 from scara_ocp.verification.clearance import clearance_figures
 
 COLUMN = Cylinder((0.44, 0.0), 0.04, (0.0, 0.6))   # m: where the seed's transfer passes
+
+
+def link_points(vertices: np.ndarray) -> np.ndarray:
+    """(K, L, 2 POINTS_PER_LINK, 3) the OCP rows' points, in numpy: POINTS_PER_LINK evenly
+    along each link's column and arm (both ends included), from the (K, 2L + 1, 3) body
+    vertices (link i: vertices 2i, 2i+1, 2i+2)."""
+    vertices = np.asarray(vertices, dtype=float)
+    start, elbow, end = (vertices[:, k:-1 if k < 2 else None:2, None, :] for k in range(3))
+    along = np.linspace(0.0, 1.0, POINTS_PER_LINK)[None, None, :, None]
+    return np.concatenate([start + along * (elbow - start), elbow + along * (end - elbow)],
+                          axis=2)
 
 
 @pytest.mark.parametrize("point, expected", [

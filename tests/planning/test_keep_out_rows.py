@@ -11,12 +11,12 @@ import pytest
 
 import scara_ocp
 from scara_ocp.model.kinematics import link_segments
-from scara_ocp.planning.keep_out import (Box, Cylinder, clearance_expressions, clearances,
-                                       link_points)
+from scara_ocp.planning.keep_out import Box, Cylinder, clearance_expressions, clearances
 from scara_ocp.planning.ocp.keep_out_rows import (KEEP_OUT_MARGIN_M, add_keep_out_rows,
                                                   clearance_function)
 from scara_ocp.planning.ocp.transcription import transcription_of
 from scara_ocp.planning.standard_cycle import standard_cycle
+from test_keep_out import link_points
 
 COLUMN = Cylinder((0.44, 0.0), 0.04, (0.0, 0.6))   # m: where the seed's transfer passes
 ZONES = (COLUMN, Box((0.1, -0.05, 0.0), (0.3, 0.05, 0.12)))
